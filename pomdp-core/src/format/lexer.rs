@@ -1,0 +1,230 @@
+//! Tokenizer for Cassandra's `.POMDP` format.
+//!
+//! The grammar is free-form: line breaks are white space, so a value may
+//! stand on the line after its indices. `#` starts a comment that runs to
+//! the end of the line.
+
+use std::fmt;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum TokenKind<'a> {
+    Colon,
+    Star,
+    /// A number; `integer` is set when it was written without a fraction or
+    /// exponent, so that it may also serve as an index.
+    Number {
+        value: f64,
+        integer: Option<u64>,
+        text: &'a str,
+    },
+    Word(&'a str),
+    Eof,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Token<'a> {
+    pub kind: TokenKind<'a>,
+    pub line: u32,
+    pub column: u32,
+}
+
+impl fmt::Display for TokenKind<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TokenKind::Colon => write!(f, "`:`"),
+            TokenKind::Star => write!(f, "`*`"),
+            TokenKind::Number { text, .. } => write!(f, "number `{text}`"),
+            TokenKind::Word(w) => write!(f, "`{w}`"),
+            TokenKind::Eof => write!(f, "end of file"),
+        }
+    }
+}
+
+/// A lexical error at a position.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct LexError {
+    pub line: u32,
+    pub column: u32,
+    pub message: String,
+}
+
+pub(crate) struct Lexer<'a> {
+    src: &'a str,
+    pos: usize,
+    line: u32,
+    line_start: usize,
+}
+
+fn is_word_start(b: u8) -> bool {
+    b.is_ascii_alphabetic() || b == b'_'
+}
+
+fn is_word_char(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.' | b'\'' | b'/' | b'+')
+}
+
+fn is_delimiter(b: u8) -> bool {
+    b.is_ascii_whitespace() || b == b':' || b == b'#'
+}
+
+impl<'a> Lexer<'a> {
+    pub fn new(src: &'a str) -> Self {
+        Self {
+            src,
+            pos: 0,
+            line: 1,
+            line_start: 0,
+        }
+    }
+
+    fn column_at(&self, pos: usize) -> u32 {
+        // Columns count characters, so that a non-ASCII comment earlier on
+        // the line does not shift them.
+        self.src[self.line_start..pos].chars().count() as u32 + 1
+    }
+
+    fn error(&self, pos: usize, message: String) -> LexError {
+        LexError {
+            line: self.line,
+            column: self.column_at(pos),
+            message,
+        }
+    }
+
+    fn skip_space_and_comments(&mut self) {
+        let bytes = self.src.as_bytes();
+        while self.pos < bytes.len() {
+            match bytes[self.pos] {
+                b'\n' => {
+                    self.pos += 1;
+                    self.line += 1;
+                    self.line_start = self.pos;
+                }
+                b' ' | b'\t' | b'\r' | b'\x0c' | b'\x0b' => self.pos += 1,
+                b'#' => {
+                    while self.pos < bytes.len() && bytes[self.pos] != b'\n' {
+                        self.pos += 1;
+                    }
+                }
+                _ => break,
+            }
+        }
+    }
+
+    pub fn next_token(&mut self) -> Result<Token<'a>, LexError> {
+        self.skip_space_and_comments();
+        let bytes = self.src.as_bytes();
+        let start = self.pos;
+        let line = self.line;
+        let column = self.column_at(start);
+        let tok = |kind| Ok(Token { kind, line, column });
+        let Some(&b) = bytes.get(start) else {
+            return tok(TokenKind::Eof);
+        };
+        match b {
+            b':' => {
+                self.pos += 1;
+                tok(TokenKind::Colon)
+            }
+            b'*' => {
+                self.pos += 1;
+                tok(TokenKind::Star)
+            }
+            b'0'..=b'9' | b'-' | b'+' | b'.' => self.number(start).map(|kind| Token { kind, line, column }),
+            b if is_word_start(b) => {
+                let mut end = start + 1;
+                while end < bytes.len() && is_word_char(bytes[end]) {
+                    end += 1;
+                }
+                self.pos = end;
+                tok(TokenKind::Word(&self.src[start..end]))
+            }
+            _ => {
+                let ch = self.src[start..].chars().next().unwrap_or('\u{fffd}');
+                Err(self.error(start, format!("unexpected character {ch:?}")))
+            }
+        }
+    }
+
+    fn number(&mut self, start: usize) -> Result<TokenKind<'a>, LexError> {
+        let bytes = self.src.as_bytes();
+        let mut end = start;
+        while end < bytes.len() && !is_delimiter(bytes[end]) {
+            end += 1;
+        }
+        let text = &self.src[start..end];
+        let digits = text.trim_start_matches(['-', '+']);
+        if digits.starts_with('.') {
+            return Err(self.error(
+                start,
+                format!("malformed number `{text}`: a digit must come before the decimal point (write `0{digits}`)"),
+            ));
+        }
+        if !digits.starts_with(|c: char| c.is_ascii_digit()) || digits.len() + 1 < text.len() {
+            return Err(self.error(start, format!("malformed number `{text}`")));
+        }
+        // Rust's float grammar is a superset of the format's except for
+        // `inf` and `nan`, which the digit check above already excludes.
+        let Ok(value) = text.parse::<f64>() else {
+            return Err(self.error(start, format!("malformed number `{text}`")));
+        };
+        if !value.is_finite() {
+            return Err(self.error(start, format!("number `{text}` is out of range")));
+        }
+        let integer = if text.bytes().all(|b| b.is_ascii_digit()) {
+            text.parse::<u64>().ok()
+        } else {
+            None
+        };
+        self.pos = end;
+        Ok(TokenKind::Number { value, integer, text })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kinds(src: &str) -> Vec<TokenKind<'_>> {
+        let mut lx = Lexer::new(src);
+        let mut out = Vec::new();
+        loop {
+            let t = lx.next_token().unwrap();
+            if t.kind == TokenKind::Eof {
+                return out;
+            }
+            out.push(t.kind);
+        }
+    }
+
+    #[test]
+    fn splits_glued_colons_and_reads_exponents() {
+        let k = kinds("T:listen : * # comment\n 1.5e-3 -2 3");
+        assert_eq!(k[0], TokenKind::Word("T"));
+        assert_eq!(k[1], TokenKind::Colon);
+        assert_eq!(k[2], TokenKind::Word("listen"));
+        assert_eq!(k[4], TokenKind::Star);
+        assert!(matches!(k[5], TokenKind::Number { value, integer: None, .. } if value == 1.5e-3));
+        assert!(matches!(k[6], TokenKind::Number { value, integer: None, .. } if value == -2.0));
+        assert!(matches!(k[7], TokenKind::Number { integer: Some(3), .. }));
+    }
+
+    #[test]
+    fn positions_count_lines_and_columns() {
+        let mut lx = Lexer::new("a\n  b");
+        lx.next_token().unwrap();
+        let t = lx.next_token().unwrap();
+        assert_eq!((t.line, t.column), (2, 3));
+    }
+
+    #[test]
+    fn rejects_leading_dot_and_garbage() {
+        let e = Lexer::new("  .5").next_token().unwrap_err();
+        assert_eq!((e.line, e.column), (1, 3));
+        assert!(e.message.contains("0.5"), "{}", e.message);
+        assert!(Lexer::new("1.2.3").next_token().is_err());
+        assert!(Lexer::new("12abc").next_token().is_err());
+        assert!(Lexer::new("\u{1}").next_token().is_err());
+        assert!(Lexer::new("1e999").next_token().is_err());
+    }
+}

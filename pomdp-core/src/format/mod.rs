@@ -1,0 +1,88 @@
+//! Model files: Cassandra's `.POMDP` format and the native RON form, chosen
+//! by file extension.
+
+mod lexer;
+pub mod pomdp_file;
+pub mod ron_file;
+
+use std::path::Path;
+
+pub use pomdp_file::{Parsed, Warning, parse_pomdp, write_pomdp};
+pub use ron_file::{parse_ron, write_ron};
+
+use crate::error::{Error, Result};
+use crate::model::Pomdp;
+
+/// The model file formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelFormat {
+    /// Cassandra's `.POMDP` text format (`.pomdp`, `.POMDP`).
+    Cassandra,
+    /// The native RON form (`.ron`).
+    Ron,
+}
+
+impl ModelFormat {
+    /// The format named by a path's extension (case-insensitive).
+    pub fn from_path(path: &Path) -> Result<Self> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("pomdp") => Ok(Self::Cassandra),
+            Some("ron") => Ok(Self::Ron),
+            _ => Err(Error::UnsupportedExtension {
+                path: path.to_path_buf(),
+                expected: "`.pomdp`, `.POMDP` or `.ron`",
+            }),
+        }
+    }
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        // Safe: `valid` is the valid UTF-8 prefix.
+        let prefix = String::from_utf8_lossy(valid);
+        let line = prefix.matches('\n').count() + 1;
+        let column = prefix.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        Error::Parse {
+            file: path.display().to_string(),
+            line,
+            column,
+            message: "the file is not text: invalid UTF-8 (is it a binary file?)".into(),
+        }
+    })
+}
+
+/// Reads a model file, choosing the format by extension.
+pub fn load_model(path: &Path) -> Result<Parsed> {
+    let format = ModelFormat::from_path(path)?;
+    let text = read_text(path)?;
+    let name = path.display().to_string();
+    match format {
+        ModelFormat::Cassandra => parse_pomdp(&text, &name),
+        ModelFormat::Ron => Ok(Parsed {
+            model: parse_ron(&text, &name)?,
+            warnings: Vec::new(),
+        }),
+    }
+}
+
+/// Writes a model file, choosing the format by extension.
+pub fn save_model(model: &Pomdp, path: &Path) -> Result<()> {
+    let text = match ModelFormat::from_path(path)? {
+        ModelFormat::Cassandra => write_pomdp(model),
+        ModelFormat::Ron => write_ron(model)?,
+    };
+    std::fs::write(path, text).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}

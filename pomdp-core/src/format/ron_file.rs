@@ -1,0 +1,137 @@
+//! The native RON form of a model, which domains write and read.
+//!
+//! Transitions are stored sparse, as `(end state, probability)` lists per
+//! action and start state; observation matrices as dense rows per action and
+//! end state; rewards as `R(s, a)` lists per action. Reading validates the
+//! model exactly as [`Pomdp::new`] does.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::model::{ModelParts, ObservationMatrix, Pomdp};
+use crate::sparse::SparseMatrix;
+
+/// The serialised layout of a [`Pomdp`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ModelData {
+    pub states: Vec<String>,
+    pub actions: Vec<String>,
+    pub observations: Vec<String>,
+    pub discount: f64,
+    pub start: Vec<f64>,
+    /// `[action][start state] -> [(end state, probability)]`.
+    pub transitions: Vec<Vec<Vec<(u32, f64)>>>,
+    /// `[action][end state][observation]`.
+    pub observation_probs: Vec<Vec<Vec<f64>>>,
+    /// `[action][state]`.
+    pub rewards: Vec<Vec<f64>>,
+}
+
+impl From<&Pomdp> for ModelData {
+    fn from(m: &Pomdp) -> Self {
+        let na = m.num_actions();
+        Self {
+            states: m.states().as_slice().to_vec(),
+            actions: m.actions().as_slice().to_vec(),
+            observations: m.observations().as_slice().to_vec(),
+            discount: m.discount(),
+            start: m.start().to_vec(),
+            transitions: (0..na)
+                .map(|a| {
+                    m.transition(a)
+                        .rows()
+                        .map(|(c, v)| c.iter().copied().zip(v.iter().copied()).collect())
+                        .collect()
+                })
+                .collect(),
+            observation_probs: (0..na)
+                .map(|a| {
+                    let b = m.observation(a);
+                    (0..b.states())
+                        .map(|s| (0..b.observations()).map(|o| b.get(s, o)).collect())
+                        .collect()
+                })
+                .collect(),
+            rewards: (0..na).map(|a| m.reward_column(a).to_vec()).collect(),
+        }
+    }
+}
+
+impl From<Pomdp> for ModelData {
+    fn from(m: Pomdp) -> Self {
+        Self::from(&m)
+    }
+}
+
+impl TryFrom<ModelData> for Pomdp {
+    type Error = Error;
+
+    fn try_from(d: ModelData) -> Result<Self> {
+        let ns = d.states.len();
+        let transitions = d
+            .transitions
+            .into_iter()
+            .enumerate()
+            .map(|(a, rows)| {
+                if rows.len() != ns {
+                    return Err(Error::SizeMismatch {
+                        what: format!("transition rows of action {a}"),
+                        expected: ns,
+                        found: rows.len(),
+                    });
+                }
+                SparseMatrix::from_rows(ns, rows)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let observation_probs = d
+            .observation_probs
+            .iter()
+            .map(|rows| ObservationMatrix::from_rows(rows))
+            .collect::<Result<Vec<_>>>()?;
+        Pomdp::new(ModelParts {
+            states: d.states,
+            actions: d.actions,
+            observations: d.observations,
+            discount: d.discount,
+            start: d.start,
+            transitions,
+            observation_probs,
+            rewards: d.rewards,
+        })
+    }
+}
+
+impl Serialize for Pomdp {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        ModelData::from(self).serialize(serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for Pomdp {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let data = ModelData::deserialize(deserializer)?;
+        Pomdp::try_from(data).map_err(serde::de::Error::custom)
+    }
+}
+
+/// Reads a model from RON text. `file` names the source in messages.
+pub fn parse_ron(text: &str, file: &str) -> Result<Pomdp> {
+    let data: ModelData = ron::from_str(text).map_err(|e| Error::Parse {
+        file: file.to_string(),
+        line: e.span.start.line,
+        column: e.span.start.col,
+        message: e.code.to_string(),
+    })?;
+    Pomdp::try_from(data).map_err(|e| Error::Parse {
+        file: file.to_string(),
+        line: 1,
+        column: 1,
+        message: format!("invalid model: {e}"),
+    })
+}
+
+/// Writes a model as RON text.
+pub fn write_ron(model: &Pomdp) -> Result<String> {
+    let config = ron::ser::PrettyConfig::new().depth_limit(3).struct_names(true);
+    ron::ser::to_string_pretty(&ModelData::from(model), config).map_err(|e| Error::RonWrite(e.to_string()))
+}

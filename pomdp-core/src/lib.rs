@@ -1,0 +1,68 @@
+//! # pomdp-core
+//!
+//! The domain-agnostic base of the POMDP toolkit: a validated discrete
+//! [`Pomdp`] with sparse transition matrices `Q(a)`, observation matrices
+//! `B(a)[s', o] = Pr(o | s', a)`, expected rewards `R(s, a)`, a discount and a
+//! start belief; the belief update `p' = p Q(a) B(a, o) / N`; readers and
+//! writers for Cassandra's `.POMDP` format and the native RON form; and a
+//! simulator that evaluates policies by Monte Carlo.
+//!
+//! ```
+//! use pomdp_core::{BeliefUpdater, EvaluationParams, FixedActionPolicy, evaluate, parse_pomdp};
+//!
+//! let text = "
+//!     discount: 0.95
+//!     values: reward
+//!     states: tiger-left tiger-right
+//!     actions: listen open-left open-right
+//!     observations: tiger-left tiger-right
+//!     start: uniform
+//!     T: listen identity
+//!     T: open-left uniform
+//!     T: open-right uniform
+//!     O: listen
+//!       0.85 0.15
+//!       0.15 0.85
+//!     O: open-left uniform
+//!     O: open-right uniform
+//!     R: listen : * : * : * -1
+//!     R: open-left : tiger-left : * : * -100
+//!     R: open-left : tiger-right : * : * 10
+//!     R: open-right : tiger-left : * : * 10
+//!     R: open-right : tiger-right : * : * -100
+//! ";
+//! let model = parse_pomdp(text, "tiger.pomdp")?.model;
+//!
+//! // Listen, hear the tiger on the left.
+//! let mut updater = BeliefUpdater::new(&model);
+//! let listen = model.action_index("listen")?;
+//! let left = model.observation_index("tiger-left")?;
+//! let posterior = updater.update(&model.start_belief(), listen, left)?;
+//! assert!((posterior.belief.get(0) - 0.85).abs() < 1e-12);
+//! assert!((posterior.probability - 0.5).abs() < 1e-12);
+//!
+//! // Always listening earns -1 per step.
+//! let policy = FixedActionPolicy::new(&model, "listen")?;
+//! let report = evaluate(&model, &policy, &EvaluationParams::new(100, 20, 7)?)?;
+//! assert!((report.mean + (1.0 - 0.95f64.powi(20)) / 0.05).abs() < 1e-9);
+//! # Ok::<(), pomdp_core::Error>(())
+//! ```
+
+pub mod belief;
+pub mod corpus;
+pub mod error;
+pub mod format;
+pub mod model;
+pub mod simulate;
+pub mod sparse;
+
+pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
+pub use error::{Error, Result};
+pub use format::{
+    ModelFormat, Parsed, Warning, load_model, parse_pomdp, parse_ron, save_model, write_pomdp, write_ron,
+};
+pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
+pub use simulate::{
+    EvaluationParams, EvaluationReport, FixedActionPolicy, Policy, RandomPolicy, Simulator, Step, evaluate,
+};
+pub use sparse::SparseMatrix;

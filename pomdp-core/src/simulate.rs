@@ -1,0 +1,348 @@
+//! A generative simulator and Monte Carlo policy evaluation.
+//!
+//! Each episode draws its random numbers from its own ChaCha stream, keyed
+//! by the seed and the episode index, and the returns are summed in episode
+//! order, so a seed gives the same figures whatever the thread count.
+
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::belief::{Belief, BeliefUpdater};
+use crate::error::{Error, Result};
+use crate::model::Pomdp;
+
+/// Chooses actions from beliefs.
+pub trait Policy: Sync {
+    /// The action to take in `belief`. `rng` serves randomised policies.
+    fn action(&self, belief: &Belief, rng: &mut dyn RngCore) -> usize;
+
+    /// The policy's own estimate of its value at `belief`, if it has one
+    /// (for an alpha-vector policy, its lower bound).
+    fn value(&self, _belief: &Belief) -> Option<f64> {
+        None
+    }
+
+    /// A short name for reports.
+    fn name(&self) -> String;
+}
+
+/// Picks an action uniformly at random: a baseline.
+#[derive(Debug, Clone)]
+pub struct RandomPolicy {
+    actions: usize,
+}
+
+impl RandomPolicy {
+    pub fn new(model: &Pomdp) -> Self {
+        Self {
+            actions: model.num_actions(),
+        }
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn action(&self, _belief: &Belief, rng: &mut dyn RngCore) -> usize {
+        rng.random_range(0..self.actions)
+    }
+
+    fn name(&self) -> String {
+        "random".into()
+    }
+}
+
+/// Always takes the same action: a baseline.
+#[derive(Debug, Clone)]
+pub struct FixedActionPolicy {
+    action: usize,
+    label: String,
+}
+
+impl FixedActionPolicy {
+    /// The policy that always takes the named (or numbered) action.
+    pub fn new(model: &Pomdp, action: &str) -> Result<Self> {
+        let a = model.action_index(action)?;
+        Ok(Self {
+            action: a,
+            label: format!("action:{}", model.actions().name(a)),
+        })
+    }
+}
+
+impl Policy for FixedActionPolicy {
+    fn action(&self, _belief: &Belief, _rng: &mut dyn RngCore) -> usize {
+        self.action
+    }
+
+    fn name(&self) -> String {
+        self.label.clone()
+    }
+}
+
+/// One simulated step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    pub next_state: usize,
+    pub observation: usize,
+    pub reward: f64,
+}
+
+/// Samples states, observations and rewards from a model.
+#[derive(Debug, Clone, Copy)]
+pub struct Simulator<'m> {
+    model: &'m Pomdp,
+}
+
+/// Draws an index from weights that sum to `total`. Rows that sum to one
+/// only within tolerance are handled by scaling the draw by their sum.
+fn sample_index(weights: impl Iterator<Item = (usize, f64)> + Clone, total: f64, rng: &mut dyn RngCore) -> usize {
+    let mut u = rng.random::<f64>() * total;
+    let mut last = 0;
+    for (i, w) in weights {
+        if w > 0.0 {
+            last = i;
+            if u < w {
+                return i;
+            }
+            u -= w;
+        }
+    }
+    last
+}
+
+impl<'m> Simulator<'m> {
+    pub fn new(model: &'m Pomdp) -> Self {
+        Self { model }
+    }
+
+    /// A state drawn from the start belief.
+    pub fn initial_state(&self, rng: &mut dyn RngCore) -> usize {
+        let start = self.model.start();
+        let total = start.iter().sum();
+        sample_index(start.iter().copied().enumerate(), total, rng)
+    }
+
+    /// Takes `action` in `state`.
+    pub fn step(&self, state: usize, action: usize, rng: &mut dyn RngCore) -> Step {
+        let (cols, vals) = self.model.transition(action).row(state);
+        let total = vals.iter().sum();
+        let next_state = sample_index(cols.iter().map(|&c| c as usize).zip(vals.iter().copied()), total, rng);
+        let b = self.model.observation(action);
+        let no = self.model.num_observations();
+        let total = (0..no).map(|o| b.get(next_state, o)).sum();
+        let observation = sample_index((0..no).map(|o| (o, b.get(next_state, o))), total, rng);
+        Step {
+            next_state,
+            observation,
+            reward: self.model.reward(state, action),
+        }
+    }
+}
+
+/// Parameters of a Monte Carlo evaluation, checked on construction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvaluationParams {
+    episodes: usize,
+    horizon: usize,
+    seed: u64,
+}
+
+impl EvaluationParams {
+    /// At least 2 episodes (for a standard error) and a horizon of at least 1.
+    pub fn new(episodes: usize, horizon: usize, seed: u64) -> Result<Self> {
+        if episodes < 2 {
+            return Err(Error::InvalidParameter {
+                name: "episodes",
+                message: format!("{episodes} is too few; at least 2 are needed for a standard error"),
+            });
+        }
+        if horizon == 0 {
+            return Err(Error::InvalidParameter {
+                name: "horizon",
+                message: "must be at least 1".into(),
+            });
+        }
+        Ok(Self {
+            episodes,
+            horizon,
+            seed,
+        })
+    }
+
+    /// The horizon beyond which rewards of a discounted model change the
+    /// discounted return by less than `tolerance`:
+    /// `gamma^H * max|R| / (1 - gamma) < tolerance`, capped at 10 000.
+    /// Undiscounted models have no such horizon and get `None`.
+    pub fn horizon_for(model: &Pomdp, tolerance: f64) -> Option<usize> {
+        if model.is_undiscounted() {
+            return None;
+        }
+        let s = model.summary();
+        let rmax = s.reward_min.abs().max(s.reward_max.abs()).max(1e-12);
+        let g = model.discount();
+        let h = ((tolerance * (1.0 - g) / rmax).ln() / g.ln()).ceil();
+        Some(h.clamp(1.0, 10_000.0) as usize)
+    }
+
+    pub fn episodes(&self) -> usize {
+        self.episodes
+    }
+
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+}
+
+/// The outcome of a Monte Carlo evaluation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EvaluationReport {
+    pub policy: String,
+    pub episodes: usize,
+    pub horizon: usize,
+    pub seed: u64,
+    /// Mean discounted return.
+    pub mean: f64,
+    /// Standard error of the mean.
+    pub stderr: f64,
+    /// Normal-approximation 95% confidence interval of the mean.
+    pub ci95: (f64, f64),
+    /// Sample standard deviation of the returns.
+    pub std_dev: f64,
+}
+
+/// z-value of a two-sided 95% normal interval.
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// The random stream of one episode.
+pub fn episode_rng(seed: u64, episode: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(episode);
+    rng
+}
+
+/// Runs one episode and returns its discounted return.
+pub fn run_episode(
+    model: &Pomdp,
+    policy: &dyn Policy,
+    updater: &mut BeliefUpdater<'_>,
+    horizon: usize,
+    rng: &mut dyn RngCore,
+) -> Result<f64> {
+    let sim = Simulator::new(model);
+    let mut state = sim.initial_state(rng);
+    let mut belief = model.start_belief();
+    let mut total = 0.0;
+    let mut weight = 1.0;
+    for _ in 0..horizon {
+        let a = policy.action(&belief, rng);
+        if a >= model.num_actions() {
+            return Err(Error::InvalidParameter {
+                name: "policy",
+                message: format!("chose action {a}, but the model has {}", model.num_actions()),
+            });
+        }
+        let step = sim.step(state, a, rng);
+        total += weight * step.reward;
+        weight *= model.discount();
+        belief = updater.update(&belief, a, step.observation)?.belief;
+        state = step.next_state;
+    }
+    Ok(total)
+}
+
+/// Evaluates a policy by simulation, in parallel over episodes.
+pub fn evaluate(model: &Pomdp, policy: &dyn Policy, params: &EvaluationParams) -> Result<EvaluationReport> {
+    let returns: Vec<f64> = (0..params.episodes as u64)
+        .into_par_iter()
+        .map_init(
+            || BeliefUpdater::new(model),
+            |updater, e| {
+                let mut rng = episode_rng(params.seed, e);
+                run_episode(model, policy, updater, params.horizon, &mut rng)
+            },
+        )
+        .collect::<Result<_>>()?;
+    let n = returns.len() as f64;
+    let mean = returns.iter().sum::<f64>() / n;
+    let var = returns.iter().map(|r| (r - mean) * (r - mean)).sum::<f64>() / (n - 1.0);
+    let std_dev = var.sqrt();
+    let stderr = std_dev / n.sqrt();
+    Ok(EvaluationReport {
+        policy: policy.name(),
+        episodes: params.episodes,
+        horizon: params.horizon,
+        seed: params.seed,
+        mean,
+        stderr,
+        ci95: (mean - Z95 * stderr, mean + Z95 * stderr),
+        std_dev,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::tests::tiger;
+
+    #[test]
+    fn always_listening_in_tiger_returns_minus_one_per_step() {
+        let m = tiger();
+        let p = FixedActionPolicy::new(&m, "listen").unwrap();
+        let r = evaluate(&m, &p, &EvaluationParams::new(20, 10, 1).unwrap()).unwrap();
+        let expected = -(1.0 - 0.95f64.powi(10)) / (1.0 - 0.95);
+        assert!((r.mean - expected).abs() < 1e-9, "{}", r.mean);
+        assert!(r.stderr < 1e-9);
+    }
+
+    #[test]
+    fn opening_a_door_blindly_averages_minus_45() {
+        // One step: R = 0.5 * (-100) + 0.5 * 10 = -45 in expectation.
+        let m = tiger();
+        let p = FixedActionPolicy::new(&m, "open-left").unwrap();
+        let r = evaluate(&m, &p, &EvaluationParams::new(20_000, 1, 7).unwrap()).unwrap();
+        assert!(r.ci95.0 - 0.5 < -45.0 && -45.0 < r.ci95.1 + 0.5, "{r:?}");
+        assert!((r.mean + 45.0).abs() < 4.0 * r.stderr + 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn same_seed_same_figures_on_one_and_two_threads() {
+        let m = tiger();
+        let p = RandomPolicy::new(&m);
+        let params = EvaluationParams::new(200, 30, 42).unwrap();
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| evaluate(&m, &p, &params).unwrap())
+        };
+        assert_eq!(run(1), run(2));
+        let other = evaluate(&m, &p, &EvaluationParams::new(200, 30, 43).unwrap()).unwrap();
+        assert_ne!(run(1).mean, other.mean);
+    }
+
+    #[test]
+    fn simulator_frequencies_match_the_model() {
+        let m = tiger();
+        let sim = Simulator::new(&m);
+        let mut rng = episode_rng(3, 0);
+        let n = 20_000;
+        let heard_left = (0..n).filter(|_| sim.step(0, 0, &mut rng).observation == 0).count();
+        let f = heard_left as f64 / n as f64;
+        // Binomial(20000, 0.85): standard deviation 0.0025.
+        assert!((f - 0.85).abs() < 0.0125, "{f}");
+    }
+
+    #[test]
+    fn parameters_are_checked() {
+        assert!(EvaluationParams::new(1, 10, 0).is_err());
+        assert!(EvaluationParams::new(10, 0, 0).is_err());
+        let m = tiger();
+        // 0.95^H * 100 / 0.05 < 1e-3  =>  H = ceil(ln(5e-7) / ln(0.95)) = 283.
+        assert_eq!(EvaluationParams::horizon_for(&m, 1e-3), Some(283));
+    }
+}

@@ -1,0 +1,171 @@
+//! Compressed sparse row storage for the transition matrices.
+//!
+//! The matrices are stored in faer's [`SparseRowMat`] so that the solvers can
+//! hand them to faer's sparse kernels; this wrapper adds the row-slice access
+//! that the belief update and the simulator need on their hot paths.
+
+use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
+
+use crate::error::{Error, Result};
+
+/// A real sparse matrix in CSR form with `u32` column indices, sorted within
+/// each row and free of explicit zeros.
+#[derive(Debug, Clone)]
+pub struct SparseMatrix {
+    inner: SparseRowMat<u32, f64>,
+}
+
+impl SparseMatrix {
+    /// Builds a matrix from its rows, each a list of `(column, value)` pairs.
+    ///
+    /// Rows may come in any column order; zero values are dropped, and a
+    /// column given twice in a row keeps its last value. Columns must be below
+    /// `ncols`, and values finite.
+    pub fn from_rows<R, I>(ncols: usize, rows: R) -> Result<Self>
+    where
+        R: IntoIterator<Item = I>,
+        I: IntoIterator<Item = (u32, f64)>,
+    {
+        let mut row_ptr = vec![0u32];
+        let mut col_idx = Vec::new();
+        let mut val = Vec::new();
+        let mut scratch: Vec<(u32, f64)> = Vec::new();
+        for row in rows {
+            scratch.clear();
+            scratch.extend(row);
+            // Stable sort keeps the order of duplicates, so "last wins" below.
+            scratch.sort_by_key(|&(c, _)| c);
+            let mut k = 0;
+            while k < scratch.len() {
+                let mut last = k;
+                while last + 1 < scratch.len() && scratch[last + 1].0 == scratch[k].0 {
+                    last += 1;
+                }
+                let (c, v) = scratch[last];
+                if c as usize >= ncols {
+                    return Err(Error::SizeMismatch {
+                        what: format!("column index {c} in row {}", row_ptr.len() - 1),
+                        expected: ncols,
+                        found: c as usize + 1,
+                    });
+                }
+                if !v.is_finite() {
+                    return Err(Error::NotFinite {
+                        what: format!("entry ({}, {c})", row_ptr.len() - 1),
+                        value: v,
+                    });
+                }
+                if v != 0.0 {
+                    col_idx.push(c);
+                    val.push(v);
+                }
+                k = last + 1;
+            }
+            let nnz = u32::try_from(col_idx.len()).map_err(|_| Error::InvalidParameter {
+                name: "sparse matrix",
+                message: "more than 2^32 nonzeros".into(),
+            })?;
+            row_ptr.push(nnz);
+        }
+        let nrows = row_ptr.len() - 1;
+        let symbolic = SymbolicSparseRowMat::new_checked(nrows, ncols, row_ptr, None, col_idx);
+        Ok(Self {
+            inner: SparseRowMat::new(symbolic, val),
+        })
+    }
+
+    /// The identity matrix of size `n`.
+    pub fn identity(n: usize) -> Self {
+        let symbolic = SymbolicSparseRowMat::new_checked(n, n, (0..=n as u32).collect(), None, (0..n as u32).collect());
+        Self {
+            inner: SparseRowMat::new(symbolic, vec![1.0; n]),
+        }
+    }
+
+    /// Number of rows.
+    pub fn nrows(&self) -> usize {
+        self.inner.nrows()
+    }
+
+    /// Number of columns.
+    pub fn ncols(&self) -> usize {
+        self.inner.ncols()
+    }
+
+    /// Number of stored (nonzero) entries.
+    pub fn nnz(&self) -> usize {
+        self.inner.val().len()
+    }
+
+    /// Column indices and values of row `i`.
+    #[inline]
+    pub fn row(&self, i: usize) -> (&[u32], &[f64]) {
+        let ptr = self.inner.symbolic().row_ptr();
+        let (start, end) = (ptr[i] as usize, ptr[i + 1] as usize);
+        (
+            &self.inner.symbolic().col_idx()[start..end],
+            &self.inner.val()[start..end],
+        )
+    }
+
+    /// Entry `(i, j)`, zero where nothing is stored.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (cols, vals) = self.row(i);
+        match cols.binary_search(&(j as u32)) {
+            Ok(k) => vals[k],
+            Err(_) => 0.0,
+        }
+    }
+
+    /// Iterates over the rows as `(columns, values)` slice pairs.
+    pub fn rows(&self) -> impl Iterator<Item = (&[u32], &[f64])> + '_ {
+        (0..self.nrows()).map(move |i| self.row(i))
+    }
+
+    /// The faer matrix, for the solvers' sparse kernels.
+    pub fn as_faer(&self) -> &SparseRowMat<u32, f64> {
+        &self.inner
+    }
+}
+
+impl PartialEq for SparseMatrix {
+    fn eq(&self, other: &Self) -> bool {
+        self.nrows() == other.nrows()
+            && self.ncols() == other.ncols()
+            && self.inner.symbolic().row_ptr() == other.inner.symbolic().row_ptr()
+            && self.inner.symbolic().col_idx() == other.inner.symbolic().col_idx()
+            && self.inner.val() == other.inner.val()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_sorted_deduplicated_and_zero_free() {
+        let m = SparseMatrix::from_rows(3, vec![vec![(2, 0.5), (0, 0.25), (2, 0.75)], vec![(1, 0.0)], vec![]]).unwrap();
+        assert_eq!(m.nrows(), 3);
+        assert_eq!(m.row(0), (&[0u32, 2][..], &[0.25, 0.75][..]));
+        assert_eq!(m.row(1).0.len(), 0);
+        assert_eq!(m.nnz(), 2);
+        assert_eq!(m.get(0, 2), 0.75);
+        assert_eq!(m.get(0, 1), 0.0);
+    }
+
+    #[test]
+    fn out_of_range_columns_are_errors() {
+        assert!(SparseMatrix::from_rows(2, vec![vec![(2, 1.0)]]).is_err());
+        assert!(SparseMatrix::from_rows(2, vec![vec![(0, f64::NAN)]]).is_err());
+    }
+
+    #[test]
+    fn identity_has_unit_diagonal() {
+        let m = SparseMatrix::identity(4);
+        for i in 0..4 {
+            for j in 0..4 {
+                assert_eq!(m.get(i, j), if i == j { 1.0 } else { 0.0 });
+            }
+        }
+    }
+}
