@@ -1,1 +1,41 @@
-fn main() {}
+//! `pomdp`: the command-line tool of the POMDP planning toolkit.
+
+mod commands;
+mod model_source;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "pomdp", version, about = "Solve, evaluate and convert POMDP models", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the sizes, discount, sparsity and warnings of a model.
+    Info(commands::info::InfoArgs),
+    /// Convert a model between `.pomdp` and `.ron`, chosen by extension.
+    Convert(commands::convert::ConvertArgs),
+    /// Evaluate a baseline policy by Monte Carlo simulation.
+    Simulate(commands::simulate::SimulateArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info(args) => commands::info::run(&args),
+        Command::Convert(args) => commands::convert::run(&args),
+        Command::Simulate(args) => commands::simulate::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

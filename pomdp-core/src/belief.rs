@@ -178,6 +178,9 @@ pub struct BeliefUpdater<'m> {
     acc: Vec<f64>,
     touched: Vec<u32>,
     seen: Vec<bool>,
+    /// Set when the last prediction scattered without tracking: the whole
+    /// accumulator is then live.
+    dense: bool,
 }
 
 impl<'m> BeliefUpdater<'m> {
@@ -188,6 +191,7 @@ impl<'m> BeliefUpdater<'m> {
             acc: vec![0.0; n],
             touched: Vec::new(),
             seen: vec![false; n],
+            dense: false,
         }
     }
 
@@ -195,10 +199,22 @@ impl<'m> BeliefUpdater<'m> {
         self.model
     }
 
-    /// Accumulates `p Q(a)` into the scratch and leaves the touched states in
-    /// increasing order.
+    /// Accumulates `p Q(a)` into the scratch. For a sparse belief it records
+    /// the touched states in increasing order; for a dense one, tracking
+    /// would cost more than sweeping all states, so it does not.
     fn predict(&mut self, belief: &Belief, action: usize) {
         let t = self.model.transition(action);
+        let n = self.acc.len();
+        self.dense = belief.nnz() * 4 > n;
+        if self.dense {
+            for (s, p) in belief.iter() {
+                let (cols, vals) = t.row(s);
+                for (&c, &q) in cols.iter().zip(vals) {
+                    self.acc[c as usize] += p * q;
+                }
+            }
+            return;
+        }
         for (s, p) in belief.iter() {
             let (cols, vals) = t.row(s);
             for (&c, &q) in cols.iter().zip(vals) {
@@ -210,9 +226,7 @@ impl<'m> BeliefUpdater<'m> {
                 self.acc[c_us] += p * q;
             }
         }
-        let n = self.acc.len();
         if self.touched.len() * 8 > n {
-            // A dense sweep is cheaper than sorting most of the states.
             self.touched.clear();
             self.touched.extend((0..n as u32).filter(|&i| self.seen[i as usize]));
         } else {
@@ -221,6 +235,11 @@ impl<'m> BeliefUpdater<'m> {
     }
 
     fn clear(&mut self) {
+        if self.dense {
+            self.acc.fill(0.0);
+            self.dense = false;
+            return;
+        }
         for &i in &self.touched {
             self.acc[i as usize] = 0.0;
             self.seen[i as usize] = false;
@@ -228,24 +247,43 @@ impl<'m> BeliefUpdater<'m> {
         self.touched.clear();
     }
 
+    /// Calls `f(state, p Q(a) B(a, o))` for every state with positive mass
+    /// in the prediction and returns the sum.
+    #[inline]
+    fn for_each_posterior(&self, col: &[f64], mut f: impl FnMut(u32, f64)) -> f64 {
+        let mut norm = 0.0;
+        let mut visit = |i: u32| {
+            let v = self.acc[i as usize] * col[i as usize];
+            if v > 0.0 {
+                f(i, v);
+                norm += v;
+            }
+        };
+        if self.dense {
+            (0..self.acc.len() as u32).for_each(&mut visit);
+        } else {
+            self.touched.iter().copied().for_each(&mut visit);
+        }
+        norm
+    }
+
     /// Posterior for one observation from the prediction in the scratch.
     fn correct(&self, action: usize, observation: usize) -> Option<Updated> {
         let col = self.model.observation(action).column(observation);
-        let mut indices = Vec::new();
-        let mut probs = Vec::new();
-        let mut norm = 0.0;
-        for &i in &self.touched {
-            let v = self.acc[i as usize] * col[i as usize];
-            if v > 0.0 {
-                indices.push(i);
-                probs.push(v);
-                norm += v;
-            }
-        }
+        // Count first so that the belief is allocated at its exact size:
+        // solvers keep many beliefs.
+        let mut count = 0;
+        let norm = self.for_each_posterior(col, |_, _| count += 1);
         if norm <= 0.0 || !norm.is_finite() {
             return None;
         }
-        probs.iter_mut().for_each(|p| *p /= norm);
+        let mut indices = Vec::with_capacity(count);
+        let mut probs = Vec::with_capacity(count);
+        let inv = 1.0 / norm;
+        self.for_each_posterior(col, |i, v| {
+            indices.push(i);
+            probs.push(v * inv);
+        });
         Some(Updated {
             belief: Belief {
                 dim: self.acc.len(),
@@ -279,13 +317,7 @@ impl<'m> BeliefUpdater<'m> {
         self.predict(belief, action);
         let b = self.model.observation(action);
         let out = (0..self.model.num_observations())
-            .map(|o| {
-                let col = b.column(o);
-                self.touched
-                    .iter()
-                    .map(|&i| self.acc[i as usize] * col[i as usize])
-                    .sum()
-            })
+            .map(|o| self.for_each_posterior(b.column(o), |_, _| {}))
             .collect();
         self.clear();
         out

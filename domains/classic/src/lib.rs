@@ -1,1 +1,29 @@
-//! placeholder
+//! # pomdp-classic
+//!
+//! Generators for the classic POMDP benchmarks, built in code as validated
+//! [`pomdp_core::Pomdp`] models.
+//!
+//! - [`tiger`]: Tiger (Kaelbling, Littman, Cassandra 1998), 2 states,
+//!   3 actions, 2 observations.
+//!
+//! ```
+//! use pomdp_classic::tiger::TigerParams;
+//!
+//! let model = TigerParams::default().build()?;
+//! assert_eq!((model.num_states(), model.num_actions(), model.num_observations()), (2, 3, 2));
+//! assert_eq!(model.reward(0, model.action_index("open-left")?), -100.0);
+//! # Ok::<(), pomdp_classic::Error>(())
+//! ```
+
+pub mod tiger;
+
+/// Errors of the generators.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A generator parameter outside its range.
+    #[error("invalid parameter `{name}`: {message}")]
+    InvalidParameter { name: &'static str, message: String },
+    /// The generated model failed validation (a bug in a generator).
+    #[error(transparent)]
+    Model(#[from] pomdp_core::Error),
+}

@@ -1281,3 +1281,106 @@ pub fn write_pomdp(model: &Pomdp) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PRE: &str = "discount: 0.9\nvalues: reward\nstates: a b c\nactions: x y\nobservations: o1 o2\n";
+
+    fn model(body: &str) -> Pomdp {
+        match parse_pomdp(&format!("{PRE}{body}"), "t.pomdp") {
+            Ok(p) => p.model,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    const OBS: &str = "O: * uniform\n";
+
+    #[test]
+    fn wildcards_and_later_lines_override_cell_by_cell() {
+        let m = model(&format!(
+            "T: * : * : * 0.0\nT: * : * : a 1.0\nT: y : b : a 0.25\nT: y : b\n: c 0.75\n{OBS}"
+        ));
+        for a in 0..2 {
+            assert_eq!(m.transition(a).get(0, 0), 1.0);
+            assert_eq!(m.transition(a).get(2, 0), 1.0);
+        }
+        assert_eq!(m.transition(0).get(1, 0), 1.0);
+        assert_eq!(m.transition(1).get(1, 0), 0.25);
+        assert_eq!(m.transition(1).get(1, 2), 0.75);
+        assert_eq!(m.transition(1).row(1).0.len(), 2);
+    }
+
+    #[test]
+    fn value_on_the_line_after_its_indices_and_exponents() {
+        let m = model(&format!("T: * identity\n{OBS}O: x : a : o1\n7.5e-1\nO: x : a : o2\n2.5E-1\n"));
+        assert_eq!(m.observation(0).get(0, 0), 0.75);
+        assert_eq!(m.observation(0).get(0, 1), 0.25);
+        assert_eq!(m.observation(1).get(0, 0), 0.5);
+    }
+
+    #[test]
+    fn rows_matrices_uniform_identity_and_reset() {
+        let m = model(&format!(
+            "start: 0.2 0.3 0.5\nT: x\n0 1 0\n0 0 1\n1 0 0\nT: y uniform\nT: y : c reset\n{OBS}"
+        ));
+        assert_eq!(m.transition(0).get(0, 1), 1.0);
+        assert_eq!(m.transition(0).get(2, 0), 1.0);
+        assert_eq!(m.transition(1).get(0, 2), 1.0 / 3.0);
+        assert_eq!(m.transition(1).row(2).1, &[0.2, 0.3, 0.5]);
+        let m = model(&format!("T: x identity\nT: y : * uniform\n{OBS}O: y : b 0.1 0.9\n"));
+        assert_eq!(m.transition(0).row(1), (&[1u32][..], &[1.0][..]));
+        assert_eq!(m.observation(1).get(1, 1), 0.9);
+        assert_eq!(m.observation(0).get(1, 1), 0.5);
+    }
+
+    #[test]
+    fn start_forms() {
+        let body = format!("T: * identity\n{OBS}");
+        assert_eq!(model(&body).start(), &[1.0 / 3.0; 3]);
+        assert_eq!(model(&format!("start: b\n{body}")).start(), &[0.0, 1.0, 0.0]);
+        assert_eq!(model(&format!("start: uniform\n{body}")).start(), &[1.0 / 3.0; 3]);
+        assert_eq!(model(&format!("start include: a 2\n{body}")).start(), &[0.5, 0.0, 0.5]);
+        assert_eq!(model(&format!("start exclude: a\n{body}")).start(), &[0.0, 0.5, 0.5]);
+        assert_eq!(model(&format!("start:\n0.1\n0.2 0.7\n{body}")).start(), &[0.1, 0.2, 0.7]);
+    }
+
+    #[test]
+    fn rewards_are_expected_over_end_states_and_observations() {
+        // T(x, a) = (0.5, 0.5, 0); O(x, b) = (0.2, 0.8).
+        let body = "T: * identity\nT: x : a 0.5 0.5 0\nO: * uniform\nO: x : b 0.2 0.8\n";
+        let m = model(&format!("{body}R: * : * : * : * -1\nR: x : a : b : o2 10\n"));
+        // 0.5 * (-1) + 0.5 * (0.2 * -1 + 0.8 * 10) = 3.4.
+        assert!((m.reward(0, 0) - 3.4).abs() < 1e-12);
+        assert_eq!(m.reward(1, 0), -1.0);
+        assert_eq!(m.reward(0, 1), -1.0);
+        // Row form over observations and matrix form over (end state, observation).
+        let m = model(&format!("{body}R: x : a : b\n4 6\nR: y : c\n1 1\n2 2\n3 3\n"));
+        assert!((m.reward(0, 0) - 0.5 * (0.2 * 4.0 + 0.8 * 6.0)).abs() < 1e-12);
+        assert_eq!(m.reward(2, 1), 3.0);
+        assert_eq!(m.reward(0, 1), 0.0);
+    }
+
+    #[test]
+    fn costs_are_negated_and_numbered_names_are_indices() {
+        let text = "discount: 0.5\nvalues: cost\nstates: 2\nactions: 2\nobservations: 1\n\
+                    T: * identity\nO: * uniform\nR: 1 : 0 : * : * 3\n";
+        let p = parse_pomdp(text, "t").unwrap();
+        assert_eq!(p.model.reward(0, 1), -3.0);
+        assert_eq!(p.model.states().name(1), "1");
+        assert!(p.warnings.is_empty());
+    }
+
+    #[test]
+    fn writer_round_trips_exactly() {
+        let m = model(&format!(
+            "start: 0.1 0.2 0.7\nT: x\n0.1 0.2 0.7\n0 1 0\n0.3 0.3 0.4\nT: y identity\n{OBS}O: y : a 0.123456789 0.876543211\n\
+             R: * : * : * : * -1e-7\nR: y : b : * : * 1234.5\n"
+        ));
+        let text = write_pomdp(&m);
+        let back = parse_pomdp(&text, "w").unwrap();
+        assert_eq!(back.model, m);
+        assert!(back.warnings.is_empty(), "{:?}", back.warnings);
+    }
+}

@@ -1,0 +1,102 @@
+//! Tiger (Kaelbling, Littman, Cassandra, "Planning and acting in partially
+//! observable stochastic domains", Artificial Intelligence 101, 1998).
+//!
+//! A tiger is behind the left or the right door. Listening costs a little
+//! and reports the tiger's side correctly with probability
+//! `listen_accuracy`; opening a door ends the round with a reward or a
+//! penalty and resets the tiger uniformly. The defaults give the standard
+//! `tiger.95` model, whose optimal value at the uniform belief is 19.3714.
+
+use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
+
+use crate::Error;
+
+/// Parameters of the Tiger problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TigerParams {
+    /// Probability that listening hears the tiger's true side, in [0.5, 1].
+    pub listen_accuracy: f64,
+    /// Reward of listening (a cost, so normally negative).
+    pub listen_reward: f64,
+    /// Reward of opening the door without the tiger.
+    pub treasure_reward: f64,
+    /// Reward of opening the door with the tiger.
+    pub tiger_reward: f64,
+    /// Discount, in (0, 1].
+    pub discount: f64,
+}
+
+impl Default for TigerParams {
+    fn default() -> Self {
+        Self {
+            listen_accuracy: 0.85,
+            listen_reward: -1.0,
+            treasure_reward: 10.0,
+            tiger_reward: -100.0,
+            discount: 0.95,
+        }
+    }
+}
+
+impl TigerParams {
+    /// Builds the model.
+    pub fn build(&self) -> Result<Pomdp, Error> {
+        let q = self.listen_accuracy;
+        if !(0.5..=1.0).contains(&q) {
+            return Err(Error::InvalidParameter {
+                name: "listen_accuracy",
+                message: format!("{q} is outside [0.5, 1]"),
+            });
+        }
+        let reset = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2])?;
+        let hear = ObservationMatrix::from_rows(&[vec![q, 1.0 - q], vec![1.0 - q, q]])?;
+        let noise = ObservationMatrix::from_rows(&[vec![0.5, 0.5], vec![0.5, 0.5]])?;
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        Ok(Pomdp::new(ModelParts {
+            states: names(&["tiger-left", "tiger-right"]),
+            actions: names(&["listen", "open-left", "open-right"]),
+            observations: names(&["tiger-left", "tiger-right"]),
+            discount: self.discount,
+            start: vec![0.5, 0.5],
+            transitions: vec![SparseMatrix::identity(2), reset.clone(), reset],
+            observation_probs: vec![hear, noise.clone(), noise],
+            rewards: vec![
+                vec![self.listen_reward; 2],
+                vec![self.tiger_reward, self.treasure_reward],
+                vec![self.treasure_reward, self.tiger_reward],
+            ],
+        })?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pomdp_core::BeliefUpdater;
+
+    #[test]
+    fn default_is_the_standard_tiger() {
+        let m = TigerParams::default().build().unwrap();
+        assert_eq!(m.discount(), 0.95);
+        assert_eq!(m.reward(1, 1), 10.0);
+        assert_eq!(m.reward(1, 2), -100.0);
+        let mut u = BeliefUpdater::new(&m);
+        let r = u.update(&m.start_belief(), 0, 0).unwrap();
+        assert!((r.belief.get(0) - 0.85).abs() < 1e-12);
+        assert!((r.probability - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_accuracy_below_one_half() {
+        let p = TigerParams {
+            listen_accuracy: 0.4,
+            ..TigerParams::default()
+        };
+        assert!(matches!(p.build(), Err(Error::InvalidParameter { .. })));
+        let p = TigerParams {
+            discount: 0.0,
+            ..TigerParams::default()
+        };
+        assert!(matches!(p.build(), Err(Error::Model(_))));
+    }
+}

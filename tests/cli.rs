@@ -1,0 +1,146 @@
+//! Runs the built `pomdp` binary on good and bad inputs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn pomdp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pomdp"))
+        .args(args)
+        .output()
+        .expect("the pomdp binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "stderr: {}", stderr(o));
+    serde_json::from_str(stdout(o).trim()).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
+}
+
+/// A fresh scratch folder per test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pomdp-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn info_json_on_a_generated_model() {
+    let v = json(&pomdp(&["info", "gen:tiger", "--json"]));
+    assert_eq!(v["states"], 2);
+    assert_eq!(v["actions"], 3);
+    assert_eq!(v["observations"], 2);
+    assert_eq!(v["discount"], 0.95);
+    assert_eq!(v["transition_nonzeros"], 10);
+}
+
+#[test]
+fn info_reports_warnings_and_undiscounted_models() {
+    let dir = scratch("warn");
+    let f = write(
+        &dir,
+        "m.POMDP",
+        "values: rewards\nstates: 2\nactions: 1\nobservations: 1\nT: * identity\nO: * uniform\n",
+    );
+    let v = json(&pomdp(&["info", &f, "--json"]));
+    assert_eq!(v["discount"], 1.0);
+    assert_eq!(v["undiscounted"], true);
+    assert_eq!(v["warnings"].as_array().map(Vec::len), Some(2));
+    let o = pomdp(&["info", &f]);
+    assert!(o.status.success());
+    assert!(stderr(&o).contains("warning: `values: rewards`"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("undiscounted"), "{}", stdout(&o));
+}
+
+#[test]
+fn bad_file_prints_file_line_column_and_fails() {
+    let dir = scratch("bad");
+    let f = write(
+        &dir,
+        "bad.pomdp",
+        "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\nT: 0 : 0 : 0 1.5\n",
+    );
+    let o = pomdp(&["info", &f]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains(&format!("{f}:6:14: probability `1.5` is outside [0, 1]")), "{err}");
+    let o = pomdp(&["info", &dir.join("absent.pomdp").display().to_string()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("absent.pomdp"), "{}", stderr(&o));
+    let o = pomdp(&["info", "gen:nonesuch"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("gen:tiger"), "{}", stderr(&o));
+}
+
+#[test]
+fn convert_round_trips_between_formats() {
+    let dir = scratch("convert");
+    let ron = dir.join("tiger.ron").display().to_string();
+    let text = dir.join("tiger.pomdp").display().to_string();
+    assert!(pomdp(&["convert", "gen:tiger", &ron]).status.success());
+    assert!(pomdp(&["convert", &ron, &text]).status.success());
+    let a = json(&pomdp(&["info", &ron, "--json"]));
+    let b = json(&pomdp(&["info", &text, "--json"]));
+    for key in ["states", "actions", "observations", "discount", "transition_nonzeros", "reward_min"] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+    let o = pomdp(&["convert", "gen:tiger", &dir.join("tiger.txt").display().to_string()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("unsupported extension"), "{}", stderr(&o));
+}
+
+#[test]
+fn simulate_listening_forever_in_tiger() {
+    let v = json(&pomdp(&[
+        "simulate",
+        "gen:tiger",
+        "--policy",
+        "action:listen",
+        "--episodes",
+        "50",
+        "--horizon",
+        "10",
+        "--seed",
+        "3",
+        "--json",
+    ]));
+    let expected = -(1.0 - 0.95f64.powi(10)) / 0.05;
+    assert!((v["mean"].as_f64().unwrap() - expected).abs() < 1e-9);
+    assert!(v["stderr"].as_f64().unwrap() < 1e-9);
+    assert_eq!(v["ci95"].as_array().map(Vec::len), Some(2));
+    assert_eq!(v["episodes"], 50);
+}
+
+#[test]
+fn simulate_is_reproducible_and_checks_its_arguments() {
+    let args = ["simulate", "gen:tiger", "--episodes", "300", "--horizon", "20", "--seed", "9", "--json"];
+    assert_eq!(json(&pomdp(&args))["mean"], json(&pomdp(&args))["mean"]);
+    let o = pomdp(&["simulate", "gen:tiger", "--policy", "action:jump"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("unknown action `jump`"), "{}", stderr(&o));
+    let o = pomdp(&["simulate", "gen:tiger", "--episodes", "1"]);
+    assert!(!o.status.success());
+    let dir = scratch("undiscounted");
+    let f = write(
+        &dir,
+        "u.pomdp",
+        "discount: 1\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\nT: * identity\nO: * uniform\n",
+    );
+    let o = pomdp(&["simulate", &f]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--horizon"), "{}", stderr(&o));
+    assert!(pomdp(&["simulate", &f, "--horizon", "5"]).status.success());
+}

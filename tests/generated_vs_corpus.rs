@@ -1,0 +1,44 @@
+//! Models generated in code agree with the published files of the same
+//! problems, where the corpus is available.
+
+use pomdp_core::corpus::corpus_file;
+use pomdp_core::{Pomdp, load_model};
+
+/// Largest absolute difference between two models of the same shape, over
+/// every transition, observation, reward and start entry; `None` when the
+/// names or the discount differ.
+fn max_difference(a: &Pomdp, b: &Pomdp) -> Option<f64> {
+    if a.states() != b.states() || a.actions() != b.actions() || a.observations() != b.observations() {
+        return None;
+    }
+    if a.discount() != b.discount() {
+        return None;
+    }
+    let (ns, na, no) = (a.num_states(), a.num_actions(), a.num_observations());
+    let mut d: f64 = a.start().iter().zip(b.start()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    for act in 0..na {
+        for s in 0..ns {
+            d = d.max((a.reward(s, act) - b.reward(s, act)).abs());
+            for s2 in 0..ns {
+                d = d.max((a.transition(act).get(s, s2) - b.transition(act).get(s, s2)).abs());
+            }
+            for o in 0..no {
+                d = d.max((a.observation(act).get(s, o) - b.observation(act).get(s, o)).abs());
+            }
+        }
+    }
+    Some(d)
+}
+
+#[test]
+fn generated_tiger_equals_tiger_95() {
+    let Some(path) = corpus_file("tiger.95.POMDP") else {
+        println!("corpus not found (set POMDP_CORPUS); skipping");
+        return;
+    };
+    let file = load_model(&path).unwrap().model;
+    let generated = pomdp_classic::tiger::TigerParams::default().build().unwrap();
+    // 1 - 0.85 is 0.15000000000000002 in floating point; the file says 0.15.
+    let d = max_difference(&file, &generated).expect("same names and discount");
+    assert!(d < 1e-15, "largest difference {d}");
+}
