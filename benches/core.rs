@@ -26,9 +26,15 @@ fn tag_avoid(c: &mut Criterion) {
     let north = model.action_index("North").expect("TagAvoid has North");
     // An observation that is possible after North from the start belief.
     let probs = updater.observation_probabilities(&start, north);
-    let obs = (0..probs.len()).max_by(|&a, &b| probs[a].total_cmp(&probs[b])).unwrap_or(0);
+    let obs = (0..probs.len())
+        .max_by(|&a, &b| probs[a].total_cmp(&probs[b]))
+        .unwrap_or(0);
     c.bench_function("belief update TagAvoid, uniform start (841 nonzeros)", |b| {
-        b.iter(|| updater.update(black_box(&start), north, obs).expect("possible observation"))
+        b.iter(|| {
+            updater
+                .update(black_box(&start), north, obs)
+                .expect("possible observation")
+        })
     });
 
     // Five states that share the robot cell of state 0's observation.
@@ -38,14 +44,22 @@ fn tag_avoid(c: &mut Criterion) {
         .collect();
     let sparse = Belief::from_sparse(model.num_states(), picked.iter().map(|&s| (s, 0.2))).expect("valid belief");
     let probs = updater.observation_probabilities(&sparse, north);
-    let obs5 = (0..probs.len()).max_by(|&a, &b| probs[a].total_cmp(&probs[b])).unwrap_or(0);
+    let obs5 = (0..probs.len())
+        .max_by(|&a, &b| probs[a].total_cmp(&probs[b]))
+        .unwrap_or(0);
     c.bench_function("belief update TagAvoid, 5 nonzeros", |b| {
-        b.iter(|| updater.update(black_box(&sparse), north, obs5).expect("possible observation"))
+        b.iter(|| {
+            updater
+                .update(black_box(&sparse), north, obs5)
+                .expect("possible observation")
+        })
     });
 }
 
 fn tiger(c: &mut Criterion) {
-    let model = pomdp_classic::tiger::TigerParams::default().build().expect("Tiger builds");
+    let model = pomdp_classic::tiger::TigerParams::default()
+        .build()
+        .expect("Tiger builds");
     let mut updater = BeliefUpdater::new(&model);
     let start = model.start_belief();
     c.bench_function("belief update Tiger", |b| {

@@ -50,11 +50,7 @@ pub fn load(spec: &str) -> Result<Loaded> {
         }
         ModelSource::Generated(name) => (generate(name)?, Vec::new()),
     };
-    Ok(Loaded {
-        model,
-        warnings,
-        label,
-    })
+    Ok(Loaded { model, warnings, label })
 }
 
 fn generate(name: &str) -> Result<Pomdp> {

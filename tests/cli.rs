@@ -76,7 +76,10 @@ fn bad_file_prints_file_line_column_and_fails() {
     let o = pomdp(&["info", &f]);
     assert!(!o.status.success());
     let err = stderr(&o);
-    assert!(err.contains(&format!("{f}:6:14: probability `1.5` is outside [0, 1]")), "{err}");
+    assert!(
+        err.contains(&format!("{f}:6:14: probability `1.5` is outside [0, 1]")),
+        "{err}"
+    );
     let o = pomdp(&["info", &dir.join("absent.pomdp").display().to_string()]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("absent.pomdp"), "{}", stderr(&o));
@@ -94,7 +97,14 @@ fn convert_round_trips_between_formats() {
     assert!(pomdp(&["convert", &ron, &text]).status.success());
     let a = json(&pomdp(&["info", &ron, "--json"]));
     let b = json(&pomdp(&["info", &text, "--json"]));
-    for key in ["states", "actions", "observations", "discount", "transition_nonzeros", "reward_min"] {
+    for key in [
+        "states",
+        "actions",
+        "observations",
+        "discount",
+        "transition_nonzeros",
+        "reward_min",
+    ] {
         assert_eq!(a[key], b[key], "{key}");
     }
     let o = pomdp(&["convert", "gen:tiger", &dir.join("tiger.txt").display().to_string()]);
@@ -126,7 +136,17 @@ fn simulate_listening_forever_in_tiger() {
 
 #[test]
 fn simulate_is_reproducible_and_checks_its_arguments() {
-    let args = ["simulate", "gen:tiger", "--episodes", "300", "--horizon", "20", "--seed", "9", "--json"];
+    let args = [
+        "simulate",
+        "gen:tiger",
+        "--episodes",
+        "300",
+        "--horizon",
+        "20",
+        "--seed",
+        "9",
+        "--json",
+    ];
     assert_eq!(json(&pomdp(&args))["mean"], json(&pomdp(&args))["mean"]);
     let o = pomdp(&["simulate", "gen:tiger", "--policy", "action:jump"]);
     assert!(!o.status.success());

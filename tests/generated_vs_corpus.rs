@@ -15,7 +15,12 @@ fn max_difference(a: &Pomdp, b: &Pomdp) -> Option<f64> {
         return None;
     }
     let (ns, na, no) = (a.num_states(), a.num_actions(), a.num_observations());
-    let mut d: f64 = a.start().iter().zip(b.start()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let mut d: f64 = a
+        .start()
+        .iter()
+        .zip(b.start())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     for act in 0..na {
         for s in 0..ns {
             d = d.max((a.reward(s, act) - b.reward(s, act)).abs());

@@ -100,9 +100,9 @@ pub struct ObservationMatrix {
 
 impl ObservationMatrix {
     /// Builds the matrix entry by entry.
-    pub fn from_fn(states: usize, observations: usize, mut f: impl FnMut(usize, usize) -> f64) -> Self {
+    pub fn from_fn(states: usize, observations: usize, f: impl FnMut(usize, usize) -> f64) -> Self {
         Self {
-            mat: Mat::from_fn(states, observations, |s, o| f(s, o)),
+            mat: Mat::from_fn(states, observations, f),
         }
     }
 

@@ -101,9 +101,9 @@ proptest! {
             // Pr(o | b, a) sums to one over observations.
             prop_assert!((total - 1.0).abs() < 1e-12);
             let probs = u.observation_probabilities(&b, a);
-            for o in 0..m.num_observations() {
+            for (o, p) in probs.iter().enumerate() {
                 let norm: f64 = dense_unnormalised(&m, &dense, a, o).iter().sum();
-                prop_assert!((probs[o] - norm).abs() < 1e-12);
+                prop_assert!((p - norm).abs() < 1e-12);
             }
             let all = u.update_all(&b, a);
             for (o, r) in all.iter().enumerate() {

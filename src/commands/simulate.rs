@@ -36,9 +36,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let policy: Box<dyn Policy> = match args.policy.as_str() {
         "random" => Box::new(RandomPolicy::new(model)),
         p => match p.strip_prefix("action:") {
-            Some(name) => Box::new(FixedActionPolicy::new(model, name).with_context(|| {
-                format!("actions are: {}", model.actions().as_slice().join(", "))
-            })?),
+            Some(name) => Box::new(
+                FixedActionPolicy::new(model, name)
+                    .with_context(|| format!("actions are: {}", model.actions().as_slice().join(", ")))?,
+            ),
             None => bail!("unknown policy `{p}`: expected `random` or `action:NAME`"),
         },
     };
@@ -58,7 +59,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     } else {
         println!("model     {}", loaded.label);
         println!("policy    {}", report.policy);
-        println!("episodes  {} x {} steps, seed {}", report.episodes, report.horizon, report.seed);
+        println!(
+            "episodes  {} x {} steps, seed {}",
+            report.episodes, report.horizon, report.seed
+        );
         println!("mean      {:.6}", report.mean);
         println!("stderr    {:.6}", report.stderr);
         println!("95% CI    [{:.6}, {:.6}]", report.ci95.0, report.ci95.1);

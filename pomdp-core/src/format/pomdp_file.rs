@@ -1314,7 +1314,9 @@ mod tests {
 
     #[test]
     fn value_on_the_line_after_its_indices_and_exponents() {
-        let m = model(&format!("T: * identity\n{OBS}O: x : a : o1\n7.5e-1\nO: x : a : o2\n2.5E-1\n"));
+        let m = model(&format!(
+            "T: * identity\n{OBS}O: x : a : o1\n7.5e-1\nO: x : a : o2\n2.5E-1\n"
+        ));
         assert_eq!(m.observation(0).get(0, 0), 0.75);
         assert_eq!(m.observation(0).get(0, 1), 0.25);
         assert_eq!(m.observation(1).get(0, 0), 0.5);
@@ -1343,7 +1345,10 @@ mod tests {
         assert_eq!(model(&format!("start: uniform\n{body}")).start(), &[1.0 / 3.0; 3]);
         assert_eq!(model(&format!("start include: a 2\n{body}")).start(), &[0.5, 0.0, 0.5]);
         assert_eq!(model(&format!("start exclude: a\n{body}")).start(), &[0.0, 0.5, 0.5]);
-        assert_eq!(model(&format!("start:\n0.1\n0.2 0.7\n{body}")).start(), &[0.1, 0.2, 0.7]);
+        assert_eq!(
+            model(&format!("start:\n0.1\n0.2 0.7\n{body}")).start(),
+            &[0.1, 0.2, 0.7]
+        );
     }
 
     #[test]
