@@ -718,100 +718,71 @@ impl<'a> Parser<'a> {
         let id = self.statement_id(kw);
         self.expect_colon("T")?;
         let a = self.selector(Space::Action, true)?;
-        let Some(ns) = self.body.as_ref().map(|b| b.ns) else {
-            unreachable!("body initialised")
-        };
-        if self.peek()?.kind != TokenKind::Colon {
+        let ns = self.body_mut().ns;
+        let (s, fill) = if self.peek()?.kind != TokenKind::Colon {
             // Whole matrix.
-            let t = self.peek()?;
-            let values: MatrixFill = match t.kind {
-                TokenKind::Word("uniform") => {
-                    self.next()?;
-                    MatrixFill::Uniform
-                }
-                TokenKind::Word("identity") => {
-                    self.next()?;
-                    MatrixFill::Identity
-                }
+            let fill = match word(&self.peek()?) {
+                Some("uniform") => TFill::Uniform,
+                Some("identity") => TFill::Identity,
                 _ => {
                     let (v, starts) = self.probability_matrix("T", ns, ns)?;
-                    MatrixFill::Values(v, starts)
+                    TFill::Matrix(v, starts)
                 }
             };
-            let body = self.body_mut();
-            for a in a.range(body.na) {
-                for s in 0..ns {
-                    let r = a * ns + s;
-                    body.trans_origin[r] = id;
-                    match &values {
-                        MatrixFill::Uniform => body.trans[r].fill(1.0 / ns as f64, ns),
-                        MatrixFill::Identity => body.trans[r] = Row::Sparse(vec![(s as u32, 1.0)]),
-                        MatrixFill::Values(v, starts) => {
-                            body.trans_origin[r] = starts[s];
-                            body.trans[r].assign(&v[s * ns..(s + 1) * ns]);
+            (Sel::All, fill)
+        } else {
+            self.next()?;
+            let s = self.selector(Space::State, true)?;
+            let fill = if self.peek()?.kind != TokenKind::Colon {
+                // One row.
+                let t = self.peek()?;
+                match word(&t) {
+                    Some("uniform") => TFill::Uniform,
+                    Some("reset") => TFill::Reset,
+                    Some("identity") => {
+                        return Err(self.err(&t, "`identity` gives a whole matrix: write `T: action identity`"));
+                    }
+                    _ => {
+                        let mut v = Vec::with_capacity(ns);
+                        for k in 0..ns {
+                            v.push(self.probability(|| format!("entry {} of {ns} of the T row", k + 1))?);
                         }
+                        TFill::Row(v)
                     }
                 }
-            }
-            return Ok(());
-        }
-        self.next()?;
-        let s = self.selector(Space::State, true)?;
-        if self.peek()?.kind != TokenKind::Colon {
-            // One row.
-            let t = self.peek()?;
-            let row: RowFill = match t.kind {
-                TokenKind::Word("uniform") => {
-                    self.next()?;
-                    RowFill::Uniform
+            } else {
+                self.next()?;
+                let s2 = self.selector(Space::State, true)?;
+                let t = self.peek()?;
+                if t.kind == TokenKind::Colon {
+                    return Err(self.err(
+                        &t,
+                        "too many `:` in a T statement: it takes at most `T: action : start-state : end-state probability`",
+                    ));
                 }
-                TokenKind::Word("reset") => {
-                    self.next()?;
-                    RowFill::Reset
-                }
-                TokenKind::Word("identity") => {
-                    return Err(self.err(&t, "`identity` gives a whole matrix: write `T: action identity`"));
-                }
-                _ => {
-                    let mut v = Vec::with_capacity(ns);
-                    for k in 0..ns {
-                        v.push(self.probability(|| format!("entry {} of {ns} of the T row", k + 1))?);
-                    }
-                    RowFill::Values(v)
-                }
+                TFill::Entry(s2, self.probability(|| "a T entry".into())?)
             };
-            let body = self.body_mut();
-            for a in a.range(body.na) {
-                for s in s.range(ns) {
-                    let r = a * ns + s;
-                    body.trans_origin[r] = id;
-                    match &row {
-                        RowFill::Uniform => body.trans[r].fill(1.0 / ns as f64, ns),
-                        RowFill::Reset => body.resets.push((a, s)),
-                        RowFill::Values(v) => body.trans[r].assign(v),
-                    }
-                }
-            }
-            return Ok(());
+            (s, fill)
+        };
+        if matches!(fill, TFill::Uniform | TFill::Identity | TFill::Reset) {
+            self.next()?;
         }
-        self.next()?;
-        let s2 = self.selector(Space::State, true)?;
-        let t = self.peek()?;
-        if t.kind == TokenKind::Colon {
-            return Err(self.err(
-                &t,
-                "too many `:` in a T statement: it takes at most `T: action : start-state : end-state probability`",
-            ));
-        }
-        let p = self.probability(|| "a T entry".into())?;
         let body = self.body_mut();
         for a in a.range(body.na) {
             for s in s.range(ns) {
                 let r = a * ns + s;
                 body.trans_origin[r] = id;
-                match s2 {
-                    Sel::One(j) => body.trans[r].set(j, p, ns),
-                    Sel::All => body.trans[r].fill(p, ns),
+                match &fill {
+                    TFill::Uniform => body.trans[r].fill(1.0 / ns as f64, ns),
+                    TFill::Identity => body.trans[r] = Row::Sparse(vec![(s as u32, 1.0)]),
+                    TFill::Reset => body.resets.push((a, s)),
+                    TFill::Row(v) => body.trans[r].assign(v),
+                    TFill::Matrix(v, starts) => {
+                        body.trans_origin[r] = starts[s];
+                        body.trans[r].assign(&v[s * ns..(s + 1) * ns]);
+                    }
+                    TFill::Entry(Sel::One(j), p) => body.trans[r].set(*j, *p, ns),
+                    TFill::Entry(Sel::All, p) => body.trans[r].fill(*p, ns),
                 }
             }
         }
@@ -1092,17 +1063,22 @@ impl<'a> Parser<'a> {
     }
 }
 
-/// Matrix values come with the statement id of each row's first number.
-enum MatrixFill {
-    Uniform,
-    Identity,
-    Values(Vec<f64>, Vec<u32>),
+fn word<'a>(t: &Token<'a>) -> Option<&'a str> {
+    match t.kind {
+        TokenKind::Word(w) => Some(w),
+        _ => None,
+    }
 }
 
-enum RowFill {
+/// What a `T:` statement sets in each row it covers. Matrix values come
+/// with the statement id of each row's first number.
+enum TFill {
     Uniform,
+    Identity,
     Reset,
-    Values(Vec<f64>),
+    Row(Vec<f64>),
+    Matrix(Vec<f64>, Vec<u32>),
+    Entry(Sel, f64),
 }
 
 enum Fill {
