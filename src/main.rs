@@ -22,6 +22,10 @@ enum Command {
     Convert(commands::convert::ConvertArgs),
     /// Evaluate a baseline policy by Monte Carlo simulation.
     Simulate(commands::simulate::SimulateArgs),
+    /// Solve a model offline and write the policy.
+    Solve(commands::solve::SolveArgs),
+    /// Evaluate a policy file by Monte Carlo simulation.
+    Evaluate(commands::evaluate::EvaluateArgs),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +34,8 @@ fn main() -> ExitCode {
         Command::Info(args) => commands::info::run(&args),
         Command::Convert(args) => commands::convert::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Solve(args) => commands::solve::run(&args),
+        Command::Evaluate(args) => commands::evaluate::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

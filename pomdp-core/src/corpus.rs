@@ -26,3 +26,44 @@ pub fn corpus_dir() -> Option<PathBuf> {
 pub fn corpus_file(name: &str) -> Option<PathBuf> {
     corpus_dir().map(|d| d.join(name)).filter(|p| p.is_file())
 }
+
+/// One row of the first table of the corpus's `REFERENCE.md`: the bounds an
+/// established solver (SARSOP) reached at the start belief.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceBounds {
+    pub file: String,
+    pub states: usize,
+    pub actions: usize,
+    pub observations: usize,
+    pub discount: f64,
+    pub lower: f64,
+    pub upper: f64,
+    /// The exact optimum, where the table gives one.
+    pub exact: Option<f64>,
+}
+
+/// The reference bounds of the corpus files, if `REFERENCE.md` is there.
+/// Rows that do not parse are skipped.
+pub fn reference_bounds() -> Option<Vec<ReferenceBounds>> {
+    let text = std::fs::read_to_string(corpus_dir()?.join("REFERENCE.md")).ok()?;
+    let rows = text
+        .lines()
+        .filter_map(|line| {
+            let cells: Vec<&str> = line.trim().trim_matches('|').split('|').map(str::trim).collect();
+            if cells.len() < 9 || !cells[0].to_ascii_lowercase().ends_with("pomdp") {
+                return None;
+            }
+            Some(ReferenceBounds {
+                file: cells[0].to_string(),
+                states: cells[1].parse().ok()?,
+                actions: cells[2].parse().ok()?,
+                observations: cells[3].parse().ok()?,
+                discount: cells[4].parse().ok()?,
+                lower: cells[5].parse().ok()?,
+                upper: cells[6].parse().ok()?,
+                exact: cells.get(8).and_then(|c| c.parse().ok()),
+            })
+        })
+        .collect();
+    Some(rows)
+}

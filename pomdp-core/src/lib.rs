@@ -49,6 +49,7 @@
 //! ```
 
 pub mod belief;
+pub mod capabilities;
 pub mod corpus;
 pub mod error;
 pub mod format;

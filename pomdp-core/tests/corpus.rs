@@ -172,3 +172,24 @@ fn start_include_and_reset_forms() {
     let m = load(&dir, "sarsop-TagAvoid.pomdp");
     assert_eq!(m.start_belief().nnz(), 841);
 }
+
+#[test]
+fn reference_table_matches_the_headers() {
+    let Some(rows) = pomdp_core::corpus::reference_bounds() else {
+        println!("REFERENCE.md not found; skipping");
+        return;
+    };
+    assert_eq!(rows.len(), 13);
+    for r in &rows {
+        let &(_, s, a, o, d) = HEADERS.iter().find(|h| h.0 == r.file).expect("a known file");
+        assert_eq!(
+            (r.states, r.actions, r.observations, r.discount),
+            (s, a, o, d),
+            "{}",
+            r.file
+        );
+        assert!(r.lower <= r.upper);
+    }
+    let tiger = rows.iter().find(|r| r.file == "tiger.95.POMDP").unwrap();
+    assert_eq!(tiger.exact, Some(19.3714));
+}

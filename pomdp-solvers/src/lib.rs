@@ -1,1 +1,56 @@
-//! placeholder
+//! # pomdp-solvers
+//!
+//! Offline solvers for [`pomdp_core::Pomdp`] models, behind one interface:
+//! a [`Solver`] improves its result one iteration at a time, and [`solve`]
+//! runs it under a [`Termination`] rule (time limit, iteration limit, target
+//! gap at `b0`, stop flag) while reporting [`Progress`] to observers.
+//!
+//! | solver | algorithm | bound |
+//! |---|---|---|
+//! | [`Greedy`] | the source paper's rule `argmax_a sum_i p(i) R(i, a)` | none |
+//! | [`Qmdp`] | QMDP (Littman, Cassandra, Kaelbling 1995) | upper |
+//! | [`Fib`] | fast informed bound (Hauskrecht 2000) | upper |
+//! | [`Blind`] | blind policies (Hauskrecht 2000) | lower |
+//! | [`Pbvi`] | point-based value iteration (Pineau, Gordon, Thrun 2003) | lower |
+//! | [`Perseus`] | randomized point-based value iteration (Spaan, Vlassis 2005) | lower |
+//!
+//! ```
+//! use pomdp_classic::tiger::TigerParams;
+//! use pomdp_solvers::{SolverKind, SolverOptions, Termination, build_solver, solve};
+//!
+//! let model = TigerParams::default().build()?;
+//! let mut solver = build_solver(SolverKind::Pbvi, &model, &SolverOptions::default())?;
+//! let termination = Termination { max_iterations: Some(200), target_gap: Some(1e-3), ..Default::default() };
+//! let solution = solve(solver.as_mut(), &termination, &mut [])?;
+//! let lower = solution.report.lower_bound.unwrap();
+//! // The optimal value of Tiger at the uniform belief is 19.3714.
+//! assert!(lower <= 19.3714 + 1e-4 && lower > 19.3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod alpha;
+pub mod backup;
+pub mod bounds;
+pub mod catalog;
+pub mod error;
+pub mod horizon;
+pub mod pbvi;
+pub mod perseus;
+mod point_based;
+pub mod policy;
+pub mod policy_file;
+pub mod run;
+pub mod structure;
+
+pub use alpha::AlphaSet;
+pub use bounds::{Blind, Fib, Greedy, Qmdp};
+pub use catalog::{SolverKind, SolverOptions, build_solver};
+pub use error::{Error, Result};
+pub use horizon::Horizon;
+pub use pbvi::{Pbvi, PbviConfig, PbviParams};
+pub use perseus::{Perseus, PerseusConfig, PerseusParams};
+pub use policy::{AlphaVectorPolicy, BoundKind, LookaheadPolicy};
+pub use policy_file::{PolicyFormat, read_policy, write_policy};
+pub use run::{
+    Budget, Observer, Progress, Solution, SolveReport, Solver, Status, StepOutcome, StopReason, Termination, solve,
+};

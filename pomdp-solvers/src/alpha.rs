@@ -1,0 +1,286 @@
+//! Sets of alpha vectors, stored contiguously.
+//!
+//! A value function over beliefs `V(b) = max_k b . alpha_k` is a list of
+//! vectors over states, each tagged with the action that starts the plan it
+//! values. The vectors sit in one row-major buffer, so that scanning the set
+//! for the best vector at a belief walks memory in order.
+
+use std::collections::HashSet;
+
+use faer::{Accum, Mat, Par};
+use pomdp_core::Belief;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Alpha vectors over `num_states` states, each with an action.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AlphaSet {
+    num_states: usize,
+    actions: Vec<usize>,
+    /// Row-major: vector `k` is `values[k * num_states..(k + 1) * num_states]`.
+    values: Vec<f64>,
+}
+
+impl AlphaSet {
+    /// An empty set.
+    pub fn new(num_states: usize) -> Self {
+        Self {
+            num_states,
+            actions: Vec::new(),
+            values: Vec::new(),
+        }
+    }
+
+    /// A set from `(action, vector)` pairs; every vector must have
+    /// `num_states` finite entries.
+    pub fn from_vectors(num_states: usize, vectors: impl IntoIterator<Item = (usize, Vec<f64>)>) -> Result<Self> {
+        let mut set = Self::new(num_states);
+        for (k, (a, v)) in vectors.into_iter().enumerate() {
+            if v.len() != num_states {
+                return Err(Error::PolicyMismatch(format!(
+                    "vector {k} has {} entries, the model has {num_states} states",
+                    v.len()
+                )));
+            }
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(Error::PolicyMismatch(format!("vector {k} has a non-finite entry {x}")));
+            }
+            set.push(a, &v);
+        }
+        Ok(set)
+    }
+
+    pub fn num_states(&self) -> usize {
+        self.num_states
+    }
+
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+
+    /// The action of vector `k`.
+    pub fn action(&self, k: usize) -> usize {
+        self.actions[k]
+    }
+
+    /// Vector `k`.
+    #[inline]
+    pub fn vector(&self, k: usize) -> &[f64] {
+        &self.values[k * self.num_states..(k + 1) * self.num_states]
+    }
+
+    /// `(action, vector)` pairs.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, &[f64])> + '_ {
+        self.actions
+            .iter()
+            .copied()
+            .zip(self.values.chunks_exact(self.num_states.max(1)))
+    }
+
+    /// Appends a vector (of `num_states` entries).
+    pub fn push(&mut self, action: usize, vector: &[f64]) {
+        debug_assert_eq!(vector.len(), self.num_states);
+        self.actions.push(action);
+        self.values.extend_from_slice(vector);
+    }
+
+    /// Appends every vector of `other`.
+    pub fn extend(&mut self, other: &AlphaSet) {
+        self.actions.extend_from_slice(&other.actions);
+        self.values.extend_from_slice(&other.values);
+    }
+
+    /// The best vector at `belief` and its value; the lowest index wins
+    /// ties. `None` for an empty set.
+    pub fn best(&self, belief: &Belief) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for k in 0..self.len() {
+            let v = belief.dot(self.vector(k));
+            if best.is_none_or(|(_, b)| v > b) {
+                best = Some((k, v));
+            }
+        }
+        best
+    }
+
+    /// The best vector and its value at each belief, in parallel.
+    ///
+    /// Beliefs are taken in fixed chunks, whatever the thread count, so
+    /// the figures do not depend on it. A chunk of dense beliefs goes
+    /// through one sequential faer matrix product with all vectors; a chunk
+    /// of sparse ones through sparse dot products.
+    pub fn best_at_many(&self, beliefs: &[Belief]) -> Vec<Option<(usize, f64)>> {
+        const CHUNK: usize = 64;
+        let n = self.num_states;
+        beliefs
+            .par_chunks(CHUNK)
+            .flat_map_iter(|chunk| {
+                let nnz: usize = chunk.iter().map(Belief::nnz).sum();
+                if self.len() < 8 || nnz * 4 < chunk.len() * n {
+                    return chunk.iter().map(|b| self.best(b)).collect::<Vec<_>>();
+                }
+                let dense = Mat::from_fn(chunk.len(), n, |i, s| chunk[i].get(s));
+                let vectors = Mat::from_fn(n, self.len(), |s, k| self.values[k * n + s]);
+                let mut out = Mat::<f64>::zeros(chunk.len(), self.len());
+                faer::linalg::matmul::matmul(
+                    out.as_mut(),
+                    Accum::Replace,
+                    dense.as_ref(),
+                    vectors.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                (0..chunk.len())
+                    .map(|i| {
+                        let mut best: Option<(usize, f64)> = None;
+                        for k in 0..self.len() {
+                            let v = out[(i, k)];
+                            if best.is_none_or(|(_, b)| v > b) {
+                                best = Some((k, v));
+                            }
+                        }
+                        best
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    }
+
+    /// `max_k b . alpha_k`, or minus infinity for an empty set.
+    pub fn value(&self, belief: &Belief) -> f64 {
+        self.best(belief).map_or(f64::NEG_INFINITY, |(_, v)| v)
+    }
+
+    /// Keeps the vectors for which `keep(k)` holds, in order.
+    pub fn retain_indices(&mut self, mut keep: impl FnMut(usize) -> bool) {
+        let n = self.num_states;
+        let mut w = 0;
+        for k in 0..self.len() {
+            if keep(k) {
+                if w != k {
+                    self.actions[w] = self.actions[k];
+                    self.values.copy_within(k * n..(k + 1) * n, w * n);
+                }
+                w += 1;
+            }
+        }
+        self.actions.truncate(w);
+        self.values.truncate(w * n);
+    }
+
+    /// Removes exact duplicates (same action and bits), keeping the first.
+    pub fn dedup(&mut self) {
+        let mut seen = HashSet::new();
+        let keys: Vec<(usize, Vec<u64>)> = self
+            .iter()
+            .map(|(a, v)| (a, v.iter().map(|x| x.to_bits()).collect()))
+            .collect();
+        self.retain_indices(|k| seen.insert(keys[k].clone()));
+    }
+
+    /// Removes every vector that another vector dominates pointwise (at
+    /// least as large in every state). Of equal vectors the first stays.
+    /// Quadratic in the set size, so meant for sets of modest size.
+    pub fn prune_pointwise_dominated(&mut self) {
+        let n = self.len();
+        let mut dead = vec![false; n];
+        for i in 0..n {
+            if dead[i] {
+                continue;
+            }
+            for j in 0..n {
+                if i == j || dead[j] {
+                    continue;
+                }
+                let (vi, vj) = (self.vector(i), self.vector(j));
+                // Does j dominate i?
+                if vj.iter().zip(vi).all(|(a, b)| a >= b) && (j < i || vj != vi) {
+                    dead[i] = true;
+                    break;
+                }
+            }
+        }
+        self.retain_indices(|k| !dead[k]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set() -> AlphaSet {
+        AlphaSet::from_vectors(
+            2,
+            vec![
+                (0, vec![1.0, 0.0]),
+                (1, vec![0.0, 1.0]),
+                (2, vec![0.4, 0.4]),
+                (0, vec![1.0, 0.0]),
+                (1, vec![0.6, 0.6]),
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn best_vector_and_value() {
+        let s = set();
+        let b = Belief::from_dense(&[0.5, 0.5]).unwrap();
+        assert_eq!(s.best(&b), Some((4, 0.6)));
+        let b = Belief::from_dense(&[0.9, 0.1]).unwrap();
+        assert_eq!(s.best(&b), Some((0, 0.9)));
+        assert_eq!(AlphaSet::new(2).value(&b), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn dedup_and_dominance_pruning() {
+        let mut s = set();
+        s.dedup();
+        assert_eq!(s.len(), 4);
+        s.prune_pointwise_dominated();
+        // (0.4, 0.4) is dominated by (0.6, 0.6).
+        assert_eq!(s.len(), 3);
+        assert!(s.iter().all(|(_, v)| v != [0.4, 0.4]));
+        let mut equal = AlphaSet::from_vectors(1, vec![(0, vec![1.0]), (1, vec![1.0])]).unwrap();
+        equal.prune_pointwise_dominated();
+        assert_eq!(equal.len(), 1);
+        assert_eq!(equal.action(0), 0);
+    }
+
+    #[test]
+    fn batched_values_match_single_ones() {
+        // Enough vectors and dense beliefs to take the matrix-product path.
+        let n = 6;
+        let vectors: Vec<(usize, Vec<f64>)> = (0..20)
+            .map(|k| (k % 3, (0..n).map(|s| ((k * 7 + s * 3) % 11) as f64 - 5.0).collect()))
+            .collect();
+        let set = AlphaSet::from_vectors(n, vectors).unwrap();
+        let beliefs: Vec<Belief> = (0..150)
+            .map(|i| {
+                let w: Vec<f64> = (0..n).map(|s| 1.0 + ((i * 13 + s * 5) % 7) as f64).collect();
+                let t: f64 = w.iter().sum();
+                Belief::from_dense(&w.iter().map(|x| x / t).collect::<Vec<_>>()).unwrap()
+            })
+            .chain((0..n).map(|s| Belief::point(n, s).unwrap()))
+            .collect();
+        let many = set.best_at_many(&beliefs);
+        for (b, got) in beliefs.iter().zip(many) {
+            let (k, v) = got.unwrap();
+            let (_, want) = set.best(b).unwrap();
+            assert!((v - want).abs() < 1e-12);
+            assert!((b.dot(set.vector(k)) - want).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn rejects_wrong_lengths_and_non_finite_entries() {
+        assert!(AlphaSet::from_vectors(2, vec![(0, vec![1.0])]).is_err());
+        assert!(AlphaSet::from_vectors(1, vec![(0, vec![f64::NAN])]).is_err());
+    }
+}

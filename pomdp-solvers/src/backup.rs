@@ -1,0 +1,118 @@
+//! The point-based backup shared by PBVI and Perseus.
+//!
+//! At a belief `b` and for a value function `Gamma`, the backup is
+//! `alpha_a = R(., a) + gamma T(a) sum_o diag(O(a, ., o)) alpha_{a,o}` with
+//! `alpha_{a,o} = argmax_{alpha in Gamma} tau(b, a, o) . alpha`, and it keeps the
+//! action with the largest `b . alpha_a`. That value is known from the
+//! posteriors alone, so the vector is built for the best action only.
+
+use pomdp_core::{Belief, BeliefUpdater, Pomdp};
+
+use crate::alpha::AlphaSet;
+use crate::structure::ObservationSupport;
+
+/// A backed-up vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Backed {
+    pub action: usize,
+    pub vector: Vec<f64>,
+    /// `b . vector`.
+    pub value: f64,
+}
+
+/// The model data a backup reads.
+pub struct PointBackup<'m> {
+    model: &'m Pomdp,
+    support: ObservationSupport,
+    discount: f64,
+}
+
+/// Per-thread scratch for backups.
+pub struct BackupScratch<'m> {
+    updater: BeliefUpdater<'m>,
+    h: Vec<f64>,
+    chosen: Vec<usize>,
+    best_chosen: Vec<usize>,
+}
+
+impl<'m> PointBackup<'m> {
+    pub fn new(model: &'m Pomdp) -> Self {
+        Self {
+            model,
+            support: ObservationSupport::new(model),
+            discount: model.discount(),
+        }
+    }
+
+    pub fn model(&self) -> &'m Pomdp {
+        self.model
+    }
+
+    pub fn scratch(&self) -> BackupScratch<'m> {
+        BackupScratch {
+            updater: BeliefUpdater::new(self.model),
+            h: vec![0.0; self.model.num_states()],
+            chosen: vec![0; self.model.num_observations()],
+            best_chosen: vec![0; self.model.num_observations()],
+        }
+    }
+
+    /// The backup of `gamma_set` at `belief`. `gamma_set` must not be empty.
+    pub fn backup(&self, belief: &Belief, gamma_set: &AlphaSet, scratch: &mut BackupScratch<'m>) -> Backed {
+        let m = self.model;
+        // Observations that cannot occur from `belief` take the vector that
+        // is best at `belief` itself: any choice keeps the bound valid.
+        let fallback = gamma_set.best(belief).map_or(0, |(k, _)| k);
+        let mut best_value = f64::NEG_INFINITY;
+        let mut best_action = 0;
+        for a in 0..m.num_actions() {
+            let mut value = belief.dot(m.reward_column(a));
+            for (o, post) in scratch.updater.update_all(belief, a).into_iter().enumerate() {
+                scratch.chosen[o] = match post {
+                    Some(u) => {
+                        let (k, v) = gamma_set.best(&u.belief).unwrap_or((fallback, 0.0));
+                        value += self.discount * u.probability * v;
+                        k
+                    }
+                    None => fallback,
+                };
+            }
+            if value > best_value {
+                best_value = value;
+                best_action = a;
+                std::mem::swap(&mut scratch.chosen, &mut scratch.best_chosen);
+            }
+        }
+        let a = best_action;
+        scratch.h.fill(0.0);
+        for (o, &k) in scratch.best_chosen.iter().enumerate() {
+            let alpha = gamma_set.vector(k);
+            for &(s2, p) in self.support.by_observation(a, o) {
+                scratch.h[s2 as usize] += p * alpha[s2 as usize];
+            }
+        }
+        let t = m.transition(a);
+        let vector: Vec<f64> = m
+            .reward_column(a)
+            .iter()
+            .enumerate()
+            .map(|(s, r)| {
+                let (cols, vals) = t.row(s);
+                r + self.discount
+                    * cols
+                        .iter()
+                        .zip(vals)
+                        .map(|(&c, &p)| p * scratch.h[c as usize])
+                        .sum::<f64>()
+            })
+            .collect();
+        // The value from the posteriors and the dot product agree up to
+        // rounding; the dot product is what later comparisons see.
+        debug_assert!((belief.dot(&vector) - best_value).abs() <= 1e-6 * (1.0 + best_value.abs()));
+        Backed {
+            action: a,
+            value: belief.dot(&vector),
+            vector,
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! The one error type of `pomdp-solvers`.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in a solver or a policy file.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// An undiscounted model without a finite horizon.
+    #[error("the model is undiscounted (discount 1): give a finite horizon (--horizon H)")]
+    NeedsHorizon,
+
+    /// A solver parameter outside its range.
+    #[error("invalid parameter `{name}`: {message}")]
+    InvalidParameter { name: &'static str, message: String },
+
+    /// A policy file that does not fit the expected grammar or the model.
+    #[error("{file}:{line}:{column}: {message}")]
+    PolicyFile {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+
+    /// A policy whose vectors do not fit the model.
+    #[error("policy does not fit the model: {0}")]
+    PolicyMismatch(String),
+
+    /// A file name whose extension names no policy format.
+    #[error("{path}: unsupported policy extension; expected `.alpha`, `.policy` or `.ron`")]
+    UnsupportedExtension { path: PathBuf },
+
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// An error from the model layer (for example a belief update).
+    #[error(transparent)]
+    Core(#[from] pomdp_core::Error),
+}
+
+/// Result alias for `pomdp-solvers`.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

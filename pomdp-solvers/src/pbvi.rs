@@ -1,0 +1,255 @@
+//! PBVI: point-based value iteration (Pineau, Gordon, Thrun, "Point-based
+//! value iteration: an anytime algorithm for POMDPs", IJCAI 2003).
+//!
+//! The value function is backed up at every belief of a finite set `B`,
+//! starting from `B = {b0}`. After a configurable number of backup sweeps,
+//! `B` grows by stochastic simulation with exploratory actions: from every
+//! belief, one successor per action is sampled and the one farthest (in L1)
+//! from `B` is added.
+//!
+//! Departures from the paper, for anytime behaviour: a belief keeps its old
+//! vector when the backup does not improve its value (as Perseus does),
+//! so the lower bound never falls; and the backups of a sweep run in
+//! parallel over beliefs, each with its own work, so the result does not
+//! depend on the thread count.
+
+use pomdp_core::{Belief, BeliefUpdater, Pomdp};
+use rayon::prelude::*;
+
+use crate::alpha::AlphaSet;
+use crate::backup::{Backed, PointBackup};
+use crate::bounds::check_precision;
+use crate::error::{Error, Result};
+use crate::horizon::Horizon;
+use crate::point_based::stall_factor;
+use crate::point_based::{initial_lower_bound, l1_distance, reference_upper_bound, sample_successor, stream};
+use crate::policy::{AlphaVectorPolicy, BoundKind};
+use crate::run::{Budget, Solver, Status, StepOutcome};
+
+/// PBVI parameters before checking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PbviParams {
+    /// How many times the belief set may grow.
+    pub expansions: usize,
+    /// Backup sweeps between expansions.
+    pub sweeps_per_expansion: usize,
+    /// Largest belief set.
+    pub max_beliefs: usize,
+    /// Stop when no expansion is left and a sweep improves no belief by
+    /// more than this.
+    pub precision: f64,
+    pub seed: u64,
+}
+
+impl Default for PbviParams {
+    fn default() -> Self {
+        Self {
+            expansions: 12,
+            sweeps_per_expansion: 5,
+            max_beliefs: 4096,
+            precision: 1e-3,
+            seed: 0,
+        }
+    }
+}
+
+/// Checked PBVI parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PbviConfig(PbviParams);
+
+impl PbviParams {
+    pub fn check(self) -> Result<PbviConfig> {
+        if self.sweeps_per_expansion == 0 {
+            return Err(Error::InvalidParameter {
+                name: "sweeps_per_expansion",
+                message: "must be at least 1".into(),
+            });
+        }
+        if self.max_beliefs == 0 {
+            return Err(Error::InvalidParameter {
+                name: "max_beliefs",
+                message: "must be at least 1".into(),
+            });
+        }
+        check_precision(self.precision)?;
+        Ok(PbviConfig(self))
+    }
+}
+
+/// The PBVI solver.
+pub struct Pbvi<'m> {
+    backup: PointBackup<'m>,
+    config: PbviParams,
+    horizon: Horizon,
+    start: Belief,
+    beliefs: Vec<Belief>,
+    /// The current value at each belief.
+    values: Vec<f64>,
+    alphas: AlphaSet,
+    upper: f64,
+    sweeps: usize,
+    expansions: usize,
+}
+
+/// Backs up every belief and keeps, per belief, the better of the new and
+/// the old vector (the old one only in the infinite-horizon case).
+pub(crate) fn sweep(
+    backup: &PointBackup<'_>,
+    beliefs: &[Belief],
+    alphas: &AlphaSet,
+    keep_old: bool,
+    budget: &Budget,
+) -> (AlphaSet, Vec<f64>) {
+    let old = alphas.best_at_many(beliefs);
+    let backed: Vec<Option<Backed>> = beliefs
+        .par_iter()
+        .map_init(
+            || backup.scratch(),
+            |scratch, b| (!budget.exhausted()).then(|| backup.backup(b, alphas, scratch)),
+        )
+        .collect();
+    let mut set = AlphaSet::new(alphas.num_states());
+    for (new, old) in backed.into_iter().zip(&old) {
+        match (new, old) {
+            (Some(n), Some((k, v))) if keep_old && n.value < *v => set.push(alphas.action(*k), alphas.vector(*k)),
+            (Some(n), _) => set.push(n.action, &n.vector),
+            // Out of time: the old vector stands in.
+            (None, Some((k, _))) => set.push(alphas.action(*k), alphas.vector(*k)),
+            (None, None) => {}
+        }
+    }
+    set.dedup();
+    let values = set
+        .best_at_many(beliefs)
+        .into_iter()
+        .map(|b| b.map_or(f64::NEG_INFINITY, |x| x.1))
+        .collect();
+    (set, values)
+}
+
+impl<'m> Pbvi<'m> {
+    pub fn new(model: &'m Pomdp, config: PbviConfig, horizon: Horizon) -> Result<Self> {
+        let config = config.0;
+        let alphas = initial_lower_bound(model, horizon, config.precision)?;
+        let upper = reference_upper_bound(model, horizon, config.precision)?;
+        let start = model.start_belief();
+        let values = vec![alphas.value(&start)];
+        Ok(Self {
+            backup: PointBackup::new(model),
+            config,
+            horizon,
+            beliefs: vec![start.clone()],
+            start,
+            values,
+            alphas,
+            upper,
+            sweeps: 0,
+            expansions: 0,
+        })
+    }
+
+    /// The belief set.
+    pub fn beliefs(&self) -> &[Belief] {
+        &self.beliefs
+    }
+
+    fn can_expand(&self) -> bool {
+        self.expansions < self.config.expansions && self.beliefs.len() < self.config.max_beliefs
+    }
+
+    /// Adds, for each belief, its sampled successor farthest from the set.
+    fn expand(&mut self, budget: &Budget) -> Result<()> {
+        let model = self.backup.model();
+        let seed = self.config.seed;
+        let round = self.expansions as u64;
+        let current = &self.beliefs;
+        let candidates: Vec<Result<Option<(Belief, f64)>>> = current
+            .par_iter()
+            .enumerate()
+            .map_init(
+                || BeliefUpdater::new(model),
+                |updater, (i, b)| {
+                    if budget.exhausted() {
+                        return Ok(None);
+                    }
+                    let mut rng = stream(seed, (round << 32) | i as u64);
+                    let mut best: Option<(Belief, f64)> = None;
+                    for a in 0..model.num_actions() {
+                        let next = sample_successor(model, updater, b, a, &mut rng)?;
+                        let d = current
+                            .iter()
+                            .map(|x| l1_distance(x, &next))
+                            .fold(f64::INFINITY, f64::min);
+                        if best.as_ref().is_none_or(|(_, bd)| d > *bd) {
+                            best = Some((next, d));
+                        }
+                    }
+                    Ok(best)
+                },
+            )
+            .collect();
+        let start_len = self.beliefs.len();
+        for c in candidates {
+            if self.beliefs.len() >= self.config.max_beliefs {
+                break;
+            }
+            if let Some((b, d)) = c? {
+                let fresh = d > 1e-9 && self.beliefs[start_len..].iter().all(|x| l1_distance(x, &b) > 1e-9);
+                if fresh {
+                    self.values.push(self.alphas.value(&b));
+                    self.beliefs.push(b);
+                }
+            }
+        }
+        self.expansions += 1;
+        Ok(())
+    }
+}
+
+impl Solver for Pbvi<'_> {
+    fn name(&self) -> &'static str {
+        "pbvi"
+    }
+
+    fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
+        let keep_old = self.horizon == Horizon::Infinite;
+        let (alphas, values) = sweep(&self.backup, &self.beliefs, &self.alphas, keep_old, budget);
+        let improvement = values
+            .iter()
+            .zip(&self.values)
+            .map(|(n, o)| n - o)
+            .fold(f64::NEG_INFINITY, f64::max);
+        self.alphas = alphas;
+        self.values = values;
+        self.sweeps += 1;
+        if let Horizon::Finite(h) = self.horizon
+            && self.sweeps >= h
+        {
+            return Ok(StepOutcome::Converged);
+        }
+        if self.sweeps % self.config.sweeps_per_expansion == 0 && self.can_expand() {
+            self.expand(budget)?;
+            return Ok(StepOutcome::Continue);
+        }
+        if self.horizon == Horizon::Infinite
+            && !self.can_expand()
+            && improvement < self.config.precision * stall_factor(self.backup.model().discount())
+        {
+            return Ok(StepOutcome::Converged);
+        }
+        Ok(StepOutcome::Continue)
+    }
+
+    fn status(&self) -> Status {
+        Status {
+            lower: Some(self.alphas.value(&self.start)),
+            upper: Some(self.upper),
+            alpha_vectors: self.alphas.len(),
+            beliefs: self.beliefs.len(),
+        }
+    }
+
+    fn policy(&self) -> AlphaVectorPolicy {
+        AlphaVectorPolicy::new("pbvi", BoundKind::Lower, self.alphas.clone())
+    }
+}

@@ -1,0 +1,271 @@
+//! Perseus: randomized point-based value iteration (Spaan, Vlassis,
+//! "Perseus: randomized point-based value iteration for POMDPs", JAIR 24,
+//! 2005).
+//!
+//! A belief set is sampled once by random walks from `b0`. Each iteration
+//! (a Perseus stage) backs up randomly chosen beliefs that are not yet
+//! improved, until every belief's value is at least what it was; a backup
+//! that does not improve its own belief is replaced by that belief's old
+//! best vector. Few backups improve many beliefs, so a stage is cheap.
+//!
+//! The initial value function is the paper's single vector
+//! `min R / (1 - gamma)`. (Starting from the tighter blind-policy bound
+//! stalls Perseus: one backup lifts every belief by a hair, the stage ends,
+//! and the beliefs that would gain most are never backed up.)
+//!
+//! Departures from the paper: convergence is declared only after
+//! [`STALL_STAGES`] consecutive stages whose improvement is below the
+//! precision rule; with a finite horizon every stage backs up
+//! every belief, because values of different horizons are not comparable;
+//! when time runs out inside a stage, the beliefs not yet improved keep
+//! their old vectors, so the bound stays valid.
+
+use pomdp_core::{Belief, BeliefUpdater, Pomdp};
+use rand::Rng;
+use rayon::prelude::*;
+
+use crate::alpha::AlphaSet;
+use crate::backup::PointBackup;
+use crate::bounds::check_precision;
+use crate::error::{Error, Result};
+use crate::horizon::Horizon;
+use crate::pbvi::sweep;
+use crate::point_based::stall_factor;
+use crate::point_based::{l1_distance, reference_upper_bound, sample_successor, stream};
+
+/// Consecutive stalled stages before Perseus declares convergence.
+pub const STALL_STAGES: usize = 3;
+
+/// The paper's start: one vector `min R / (1 - gamma)` (zero for a finite
+/// horizon).
+fn pessimistic_start(model: &Pomdp, horizon: Horizon) -> AlphaSet {
+    let ns = model.num_states();
+    let value = match horizon {
+        Horizon::Finite(_) => 0.0,
+        Horizon::Infinite => {
+            let rmin = (0..model.num_actions())
+                .flat_map(|a| model.reward_column(a).iter().copied())
+                .fold(f64::INFINITY, f64::min);
+            rmin / (1.0 - model.discount())
+        }
+    };
+    let mut set = AlphaSet::new(ns);
+    set.push(0, &vec![value; ns]);
+    set
+}
+use crate::policy::{AlphaVectorPolicy, BoundKind};
+use crate::run::{Budget, Solver, Status, StepOutcome};
+
+/// Perseus parameters before checking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerseusParams {
+    /// Size of the sampled belief set (including `b0`).
+    pub beliefs: usize,
+    /// Steps of each random walk before it restarts at `b0`.
+    pub walk_length: usize,
+    /// Stop when a stage improves no belief by more than this.
+    pub precision: f64,
+    pub seed: u64,
+}
+
+impl Default for PerseusParams {
+    fn default() -> Self {
+        Self {
+            beliefs: 1000,
+            walk_length: 50,
+            precision: 1e-3,
+            seed: 0,
+        }
+    }
+}
+
+/// Checked Perseus parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerseusConfig(PerseusParams);
+
+impl PerseusParams {
+    pub fn check(self) -> Result<PerseusConfig> {
+        if self.beliefs == 0 || self.walk_length == 0 {
+            return Err(Error::InvalidParameter {
+                name: if self.beliefs == 0 { "beliefs" } else { "walk_length" },
+                message: "must be at least 1".into(),
+            });
+        }
+        check_precision(self.precision)?;
+        Ok(PerseusConfig(self))
+    }
+}
+
+/// The Perseus solver.
+pub struct Perseus<'m> {
+    backup: PointBackup<'m>,
+    config: PerseusParams,
+    horizon: Horizon,
+    start: Belief,
+    beliefs: Vec<Belief>,
+    values: Vec<f64>,
+    alphas: AlphaSet,
+    upper: f64,
+    stages: usize,
+    stalled: usize,
+}
+
+/// Random walks from `b0` with uniformly random actions. Exact repeats of a
+/// belief already in the set are skipped (so a set may come out smaller when
+/// the reachable set is small).
+fn sample_beliefs(model: &Pomdp, config: &PerseusParams) -> Result<Vec<Belief>> {
+    let start = model.start_belief();
+    let mut updater = BeliefUpdater::new(model);
+    let mut rng = stream(config.seed, u64::MAX);
+    let mut set = vec![start.clone()];
+    let mut b = start.clone();
+    let mut t = 0;
+    // Bounded so that a model with few reachable beliefs terminates.
+    let attempts = config.beliefs.saturating_mul(20);
+    for _ in 0..attempts {
+        if set.len() >= config.beliefs {
+            break;
+        }
+        if t == config.walk_length {
+            b = start.clone();
+            t = 0;
+        }
+        let a = rng.random_range(0..model.num_actions());
+        b = sample_successor(model, &mut updater, &b, a, &mut rng)?;
+        t += 1;
+        // Compare against the last few only: a full scan would be quadratic.
+        if set.iter().rev().take(64).all(|x| l1_distance(x, &b) > 1e-9) {
+            set.push(b.clone());
+        }
+    }
+    Ok(set)
+}
+
+impl<'m> Perseus<'m> {
+    pub fn new(model: &'m Pomdp, config: PerseusConfig, horizon: Horizon) -> Result<Self> {
+        let config = config.0;
+        let alphas = pessimistic_start(model, horizon);
+        let upper = reference_upper_bound(model, horizon, config.precision)?;
+        let beliefs = sample_beliefs(model, &config)?;
+        let values = alphas
+            .best_at_many(&beliefs)
+            .into_iter()
+            .map(|b| b.map_or(f64::NEG_INFINITY, |x| x.1))
+            .collect();
+        Ok(Self {
+            backup: PointBackup::new(model),
+            config,
+            horizon,
+            start: model.start_belief(),
+            beliefs,
+            values,
+            alphas,
+            upper,
+            stages: 0,
+            stalled: 0,
+        })
+    }
+
+    /// The sampled belief set.
+    pub fn beliefs(&self) -> &[Belief] {
+        &self.beliefs
+    }
+
+    /// One randomized stage.
+    fn stage(&mut self, budget: &Budget) -> (AlphaSet, Vec<f64>) {
+        let mut rng = stream(self.config.seed, self.stages as u64);
+        let mut scratch = self.backup.scratch();
+        let n = self.beliefs.len();
+        let mut next = AlphaSet::new(self.alphas.num_states());
+        let mut new_values = vec![f64::NEG_INFINITY; n];
+        let mut todo: Vec<usize> = (0..n).collect();
+        while !todo.is_empty() {
+            let j = todo[rng.random_range(0..todo.len())];
+            let (action, vector) = if budget.exhausted() {
+                // Out of time: the old best vector keeps the belief's value.
+                match self.alphas.best(&self.beliefs[j]) {
+                    Some((k, _)) => (self.alphas.action(k), self.alphas.vector(k).to_vec()),
+                    None => break,
+                }
+            } else {
+                let backed = self.backup.backup(&self.beliefs[j], &self.alphas, &mut scratch);
+                if backed.value >= self.values[j] {
+                    (backed.action, backed.vector)
+                } else {
+                    match self.alphas.best(&self.beliefs[j]) {
+                        Some((k, _)) => (self.alphas.action(k), self.alphas.vector(k).to_vec()),
+                        None => (backed.action, backed.vector),
+                    }
+                }
+            };
+            let beliefs = &self.beliefs;
+            let gains: Vec<f64> = todo
+                .par_iter()
+                .with_min_len(256)
+                .map(|&i| beliefs[i].dot(&vector))
+                .collect();
+            for (&i, g) in todo.iter().zip(gains) {
+                if g > new_values[i] {
+                    new_values[i] = g;
+                }
+            }
+            next.push(action, &vector);
+            // `j` itself is done whatever rounding says: batched and single
+            // dot products may differ in the last bit.
+            let old = &self.values;
+            todo.retain(|&i| i != j && new_values[i] < old[i] - 1e-12 * (1.0 + old[i].abs()));
+        }
+        next.dedup();
+        let values = next
+            .best_at_many(&self.beliefs)
+            .into_iter()
+            .map(|b| b.map_or(f64::NEG_INFINITY, |x| x.1))
+            .collect();
+        (next, values)
+    }
+}
+
+impl Solver for Perseus<'_> {
+    fn name(&self) -> &'static str {
+        "perseus"
+    }
+
+    fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
+        let (alphas, values) = match self.horizon {
+            Horizon::Infinite => self.stage(budget),
+            Horizon::Finite(_) => sweep(&self.backup, &self.beliefs, &self.alphas, false, budget),
+        };
+        let improvement = values
+            .iter()
+            .zip(&self.values)
+            .map(|(n, o)| n - o)
+            .fold(f64::NEG_INFINITY, f64::max);
+        self.alphas = alphas;
+        self.values = values;
+        self.stages += 1;
+        let stalled = improvement < self.config.precision * stall_factor(self.backup.model().discount());
+        self.stalled = if stalled { self.stalled + 1 } else { 0 };
+        let done = match self.horizon {
+            Horizon::Finite(h) => self.stages >= h,
+            Horizon::Infinite => self.stalled >= STALL_STAGES,
+        };
+        Ok(if done {
+            StepOutcome::Converged
+        } else {
+            StepOutcome::Continue
+        })
+    }
+
+    fn status(&self) -> Status {
+        Status {
+            lower: Some(self.alphas.value(&self.start)),
+            upper: Some(self.upper),
+            alpha_vectors: self.alphas.len(),
+            beliefs: self.beliefs.len(),
+        }
+    }
+
+    fn policy(&self) -> AlphaVectorPolicy {
+        AlphaVectorPolicy::new("perseus", BoundKind::Lower, self.alphas.clone())
+    }
+}

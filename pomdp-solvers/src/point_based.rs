@@ -1,0 +1,124 @@
+//! Pieces that PBVI and Perseus share: the initial lower bound, the
+//! reference upper bound, sampling successor beliefs, and belief distances.
+
+use pomdp_core::{Belief, BeliefUpdater, Pomdp, Simulator};
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::alpha::AlphaSet;
+use crate::bounds::{Blind, Fib, run_to_convergence};
+use crate::error::Result;
+use crate::horizon::Horizon;
+use crate::run::Solver;
+
+/// Iteration cap for the bounds computed at start-up; they converge
+/// geometrically long before it for the discounts in use.
+const BOUND_ITERATIONS: usize = 100_000;
+
+/// The starting value function: blind-policy vectors for the infinite
+/// horizon (a lower bound), the zero vector for a finite one.
+pub(crate) fn initial_lower_bound(model: &Pomdp, horizon: Horizon, precision: f64) -> Result<AlphaSet> {
+    match horizon {
+        Horizon::Finite(_) => {
+            let mut set = AlphaSet::new(model.num_states());
+            set.push(0, &vec![0.0; model.num_states()]);
+            Ok(set)
+        }
+        Horizon::Infinite => {
+            let mut blind = Blind::new(model, model.start_belief(), horizon, precision)?;
+            run_to_convergence(&mut blind, BOUND_ITERATIONS)?;
+            Ok(blind.alpha_set())
+        }
+    }
+}
+
+/// The fast informed bound at the start belief, reported beside the lower
+/// bound so that the point-based solvers show a gap.
+pub(crate) fn reference_upper_bound(model: &Pomdp, horizon: Horizon, precision: f64) -> Result<f64> {
+    let mut fib = Fib::new(model, model.start_belief(), horizon, precision)?;
+    run_to_convergence(&mut fib, BOUND_ITERATIONS)?;
+    Ok(fib.status().upper.unwrap_or(f64::INFINITY))
+}
+
+/// A value iteration whose largest change per step is below
+/// `precision (1 - gamma) / gamma` is within `precision` of its fixed point;
+/// the point-based solvers stop on that rule.
+pub(crate) fn stall_factor(discount: f64) -> f64 {
+    if discount >= 1.0 {
+        0.0
+    } else {
+        (1.0 - discount) / discount
+    }
+}
+
+/// The random stream for one unit of work, keyed so that results do not
+/// depend on how work is spread over threads.
+pub(crate) fn stream(seed: u64, key: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(key);
+    rng
+}
+
+/// Draws a state from a belief.
+pub(crate) fn sample_state(belief: &Belief, rng: &mut dyn RngCore) -> usize {
+    let mut u = rng.random::<f64>();
+    for (s, p) in belief.iter() {
+        if u < p {
+            return s;
+        }
+        u -= p;
+    }
+    belief.indices().last().map_or(0, |&s| s as usize)
+}
+
+/// A successor of `belief` under `action`, with the observation drawn by
+/// simulating a state drawn from the belief.
+pub(crate) fn sample_successor(
+    model: &Pomdp,
+    updater: &mut BeliefUpdater<'_>,
+    belief: &Belief,
+    action: usize,
+    rng: &mut dyn RngCore,
+) -> Result<Belief> {
+    let s = sample_state(belief, rng);
+    let step = Simulator::new(model).step(s, action, rng);
+    Ok(updater.update(belief, action, step.observation)?.belief)
+}
+
+/// `||x - y||_1` for two sparse distributions, by merging their supports.
+pub(crate) fn l1_distance(x: &Belief, y: &Belief) -> f64 {
+    let (xi, xp) = (x.indices(), x.probs());
+    let (yi, yp) = (y.indices(), y.probs());
+    let (mut i, mut j, mut d) = (0, 0, 0.0);
+    while i < xi.len() && j < yi.len() {
+        match xi[i].cmp(&yi[j]) {
+            std::cmp::Ordering::Less => {
+                d += xp[i];
+                i += 1;
+            }
+            std::cmp::Ordering::Greater => {
+                d += yp[j];
+                j += 1;
+            }
+            std::cmp::Ordering::Equal => {
+                d += (xp[i] - yp[j]).abs();
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    d + xp[i..].iter().sum::<f64>() + yp[j..].iter().sum::<f64>()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn l1_distance_by_hand() {
+        let x = Belief::from_dense(&[0.5, 0.5, 0.0, 0.0]).unwrap();
+        let y = Belief::from_dense(&[0.0, 0.25, 0.25, 0.5]).unwrap();
+        assert!((l1_distance(&x, &y) - 1.5).abs() < 1e-12);
+        assert_eq!(l1_distance(&x, &x), 0.0);
+    }
+}

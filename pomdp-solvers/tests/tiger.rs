@@ -1,0 +1,227 @@
+//! Solvers on Tiger, whose optimal value at the uniform belief is 19.3714
+//! (exact incremental pruning, `REFERENCE.md`), and finite-horizon values
+//! worked by hand.
+
+use pomdp_classic::tiger::TigerParams;
+use pomdp_core::{Belief, EvaluationParams, Pomdp, evaluate, load_model};
+use pomdp_solvers::{Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverOptions, Termination, build_solver, solve};
+
+const TIGER_OPTIMUM: f64 = 19.3714;
+
+fn models() -> Vec<(String, Pomdp)> {
+    let mut v = vec![("generated".to_string(), TigerParams::default().build().unwrap())];
+    match pomdp_core::corpus::corpus_file("tiger.95.POMDP") {
+        Some(p) => v.push(("tiger.95.POMDP".into(), load_model(&p).unwrap().model)),
+        None => println!("corpus not found; testing the generated Tiger only"),
+    }
+    v
+}
+
+fn run(kind: SolverKind, model: &Pomdp, options: &SolverOptions, iterations: usize) -> pomdp_solvers::Solution {
+    let mut solver = build_solver(kind, model, options).unwrap();
+    let termination = Termination {
+        max_iterations: Some(iterations),
+        target_gap: Some(1e-4),
+        ..Default::default()
+    };
+    solve(solver.as_mut(), &termination, &mut []).unwrap()
+}
+
+#[test]
+fn point_based_lower_bounds_reach_the_optimum() {
+    for (name, m) in models() {
+        for kind in [SolverKind::Pbvi, SolverKind::Perseus] {
+            // At the default precision of 1e-3 Perseus stops 1.03e-3 short on
+            // its 14 sampled beliefs; a tighter stall rule closes that.
+            let options = SolverOptions {
+                precision: 1e-5,
+                ..SolverOptions::default()
+            };
+            let s = run(kind, &m, &options, 2000);
+            let lower = s.report.lower_bound.unwrap();
+            assert!(
+                (lower - TIGER_OPTIMUM).abs() < 1e-3,
+                "{name} {kind}: lower bound {lower}"
+            );
+            // Lower bounds never rise above the optimum (up to its rounding).
+            assert!(lower <= TIGER_OPTIMUM + 5e-5, "{name} {kind}: {lower}");
+            for p in &s.report.history {
+                assert!(p.status.lower.unwrap() <= p.status.upper.unwrap() + 1e-9);
+            }
+            // And never fall from one iteration to the next.
+            for w in s.report.history.windows(2) {
+                assert!(
+                    w[1].status.lower.unwrap() >= w[0].status.lower.unwrap() - 1e-9,
+                    "{name} {kind}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn upper_bounds_are_above_the_optimum_and_fib_below_qmdp() {
+    for (name, m) in models() {
+        let q = run(SolverKind::Qmdp, &m, &SolverOptions::default(), 10_000);
+        let f = run(SolverKind::Fib, &m, &SolverOptions::default(), 10_000);
+        let (qu, fu) = (q.report.upper_bound.unwrap(), f.report.upper_bound.unwrap());
+        assert!(qu >= TIGER_OPTIMUM && fu >= TIGER_OPTIMUM, "{name}: {qu} {fu}");
+        assert!(fu <= qu + 1e-9, "{name}: FIB {fu} above QMDP {qu}");
+        for k in 0..=20 {
+            let p = k as f64 / 20.0;
+            let b = Belief::from_dense(&[p, 1.0 - p]).unwrap();
+            let (qv, fv) = (q.policy.vector_value(&b), f.policy.vector_value(&b));
+            assert!(fv <= qv + 1e-9, "{name} at {p}: FIB {fv} QMDP {qv}");
+        }
+        // QMDP on Tiger, by hand: knowing the side, the MDP opens the other
+        // door every step, V = 10 / (1 - 0.95) = 200 in both states. At the
+        // uniform belief, listening then scores -1 + 0.95 * 200 = 189, and
+        // opening a door 0.5 * 200 + 0.5 * (-100 + 0.95 * 200) = 145.
+        assert!((qu - 189.0).abs() < 1e-2, "{name}: QMDP {qu}");
+    }
+}
+
+#[test]
+fn blind_and_greedy_by_hand() {
+    let m = TigerParams::default().build().unwrap();
+    let s = run(SolverKind::Blind, &m, &SolverOptions::default(), 100_000);
+    // Listening forever: -1 / (1 - 0.95) = -20; opening a door forever:
+    // -45 / (1 - 0.95) = -900. The bound is the larger, within precision.
+    let lower = s.report.lower_bound.unwrap();
+    assert!((lower + 20.0).abs() < 1e-3, "{lower}");
+    let g = run(SolverKind::Greedy, &m, &SolverOptions::default(), 1);
+    assert_eq!(g.report.lower_bound, None);
+    // Uniform belief: listen (-1) beats opening (-45).
+    assert_eq!(g.policy.best_action(&m.start_belief()), 0);
+    let sure_left = Belief::from_dense(&[0.99, 0.01]).unwrap();
+    assert_eq!(g.policy.best_action(&sure_left), 2);
+}
+
+#[test]
+fn finite_horizons_by_hand() {
+    let m = TigerParams::default().build().unwrap();
+    let options = |h| SolverOptions {
+        horizon: Some(h),
+        ..SolverOptions::default()
+    };
+    // One step: the best immediate reward, listening: -1.
+    // Two steps: listening twice, -1 - 0.95 = -1.95 (opening after one
+    // listen earns 0.85 * 10 - 0.15 * 100 = -6.5 < -1).
+    for (h, want) in [(1, -1.0), (2, -1.95)] {
+        for kind in [SolverKind::Pbvi, SolverKind::Perseus, SolverKind::Blind] {
+            let s = run(kind, &m, &options(h), 1000);
+            assert_eq!(s.report.iterations, h, "{kind}");
+            let lower = s.report.lower_bound.unwrap();
+            assert!((lower - want).abs() < 1e-12, "{kind} H={h}: {lower}");
+        }
+    }
+    // QMDP, two steps: listen, then the best reward knowing the side, 10.
+    let s = run(SolverKind::Qmdp, &m, &options(2), 1000);
+    assert!((s.report.upper_bound.unwrap() - (-1.0 + 0.95 * 10.0)).abs() < 1e-12);
+}
+
+#[test]
+fn undiscounted_models_need_a_horizon() {
+    let m = TigerParams {
+        discount: 1.0,
+        ..TigerParams::default()
+    }
+    .build()
+    .unwrap();
+    for kind in SolverKind::ALL {
+        if kind == SolverKind::Greedy {
+            continue;
+        }
+        let e = build_solver(kind, &m, &SolverOptions::default())
+            .err()
+            .expect("an error");
+        assert!(matches!(e, Error::NeedsHorizon), "{kind}: {e}");
+        let options = SolverOptions {
+            horizon: Some(3),
+            ..SolverOptions::default()
+        };
+        let s = run(kind, &m, &options, 10);
+        assert_eq!(s.report.iterations, 3, "{kind}");
+    }
+    // Three undiscounted steps of listening: -3 is the blind bound.
+    let s = run(
+        SolverKind::Blind,
+        &m,
+        &SolverOptions {
+            horizon: Some(3),
+            ..SolverOptions::default()
+        },
+        10,
+    );
+    assert_eq!(s.report.lower_bound, Some(-3.0));
+}
+
+#[test]
+fn evaluation_agrees_with_the_lower_bound() {
+    let m = TigerParams::default().build().unwrap();
+    let s = run(SolverKind::Perseus, &m, &SolverOptions::default(), 500);
+    let lower = s.report.lower_bound.unwrap();
+    let params = EvaluationParams::new(4000, 200, 11).unwrap();
+    let r = evaluate(&m, &s.policy, &params).unwrap();
+    // 99% interval: mean + 2.576 stderr must reach the lower bound.
+    assert!(r.mean + 2.576 * r.stderr >= lower, "{r:?} vs {lower}");
+    // And the optimum is not beaten beyond noise.
+    assert!(r.mean - 2.576 * r.stderr <= TIGER_OPTIMUM, "{r:?}");
+}
+
+#[test]
+fn same_seed_same_policy_on_one_and_two_threads() {
+    let m = TigerParams {
+        listen_accuracy: 0.7,
+        ..TigerParams::default()
+    }
+    .build()
+    .unwrap();
+    for kind in [SolverKind::Pbvi, SolverKind::Perseus] {
+        let solve_on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let options = SolverOptions {
+                        seed: 5,
+                        ..SolverOptions::default()
+                    };
+                    run(kind, &m, &options, 40)
+                })
+        };
+        let (a, b) = (solve_on(1), solve_on(2));
+        assert_eq!(a.policy, b.policy, "{kind}");
+        assert_eq!(a.report.lower_bound, b.report.lower_bound, "{kind}");
+        assert_eq!(a.report.beliefs, b.report.beliefs, "{kind}");
+    }
+}
+
+#[test]
+fn time_limit_returns_the_best_policy_so_far() {
+    let m = TigerParams::default().build().unwrap();
+    let mut solver = build_solver(SolverKind::Pbvi, &m, &SolverOptions::default()).unwrap();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let termination = Termination {
+        stop: Some(stop),
+        ..Default::default()
+    };
+    let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
+    assert_eq!(s.report.stop_reason, pomdp_solvers::StopReason::Interrupted);
+    assert_eq!(s.report.iterations, 0);
+    // The initial (blind) bound is a valid policy already.
+    assert!(!s.policy.alphas.is_empty());
+    assert!((s.report.lower_bound.unwrap() + 20.0).abs() < 1e-2);
+}
+
+#[test]
+fn direct_construction_reports_q_vectors() {
+    let m = TigerParams::default().build().unwrap();
+    let mut q = Qmdp::new(&m, m.start_belief(), Horizon::Finite(1), 1e-3).unwrap();
+    q.step(&pomdp_solvers::Budget::unlimited()).unwrap();
+    assert_eq!(q.q_vectors()[1], vec![-100.0, 10.0]);
+    let mut f = Fib::new(&m, m.start_belief(), Horizon::Finite(1), 1e-3).unwrap();
+    f.step(&pomdp_solvers::Budget::unlimited()).unwrap();
+    assert_eq!(f.q_vectors()[2], vec![10.0, -100.0]);
+}

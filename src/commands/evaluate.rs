@@ -1,0 +1,81 @@
+//! `pomdp evaluate`: Monte Carlo evaluation of a policy file.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use pomdp_core::{EvaluationParams, Policy, evaluate};
+use pomdp_solvers::{LookaheadPolicy, read_policy};
+
+use crate::model_source::{load, print_warnings};
+
+#[derive(Args)]
+pub struct EvaluateArgs {
+    /// Model file or `gen:NAME`.
+    pub model: String,
+    /// Policy file: `.policy` (SARSOP XML), `.alpha` (pomdp-solve) or `.ron`.
+    pub policy: PathBuf,
+    #[arg(long, default_value_t = 1000)]
+    pub episodes: usize,
+    /// Steps per episode; by default long enough that the discounted tail is
+    /// below 1e-3; required for undiscounted models.
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Act by one-step lookahead on the policy's value function.
+    #[arg(long)]
+    pub lookahead: bool,
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &EvaluateArgs) -> Result<()> {
+    let loaded = load(&args.model)?;
+    print_warnings(&loaded.warnings);
+    let model = &loaded.model;
+    let policy = read_policy(&args.policy).with_context(|| format!("cannot read policy {}", args.policy.display()))?;
+    policy
+        .check_fits(model)
+        .with_context(|| format!("{} does not fit {}", args.policy.display(), loaded.label))?;
+    let horizon = match args.horizon {
+        Some(h) => h,
+        None => EvaluationParams::horizon_for(model, 1e-3)
+            .context("the model is undiscounted (discount 1): give a finite --horizon H")?,
+    };
+    let params = EvaluationParams::new(args.episodes, horizon, args.seed)?;
+    let lookahead;
+    let acting: &dyn Policy = if args.lookahead {
+        lookahead = LookaheadPolicy::new(model, policy.clone())?;
+        &lookahead
+    } else {
+        &policy
+    };
+    let bound = acting.value(&model.start_belief());
+    let report = evaluate(model, acting, &params)?;
+    if args.json {
+        let mut value = serde_json::to_value(&report)?;
+        value["model"] = loaded.label.into();
+        value["policy_file"] = args.policy.display().to_string().into();
+        value["lower_bound"] = bound.into();
+        println!("{}", serde_json::to_string(&value)?);
+    } else {
+        println!("model       {}", loaded.label);
+        println!(
+            "policy      {} ({} vectors)",
+            args.policy.display(),
+            policy.alphas.len()
+        );
+        println!(
+            "episodes    {} x {} steps, seed {}",
+            report.episodes, report.horizon, report.seed
+        );
+        println!("mean        {:.6}", report.mean);
+        println!("stderr      {:.6}", report.stderr);
+        println!("95% CI      [{:.6}, {:.6}]", report.ci95.0, report.ci95.1);
+        if let Some(b) = bound {
+            println!("lower bound {b:.6} (the policy's own value at b0)");
+        }
+    }
+    Ok(())
+}

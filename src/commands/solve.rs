@@ -1,0 +1,215 @@
+//! `pomdp solve`: run a solver with a progress table, keep the best policy
+//! on a time limit or Ctrl-C.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use pomdp_solvers::{Observer, Progress, SolverKind, SolverOptions, Termination, build_solver, solve, write_policy};
+
+use crate::model_source::{load, print_warnings};
+
+#[derive(Args)]
+pub struct SolveArgs {
+    /// Model file or `gen:NAME`.
+    pub model: String,
+    /// greedy, qmdp, fib, blind, pbvi or perseus.
+    #[arg(long, default_value = "perseus")]
+    pub solver: String,
+    /// Wall-clock budget in seconds; the best policy so far is kept.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Convergence precision.
+    #[arg(long, default_value_t = 1e-3)]
+    pub precision: f64,
+    /// Stop once the gap between the bounds at b0 is at most this.
+    #[arg(long)]
+    pub target_gap: Option<f64>,
+    /// Largest number of solver iterations.
+    #[arg(long)]
+    pub max_iterations: Option<usize>,
+    /// Finite horizon; required for undiscounted models.
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Seed for the randomized solvers.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the policy here: `.policy` (SARSOP XML), `.alpha` (pomdp-solve) or `.ron`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on standard output at the end.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Prints progress rows, at most a few per second, on standard error; on a
+/// terminal they go above a spinner that shows the latest figures.
+struct ProgressTable {
+    bar: Option<ProgressBar>,
+    last_print: Option<Instant>,
+    pending: Option<Progress>,
+}
+
+fn fmt_bound(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".to_string(), |v| format!("{v:.6}"))
+}
+
+fn row(p: &Progress) -> String {
+    format!(
+        "{:>9.2} {:>14} {:>14} {:>12} {:>8} {:>8} {:>7}",
+        p.seconds,
+        fmt_bound(p.status.lower),
+        fmt_bound(p.status.upper),
+        fmt_bound(p.gap()),
+        p.status.alpha_vectors,
+        p.status.beliefs,
+        p.iteration
+    )
+}
+
+const HEADER: &str = "  seconds          lower          upper          gap   alphas  beliefs    iter";
+
+impl ProgressTable {
+    fn new() -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new_spinner();
+            bar.set_style(
+                ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+            );
+            bar.enable_steady_tick(Duration::from_millis(120));
+            bar
+        });
+        eprintln!("{HEADER}");
+        Self {
+            bar,
+            last_print: None,
+            pending: None,
+        }
+    }
+
+    fn print(&self, line: String) {
+        match &self.bar {
+            Some(bar) => bar.println(line),
+            None => eprintln!("{line}"),
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(p) = self.pending.take() {
+            self.print(row(&p));
+        }
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+impl Observer for ProgressTable {
+    fn observe(&mut self, p: &Progress) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(format!(
+                "lower {} upper {} iteration {}",
+                fmt_bound(p.status.lower),
+                fmt_bound(p.status.upper),
+                p.iteration
+            ));
+        }
+        let due = self
+            .last_print
+            .is_none_or(|t| t.elapsed() >= Duration::from_millis(500));
+        if due {
+            self.print(row(p));
+            self.last_print = Some(Instant::now());
+            self.pending = None;
+        } else {
+            self.pending = Some(*p);
+        }
+    }
+}
+
+/// A stop flag set by Ctrl-C; a second Ctrl-C exits at once.
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let handler_flag = flag.clone();
+    let installed = ctrlc::set_handler(move || {
+        if handler_flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupted: finishing the current iteration and keeping the best policy (Ctrl-C again to quit)");
+    });
+    if installed.is_err() {
+        eprintln!("note: cannot install a Ctrl-C handler; Ctrl-C will not keep the policy");
+    }
+    flag
+}
+
+pub fn run(args: &SolveArgs) -> Result<()> {
+    let kind: SolverKind = args.solver.parse()?;
+    if let Some(out) = &args.out {
+        pomdp_solvers::PolicyFormat::from_path(out)?;
+    }
+    let loaded = load(&args.model)?;
+    print_warnings(&loaded.warnings);
+    let model = &loaded.model;
+    let options = SolverOptions {
+        horizon: args.horizon,
+        precision: args.precision,
+        seed: args.seed,
+    };
+    let time_limit = match args.time_limit {
+        Some(t) if !(t > 0.0 && t.is_finite()) => anyhow::bail!("--time-limit must be a positive number of seconds"),
+        Some(t) => Some(Duration::from_secs_f64(t)),
+        None => None,
+    };
+    let termination = Termination {
+        time_limit,
+        max_iterations: args.max_iterations,
+        target_gap: args.target_gap,
+        stop: Some(interrupt_flag()),
+    }
+    .check()?;
+    let mut solver =
+        build_solver(kind, model, &options).with_context(|| format!("cannot start {kind} on {}", loaded.label))?;
+    let mut table = ProgressTable::new();
+    let solution = solve(solver.as_mut(), &termination, &mut [&mut table])?;
+    table.finish();
+    let r = &solution.report;
+    if let Some(out) = &args.out {
+        write_policy(&solution.policy, out).with_context(|| format!("cannot write the policy to {}", out.display()))?;
+        eprintln!("wrote {} ({} vectors)", out.display(), solution.policy.alphas.len());
+    }
+    if args.json {
+        let value = serde_json::json!({
+            "model": loaded.label,
+            "solver": r.solver,
+            "lower_bound": r.lower_bound,
+            "upper_bound": r.upper_bound,
+            "seconds": r.seconds,
+            "iterations": r.iterations,
+            "alpha_vectors": r.alpha_vectors,
+            "beliefs": r.beliefs,
+            "stop_reason": r.stop_reason,
+            "policy_file": args.out.as_ref().map(|p| p.display().to_string()),
+        });
+        println!("{}", serde_json::to_string(&value)?);
+    } else {
+        println!("solver        {}", r.solver);
+        println!(
+            "stopped       {:?} after {} iterations, {:.3} s",
+            r.stop_reason, r.iterations, r.seconds
+        );
+        println!("lower bound   {}", fmt_bound(r.lower_bound));
+        println!("upper bound   {}", fmt_bound(r.upper_bound));
+        println!("alpha vectors {}", r.alpha_vectors);
+        if args.out.is_none() {
+            println!("(use --out FILE.policy|.alpha|.ron to save the policy)");
+        }
+    }
+    Ok(())
+}
