@@ -164,3 +164,87 @@ fn simulate_is_reproducible_and_checks_its_arguments() {
     assert!(stderr(&o).contains("--horizon"), "{}", stderr(&o));
     assert!(pomdp(&["simulate", &f, "--horizon", "5"]).status.success());
 }
+
+#[test]
+fn solve_tiger_writes_policies_that_evaluate_near_their_bound() {
+    let dir = scratch("solve");
+    for ext in ["policy", "alpha", "ron"] {
+        let out = dir.join(format!("tiger.{ext}")).display().to_string();
+        let v = json(&pomdp(&[
+            "solve",
+            "gen:tiger",
+            "--solver",
+            "pbvi",
+            "--precision",
+            "1e-5",
+            "--out",
+            &out,
+            "--json",
+        ]));
+        let lower = v["lower_bound"].as_f64().unwrap();
+        assert!((lower - 19.3714).abs() < 1e-3, "{ext}: {lower}");
+        assert!(v["upper_bound"].as_f64().unwrap() >= 19.3714);
+        assert_eq!(v["solver"], "pbvi");
+        assert!(v["alpha_vectors"].as_u64().unwrap() >= 2);
+        let e = json(&pomdp(&[
+            "evaluate",
+            "gen:tiger",
+            &out,
+            "--episodes",
+            "3000",
+            "--horizon",
+            "150",
+            "--seed",
+            "4",
+            "--json",
+        ]));
+        let (mean, stderr) = (e["mean"].as_f64().unwrap(), e["stderr"].as_f64().unwrap());
+        assert_eq!(e["episodes"], 3000);
+        // Within a 99% interval of the bound, or above it.
+        assert!(
+            mean + 2.576 * stderr >= lower - 0.95f64.powi(150) * 200.0,
+            "{ext}: {mean} ± {stderr} vs {lower}"
+        );
+    }
+}
+
+#[test]
+fn solve_reports_missing_horizon_and_unknown_solver() {
+    let dir = scratch("solve-bad");
+    let f = write(
+        &dir,
+        "u.pomdp",
+        "discount: 1\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\nT: * identity\nO: * uniform\nR: 0 : * : * : * 1\n",
+    );
+    let o = pomdp(&["solve", &f, "--solver", "qmdp"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--horizon"), "{}", stderr(&o));
+    let v = json(&pomdp(&["solve", &f, "--solver", "qmdp", "--horizon", "4", "--json"]));
+    // Four undiscounted steps of reward 1.
+    assert_eq!(v["upper_bound"], 4.0);
+    let o = pomdp(&["solve", "gen:tiger", "--solver", "magic"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("perseus"), "{}", stderr(&o));
+    let o = pomdp(&["solve", "gen:tiger", "--out", &dir.join("p.txt").display().to_string()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("unsupported policy extension"), "{}", stderr(&o));
+}
+
+#[test]
+fn greedy_solve_has_null_bounds_and_evaluate_rejects_misfits() {
+    let v = json(&pomdp(&["solve", "gen:tiger", "--solver", "greedy", "--json"]));
+    assert!(v["lower_bound"].is_null() && v["upper_bound"].is_null());
+    let dir = scratch("misfit");
+    let p = write(&dir, "p.alpha", "0\n1.0 2.0 3.0\n");
+    let o = pomdp(&["evaluate", "gen:tiger", &p]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("3 entries, the model has 2 states"),
+        "{}",
+        stderr(&o)
+    );
+    let p = write(&dir, "bad.alpha", "0\n1.0 oops\n");
+    let o = pomdp(&["evaluate", "gen:tiger", &p]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("bad.alpha:2:5"), "{}", stderr(&o));
+}

@@ -184,6 +184,19 @@ impl AlphaSet {
         self.retain_indices(|k| seen.insert(keys[k].clone()));
     }
 
+    /// Largest set that [`AlphaSet::prune`] checks for pointwise dominance.
+    pub const PRUNE_LIMIT: usize = 1000;
+
+    /// Removes duplicates, and dominated vectors where the set is at most
+    /// [`AlphaSet::PRUNE_LIMIT`] long (the check is quadratic). Values at
+    /// every belief are unchanged.
+    pub fn prune(&mut self) {
+        self.dedup();
+        if self.len() <= Self::PRUNE_LIMIT {
+            self.prune_pointwise_dominated();
+        }
+    }
+
     /// Removes every vector that another vector dominates pointwise (at
     /// least as large in every state). Of equal vectors the first stays.
     /// Quadratic in the set size, so meant for sets of modest size.

@@ -47,7 +47,7 @@ pub use bounds::{Blind, Fib, Greedy, Qmdp};
 pub use catalog::{SolverKind, SolverOptions, build_solver};
 pub use error::{Error, Result};
 pub use horizon::Horizon;
-pub use pbvi::{Pbvi, PbviConfig, PbviParams};
+pub use pbvi::{Pbvi, PbviConfig, PbviParams, sweep};
 pub use perseus::{Perseus, PerseusConfig, PerseusParams};
 pub use policy::{AlphaVectorPolicy, BoundKind, LookaheadPolicy};
 pub use policy_file::{PolicyFormat, read_policy, write_policy};

@@ -93,7 +93,7 @@ pub struct Pbvi<'m> {
 
 /// Backs up every belief and keeps, per belief, the better of the new and
 /// the old vector (the old one only in the infinite-horizon case).
-pub(crate) fn sweep(
+pub fn sweep(
     backup: &PointBackup<'_>,
     beliefs: &[Belief],
     alphas: &AlphaSet,
@@ -118,7 +118,7 @@ pub(crate) fn sweep(
             (None, None) => {}
         }
     }
-    set.dedup();
+    set.prune();
     let values = set
         .best_at_many(beliefs)
         .into_iter()

@@ -215,7 +215,7 @@ impl<'m> Perseus<'m> {
             let old = &self.values;
             todo.retain(|&i| i != j && new_values[i] < old[i] - 1e-12 * (1.0 + old[i].abs()));
         }
-        next.dedup();
+        next.prune();
         let values = next
             .best_at_many(&self.beliefs)
             .into_iter()

@@ -174,8 +174,10 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         stop: Some(interrupt_flag()),
     }
     .check()?;
+    let setup = Instant::now();
     let mut solver =
         build_solver(kind, model, &options).with_context(|| format!("cannot start {kind} on {}", loaded.label))?;
+    let setup_seconds = setup.elapsed().as_secs_f64();
     let mut table = ProgressTable::new();
     let solution = solve(solver.as_mut(), &termination, &mut [&mut table])?;
     table.finish();
@@ -191,11 +193,15 @@ pub fn run(args: &SolveArgs) -> Result<()> {
             "lower_bound": r.lower_bound,
             "upper_bound": r.upper_bound,
             "seconds": r.seconds,
+            // Building the solver (initial bounds, belief sampling), before `seconds` starts.
+            "setup_seconds": setup_seconds,
             "iterations": r.iterations,
             "alpha_vectors": r.alpha_vectors,
             "beliefs": r.beliefs,
             "stop_reason": r.stop_reason,
             "policy_file": args.out.as_ref().map(|p| p.display().to_string()),
+            // [seconds, lower, upper] after every iteration.
+            "history": r.history.iter().map(|p| (p.seconds, p.status.lower, p.status.upper)).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string(&value)?);
     } else {
