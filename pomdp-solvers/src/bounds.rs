@@ -104,40 +104,65 @@ impl Solver for Greedy {
     }
 }
 
-/// Shared state of the three value-iteration bounds.
-struct Iteration {
+/// Shared state of the three value-iteration bounds: one vector per action,
+/// improved by one Bellman step per iteration.
+struct VectorIteration {
+    name: &'static str,
+    bound: BoundKind,
+    start: Belief,
     horizon: Horizon,
     precision: f64,
     discount: f64,
     done: usize,
-    /// Largest change in the last step.
-    residual: f64,
+    vectors: Vec<Vec<f64>>,
 }
 
-impl Iteration {
-    fn new(discount: f64, horizon: Horizon, precision: f64) -> Result<Self> {
+impl VectorIteration {
+    /// Starts from zero for a finite horizon, else from `infinite_value(a)`
+    /// for every state (a valid bound of the right side).
+    fn new(
+        name: &'static str,
+        bound: BoundKind,
+        model: &impl Rewards,
+        start: Belief,
+        horizon: Horizon,
+        precision: f64,
+        infinite_value: impl Fn(usize) -> f64,
+    ) -> Result<Self> {
+        let (ns, na) = (model.num_states(), model.num_actions());
+        let vectors = (0..na)
+            .map(|a| match horizon {
+                Horizon::Finite(_) => vec![0.0; ns],
+                Horizon::Infinite => vec![infinite_value(a); ns],
+            })
+            .collect();
         Ok(Self {
+            name,
+            bound,
+            start,
             horizon,
             precision: check_precision(precision)?,
-            discount,
+            discount: model.discount(),
             done: 0,
-            residual: f64::INFINITY,
+            vectors,
         })
     }
 
-    /// Records a step and says whether to stop: after `H` steps, or once the
-    /// distance to the fixed point, at most `gamma / (1 - gamma)` times the
-    /// residual, is below the precision.
-    fn record(&mut self, old: &[Vec<f64>], new: &[Vec<f64>]) -> StepOutcome {
+    /// Replaces the vectors and says whether to stop: after `H` steps, or
+    /// once the distance to the fixed point, at most `gamma / (1 - gamma)`
+    /// times the largest change, is below the precision.
+    fn advance(&mut self, next: Vec<Vec<f64>>) -> StepOutcome {
         self.done += 1;
-        self.residual = old
+        let residual = self
+            .vectors
             .iter()
-            .zip(new)
+            .zip(&next)
             .flat_map(|(x, y)| x.iter().zip(y).map(|(a, b)| (a - b).abs()))
             .fold(0.0, f64::max);
+        self.vectors = next;
         let finished = match self.horizon {
             Horizon::Finite(h) => self.done >= h,
-            Horizon::Infinite => self.residual * self.discount / (1.0 - self.discount) < self.precision,
+            Horizon::Infinite => residual * self.discount / (1.0 - self.discount) < self.precision,
         };
         if finished {
             StepOutcome::Converged
@@ -146,13 +171,23 @@ impl Iteration {
         }
     }
 
-    fn initial(&self, ns: usize, na: usize, infinite_value: impl Fn(usize) -> f64) -> Vec<Vec<f64>> {
-        (0..na)
-            .map(|a| match self.horizon {
-                Horizon::Finite(_) => vec![0.0; ns],
-                Horizon::Infinite => vec![infinite_value(a); ns],
-            })
-            .collect()
+    fn status(&self) -> Status {
+        let value = Some(max_value(&self.vectors, &self.start));
+        let (lower, upper) = match self.bound {
+            BoundKind::Lower => (value, None),
+            BoundKind::Upper => (None, value),
+            BoundKind::None => (None, None),
+        };
+        Status {
+            lower,
+            upper,
+            alpha_vectors: self.vectors.len(),
+            beliefs: 0,
+        }
+    }
+
+    fn policy(&self) -> AlphaVectorPolicy {
+        AlphaVectorPolicy::new(self.name, self.bound, vectors_to_set(&self.vectors))
     }
 }
 
@@ -162,102 +197,96 @@ fn reward_max(model: &impl Rewards) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// `R(., a) + gamma T(a) x_a` for every action, with `x_a = pick(a)`.
+fn bellman_with(model: &(impl Rewards + Transitions), pick: impl Fn(usize) -> Vec<f64>) -> Vec<Vec<f64>> {
+    let ns = model.num_states();
+    let gamma = model.discount();
+    (0..model.num_actions())
+        .map(|a| {
+            let mut out = vec![0.0; ns];
+            expect_next(model, a, &pick(a), &mut out);
+            for (x, r) in out.iter_mut().zip(model.reward_column(a)) {
+                *x = r + gamma * *x;
+            }
+            out
+        })
+        .collect()
+}
+
 /// QMDP: value iteration on the fully observable MDP.
 pub struct Qmdp<'m, M> {
     model: &'m M,
-    start: Belief,
-    it: Iteration,
-    /// `Q(., a)` per action.
-    q: Vec<Vec<f64>>,
+    state: VectorIteration,
 }
 
 impl<'m, M: Rewards + Transitions> Qmdp<'m, M> {
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
-        let it = Iteration::new(model.discount(), horizon, precision)?;
         let top = reward_max(model) / (1.0 - model.discount());
-        let q = it.initial(model.num_states(), model.num_actions(), |_| top);
-        Ok(Self { model, start, it, q })
+        let state = VectorIteration::new("qmdp", BoundKind::Upper, model, start, horizon, precision, |_| top)?;
+        Ok(Self { model, state })
     }
 
     /// The current `Q(., a)` vectors.
     pub fn q_vectors(&self) -> &[Vec<f64>] {
-        &self.q
+        &self.state.vectors
     }
 }
 
 impl<M: Rewards + Transitions> Solver for Qmdp<'_, M> {
     fn name(&self) -> &'static str {
-        "qmdp"
+        self.state.name
     }
 
     fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
-        let m = self.model;
-        let ns = m.num_states();
-        let v: Vec<f64> = (0..ns)
-            .map(|s| self.q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
+        let q = &self.state.vectors;
+        let v: Vec<f64> = (0..self.model.num_states())
+            .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
             .collect();
-        let mut next = vec![vec![0.0; ns]; m.num_actions()];
-        for (a, qa) in next.iter_mut().enumerate() {
-            expect_next(m, a, &v, qa);
-            for (x, r) in qa.iter_mut().zip(m.reward_column(a)) {
-                *x = r + self.it.discount * *x;
-            }
-        }
-        let outcome = self.it.record(&self.q, &next);
-        self.q = next;
-        Ok(outcome)
+        let next = bellman_with(self.model, |_| v.clone());
+        Ok(self.state.advance(next))
     }
 
     fn status(&self) -> Status {
-        Status {
-            lower: None,
-            upper: Some(max_value(&self.q, &self.start)),
-            alpha_vectors: self.q.len(),
-            beliefs: 0,
-        }
+        self.state.status()
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new("qmdp", BoundKind::Upper, vectors_to_set(&self.q))
+        self.state.policy()
     }
 }
 
 /// The fast informed bound.
 pub struct Fib<'m, M> {
     model: &'m M,
-    start: Belief,
     support: ObservationSupport,
-    it: Iteration,
-    q: Vec<Vec<f64>>,
+    state: VectorIteration,
 }
 
 impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
-        let it = Iteration::new(model.discount(), horizon, precision)?;
         let top = reward_max(model) / (1.0 - model.discount());
-        let q = it.initial(model.num_states(), model.num_actions(), |_| top);
+        let state = VectorIteration::new("fib", BoundKind::Upper, model, start, horizon, precision, |_| top)?;
         Ok(Self {
             model,
-            start,
             support: ObservationSupport::new(model),
-            it,
-            q,
+            state,
         })
     }
 
     /// The current `Q(., a)` vectors.
     pub fn q_vectors(&self) -> &[Vec<f64>] {
-        &self.q
+        &self.state.vectors
     }
 }
 
 impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
     fn name(&self) -> &'static str {
-        "fib"
+        self.state.name
     }
 
     fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
         let m = self.model;
+        let q = &self.state.vectors;
         let (ns, na, no) = (m.num_states(), m.num_actions(), m.num_observations());
         let mut next = vec![vec![0.0; ns]; na];
         // acc[o * na + a'] = sum_s' T(s, a, s') O(a, s', o) Q(s', a').
@@ -276,7 +305,7 @@ impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
                             live.push(o);
                         }
                         let row = &mut acc[o as usize * na..(o as usize + 1) * na];
-                        for (x, q2) in row.iter_mut().zip(&self.q) {
+                        for (x, q2) in row.iter_mut().zip(q) {
                             *x += w * q2[s2 as usize];
                         }
                     }
@@ -289,93 +318,63 @@ impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
                     seen[o as usize] = false;
                 }
                 live.clear();
-                *out = m.reward_column(a)[s] + self.it.discount * future;
+                *out = m.reward_column(a)[s] + self.state.discount * future;
             }
         }
-        let outcome = self.it.record(&self.q, &next);
-        self.q = next;
-        Ok(outcome)
+        Ok(self.state.advance(next))
     }
 
     fn status(&self) -> Status {
-        Status {
-            lower: None,
-            upper: Some(max_value(&self.q, &self.start)),
-            alpha_vectors: self.q.len(),
-            beliefs: 0,
-        }
+        self.state.status()
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new("fib", BoundKind::Upper, vectors_to_set(&self.q))
+        self.state.policy()
     }
 }
 
 /// Blind policies: `alpha_a = R(., a) + gamma T(a) alpha_a`.
 pub struct Blind<'m, M> {
     model: &'m M,
-    start: Belief,
-    it: Iteration,
-    alphas: Vec<Vec<f64>>,
+    state: VectorIteration,
 }
 
 impl<'m, M: Rewards + Transitions> Blind<'m, M> {
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
-        let it = Iteration::new(model.discount(), horizon, precision)?;
         let gamma = model.discount();
-        let alphas = it.initial(model.num_states(), model.num_actions(), |a| {
+        let state = VectorIteration::new("blind", BoundKind::Lower, model, start, horizon, precision, |a| {
             model.reward_column(a).iter().copied().fold(f64::INFINITY, f64::min) / (1.0 - gamma)
-        });
-        Ok(Self {
-            model,
-            start,
-            it,
-            alphas,
-        })
+        })?;
+        Ok(Self { model, state })
     }
 
     /// The blind vectors, one per action.
     pub fn vectors(&self) -> &[Vec<f64>] {
-        &self.alphas
+        &self.state.vectors
     }
 
     /// The vectors as an alpha set.
     pub fn alpha_set(&self) -> AlphaSet {
-        vectors_to_set(&self.alphas)
+        vectors_to_set(&self.state.vectors)
     }
 }
 
 impl<M: Rewards + Transitions> Solver for Blind<'_, M> {
     fn name(&self) -> &'static str {
-        "blind"
+        self.state.name
     }
 
     fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
-        let m = self.model;
-        let ns = m.num_states();
-        let mut next = vec![vec![0.0; ns]; m.num_actions()];
-        for (a, na) in next.iter_mut().enumerate() {
-            expect_next(m, a, &self.alphas[a], na);
-            for (x, r) in na.iter_mut().zip(m.reward_column(a)) {
-                *x = r + self.it.discount * *x;
-            }
-        }
-        let outcome = self.it.record(&self.alphas, &next);
-        self.alphas = next;
-        Ok(outcome)
+        let next = bellman_with(self.model, |a| self.state.vectors[a].clone());
+        Ok(self.state.advance(next))
     }
 
     fn status(&self) -> Status {
-        Status {
-            lower: Some(max_value(&self.alphas, &self.start)),
-            upper: None,
-            alpha_vectors: self.alphas.len(),
-            beliefs: 0,
-        }
+        self.state.status()
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new("blind", BoundKind::Lower, self.alpha_set())
+        self.state.policy()
     }
 }
 

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use pomdp_core::{EvaluationParams, Policy, evaluate};
+use pomdp_core::{Policy, evaluate};
 use pomdp_solvers::{LookaheadPolicy, read_policy};
 
 use crate::model_source::{load, print_warnings};
@@ -15,14 +15,8 @@ pub struct EvaluateArgs {
     pub model: String,
     /// Policy file: `.policy` (SARSOP XML), `.alpha` (pomdp-solve) or `.ron`.
     pub policy: PathBuf,
-    #[arg(long, default_value_t = 1000)]
-    pub episodes: usize,
-    /// Steps per episode; by default long enough that the discounted tail is
-    /// below 1e-3; required for undiscounted models.
-    #[arg(long)]
-    pub horizon: Option<usize>,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub run: super::episodes::EpisodeArgs,
     /// Act by one-step lookahead on the policy's value function.
     #[arg(long)]
     pub lookahead: bool,
@@ -38,12 +32,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     policy
         .check_fits(model)
         .with_context(|| format!("{} does not fit {}", args.policy.display(), loaded.label))?;
-    let horizon = match args.horizon {
-        Some(h) => h,
-        None => EvaluationParams::horizon_for(model, 1e-3)
-            .context("the model is undiscounted (discount 1): give a finite --horizon H")?,
-    };
-    let params = EvaluationParams::new(args.episodes, horizon, args.seed)?;
+    let params = args.run.params(model)?;
     let lookahead;
     let acting: &dyn Policy = if args.lookahead {
         lookahead = LookaheadPolicy::new(model, policy.clone())?;

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod convert;
+pub mod episodes;
 pub mod evaluate;
 pub mod info;
 pub mod simulate;

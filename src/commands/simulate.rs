@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use pomdp_core::{EvaluationParams, FixedActionPolicy, Policy, RandomPolicy, evaluate};
+use pomdp_core::{FixedActionPolicy, Policy, RandomPolicy, evaluate};
 
 use crate::model_source::{load, print_warnings};
 
@@ -13,17 +13,8 @@ pub struct SimulateArgs {
     /// `random`, or `action:NAME` to always take one action.
     #[arg(long, default_value = "random")]
     pub policy: String,
-    /// Number of episodes.
-    #[arg(long, default_value_t = 1000)]
-    pub episodes: usize,
-    /// Steps per episode. Defaults to the horizon after which the discounted
-    /// rewards change the return by less than 1e-3; required for
-    /// undiscounted models.
-    #[arg(long)]
-    pub horizon: Option<usize>,
-    /// Seed of the random streams.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub run: super::episodes::EpisodeArgs,
     /// Print one JSON object on standard output.
     #[arg(long)]
     pub json: bool,
@@ -43,14 +34,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             None => bail!("unknown policy `{p}`: expected `random` or `action:NAME`"),
         },
     };
-    let horizon = match args.horizon {
-        Some(h) => h,
-        None => match EvaluationParams::horizon_for(model, 1e-3) {
-            Some(h) => h,
-            None => bail!("the model is undiscounted (discount 1): give a finite --horizon H"),
-        },
-    };
-    let params = EvaluationParams::new(args.episodes, horizon, args.seed)?;
+    let params = args.run.params(model)?;
     let report = evaluate(model, policy.as_ref(), &params)?;
     if args.json {
         let mut value = serde_json::to_value(&report)?;

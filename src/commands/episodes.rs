@@ -1,0 +1,32 @@
+//! The Monte Carlo options that `simulate` and `evaluate` share.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use pomdp_core::{EvaluationParams, Pomdp};
+
+#[derive(Args)]
+pub struct EpisodeArgs {
+    /// Number of episodes.
+    #[arg(long, default_value_t = 1000)]
+    pub episodes: usize,
+    /// Steps per episode. Defaults to the horizon after which the discounted
+    /// rewards change the return by less than 1e-3; required for
+    /// undiscounted models.
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Seed of the random streams.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+impl EpisodeArgs {
+    /// Checked evaluation parameters for `model`.
+    pub fn params(&self, model: &Pomdp) -> Result<EvaluationParams> {
+        let horizon = match self.horizon {
+            Some(h) => h,
+            None => EvaluationParams::horizon_for(model, 1e-3)
+                .context("the model is undiscounted (discount 1): give a finite --horizon H")?,
+        };
+        Ok(EvaluationParams::new(self.episodes, horizon, self.seed)?)
+    }
+}
