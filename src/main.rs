@@ -26,6 +26,8 @@ enum Command {
     Solve(commands::solve::SolveArgs),
     /// Evaluate a policy file by Monte Carlo simulation.
     Evaluate(commands::evaluate::EvaluateArgs),
+    /// The compliant-gripper grasp domain.
+    Grasp(commands::grasp::GraspArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Solve(args) => commands::solve::run(&args),
         Command::Evaluate(args) => commands::evaluate::run(&args),
+        Command::Grasp(args) => commands::grasp::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

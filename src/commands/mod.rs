@@ -3,6 +3,7 @@
 pub mod convert;
 pub mod episodes;
 pub mod evaluate;
+pub mod grasp;
 pub mod info;
 pub mod simulate;
 pub mod solve;

@@ -1,5 +1,35 @@
 //! # pomdp-gripper
 //!
-//! The compliant two-finger gripper grasp domain of the source paper. Its
-//! configuration, statics, contact states and observation model are being
-//! built; see `docs/` and the open issues.
+//! The compliant two-finger gripper of the source paper ("Guiding Grasping
+//! with Proprioception and Markov Models"): a planar gripper whose only
+//! sensors are the joint angles of its compliant fingers. The crate holds
+//! the configuration, the kinematics and statics of a finger, the paper's
+//! fourteen contact states, their feasibility at an observation, and the
+//! discrete observation model `P(o | s)` derived from them. The conventions
+//! are those of `gripper-model.md` (see `docs/grasp-domain.md`).
+//!
+//! ```
+//! use pomdp_gripper::{GripperConfig, ObservationModel};
+//!
+//! let config = GripperConfig::default_config()?;
+//! let model = ObservationModel::build(&config);
+//! assert_eq!(model.probs.len(), 14);
+//! assert_eq!(model.num_observations(), 900);
+//! let row_sum: f64 = model.probs[4].iter().sum();
+//! assert!((row_sum - 1.0).abs() < 1e-12);
+//! # Ok::<(), pomdp_gripper::Error>(())
+//! ```
+
+pub mod config;
+pub mod error;
+pub mod feasibility;
+pub mod kinematics;
+pub mod observation;
+pub mod states;
+
+pub use config::{DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationGrid};
+pub use error::{Error, Result};
+pub use feasibility::{Feasibility, Interval};
+pub use kinematics::{ContactPoint, Finger, FingerPose};
+pub use observation::ObservationModel;
+pub use states::{ContactState, GraspAction};

@@ -1,0 +1,25 @@
+//! The one error type of `pomdp-gripper`.
+
+/// Everything that can go wrong in the gripper domain.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A configuration parameter outside its range.
+    #[error("invalid gripper configuration: `{field}`: {message}")]
+    InvalidConfig { field: &'static str, message: String },
+
+    /// A configuration file that is not valid RON of the expected shape.
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+
+    /// An error from the model layer.
+    #[error(transparent)]
+    Core(#[from] pomdp_core::Error),
+}
+
+/// Result alias for `pomdp-gripper`.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,190 @@
+//! Kinematics and statics of one finger (section 1 and 2 of the reference).
+//!
+//! Palm frame: origin at the right finger's J1, `x` away from the hand's
+//! centreline, `y` up; a finger at zero angles points along `-y`. Angles are
+//! positive in flexion (toward the centreline). For an absolute link angle
+//! `a`, `t(a) = (-sin a, -cos a)` runs along the link toward its tip and
+//! `n(a) = (-cos a, sin a)` is the inside normal.
+
+use nalgebra::{Matrix2, Point2, Vector2};
+
+/// Unit vector along a link of absolute angle `a`, toward its tip.
+pub fn t(a: f64) -> Vector2<f64> {
+    Vector2::new(-a.sin(), -a.cos())
+}
+
+/// Inside normal of a link of absolute angle `a`.
+pub fn n(a: f64) -> Vector2<f64> {
+    Vector2::new(-a.cos(), a.sin())
+}
+
+/// Link lengths and joint stiffness of a finger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Finger {
+    pub l1: f64,
+    pub l2: f64,
+    pub k1: f64,
+    pub k2: f64,
+    pub phi1: f64,
+    pub phi2: f64,
+}
+
+/// Joint positions of a finger at given angles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerPose {
+    pub j1: Point2<f64>,
+    pub j2: Point2<f64>,
+    pub tip: Point2<f64>,
+}
+
+/// Where on the finger a force acts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ContactPoint {
+    /// On link 1 at distance `l` from J1.
+    Link1(f64),
+    /// On link 2 at distance `s` from J2 (`s = l2` is the tip).
+    Link2(f64),
+}
+
+impl Finger {
+    /// Forward kinematics of the right finger with J1 at `j1`.
+    pub fn pose(&self, j1: Point2<f64>, theta1: f64, theta2: f64) -> FingerPose {
+        let j2 = j1 + self.l1 * t(theta1);
+        let tip = j2 + self.l2 * t(theta1 + theta2);
+        FingerPose { j1, j2, tip }
+    }
+
+    /// Forward kinematics of the left finger, the mirror image of the right
+    /// one in the centreline `x = -w/2` (`w` the distance between the J1s).
+    pub fn mirrored_pose(&self, palm_width: f64, theta1: f64, theta2: f64) -> FingerPose {
+        let right = self.pose(Point2::origin(), theta1, theta2);
+        let mirror = |p: Point2<f64>| Point2::new(-palm_width - p.x, p.y);
+        FingerPose {
+            j1: mirror(right.j1),
+            j2: mirror(right.j2),
+            tip: mirror(right.tip),
+        }
+    }
+
+    /// The point of contact at given angles (J1 at the origin).
+    pub fn point(&self, theta1: f64, theta2: f64, at: ContactPoint) -> Point2<f64> {
+        let j2 = Point2::origin() + self.l1 * t(theta1);
+        match at {
+            ContactPoint::Link1(l) => Point2::origin() + l * t(theta1),
+            ContactPoint::Link2(s) => j2 + s * t(theta1 + theta2),
+        }
+    }
+
+    /// The Jacobian `d p / d theta` of a contact point, columns per joint.
+    pub fn jacobian(&self, theta1: f64, theta2: f64, at: ContactPoint) -> Matrix2<f64> {
+        let (n1, n2) = (n(theta1), n(theta1 + theta2));
+        match at {
+            ContactPoint::Link1(l) => Matrix2::from_columns(&[l * n1, Vector2::zeros()]),
+            ContactPoint::Link2(s) => Matrix2::from_columns(&[self.l1 * n1 + s * n2, s * n2]),
+        }
+    }
+
+    /// Joint torques from deflections, `tau_i = k_i (theta_i - phi_i)`.
+    pub fn torques(&self, theta1: f64, theta2: f64) -> Vector2<f64> {
+        Vector2::new(self.k1 * (theta1 - self.phi1), self.k2 * (theta2 - self.phi2))
+    }
+
+    /// The force on link 2 at distance `s` from J2 that the deflections
+    /// balance, as `(Ft, Fn)` in the distal link's frame. `None` where
+    /// `sin(theta2)` is too small for `Ft` to be observable.
+    pub fn link2_force(&self, theta1: f64, theta2: f64, s: f64) -> Option<(f64, f64)> {
+        let tau = self.torques(theta1, theta2);
+        let sin2 = theta2.sin();
+        if sin2.abs() < 1e-3 || s <= 0.0 {
+            return None;
+        }
+        let fn_ = tau.y / s;
+        let ft = (tau.x - tau.y * (1.0 + self.l1 * theta2.cos() / s)) / (self.l1 * sin2);
+        Some((ft, fn_))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn finger() -> Finger {
+        Finger {
+            l1: 0.07,
+            l2: 0.05,
+            k1: 0.5,
+            k2: 0.2,
+            phi1: 25f64.to_radians(),
+            phi2: 45f64.to_radians(),
+        }
+    }
+
+    #[test]
+    fn frame_identities() {
+        for (a, th2) in [(0.3, 0.7), (-0.2, 1.1), (1.0, 0.4)] {
+            let (t1, n1, t2, n2) = (t(a), n(a), t(a + th2), n(a + th2));
+            assert!((t2 - (th2.cos() * t1 + th2.sin() * n1)).norm() < 1e-12);
+            assert!((n2 - (-th2.sin() * t1 + th2.cos() * n1)).norm() < 1e-12);
+            assert!(t1.dot(&n1).abs() < 1e-12);
+        }
+        // At zero angles the finger points down and flexion moves the tip
+        // toward the centreline (-x).
+        let f = finger();
+        let p = f.pose(Point2::origin(), 0.0, 0.0);
+        assert!((p.tip - Point2::new(0.0, -0.12)).norm() < 1e-12);
+        let bent = f.pose(Point2::origin(), 0.1, 0.0);
+        assert!(bent.tip.x < 0.0);
+        let left = f.mirrored_pose(0.08, 0.1, 0.0);
+        assert!((left.tip.x - (-0.08 - bent.tip.x)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let f = finger();
+        let h = 1e-6;
+        for at in [
+            ContactPoint::Link1(0.04),
+            ContactPoint::Link2(0.02),
+            ContactPoint::Link2(0.05),
+        ] {
+            for (a, b) in [(0.4, 0.8), (0.1, 1.2)] {
+                let j = f.jacobian(a, b, at);
+                let d1 = (f.point(a + h, b, at) - f.point(a - h, b, at)) / (2.0 * h);
+                let d2 = (f.point(a, b + h, at) - f.point(a, b - h, at)) / (2.0 * h);
+                assert!((j.column(0) - d1).norm() < 1e-8, "{at:?}");
+                assert!((j.column(1) - d2).norm() < 1e-8, "{at:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_link2_force_inverts_tau_equals_jt_f() {
+        let f = finger();
+        // Deterministic pseudo-random forces and contacts.
+        for k in 0..50 {
+            let x = k as f64;
+            let (ft, fn_) = ((x * 0.37).sin() * 1.5, (x * 0.91).cos() * 1.5);
+            let s = 0.005 + 0.045 * ((x * 0.13).sin() * 0.5 + 0.5);
+            let (th1, th2) = (0.2 + 0.3 * (x * 0.7).sin(), 0.5 + 0.4 * (x * 0.3).cos());
+            let (t2, n2) = (t(th1 + th2), n(th1 + th2));
+            let force = ft * t2 + fn_ * n2;
+            let tau = f.jacobian(th1, th2, ContactPoint::Link2(s)).transpose() * force;
+            // Angles that produce these torques.
+            let (a1, a2) = (f.phi1 + tau.x / f.k1, f.phi2 + tau.y / f.k2);
+            // The closed forms are taken at the deflected angles.
+            let jt = f.jacobian(a1, a2, ContactPoint::Link2(s)).transpose();
+            let (t2a, n2a) = (t(a1 + a2), n(a1 + a2));
+            let force_a = jt.try_inverse().unwrap() * f.torques(a1, a2);
+            let (want_t, want_n) = (force_a.dot(&t2a), force_a.dot(&n2a));
+            let (got_t, got_n) = f.link2_force(a1, a2, s).unwrap();
+            assert!(
+                (got_t - want_t).abs() < 1e-9 && (got_n - want_n).abs() < 1e-9,
+                "case {k}"
+            );
+            // tau2 = s Fn, tau1 = l1 (Ft sin th2 + Fn cos th2) + s Fn.
+            let tq = f.torques(a1, a2);
+            assert!((tq.y - s * got_n).abs() < 1e-12);
+            assert!((tq.x - (f.l1 * (got_t * a2.sin() + got_n * a2.cos()) + s * got_n)).abs() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,282 @@
+//! The discrete observation model `P(o | s)` (section 4 of the reference).
+//!
+//! 1. Each state's noiseless density over `(theta1, theta2)` is evaluated on
+//!    a fine grid, [`SUPERSAMPLE`] points per cell and axis, over the grid
+//!    widened to hold every deflection up to `Fmax` plus `5 sigma`.
+//! 2. Gaussian sensor noise is integrated over cells exactly, with erf
+//!    differences; the outermost cells reach to infinity, so a reading off
+//!    the grid is clamped onto its edge. The noise is separable, so a state's
+//!    cell masses are the matrix product `A W B^T` of the per-axis cell
+//!    probabilities `A`, `B` and the fine density `W`.
+//! 3. Each row is normalised and mixed with the floor:
+//!    `P(o|s) = (1 - eta) P(o|s) + eta / |O|`.
+//!
+//! Observation `o = i * n2 + j` is cell `i` along `theta1` and `j` along
+//! `theta2`.
+
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+use crate::config::GripperConfig;
+use crate::feasibility::{Feasibility, is_line_state};
+use crate::states::ContactState;
+
+/// Fine points per cell and axis.
+pub const SUPERSAMPLE: usize = 8;
+
+/// `P(o | s)` for the fourteen states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObservationModel {
+    pub states: Vec<ContactState>,
+    /// Cells along `theta1` and `theta2`.
+    pub n1: usize,
+    pub n2: usize,
+    /// One row per state, `n1 * n2` entries each, summing to one.
+    pub probs: Vec<Vec<f64>>,
+    /// Per state, the probability that a noisy reading falls inside the grid
+    /// before clamping.
+    pub mass_inside: Vec<f64>,
+}
+
+fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+}
+
+/// One axis of the grid: cell edges, fine sample points and the noise
+/// matrix from fine points to cells.
+struct Axis {
+    lo: f64,
+    hi: f64,
+    /// Fine sample points (radians).
+    points: Vec<f64>,
+    /// `cells x points`: `P(point + noise in cell)`, outer cells clamped.
+    noise: DMatrix<f64>,
+}
+
+impl Axis {
+    fn new(lo: f64, hi: f64, cells: usize, rest: f64, deflection: f64, sigma: f64) -> Self {
+        let h = (hi - lo) / cells as f64;
+        let step = h / SUPERSAMPLE as f64;
+        let from = lo.min(rest - deflection) - 5.0 * sigma;
+        let to = hi.max(rest + deflection) + 5.0 * sigma;
+        // Fine points aligned with the cells, extended both ways.
+        let below = ((lo - from) / step).ceil() as i64;
+        let above = ((to - hi) / step).ceil() as i64;
+        let points: Vec<f64> = (-below..(cells * SUPERSAMPLE) as i64 + above)
+            .map(|k| lo + (k as f64 + 0.5) * step)
+            .collect();
+        let noise = DMatrix::from_fn(cells, points.len(), |i, k| {
+            Self::cell_probability(lo, h, cells, i, points[k], sigma)
+        });
+        Self { lo, hi, points, noise }
+    }
+
+    /// `P(x + noise in cell i)`, with the outer cells reaching to infinity.
+    fn cell_probability(lo: f64, h: f64, cells: usize, i: usize, x: f64, sigma: f64) -> f64 {
+        let upper = if i + 1 == cells {
+            1.0
+        } else {
+            normal_cdf((lo + (i + 1) as f64 * h - x) / sigma)
+        };
+        let lower = if i == 0 {
+            0.0
+        } else {
+            normal_cdf((lo + i as f64 * h - x) / sigma)
+        };
+        (upper - lower).max(0.0)
+    }
+
+    /// The noise column for a single point.
+    fn column_at(&self, x: f64, sigma: f64) -> DVector<f64> {
+        let cells = self.noise.nrows();
+        let h = (self.hi - self.lo) / cells as f64;
+        DVector::from_fn(cells, |i, _| Self::cell_probability(self.lo, h, cells, i, x, sigma))
+    }
+
+    /// `P(x + noise inside [lo, hi])`.
+    fn inside(&self, x: f64, sigma: f64) -> f64 {
+        normal_cdf((self.hi - x) / sigma) - normal_cdf((self.lo - x) / sigma)
+    }
+}
+
+impl ObservationModel {
+    /// Builds the model of a configuration.
+    pub fn build(config: &GripperConfig) -> Self {
+        let p = &config.params;
+        let sigma = config.sigma;
+        let d1 = p.f_max * (p.l1 + p.l2) / p.k1;
+        let d2 = p.f_max * p.l2 / p.k2;
+        let a1 = Axis::new(
+            config.theta1_range.0,
+            config.theta1_range.1,
+            config.n1,
+            config.phi1,
+            d1,
+            sigma,
+        );
+        let a2 = Axis::new(
+            config.theta2_range.0,
+            config.theta2_range.1,
+            config.n2,
+            config.phi2,
+            d2,
+            sigma,
+        );
+        let feasibility = Feasibility::new(config);
+        let states = ContactState::ALL.to_vec();
+        let no = config.n1 * config.n2;
+        let phi2_column = a2.column_at(config.phi2, sigma);
+        let phi2_inside = a2.inside(config.phi2, sigma);
+        let rows: Vec<(Vec<f64>, f64)> = states
+            .par_iter()
+            .map(|&state| {
+                let (cells, total, inside) = if state == ContactState::NoContact {
+                    let c = a1.column_at(config.phi1, sigma) * phi2_column.transpose();
+                    (c, 1.0, a1.inside(config.phi1, sigma) * phi2_inside)
+                } else if is_line_state(state) {
+                    let w = DVector::from_iterator(
+                        a1.points.len(),
+                        a1.points.iter().map(|&t1| feasibility.line_weight(state, t1)),
+                    );
+                    let inside: f64 = a1
+                        .points
+                        .iter()
+                        .zip(w.iter())
+                        .map(|(&t1, &wk)| wk * a1.inside(t1, sigma))
+                        .sum();
+                    let total = w.sum();
+                    ((&a1.noise * w) * phi2_column.transpose(), total, inside * phi2_inside)
+                } else {
+                    let w = DMatrix::from_fn(a1.points.len(), a2.points.len(), |k1, k2| {
+                        feasibility.area_weight(state, a1.points[k1], a2.points[k2])
+                    });
+                    let in1 = DVector::from_iterator(a1.points.len(), a1.points.iter().map(|&x| a1.inside(x, sigma)));
+                    let in2 = DVector::from_iterator(a2.points.len(), a2.points.iter().map(|&x| a2.inside(x, sigma)));
+                    let inside = (in1.transpose() * &w * in2)[(0, 0)];
+                    let total = w.sum();
+                    (&a1.noise * &w * a2.noise.transpose(), total, inside)
+                };
+                let sum = cells.sum();
+                let row: Vec<f64> = if sum > 0.0 {
+                    (0..config.n1)
+                        .flat_map(|i| (0..config.n2).map(move |j| (i, j)))
+                        .map(|(i, j)| (1.0 - p.eta) * cells[(i, j)] / sum + p.eta / no as f64)
+                        .collect()
+                } else {
+                    // A state infeasible everywhere: only the floor is left.
+                    vec![1.0 / no as f64; no]
+                };
+                (row, if total > 0.0 { inside / total } else { 0.0 })
+            })
+            .collect();
+        let (probs, mass_inside) = rows.into_iter().unzip();
+        Self {
+            states,
+            n1: config.n1,
+            n2: config.n2,
+            probs,
+            mass_inside,
+        }
+    }
+
+    /// Number of observation cells.
+    pub fn num_observations(&self) -> usize {
+        self.n1 * self.n2
+    }
+
+    /// `P(o | s)` for state index `s` (0-based) and cell `(i, j)`.
+    pub fn prob(&self, s: usize, i: usize, j: usize) -> f64 {
+        self.probs[s][i * self.n2 + j]
+    }
+
+    /// The matrix `B[s, o]` for pomdp-core.
+    pub fn to_observation_matrix(&self) -> pomdp_core::ObservationMatrix {
+        pomdp_core::ObservationMatrix::from_fn(self.states.len(), self.num_observations(), |s, o| self.probs[s][o])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::GripperParams;
+
+    fn model() -> (GripperConfig, ObservationModel) {
+        let c = GripperConfig::default_config().unwrap();
+        let m = ObservationModel::build(&c);
+        (c, m)
+    }
+
+    #[test]
+    fn rows_sum_to_one_above_the_floor() {
+        let (c, m) = model();
+        let floor = c.params.eta / 900.0;
+        assert_eq!(m.probs.len(), 14);
+        for (s, row) in m.probs.iter().enumerate() {
+            assert_eq!(row.len(), 900);
+            let sum: f64 = row.iter().sum();
+            assert!((sum - 1.0).abs() < 1e-12, "state {}: {sum}", s + 1);
+            assert!(row.iter().all(|&p| p >= floor * (1.0 - 1e-12)), "state {}", s + 1);
+        }
+        // The default grid holds every deflection: nearly all mass inside.
+        for (s, &inside) in m.mass_inside.iter().enumerate() {
+            assert!(inside > 0.97 && inside <= 1.0 + 1e-12, "state {}: {inside}", s + 1);
+        }
+    }
+
+    /// The noiseless, floorless model: tiny sigma, no floor.
+    fn sharp() -> (GripperConfig, ObservationModel) {
+        let mut p = GripperParams::default_params();
+        p.sigma_deg = 1e-4;
+        p.eta = 0.0;
+        let c = p.check().unwrap();
+        let m = ObservationModel::build(&c);
+        (c, m)
+    }
+
+    #[test]
+    fn supports_without_noise() {
+        let (c, m) = sharp();
+        // Closed cell ranges: a rest angle on a cell edge touches two cells.
+        let t1_cell = |i: usize| {
+            (
+                c.theta1_range.0 + i as f64 * c.cell,
+                c.theta1_range.0 + (i + 1) as f64 * c.cell,
+            )
+        };
+        let t2_cell = |j: usize| {
+            (
+                c.theta2_range.0 + j as f64 * c.cell,
+                c.theta2_range.0 + (j + 1) as f64 * c.cell,
+            )
+        };
+        let holds = |(lo, hi): (f64, f64), x: f64| lo - 1e-9 <= x && x <= hi + 1e-9;
+        for (s, row) in m.probs.iter().enumerate() {
+            let number = s + 1;
+            for i in 0..c.n1 {
+                for j in 0..c.n2 {
+                    let p = row[i * c.n2 + j];
+                    if p < 1e-12 {
+                        continue;
+                    }
+                    let (t2_lo, t2_hi) = t2_cell(j);
+                    match number {
+                        // Outside link 2 only above phi2, inside only below.
+                        9..=11 => assert!(t2_hi > c.phi2, "state {number} at cell ({i}, {j})"),
+                        3..=5 => assert!(t2_lo < c.phi2, "state {number} at cell ({i}, {j})"),
+                        1 | 2 | 12 | 13 => assert!(holds(t2_cell(j), c.phi2), "state {number} off the line"),
+                        14 => assert!(holds(t1_cell(i), c.phi1) && holds(t2_cell(j), c.phi2)),
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn builds_the_default_quickly_enough_for_tests() {
+        let (_, m) = model();
+        assert_eq!(m.num_observations(), 900);
+        let b = m.to_observation_matrix();
+        assert_eq!((b.states(), b.observations()), (14, 900));
+    }
+}

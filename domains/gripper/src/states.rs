@@ -1,0 +1,148 @@
+//! The fourteen contact states of the paper (Table I) and the actions.
+
+use std::fmt;
+
+/// A contact state of the right finger, numbered as in the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ContactState {
+    Link1In = 1,
+    Tip1In = 2,
+    Link2InSlipUp = 3,
+    Link2InRoll = 4,
+    Link2InSlipDown = 5,
+    Tip2SlipOut = 6,
+    Tip2Stick = 7,
+    Tip2SlipIn = 8,
+    Link2OutSlipUp = 9,
+    Link2OutRoll = 10,
+    Link2OutSlipDown = 11,
+    Tip1Out = 12,
+    Link1Out = 13,
+    NoContact = 14,
+}
+
+impl ContactState {
+    /// All states in the paper's order.
+    pub const ALL: [ContactState; 14] = [
+        ContactState::Link1In,
+        ContactState::Tip1In,
+        ContactState::Link2InSlipUp,
+        ContactState::Link2InRoll,
+        ContactState::Link2InSlipDown,
+        ContactState::Tip2SlipOut,
+        ContactState::Tip2Stick,
+        ContactState::Tip2SlipIn,
+        ContactState::Link2OutSlipUp,
+        ContactState::Link2OutRoll,
+        ContactState::Link2OutSlipDown,
+        ContactState::Tip1Out,
+        ContactState::Link1Out,
+        ContactState::NoContact,
+    ];
+
+    /// The paper's number, 1 to 14.
+    pub fn number(self) -> usize {
+        self as usize
+    }
+
+    /// The state with the paper's number.
+    pub fn from_number(n: usize) -> Option<Self> {
+        Self::ALL.get(n.wrapping_sub(1)).copied()
+    }
+
+    /// The paper's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactState::Link1In => "Link1 In",
+            ContactState::Tip1In => "Tip1 In",
+            ContactState::Link2InSlipUp => "Link2 In Slip Up",
+            ContactState::Link2InRoll => "Link2 In Roll",
+            ContactState::Link2InSlipDown => "Link2 In Slip Down",
+            ContactState::Tip2SlipOut => "Tip2 Slip Out",
+            ContactState::Tip2Stick => "Tip2 Stick",
+            ContactState::Tip2SlipIn => "Tip2 Slip In",
+            ContactState::Link2OutSlipUp => "Link2 Out Slip Up",
+            ContactState::Link2OutRoll => "Link2 Out Roll",
+            ContactState::Link2OutSlipDown => "Link2 Out Slip Down",
+            ContactState::Tip1Out => "Tip1 Out",
+            ContactState::Link1Out => "Link1 Out",
+            ContactState::NoContact => "No Contact",
+        }
+    }
+
+    /// A name without spaces, for model files (`s5-link2-in-slip-down`).
+    pub fn identifier(self) -> String {
+        format!(
+            "s{}-{}",
+            self.number(),
+            self.name().to_ascii_lowercase().replace(' ', "-")
+        )
+    }
+}
+
+impl fmt::Display for ContactState {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} ({})", self.number(), self.name())
+    }
+}
+
+/// The six motions of the paper and the added Grasp (section 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GraspAction {
+    /// Move the base a fixed distance right (+x).
+    Right,
+    /// Left (-x).
+    Left,
+    /// Up (+y).
+    Up,
+    /// Down (-y).
+    Down,
+    /// Along `+t2` until `theta2` returns to `phi2` or a maximum travel.
+    TraceDown,
+    /// Along `-t2`, the same.
+    TraceUp,
+    /// Close the hand and end the episode.
+    Grasp,
+}
+
+impl GraspAction {
+    pub const ALL: [GraspAction; 7] = [
+        GraspAction::Right,
+        GraspAction::Left,
+        GraspAction::Up,
+        GraspAction::Down,
+        GraspAction::TraceDown,
+        GraspAction::TraceUp,
+        GraspAction::Grasp,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            GraspAction::Right => "right",
+            GraspAction::Left => "left",
+            GraspAction::Up => "up",
+            GraspAction::Down => "down",
+            GraspAction::TraceDown => "trace-down",
+            GraspAction::TraceUp => "trace-up",
+            GraspAction::Grasp => "grasp",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_and_names_follow_table_one() {
+        for (i, s) in ContactState::ALL.iter().enumerate() {
+            assert_eq!(s.number(), i + 1);
+            assert_eq!(ContactState::from_number(i + 1), Some(*s));
+        }
+        assert_eq!(ContactState::from_number(0), None);
+        assert_eq!(ContactState::from_number(15), None);
+        assert_eq!(ContactState::Link2OutSlipDown.name(), "Link2 Out Slip Down");
+        assert_eq!(ContactState::Tip2Stick.identifier(), "s7-tip2-stick");
+        assert_eq!(GraspAction::ALL.len(), 7);
+    }
+}
