@@ -5,7 +5,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use pomdp_gripper::{ContactState, DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationModel};
+use pomdp_gripper::{
+    ContactState, DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationModel, PadNoise, SensorSuite,
+    SuiteObservations,
+};
 
 #[derive(Args)]
 pub struct GraspArgs {
@@ -17,6 +20,28 @@ pub struct GraspArgs {
 pub enum GraspCommand {
     /// Derive the discrete observation model P(o|s) from the finger statics.
     ObservationModel(ObservationModelArgs),
+    /// For each true state, the expected posterior over states after one
+    /// observation from a uniform prior (a 14 x 14 table).
+    Distinguishability(DistinguishabilityArgs),
+}
+
+#[derive(Args)]
+pub struct DistinguishabilityArgs {
+    /// Gripper configuration (RON); the embedded default when absent.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Sensor suite: joints, joints+pads or pads.
+    #[arg(long, default_value = "joints")]
+    pub suite: String,
+    /// Contact-pad false-positive rate.
+    #[arg(long, default_value_t = 0.05)]
+    pub false_positive: f64,
+    /// Contact-pad false-negative rate.
+    #[arg(long, default_value_t = 0.1)]
+    pub false_negative: f64,
+    /// Print the table as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args)]
@@ -51,7 +76,48 @@ pub fn load_config(path: Option<&PathBuf>) -> Result<GripperConfig> {
 pub fn run(args: &GraspArgs) -> Result<()> {
     match &args.command {
         GraspCommand::ObservationModel(a) => observation_model(a),
+        GraspCommand::Distinguishability(a) => distinguishability(a),
     }
+}
+
+fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
+    let config = load_config(args.config.as_ref())?;
+    let noise = PadNoise {
+        false_positive: args.false_positive,
+        false_negative: args.false_negative,
+    };
+    let suite = SensorSuite::from_name(&args.suite, noise)?;
+    let joints = ObservationModel::build(&config);
+    let observations = SuiteObservations::new(&joints, suite);
+    let table = observations.distinguishability();
+    if args.json {
+        let value = serde_json::json!({
+            "suite": suite.name(),
+            "states": joints.states.iter().map(|s| s.name()).collect::<Vec<_>>(),
+            "table": table,
+        });
+        println!("{}", serde_json::to_string(&value)?);
+        return Ok(());
+    }
+    println!(
+        "suite {}: row = true state, column = expected posterior after one observation from a uniform prior",
+        suite.name()
+    );
+    print!("{:<22}", "true state");
+    for s in &joints.states {
+        print!("{:>6}", s.number());
+    }
+    println!();
+    for (s, row) in joints.states.iter().zip(&table) {
+        print!("{:>2} {:<19}", s.number(), s.name());
+        for p in row {
+            print!("{:>6.3}", p);
+        }
+        println!();
+    }
+    let mean_truth = table.iter().enumerate().map(|(i, r)| r[i]).sum::<f64>() / table.len() as f64;
+    println!("mean posterior of the true state: {mean_truth:.3}");
+    Ok(())
 }
 
 fn observation_model(args: &ObservationModelArgs) -> Result<()> {

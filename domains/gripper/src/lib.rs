@@ -20,16 +20,20 @@
 //! # Ok::<(), pomdp_gripper::Error>(())
 //! ```
 
+pub mod builder;
 pub mod config;
 pub mod error;
 pub mod feasibility;
 pub mod kinematics;
 pub mod observation;
+pub mod sensors;
 pub mod states;
 
+pub use builder::{GraspDynamics, build_pomdp};
 pub use config::{DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationGrid};
 pub use error::{Error, Result};
 pub use feasibility::{Feasibility, Interval};
 pub use kinematics::{ContactPoint, Finger, FingerPose};
 pub use observation::ObservationModel;
+pub use sensors::{PADS, PadNoise, SensorSuite, SuiteObservations};
 pub use states::{ContactState, GraspAction};

@@ -1,0 +1,159 @@
+//! Assembles the grasp POMDP from an observation model and given
+//! transitions and rewards (estimated by the simulator, or read from RON).
+
+use pomdp_core::{ModelParts, Pomdp, SparseMatrix};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::sensors::SuiteObservations;
+use crate::states::{ContactState, GraspAction};
+
+/// Transitions and rewards of the grasp POMDP, one entry per action in the
+/// order of [`GraspAction::ALL`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspDynamics {
+    pub discount: f64,
+    /// `[action][state][next state]`, row-stochastic.
+    pub transitions: Vec<Vec<Vec<f64>>>,
+    /// `[action][state]`.
+    pub rewards: Vec<Vec<f64>>,
+    /// The start belief; all mass on No Contact when absent.
+    pub start: Option<Vec<f64>>,
+}
+
+impl GraspDynamics {
+    /// Reads dynamics from RON text.
+    pub fn from_ron(text: &str, file: &str) -> Result<Self> {
+        ron::from_str(text).map_err(|e| Error::Parse {
+            file: file.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })
+    }
+}
+
+/// Builds the POMDP. The observation matrix is the same for every action
+/// (the paper's `B(o)`).
+pub fn build_pomdp(
+    observations: &SuiteObservations,
+    states: &[ContactState],
+    dynamics: &GraspDynamics,
+) -> Result<Pomdp> {
+    let ns = states.len();
+    let na = GraspAction::ALL.len();
+    if observations.probs.len() != ns {
+        return Err(Error::InvalidConfig {
+            field: "observations",
+            message: format!("{} observation rows for {ns} states", observations.probs.len()),
+        });
+    }
+    let size = |field: &'static str, got: usize, want: usize| -> Result<()> {
+        if got == want {
+            Ok(())
+        } else {
+            Err(Error::InvalidConfig {
+                field,
+                message: format!("{got} entries, expected {want}"),
+            })
+        }
+    };
+    size("transitions", dynamics.transitions.len(), na)?;
+    size("rewards", dynamics.rewards.len(), na)?;
+    let transitions = dynamics
+        .transitions
+        .iter()
+        .map(|rows| {
+            size("transitions (rows)", rows.len(), ns)?;
+            for r in rows {
+                size("transitions (columns)", r.len(), ns)?;
+            }
+            Ok(SparseMatrix::from_rows(
+                ns,
+                rows.iter()
+                    .map(|r| r.iter().enumerate().map(|(j, &p)| (j as u32, p)).collect::<Vec<_>>()),
+            )?)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let start = match &dynamics.start {
+        Some(s) => s.clone(),
+        None => states
+            .iter()
+            .map(|&s| if s == ContactState::NoContact { 1.0 } else { 0.0 })
+            .collect(),
+    };
+    let b = observations.to_observation_matrix();
+    Ok(Pomdp::new(ModelParts {
+        states: states.iter().map(|s| s.identifier()).collect(),
+        actions: GraspAction::ALL.iter().map(|a| a.name().to_string()).collect(),
+        observations: observations.names.clone(),
+        discount: dynamics.discount,
+        start,
+        transitions,
+        observation_probs: vec![b; na],
+        rewards: dynamics.rewards.clone(),
+    })?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::GripperConfig;
+    use crate::observation::ObservationModel;
+    use crate::sensors::SensorSuite;
+    use pomdp_core::BeliefUpdater;
+
+    fn dynamics() -> GraspDynamics {
+        // Motions keep the state; Grasp resets to No Contact.
+        let stay: Vec<Vec<f64>> = (0..14)
+            .map(|i| (0..14).map(|j| f64::from(u8::from(i == j))).collect())
+            .collect();
+        let reset: Vec<Vec<f64>> = (0..14)
+            .map(|_| (0..14).map(|j| f64::from(u8::from(j == 13))).collect())
+            .collect();
+        let mut transitions = vec![stay; 6];
+        transitions.push(reset);
+        let mut rewards = vec![vec![-1.0; 14]; 6];
+        rewards.push((0..14).map(|s| if s == 6 { 100.0 } else { -50.0 }).collect());
+        GraspDynamics {
+            discount: 0.95,
+            transitions,
+            rewards,
+            start: None,
+        }
+    }
+
+    #[test]
+    fn assembles_a_valid_pomdp_whose_updates_follow_b() {
+        let c = GripperConfig::default_config().unwrap();
+        let om = ObservationModel::build(&c);
+        let obs = SuiteObservations::new(&om, SensorSuite::JointAngles);
+        let m = build_pomdp(&obs, &ContactState::ALL, &dynamics()).unwrap();
+        assert_eq!((m.num_states(), m.num_actions(), m.num_observations()), (14, 7, 900));
+        assert_eq!(m.start_belief().get(13), 1.0);
+        assert!(m.observations_independent_of_action());
+        // From a uniform belief, a motion that keeps the state gives the
+        // posterior P(o|s) / sum_s P(o|s).
+        let mut u = BeliefUpdater::new(&m);
+        let uniform = pomdp_core::Belief::uniform(14);
+        let o = 15 * 30 + 15;
+        let post = u.update(&uniform, 0, o).unwrap();
+        let total: f64 = (0..14).map(|s| om.probs[s][o]).sum();
+        for s in 0..14 {
+            assert!((post.belief.get(s) - om.probs[s][o] / total).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn bad_dynamics_are_errors() {
+        let c = GripperConfig::default_config().unwrap();
+        let obs = SuiteObservations::new(&ObservationModel::build(&c), SensorSuite::JointAngles);
+        let mut d = dynamics();
+        d.transitions.pop();
+        assert!(build_pomdp(&obs, &ContactState::ALL, &d).is_err());
+        let mut d = dynamics();
+        d.transitions[0][0][0] = 0.5;
+        assert!(matches!(build_pomdp(&obs, &ContactState::ALL, &d), Err(Error::Core(_))));
+        assert!(GraspDynamics::from_ron("GraspDynamics(discount: x)", "d.ron").is_err());
+    }
+}

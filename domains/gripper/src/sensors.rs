@@ -1,0 +1,254 @@
+//! Sensor suites (section 8 of the reference): the joint angles alone (the
+//! paper's baseline), joint angles plus binary contact pads, or the pads
+//! alone.
+//!
+//! Five pads sit on the right finger: link 1 inside and outside, link 2
+//! inside and outside, and the tip. A pad reads "touched" with probability
+//! `1 - false_negative` when the state presses it and `false_positive`
+//! otherwise, independently of the other pads and of the joint angles given
+//! the state. The J2 corner states press both pads beside the corner: the
+//! inner crease (state 2) the two inside pads, the outer corner (state 12)
+//! the two outside pads.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::observation::ObservationModel;
+use crate::states::ContactState;
+
+/// The pads, in bit order of a pad reading.
+pub const PADS: [&str; 5] = ["link1-in", "link1-out", "link2-in", "link2-out", "tip"];
+
+/// Error rates of the contact pads.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PadNoise {
+    pub false_positive: f64,
+    pub false_negative: f64,
+}
+
+impl Default for PadNoise {
+    fn default() -> Self {
+        Self {
+            false_positive: 0.05,
+            false_negative: 0.1,
+        }
+    }
+}
+
+impl PadNoise {
+    pub fn check(self) -> Result<Self> {
+        for (field, v) in [
+            ("false_positive", self.false_positive),
+            ("false_negative", self.false_negative),
+        ] {
+            if !(0.0..1.0).contains(&v) {
+                return Err(Error::InvalidConfig {
+                    field,
+                    message: format!("{v} is outside [0, 1)"),
+                });
+            }
+        }
+        Ok(self)
+    }
+}
+
+/// Which sensors the observation holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SensorSuite {
+    JointAngles,
+    JointAnglesAndPads(PadNoise),
+    PadsOnly(PadNoise),
+}
+
+impl SensorSuite {
+    /// A suite by name: `joints`, `joints+pads` or `pads`.
+    pub fn from_name(name: &str, noise: PadNoise) -> Result<Self> {
+        match name {
+            "joints" => Ok(Self::JointAngles),
+            "joints+pads" => Ok(Self::JointAnglesAndPads(noise.check()?)),
+            "pads" => Ok(Self::PadsOnly(noise.check()?)),
+            _ => Err(Error::InvalidConfig {
+                field: "suite",
+                message: format!("unknown sensor suite `{name}`; expected joints, joints+pads or pads"),
+            }),
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::JointAngles => "joints",
+            Self::JointAnglesAndPads(_) => "joints+pads",
+            Self::PadsOnly(_) => "pads",
+        }
+    }
+}
+
+/// The pads a state presses, as a bit mask over [`PADS`].
+pub fn pressed_pads(state: ContactState) -> u32 {
+    use ContactState::*;
+    let bit = |name: &str| 1u32 << PADS.iter().position(|p| *p == name).unwrap_or(0);
+    match state {
+        Link1In => bit("link1-in"),
+        Link1Out => bit("link1-out"),
+        Tip1In => bit("link1-in") | bit("link2-in"),
+        Tip1Out => bit("link1-out") | bit("link2-out"),
+        Link2InSlipUp | Link2InRoll | Link2InSlipDown => bit("link2-in"),
+        Link2OutSlipUp | Link2OutRoll | Link2OutSlipDown => bit("link2-out"),
+        Tip2SlipOut | Tip2Stick | Tip2SlipIn => bit("tip"),
+        NoContact => 0,
+    }
+}
+
+/// `P(pad reading | state)` for a reading given as a bit mask.
+pub fn pad_likelihood(state: ContactState, reading: u32, noise: PadNoise) -> f64 {
+    let pressed = pressed_pads(state);
+    (0..PADS.len())
+        .map(|k| {
+            let on = reading >> k & 1 == 1;
+            let touched = pressed >> k & 1 == 1;
+            match (touched, on) {
+                (true, true) => 1.0 - noise.false_negative,
+                (true, false) => noise.false_negative,
+                (false, true) => noise.false_positive,
+                (false, false) => 1.0 - noise.false_positive,
+            }
+        })
+        .product()
+}
+
+/// The observation matrix of a suite: one row per state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SuiteObservations {
+    pub suite: SensorSuite,
+    /// Observation names: `c{cell}`, `p{mask}` or `c{cell}-p{mask}`.
+    pub names: Vec<String>,
+    pub probs: Vec<Vec<f64>>,
+}
+
+impl SuiteObservations {
+    pub fn new(joints: &ObservationModel, suite: SensorSuite) -> Self {
+        let readings = 1u32 << PADS.len();
+        let cells = joints.num_observations();
+        let (names, probs) = match suite {
+            SensorSuite::JointAngles => ((0..cells).map(|o| format!("c{o}")).collect(), joints.probs.clone()),
+            SensorSuite::PadsOnly(noise) => (
+                (0..readings).map(|m| format!("p{m}")).collect(),
+                joints
+                    .states
+                    .iter()
+                    .map(|&s| (0..readings).map(|m| pad_likelihood(s, m, noise)).collect())
+                    .collect(),
+            ),
+            SensorSuite::JointAnglesAndPads(noise) => (
+                (0..cells)
+                    .flat_map(|o| (0..readings).map(move |m| format!("c{o}-p{m}")))
+                    .collect(),
+                joints
+                    .states
+                    .iter()
+                    .zip(&joints.probs)
+                    .map(|(&s, row)| {
+                        let pads: Vec<f64> = (0..readings).map(|m| pad_likelihood(s, m, noise)).collect();
+                        row.iter().flat_map(|&p| pads.iter().map(move |&q| p * q)).collect()
+                    })
+                    .collect(),
+            ),
+        };
+        Self { suite, names, probs }
+    }
+
+    pub fn num_observations(&self) -> usize {
+        self.names.len()
+    }
+
+    /// The matrix `B[s, o]` for pomdp-core.
+    pub fn to_observation_matrix(&self) -> pomdp_core::ObservationMatrix {
+        pomdp_core::ObservationMatrix::from_fn(self.probs.len(), self.num_observations(), |s, o| self.probs[s][o])
+    }
+
+    /// For each true state, the expected posterior over states after one
+    /// observation from a uniform prior:
+    /// `E[P(s' | o) | s] = sum_o P(o | s) P(o | s') / sum_s'' P(o | s'')`.
+    /// Row `s` says how often proprioception (or the suite) points to `s'`.
+    pub fn distinguishability(&self) -> Vec<Vec<f64>> {
+        let ns = self.probs.len();
+        let mut table = vec![vec![0.0; ns]; ns];
+        for o in 0..self.num_observations() {
+            let total: f64 = (0..ns).map(|s| self.probs[s][o]).sum();
+            if total <= 0.0 {
+                continue;
+            }
+            for (s, row) in table.iter_mut().enumerate() {
+                let ps = self.probs[s][o];
+                for (s2, cell) in row.iter_mut().enumerate() {
+                    *cell += ps * self.probs[s2][o] / total;
+                }
+            }
+        }
+        table
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::GripperConfig;
+
+    #[test]
+    fn pad_likelihoods_sum_to_one_and_match_by_hand() {
+        let noise = PadNoise::default();
+        for s in ContactState::ALL {
+            let total: f64 = (0..32).map(|m| pad_likelihood(s, m, noise)).sum();
+            assert!((total - 1.0).abs() < 1e-12, "{s}");
+        }
+        // No contact, nothing read: 0.95^5.
+        assert!((pad_likelihood(ContactState::NoContact, 0, noise) - 0.95f64.powi(5)).abs() < 1e-12);
+        // Tip stick, only the tip pad read: 0.9 * 0.95^4.
+        let tip = 1 << 4;
+        assert!((pad_likelihood(ContactState::Tip2Stick, tip, noise) - 0.9 * 0.95f64.powi(4)).abs() < 1e-12);
+        assert!(
+            PadNoise {
+                false_positive: 1.0,
+                false_negative: 0.0
+            }
+            .check()
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn suites_have_the_documented_sizes_and_pads_sharpen_the_posterior() {
+        let c = GripperConfig::default_config().unwrap();
+        let joints = ObservationModel::build(&c);
+        let noise = PadNoise::default();
+        let j = SuiteObservations::new(&joints, SensorSuite::JointAngles);
+        let jp = SuiteObservations::new(&joints, SensorSuite::JointAnglesAndPads(noise));
+        let p = SuiteObservations::new(&joints, SensorSuite::PadsOnly(noise));
+        assert_eq!(
+            (j.num_observations(), jp.num_observations(), p.num_observations()),
+            (900, 28_800, 32)
+        );
+        for suite in [&j, &jp, &p] {
+            for row in &suite.probs {
+                assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            }
+            for row in suite.distinguishability() {
+                assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            }
+        }
+        // Adding pads never makes the true state less likely on average.
+        let (dj, djp) = (j.distinguishability(), jp.distinguishability());
+        for s in 0..14 {
+            assert!(
+                djp[s][s] >= dj[s][s] - 1e-9,
+                "state {}: {} < {}",
+                s + 1,
+                djp[s][s],
+                dj[s][s]
+            );
+        }
+        // Pads alone cannot tell the three link-2-inside states apart.
+        let dp = p.distinguishability();
+        assert!((dp[2][2] - dp[2][3]).abs() < 1e-12 && (dp[2][3] - dp[2][4]).abs() < 1e-12);
+    }
+}
