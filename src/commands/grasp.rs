@@ -6,8 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use pomdp_gripper::{
-    ContactState, DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationModel, PadNoise, SensorSuite,
-    SuiteObservations,
+    DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationModel, PadNoise, SensorSuite, SuiteObservations,
 };
 
 #[derive(Args)]
@@ -93,7 +92,7 @@ fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
     if args.json {
         let value = serde_json::json!({
             "suite": suite.name(),
-            "states": joints.states.iter().map(|s| s.name()).collect::<Vec<_>>(),
+            "states": joints.states.iter().map(|s| s.label()).collect::<Vec<_>>(),
             "table": table,
         });
         println!("{}", serde_json::to_string(&value)?);
@@ -105,11 +104,11 @@ fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
     );
     print!("{:<22}", "true state");
     for s in &joints.states {
-        print!("{:>6}", s.number());
+        print!("{:>6}", s.contact.number());
     }
     println!();
     for (s, row) in joints.states.iter().zip(&table) {
-        print!("{:>2} {:<19}", s.number(), s.name());
+        print!("{:>2} {:<19}", s.contact.number(), s.label());
         for p in row {
             print!("{:>6.3}", p);
         }
@@ -134,7 +133,7 @@ fn observation_model(args: &ObservationModelArgs) -> Result<()> {
                     let _ = writeln!(
                         out,
                         "{},{},{},{},{:e}",
-                        state.number(),
+                        state.contact.number(),
                         i * config.n2 + j,
                         t1.to_degrees(),
                         t2.to_degrees(),
@@ -151,7 +150,7 @@ fn observation_model(args: &ObservationModelArgs) -> Result<()> {
             .states
             .iter()
             .zip(&model.mass_inside)
-            .map(|(s, m)| serde_json::json!({"state": s.number(), "name": s.name(), "mass_inside_grid": m}))
+            .map(|(s, m)| serde_json::json!({"state": s.contact.number(), "name": s.label(), "mass_inside_grid": m}))
             .collect();
         let value = serde_json::json!({
             "states": model.states.len(),
@@ -173,10 +172,7 @@ fn observation_model(args: &ObservationModelArgs) -> Result<()> {
         );
         println!("state  name                  mass inside the grid");
         for (s, m) in model.states.iter().zip(&model.mass_inside) {
-            println!("{:>5}  {:<20}  {m:.6}", s.number(), s.name());
-        }
-        if ContactState::ALL.len() != model.states.len() {
-            println!("(refined states)");
+            println!("{:>5}  {:<26}  {m:.6}", s.contact.number(), s.label());
         }
     }
     Ok(())

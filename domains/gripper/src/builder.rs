@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::sensors::SuiteObservations;
-use crate::states::{ContactState, GraspAction};
+use crate::states::{ContactState, GraspAction, GraspState};
 
 /// Transitions and rewards of the grasp POMDP, one entry per action in the
 /// order of [`GraspAction::ALL`].
@@ -35,11 +35,7 @@ impl GraspDynamics {
 
 /// Builds the POMDP. The observation matrix is the same for every action
 /// (the paper's `B(o)`).
-pub fn build_pomdp(
-    observations: &SuiteObservations,
-    states: &[ContactState],
-    dynamics: &GraspDynamics,
-) -> Result<Pomdp> {
+pub fn build_pomdp(observations: &SuiteObservations, states: &[GraspState], dynamics: &GraspDynamics) -> Result<Pomdp> {
     let ns = states.len();
     let na = GraspAction::ALL.len();
     if observations.probs.len() != ns {
@@ -79,7 +75,7 @@ pub fn build_pomdp(
         Some(s) => s.clone(),
         None => states
             .iter()
-            .map(|&s| if s == ContactState::NoContact { 1.0 } else { 0.0 })
+            .map(|s| if s.contact == ContactState::NoContact { 1.0 } else { 0.0 })
             .collect(),
     };
     let b = observations.to_observation_matrix();
@@ -128,7 +124,7 @@ mod tests {
         let c = GripperConfig::default_config().unwrap();
         let om = ObservationModel::build(&c);
         let obs = SuiteObservations::new(&om, SensorSuite::JointAngles);
-        let m = build_pomdp(&obs, &ContactState::ALL, &dynamics()).unwrap();
+        let m = build_pomdp(&obs, &GraspState::paper_states(), &dynamics()).unwrap();
         assert_eq!((m.num_states(), m.num_actions(), m.num_observations()), (14, 7, 900));
         assert_eq!(m.start_belief().get(13), 1.0);
         assert!(m.observations_independent_of_action());
@@ -150,10 +146,13 @@ mod tests {
         let obs = SuiteObservations::new(&ObservationModel::build(&c), SensorSuite::JointAngles);
         let mut d = dynamics();
         d.transitions.pop();
-        assert!(build_pomdp(&obs, &ContactState::ALL, &d).is_err());
+        assert!(build_pomdp(&obs, &GraspState::paper_states(), &d).is_err());
         let mut d = dynamics();
         d.transitions[0][0][0] = 0.5;
-        assert!(matches!(build_pomdp(&obs, &ContactState::ALL, &d), Err(Error::Core(_))));
+        assert!(matches!(
+            build_pomdp(&obs, &GraspState::paper_states(), &d),
+            Err(Error::Core(_))
+        ));
         assert!(GraspDynamics::from_ron("GraspDynamics(discount: x)", "d.ron").is_err());
     }
 }

@@ -47,6 +47,17 @@ pub struct GripperParams {
     pub eta: f64,
     /// Distance between the two J1 joints.
     pub palm_width: f64,
+    /// Sub-regions of equal contact length on link 2 (the paper's future
+    /// work); 1 keeps the paper's states.
+    #[serde(default = "one")]
+    pub refine_link2: usize,
+    /// Sub-regions on link 1; 1 keeps the paper's states.
+    #[serde(default = "one")]
+    pub refine_link1: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// A checked configuration, with angles in radians.
@@ -135,6 +146,11 @@ impl GripperParams {
         }
         if let Some(r) = self.r_min {
             positive("r_min", r)?;
+        }
+        for (field, k) in [("refine_link2", self.refine_link2), ("refine_link1", self.refine_link1)] {
+            if !(1..=16).contains(&k) {
+                return Err(invalid(field, format!("{k} sub-regions; expected 1 to 16")));
+            }
         }
         if !(self.phi2_deg > 0.0 && self.phi2_deg < 180.0) {
             return Err(invalid("phi2_deg", "the rest angle of J2 must be in (0, 180) degrees"));
@@ -229,6 +245,11 @@ impl GripperConfig {
     /// 2 that the geometry prior allows (0 without the prior).
     pub fn l_low(&self, theta2: f64) -> f64 {
         self.params.r_min.map_or(0.0, |r| (r * (theta2 / 2.0).tan()).max(0.0))
+    }
+
+    /// The POMDP's states under this configuration's refinement.
+    pub fn states(&self) -> Vec<crate::states::GraspState> {
+        crate::states::GraspState::refined(self.params.refine_link2, self.params.refine_link1)
     }
 
     /// Number of observation cells.

@@ -20,7 +20,7 @@ use nalgebra::Vector2;
 
 use crate::config::GripperConfig;
 use crate::kinematics::{Finger, n};
-use crate::states::ContactState;
+use crate::states::{ContactState, GraspState};
 
 /// Samples per axis of the corner's `(nu, r)` square.
 pub const CORNER_SAMPLES: usize = 64;
@@ -260,6 +260,45 @@ impl<'c> Feasibility<'c> {
         match self.link2_interval(state, theta1, theta2) {
             Some(i) => i.length(),
             None => self.tip_weight(state, theta1, theta2),
+        }
+    }
+}
+
+impl Feasibility<'_> {
+    /// The weight of a possibly refined state: a link state's feasible
+    /// contact lengths are cut to its sub-region. Summing the weights of a
+    /// link state's sub-regions gives the unrefined weight.
+    pub fn weight(&self, state: GraspState, theta1: f64, theta2: f64) -> f64 {
+        let p = &self.config.params;
+        let region = |len: f64| {
+            state
+                .region
+                .map_or(Interval::new(f64::NEG_INFINITY, f64::INFINITY), |(k, of)| {
+                    Interval::new(len * k as f64 / of as f64, len * (k + 1) as f64 / of as f64)
+                })
+        };
+        match state.contact {
+            ContactState::Link1In | ContactState::Link1Out if state.region.is_some() => {
+                let tau1 = self.finger.k1 * (theta1 - self.config.phi1);
+                let side_ok = if state.contact == ContactState::Link1In {
+                    tau1 <= 0.0
+                } else {
+                    tau1 >= 0.0
+                };
+                if !side_ok {
+                    return 0.0;
+                }
+                // Feasible l: |tau1| / l <= Fmax, l in [0, l1].
+                Interval::new(tau1.abs() / p.f_max, p.l1)
+                    .intersect(region(p.l1))
+                    .length()
+                    / p.l1
+            }
+            c if is_line_state(c) => self.line_weight(c, theta1),
+            c => match self.link2_interval(c, theta1, theta2) {
+                Some(i) => i.intersect(region(p.l2)).length(),
+                None => self.tip_weight(c, theta1, theta2),
+            },
         }
     }
 }

@@ -36,4 +36,4 @@ pub use feasibility::{Feasibility, Interval};
 pub use kinematics::{ContactPoint, Finger, FingerPose};
 pub use observation::ObservationModel;
 pub use sensors::{PADS, PadNoise, SensorSuite, SuiteObservations};
-pub use states::{ContactState, GraspAction};
+pub use states::{ContactState, GraspAction, GraspState};

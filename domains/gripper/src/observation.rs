@@ -19,15 +19,15 @@ use rayon::prelude::*;
 
 use crate::config::GripperConfig;
 use crate::feasibility::{Feasibility, is_line_state};
-use crate::states::ContactState;
+use crate::states::{ContactState, GraspState};
 
 /// Fine points per cell and axis.
 pub const SUPERSAMPLE: usize = 8;
 
-/// `P(o | s)` for the fourteen states.
+/// `P(o | s)` for the fourteen states (or their refinement).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservationModel {
-    pub states: Vec<ContactState>,
+    pub states: Vec<GraspState>,
     /// Cells along `theta1` and `theta2`.
     pub n1: usize,
     pub n2: usize,
@@ -36,6 +36,9 @@ pub struct ObservationModel {
     /// Per state, the probability that a noisy reading falls inside the grid
     /// before clamping.
     pub mass_inside: Vec<f64>,
+    /// Per state, the total unnormalised weight (fine-grid sum), so that
+    /// refined rows can be merged back.
+    pub raw_mass: Vec<f64>,
 }
 
 fn normal_cdf(x: f64) -> f64 {
@@ -123,20 +126,20 @@ impl ObservationModel {
             sigma,
         );
         let feasibility = Feasibility::new(config);
-        let states = ContactState::ALL.to_vec();
+        let states = config.states();
         let no = config.n1 * config.n2;
         let phi2_column = a2.column_at(config.phi2, sigma);
         let phi2_inside = a2.inside(config.phi2, sigma);
-        let rows: Vec<(Vec<f64>, f64)> = states
+        let rows: Vec<(Vec<f64>, f64, f64)> = states
             .par_iter()
             .map(|&state| {
-                let (cells, total, inside) = if state == ContactState::NoContact {
+                let (cells, total, inside) = if state.contact == ContactState::NoContact {
                     let c = a1.column_at(config.phi1, sigma) * phi2_column.transpose();
                     (c, 1.0, a1.inside(config.phi1, sigma) * phi2_inside)
-                } else if is_line_state(state) {
+                } else if is_line_state(state.contact) {
                     let w = DVector::from_iterator(
                         a1.points.len(),
-                        a1.points.iter().map(|&t1| feasibility.line_weight(state, t1)),
+                        a1.points.iter().map(|&t1| feasibility.weight(state, t1, config.phi2)),
                     );
                     let inside: f64 = a1
                         .points
@@ -148,7 +151,7 @@ impl ObservationModel {
                     ((&a1.noise * w) * phi2_column.transpose(), total, inside * phi2_inside)
                 } else {
                     let w = DMatrix::from_fn(a1.points.len(), a2.points.len(), |k1, k2| {
-                        feasibility.area_weight(state, a1.points[k1], a2.points[k2])
+                        feasibility.weight(state, a1.points[k1], a2.points[k2])
                     });
                     let in1 = DVector::from_iterator(a1.points.len(), a1.points.iter().map(|&x| a1.inside(x, sigma)));
                     let in2 = DVector::from_iterator(a2.points.len(), a2.points.iter().map(|&x| a2.inside(x, sigma)));
@@ -166,16 +169,24 @@ impl ObservationModel {
                     // A state infeasible everywhere: only the floor is left.
                     vec![1.0 / no as f64; no]
                 };
-                (row, if total > 0.0 { inside / total } else { 0.0 })
+                (row, if total > 0.0 { inside / total } else { 0.0 }, sum)
             })
             .collect();
-        let (probs, mass_inside) = rows.into_iter().unzip();
+        let mut probs = Vec::with_capacity(rows.len());
+        let mut mass_inside = Vec::with_capacity(rows.len());
+        let mut raw_mass = Vec::with_capacity(rows.len());
+        for (row, inside, raw) in rows {
+            probs.push(row);
+            mass_inside.push(inside);
+            raw_mass.push(raw);
+        }
         Self {
             states,
             n1: config.n1,
             n2: config.n2,
             probs,
             mass_inside,
+            raw_mass,
         }
     }
 
@@ -270,6 +281,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn merged_sub_regions_reproduce_the_unrefined_rows() {
+        let mut p = GripperParams::default_params();
+        p.eta = 0.0;
+        let plain = ObservationModel::build(&p.clone().check().unwrap());
+        p.refine_link2 = 2;
+        p.refine_link1 = 2;
+        let refined = ObservationModel::build(&p.check().unwrap());
+        assert_eq!(refined.states.len(), 22);
+        for (s, state) in plain.states.iter().enumerate() {
+            let parts: Vec<usize> = (0..refined.states.len())
+                .filter(|&k| refined.states[k].contact == state.contact)
+                .collect();
+            let total: f64 = parts.iter().map(|&k| refined.raw_mass[k]).sum();
+            assert!(
+                (total - plain.raw_mass[s]).abs() <= 1e-9 * plain.raw_mass[s].max(1.0),
+                "{}",
+                state.label()
+            );
+            for o in 0..plain.num_observations() {
+                let merged: f64 = parts
+                    .iter()
+                    .map(|&k| refined.raw_mass[k] * refined.probs[k][o])
+                    .sum::<f64>()
+                    / total;
+                assert!((merged - plain.probs[s][o]).abs() < 1e-12, "{} at {o}", state.label());
+            }
+        }
+        // Regions near the tip and near J2 look different to the joints.
+        let link2_in_roll: Vec<usize> = (0..22)
+            .filter(|&k| refined.states[k].contact == ContactState::Link2InRoll)
+            .collect();
+        let tv: f64 = 0.5
+            * (0..900)
+                .map(|o| (refined.probs[link2_in_roll[0]][o] - refined.probs[link2_in_roll[1]][o]).abs())
+                .sum::<f64>();
+        assert!(tv > 0.2, "{tv}");
     }
 
     #[test]

@@ -136,7 +136,7 @@ impl SuiteObservations {
                 joints
                     .states
                     .iter()
-                    .map(|&s| (0..readings).map(|m| pad_likelihood(s, m, noise)).collect())
+                    .map(|s| (0..readings).map(|m| pad_likelihood(s.contact, m, noise)).collect())
                     .collect(),
             ),
             SensorSuite::JointAnglesAndPads(noise) => (
@@ -147,8 +147,8 @@ impl SuiteObservations {
                     .states
                     .iter()
                     .zip(&joints.probs)
-                    .map(|(&s, row)| {
-                        let pads: Vec<f64> = (0..readings).map(|m| pad_likelihood(s, m, noise)).collect();
+                    .map(|(s, row)| {
+                        let pads: Vec<f64> = (0..readings).map(|m| pad_likelihood(s.contact, m, noise)).collect();
                         row.iter().flat_map(|&p| pads.iter().map(move |&q| p * q)).collect()
                     })
                     .collect(),

@@ -86,6 +86,70 @@ impl fmt::Display for ContactState {
     }
 }
 
+/// A state of the (possibly refined) grasp POMDP: a contact state and, for
+/// link contacts split into sub-regions, which region of how many
+/// (`region = (k, of)`, `k` counted from the joint).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct GraspState {
+    pub contact: ContactState,
+    pub region: Option<(usize, usize)>,
+}
+
+impl GraspState {
+    /// The paper's fourteen states, unrefined.
+    pub fn paper_states() -> Vec<GraspState> {
+        ContactState::ALL
+            .iter()
+            .map(|&c| GraspState {
+                contact: c,
+                region: None,
+            })
+            .collect()
+    }
+
+    /// The states with link 2 split into `link2` sub-regions of contact
+    /// length and link 1 into `link1`; tip, corner and no-contact states
+    /// stay whole. With `(1, 1)` these are the paper's fourteen.
+    pub fn refined(link2: usize, link1: usize) -> Vec<GraspState> {
+        let mut out = Vec::new();
+        for c in ContactState::ALL {
+            let parts = match c.number() {
+                3..=5 | 9..=11 => link2,
+                1 | 13 => link1,
+                _ => 1,
+            };
+            if parts <= 1 {
+                out.push(GraspState {
+                    contact: c,
+                    region: None,
+                });
+            } else {
+                out.extend((0..parts).map(|k| GraspState {
+                    contact: c,
+                    region: Some((k, parts)),
+                }));
+            }
+        }
+        out
+    }
+
+    /// A name without spaces for model files.
+    pub fn identifier(&self) -> String {
+        match self.region {
+            None => self.contact.identifier(),
+            Some((k, of)) => format!("{}-r{}of{of}", self.contact.identifier(), k + 1),
+        }
+    }
+
+    /// A readable label.
+    pub fn label(&self) -> String {
+        match self.region {
+            None => self.contact.name().to_string(),
+            Some((k, of)) => format!("{} [{}/{of}]", self.contact.name(), k + 1),
+        }
+    }
+}
+
 /// The six motions of the paper and the added Grasp (section 6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum GraspAction {
@@ -144,5 +208,15 @@ mod tests {
         assert_eq!(ContactState::Link2OutSlipDown.name(), "Link2 Out Slip Down");
         assert_eq!(ContactState::Tip2Stick.identifier(), "s7-tip2-stick");
         assert_eq!(GraspAction::ALL.len(), 7);
+    }
+
+    #[test]
+    fn refinement_counts() {
+        assert_eq!(GraspState::refined(1, 1), GraspState::paper_states());
+        // Six link-2 states and two link-1 states split in two: 12 + 4 + 6.
+        assert_eq!(GraspState::refined(2, 2).len(), 22);
+        assert_eq!(GraspState::refined(3, 1).len(), 18 + 2 + 6);
+        let ids: std::collections::HashSet<String> = GraspState::refined(2, 2).iter().map(|s| s.identifier()).collect();
+        assert_eq!(ids.len(), 22);
     }
 }

@@ -101,7 +101,8 @@ fn noiseless_model_matches_brute_force_monte_carlo() {
     let d1 = p.f_max * (p.l1 + p.l2) / p.k1;
     let d2 = p.f_max * p.l2 / p.k2;
     let mut worst: Vec<(usize, f64, usize)> = Vec::new();
-    for (s, &state) in model.states.iter().enumerate() {
+    for (s, state) in model.states.iter().enumerate() {
+        let state = state.contact;
         if state == ContactState::NoContact {
             continue;
         }
