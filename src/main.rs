@@ -2,6 +2,7 @@
 
 mod commands;
 mod model_source;
+mod plots;
 
 use std::process::ExitCode;
 

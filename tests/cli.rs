@@ -248,3 +248,76 @@ fn greedy_solve_has_null_bounds_and_evaluate_rejects_misfits() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("bad.alpha:2:5"), "{}", stderr(&o));
 }
+
+#[test]
+fn grasp_observation_model_writes_csv_json_and_svg() {
+    let dir = scratch("grasp");
+    let csv = dir.join("om.csv").display().to_string();
+    let svg = dir.join("om.svg").display().to_string();
+    let v = json(&pomdp(&[
+        "grasp",
+        "observation-model",
+        "--csv",
+        &csv,
+        "--plot",
+        &svg,
+        "--json",
+    ]));
+    assert_eq!(v["states"], 14);
+    assert_eq!(v["observations"], 900);
+    assert_eq!(v["per_state"].as_array().map(Vec::len), Some(14));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("state,observation,theta1_deg,theta2_deg,p"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 14 * 900);
+    // Each state's probabilities sum to one; cell 31 is (i = 1, j = 1),
+    // centred at (-5 + 3, 15 + 3) degrees.
+    for s in 1..=14 {
+        let total: f64 = rows.iter().filter(|r| r[0] == s as f64).map(|r| r[4]).sum();
+        assert!((total - 1.0).abs() < 1e-9, "state {s}: {total}");
+    }
+    let r = rows.iter().find(|r| r[1] == 31.0).unwrap();
+    assert_eq!((r[2], r[3]), (-2.0, 18.0));
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+}
+
+#[test]
+fn grasp_distinguishability_and_bad_configs() {
+    let v = json(&pomdp(&[
+        "grasp",
+        "distinguishability",
+        "--suite",
+        "joints+pads",
+        "--json",
+    ]));
+    let table = v["table"].as_array().unwrap();
+    assert_eq!(table.len(), 14);
+    for row in table {
+        let sum: f64 = row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).sum();
+        assert!((sum - 1.0).abs() < 1e-9);
+    }
+    let o = pomdp(&["grasp", "distinguishability", "--suite", "x-ray"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("joints+pads"), "{}", stderr(&o));
+    let dir = scratch("grasp-bad");
+    let text = pomdp_gripper::DEFAULT_CONFIG.replace("mu_min: 0.2", "mu_min: 1.5");
+    let f = write(&dir, "bad.ron", &text);
+    let o = pomdp(&["grasp", "observation-model", "--config", &f]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("mu_min 1.5 is above mu_max 1"), "{}", stderr(&o));
+    let f = write(&dir, "broken.ron", "GripperParams(l1: 0.07,\n  l2: nope)");
+    let o = pomdp(&["grasp", "observation-model", "--config", &f]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("broken.ron:2:"), "{}", stderr(&o));
+    let o = pomdp(&[
+        "grasp",
+        "observation-model",
+        "--plot",
+        &dir.join("x.png").display().to_string(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains(".svg"), "{}", stderr(&o));
+}

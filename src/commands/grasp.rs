@@ -38,6 +38,9 @@ pub struct DistinguishabilityArgs {
     /// Contact-pad false-negative rate.
     #[arg(long, default_value_t = 0.1)]
     pub false_negative: f64,
+    /// Draw the table as a heat map (SVG).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Print the table as JSON.
     #[arg(long)]
     pub json: bool,
@@ -51,6 +54,9 @@ pub struct ObservationModelArgs {
     /// Write `state,observation,theta1_deg,theta2_deg,p` rows here.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Draw one heat map of P(o|s) per state (SVG).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Print a JSON summary on standard output.
     #[arg(long)]
     pub json: bool,
@@ -89,6 +95,16 @@ fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
     let joints = ObservationModel::build(&config);
     let observations = SuiteObservations::new(&joints, suite);
     let table = observations.distinguishability();
+    if let Some(path) = &args.plot {
+        let labels: Vec<String> = joints
+            .states
+            .iter()
+            .map(|s| format!("{} {}", s.contact.number(), s.label()))
+            .collect();
+        let title = format!("Expected posterior after one observation, suite {}", suite.name());
+        crate::plots::distinguishability_map(&labels, &table, &title, path)?;
+        eprintln!("wrote {}", path.display());
+    }
     if args.json {
         let value = serde_json::json!({
             "suite": suite.name(),
@@ -129,20 +145,24 @@ fn observation_model(args: &ObservationModelArgs) -> Result<()> {
         for (s, state) in model.states.iter().enumerate() {
             for i in 0..config.n1 {
                 for j in 0..config.n2 {
-                    let (t1, t2) = config.cell_centre(i, j);
+                    let (t1, t2) = config.cell_centre_deg(i, j);
                     let _ = writeln!(
                         out,
                         "{},{},{},{},{:e}",
                         state.contact.number(),
                         i * config.n2 + j,
-                        t1.to_degrees(),
-                        t2.to_degrees(),
+                        t1,
+                        t2,
                         model.prob(s, i, j)
                     );
                 }
             }
         }
         std::fs::write(path, out).with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.plot {
+        crate::plots::observation_heatmaps(&config, &model, path)?;
         eprintln!("wrote {}", path.display());
     }
     if args.json {

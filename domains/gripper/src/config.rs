@@ -257,6 +257,16 @@ impl GripperConfig {
         self.n1 * self.n2
     }
 
+    /// Centre of cell `(i, j)` in degrees, computed in degrees so that
+    /// printed centres are exact.
+    pub fn cell_centre_deg(&self, i: usize, j: usize) -> (f64, f64) {
+        let g = &self.params.grid;
+        (
+            g.theta1_min_deg + (i as f64 + 0.5) * g.cell_deg,
+            g.theta2_min_deg + (j as f64 + 0.5) * g.cell_deg,
+        )
+    }
+
     /// Centre of cell `(i, j)` in radians.
     pub fn cell_centre(&self, i: usize, j: usize) -> (f64, f64) {
         (

@@ -1,0 +1,132 @@
+//! Figures, drawn with plotters as SVG (the SVG backend needs no fonts on
+//! the machine, so figures render the same on a fresh clone).
+
+use std::path::Path;
+
+use anyhow::{Result, bail};
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use pomdp_gripper::{GripperConfig, ObservationModel};
+
+fn check_svg(path: &Path) -> Result<()> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(()),
+        _ => bail!(
+            "{}: figures are written as SVG; name the file .svg (PNG would need fonts installed on the machine)",
+            path.display()
+        ),
+    }
+}
+
+/// Colour of a value in [0, 1].
+fn shade(v: f64) -> RGBColor {
+    ViridisRGB::get_color(v.clamp(0.0, 1.0))
+}
+
+/// One heat map per state of `P(o | s)` over `(theta1, theta2)` in degrees,
+/// each scaled to its own maximum (square-root scale, so that the low tails
+/// show).
+pub fn observation_heatmaps(config: &GripperConfig, model: &ObservationModel, path: &Path) -> Result<()> {
+    check_svg(path)?;
+    let ns = model.states.len();
+    let cols = 4;
+    let rows = ns.div_ceil(cols);
+    let root = SVGBackend::new(path, (1200, 300 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (t1lo, t1hi) = (config.theta1_range.0.to_degrees(), config.theta1_range.1.to_degrees());
+    let (t2lo, t2hi) = (config.theta2_range.0.to_degrees(), config.theta2_range.1.to_degrees());
+    let h = config.cell.to_degrees();
+    for (s, panel) in root.split_evenly((rows, cols)).iter().enumerate().take(ns) {
+        let state = model.states[s];
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("{} {}", state.contact.number(), state.label()),
+                ("sans-serif", 15),
+            )
+            .margin(6)
+            .x_label_area_size(28)
+            .y_label_area_size(46)
+            .build_cartesian_2d(t1lo..t1hi, t2lo..t2hi)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("theta1 (deg)")
+            .y_desc("theta2 (deg)")
+            .x_labels(6)
+            .y_labels(6)
+            .draw()?;
+        let row = &model.probs[s];
+        let max = row.iter().copied().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        chart.draw_series((0..model.n1).flat_map(|i| {
+            (0..model.n2).map(move |j| {
+                let (x, y) = (t1lo + i as f64 * h, t2lo + j as f64 * h);
+                let v = (row[i * model.n2 + j] / max).sqrt();
+                Rectangle::new([(x, y), (x + h, y + h)], shade(v).filled())
+            })
+        }))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// The distinguishability table as a heat map with the values written in.
+pub fn distinguishability_map(labels: &[String], table: &[Vec<f64>], title: &str, path: &Path) -> Result<()> {
+    check_svg(path)?;
+    let n = table.len();
+    let root = SVGBackend::new(path, (980, 840)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(190)
+        // A segmented range `0..m` has segments 0 to m inclusive.
+        .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())?;
+    let names = labels.to_vec();
+    let numbers = labels.to_vec();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("state in the expected posterior")
+        .y_desc("true state")
+        .x_labels(n)
+        .y_labels(n)
+        .x_label_formatter(&|v| match v {
+            SegmentValue::CenterOf(k) => numbers
+                .get(*k)
+                .and_then(|l| l.split(' ').next())
+                .unwrap_or("")
+                .to_string(),
+            _ => String::new(),
+        })
+        .y_label_formatter(&|v| match v {
+            // Row 0 at the top.
+            SegmentValue::CenterOf(k) => names.get(n.saturating_sub(1 + *k)).cloned().unwrap_or_default(),
+            _ => String::new(),
+        })
+        .draw()?;
+    let centred = ("sans-serif", 12)
+        .into_font()
+        .into_text_style(&root)
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    for (r, row) in table.iter().enumerate() {
+        let y = n - 1 - r;
+        for (c, &p) in row.iter().enumerate() {
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [
+                    (SegmentValue::Exact(c), SegmentValue::Exact(y + 1)),
+                    (SegmentValue::Exact(c + 1), SegmentValue::Exact(y)),
+                ],
+                shade(p.sqrt()).filled(),
+            )))?;
+            let colour = if p > 0.35 { BLACK } else { WHITE };
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{p:.2}"),
+                (SegmentValue::CenterOf(c), SegmentValue::CenterOf(y)),
+                centred.clone().color(&colour),
+            )))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
