@@ -170,6 +170,7 @@ fn cases() -> Vec<Case> {
             "expected a count or a list of names",
         ),
         case("zero states", "states: 0\n", 1, "at least one"),
+        case("absurd state count", "states: 99999999999\n", 1, "too large"),
         case("duplicate state name", "states: a b a\n", 1, "duplicate name `a`"),
         case("states declared twice", "states: a b\nstates: 3\n", 2, "declared twice"),
         case(

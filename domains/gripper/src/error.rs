@@ -16,6 +16,10 @@ pub enum Error {
         message: String,
     },
 
+    /// The simulator could not find a configuration (never a NaN result).
+    #[error("simulation failed: {0}")]
+    Simulation(String),
+
     /// An error from the model layer.
     #[error(transparent)]
     Core(#[from] pomdp_core::Error),

@@ -158,6 +158,27 @@ mod tests {
     }
 
     #[test]
+    fn link1_and_corner_torques_follow_tau_equals_jt_f() {
+        let f = finger();
+        for k in 0..20 {
+            let x = k as f64;
+            let force = Vector2::new((x * 0.41).sin(), (x * 0.77).cos());
+            let (th1, th2) = (0.3 + 0.2 * (x * 0.5).sin(), 0.8);
+            // Link 1 at l: tau = (l F . n1, 0), so theta2 stays at phi2 and
+            // the tangential component is unseen.
+            let l = 0.01 + 0.05 * (x * 0.23).sin().abs();
+            let tau = f.jacobian(th1, th2, ContactPoint::Link1(l)).transpose() * force;
+            assert!((tau.x - l * force.dot(&n(th1))).abs() < 1e-12 && tau.y == 0.0);
+            let along = force.dot(&t(th1)) * t(th1);
+            let tau_t = f.jacobian(th1, th2, ContactPoint::Link1(l)).transpose() * along;
+            assert!(tau_t.norm() < 1e-12);
+            // The J2 corner (s = 0 on link 2): tau = (l1 F . n1, 0).
+            let tau = f.jacobian(th1, th2, ContactPoint::Link2(0.0)).transpose() * force;
+            assert!((tau.x - f.l1 * force.dot(&n(th1))).abs() < 1e-12 && tau.y.abs() < 1e-15);
+        }
+    }
+
+    #[test]
     fn closed_form_link2_force_inverts_tau_equals_jt_f() {
         let f = finger();
         // Deterministic pseudo-random forces and contacts.

@@ -22,8 +22,10 @@
 
 pub mod builder;
 pub mod config;
+pub mod equilibrium;
 pub mod error;
 pub mod feasibility;
+pub mod geometry;
 pub mod kinematics;
 pub mod observation;
 pub mod sensors;

@@ -232,6 +232,10 @@ struct Body {
 
 const NEVER: u32 = u32::MAX;
 
+/// Largest count a `states:`, `actions:` or `observations:` line may give;
+/// beyond it the names alone would take gigabytes.
+const MAX_NAMES: u64 = 1 << 24;
+
 struct Parser<'a> {
     lexer: Lexer<'a>,
     peeked: Option<Token<'a>>,
@@ -443,8 +447,8 @@ impl<'a> Parser<'a> {
                 if n == 0 {
                     return Err(self.err(&t, format!("`{kind}:` needs at least one element")));
                 }
-                if n > u32::MAX as u64 / 2 {
-                    return Err(self.err(&t, format!("`{kind}: {n}` is too large")));
+                if n > MAX_NAMES {
+                    return Err(self.err(&t, format!("`{kind}: {n}` is too large (at most {MAX_NAMES})")));
                 }
                 Names::numbered(kind, n as usize)?
             }

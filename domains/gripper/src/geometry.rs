@@ -1,0 +1,187 @@
+//! Rigid objects for the grasp simulator: circles and convex polygons, with
+//! the signed distance and outward normal that penalty contacts need.
+
+use nalgebra::{Point2, Vector2};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// A fixed rigid object in the palm frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Shape {
+    Circle { centre: (f64, f64), radius: f64 },
+    /// Vertices in counter-clockwise order; must be strictly convex.
+    Polygon { vertices: Vec<(f64, f64)> },
+}
+
+/// The nearest boundary point of an object to a query point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Proximity {
+    /// Negative inside the object: minus the penetration depth.
+    pub signed_distance: f64,
+    /// The nearest point on the boundary.
+    pub boundary: Point2<f64>,
+    /// The object's outward unit normal there.
+    pub normal: Vector2<f64>,
+}
+
+impl Shape {
+    /// Checks the shape: a positive radius, or at least three vertices in
+    /// counter-clockwise order forming a strictly convex polygon.
+    pub fn check(self) -> Result<Self> {
+        let bad = |message: String| Error::InvalidConfig {
+            field: "object",
+            message,
+        };
+        match &self {
+            Shape::Circle { radius, centre } => {
+                if !(*radius > 0.0 && radius.is_finite() && centre.0.is_finite() && centre.1.is_finite()) {
+                    return Err(bad(format!("circle radius {radius} must be positive and the centre finite")));
+                }
+            }
+            Shape::Polygon { vertices } => {
+                if vertices.len() < 3 {
+                    return Err(bad(format!("a polygon needs at least 3 vertices, got {}", vertices.len())));
+                }
+                let n = vertices.len();
+                for i in 0..n {
+                    let (a, b, c) = (vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]);
+                    let cross = (b.0 - a.0) * (c.1 - b.1) - (b.1 - a.1) * (c.0 - b.0);
+                    if !(cross > 0.0) {
+                        return Err(bad(format!(
+                            "polygon vertices must be counter-clockwise and strictly convex (turn at vertex {} is not)",
+                            (i + 1) % n
+                        )));
+                    }
+                }
+            }
+        }
+        Ok(self)
+    }
+
+    /// Signed distance, nearest boundary point and outward normal.
+    pub fn proximity(&self, p: Point2<f64>) -> Proximity {
+        match self {
+            Shape::Circle { centre, radius } => {
+                let c = Point2::new(centre.0, centre.1);
+                let d = p - c;
+                let dist = d.norm();
+                // At the centre any direction is nearest; pick +y.
+                let normal = if dist > 0.0 { d / dist } else { Vector2::new(0.0, 1.0) };
+                Proximity {
+                    signed_distance: dist - radius,
+                    boundary: c + *radius * normal,
+                    normal,
+                }
+            }
+            Shape::Polygon { vertices } => {
+                let n = vertices.len();
+                let mut best: Option<(f64, Point2<f64>)> = None;
+                let mut inside = true;
+                let mut max_plane = f64::NEG_INFINITY;
+                let mut max_plane_normal = Vector2::new(0.0, 1.0);
+                for i in 0..n {
+                    let a = Point2::new(vertices[i].0, vertices[i].1);
+                    let b = Point2::new(vertices[(i + 1) % n].0, vertices[(i + 1) % n].1);
+                    let e = b - a;
+                    // Outward normal of a counter-clockwise edge.
+                    let out = Vector2::new(e.y, -e.x).normalize();
+                    let plane = (p - a).dot(&out);
+                    if plane > 0.0 {
+                        inside = false;
+                    }
+                    if plane > max_plane {
+                        max_plane = plane;
+                        max_plane_normal = out;
+                    }
+                    let t = ((p - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+                    let q = a + t * e;
+                    let d = (p - q).norm();
+                    if best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, q));
+                    }
+                }
+                let (dist, q) = best.unwrap_or((0.0, p));
+                if inside {
+                    // Inside a convex polygon the nearest boundary point lies
+                    // on the least-violated edge plane.
+                    Proximity {
+                        signed_distance: max_plane,
+                        boundary: p - max_plane * max_plane_normal,
+                        normal: max_plane_normal,
+                    }
+                } else {
+                    let normal = if dist > 0.0 { (p - q) / dist } else { max_plane_normal };
+                    Proximity {
+                        signed_distance: dist,
+                        boundary: q,
+                        normal,
+                    }
+                }
+            }
+        }
+    }
+
+    /// A regular polygon with `sides` vertices, circumradius `radius`,
+    /// centred at `centre` and rotated by `angle`.
+    pub fn regular_polygon(centre: (f64, f64), radius: f64, sides: usize, angle: f64) -> Self {
+        let vertices = (0..sides)
+            .map(|k| {
+                let a = angle + std::f64::consts::TAU * k as f64 / sides as f64;
+                (centre.0 + radius * a.cos(), centre.1 + radius * a.sin())
+            })
+            .collect();
+        Shape::Polygon { vertices }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circle_distances_by_hand() {
+        let c = Shape::Circle {
+            centre: (0.0, -0.1),
+            radius: 0.02,
+        }
+        .check()
+        .unwrap();
+        let p = c.proximity(Point2::new(0.03, -0.1));
+        assert!((p.signed_distance - 0.01).abs() < 1e-15);
+        assert!((p.normal - Vector2::new(1.0, 0.0)).norm() < 1e-15);
+        let inside = c.proximity(Point2::new(0.0, -0.095));
+        assert!((inside.signed_distance + 0.015).abs() < 1e-15);
+        assert!((inside.boundary - Point2::new(0.0, -0.08)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn square_distances_by_hand() {
+        let sq = Shape::Polygon {
+            vertices: vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+        }
+        .check()
+        .unwrap();
+        // Outside an edge, outside a corner, inside.
+        let p = sq.proximity(Point2::new(0.5, 1.5));
+        assert!((p.signed_distance - 0.5).abs() < 1e-12 && (p.normal - Vector2::new(0.0, 1.0)).norm() < 1e-12);
+        let p = sq.proximity(Point2::new(2.0, 2.0));
+        assert!((p.signed_distance - 2f64.sqrt()).abs() < 1e-12);
+        assert!((p.boundary - Point2::new(1.0, 1.0)).norm() < 1e-12);
+        let p = sq.proximity(Point2::new(0.9, 0.5));
+        assert!((p.signed_distance + 0.1).abs() < 1e-12);
+        assert!((p.normal - Vector2::new(1.0, 0.0)).norm() < 1e-12);
+        assert!((p.boundary - Point2::new(1.0, 0.5)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn bad_shapes_are_errors() {
+        assert!(Shape::Circle { centre: (0.0, 0.0), radius: 0.0 }.check().is_err());
+        let clockwise = Shape::Polygon {
+            vertices: vec![(0.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, 0.0)],
+        };
+        assert!(clockwise.check().is_err());
+        assert!(Shape::Polygon { vertices: vec![(0.0, 0.0), (1.0, 0.0)] }.check().is_err());
+        assert!(Shape::regular_polygon((0.0, 0.0), 1.0, 6, 0.3).check().is_ok());
+    }
+}
