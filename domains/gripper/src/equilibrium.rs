@@ -66,7 +66,9 @@ impl Equilibrium {
 /// The points where contact is checked, nearest J1 first.
 fn samples(finger: &Finger, k: usize) -> Vec<ContactPoint> {
     let k = k.max(1);
-    let mut out: Vec<ContactPoint> = (1..=k).map(|i| ContactPoint::Link1(finger.l1 * i as f64 / (k + 1) as f64)).collect();
+    let mut out: Vec<ContactPoint> = (1..=k)
+        .map(|i| ContactPoint::Link1(finger.l1 * i as f64 / (k + 1) as f64))
+        .collect();
     out.push(ContactPoint::Link2(0.0));
     out.extend((1..=k).map(|i| ContactPoint::Link2(finger.l2 * i as f64 / k as f64)));
     out
@@ -79,7 +81,14 @@ struct Evaluation {
     contacts: Vec<ContactForce>,
 }
 
-fn evaluate(finger: &Finger, j1: Point2<f64>, shape: &Shape, model: &ContactModel, pts: &[ContactPoint], th: Vector2<f64>) -> Evaluation {
+fn evaluate(
+    finger: &Finger,
+    j1: Point2<f64>,
+    shape: &Shape,
+    model: &ContactModel,
+    pts: &[ContactPoint],
+    th: Vector2<f64>,
+) -> Evaluation {
     let defl = Vector2::new(th.x - finger.phi1, th.y - finger.phi2);
     let k = Matrix2::new(finger.k1, 0.0, 0.0, finger.k2);
     let mut energy = 0.5 * (finger.k1 * defl.x * defl.x + finger.k2 * defl.y * defl.y);
@@ -156,7 +165,9 @@ pub fn solve_equilibrium(
         let mut alpha = 1.0;
         loop {
             let trial = th + alpha * step;
-            if evaluate(finger, j1, shape, model, &pts, trial).energy <= e.energy - 1e-4 * alpha * step.dot(&-e.gradient) {
+            if evaluate(finger, j1, shape, model, &pts, trial).energy
+                <= e.energy - 1e-4 * alpha * step.dot(&-e.gradient)
+            {
                 th = trial;
                 break;
             }
@@ -174,7 +185,9 @@ pub fn solve_equilibrium(
             return Err(Error::Simulation("the equilibrium solve diverged".into()));
         }
     }
-    Err(Error::Simulation("the equilibrium solve did not converge in 200 iterations".into()))
+    Err(Error::Simulation(
+        "the equilibrium solve did not converge in 200 iterations".into(),
+    ))
 }
 
 #[cfg(test)]
@@ -221,10 +234,18 @@ mod tests {
         let (th1, th2) = e.theta;
         // Equilibrium: K (theta - phi) = sum J^T F.
         let tau = f.torques(th1, th2);
-        let jt_f: Vector2<f64> = e.contacts.iter().map(|c| f.jacobian(th1, th2, c.at).transpose() * c.force).sum();
+        let jt_f: Vector2<f64> = e
+            .contacts
+            .iter()
+            .map(|c| f.jacobian(th1, th2, c.at).transpose() * c.force)
+            .sum();
         assert!((tau - jt_f).norm() < 1e-9, "{tau:?} vs {jt_f:?}");
         // Only the tip touches, and the force is the wall's normal (+y).
-        assert!(e.contacts.iter().all(|c| c.at == ContactPoint::Link2(f.l2)), "{:?}", e.contacts);
+        assert!(
+            e.contacts.iter().all(|c| c.at == ContactPoint::Link2(f.l2)),
+            "{:?}",
+            e.contacts
+        );
         let force = e.total_force();
         assert!(force.x.abs() < 1e-12 && force.y > 0.0);
         // The closed form for a tip contact recovers the force from the
@@ -233,7 +254,11 @@ mod tests {
         let (t2, n2) = (t(th1 + th2), n(th1 + th2));
         // The residual torque is below 1e-9 N m; through 1 / (l1 sin theta2)
         // that leaves the force good to about 1e-7 N.
-        assert!((ft * t2 + fn_ * n2 - force).norm() < 1e-6, "{:?}", ft * t2 + fn_ * n2 - force);
+        assert!(
+            (ft * t2 + fn_ * n2 - force).norm() < 1e-6,
+            "{:?}",
+            ft * t2 + fn_ * n2 - force
+        );
         // And the penetration is what the spring needs: |F| / k_c.
         assert!((e.contacts[0].depth - force.norm() / 1e4).abs() < 1e-12);
     }

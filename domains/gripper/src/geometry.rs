@@ -9,9 +9,14 @@ use crate::error::{Error, Result};
 /// A fixed rigid object in the palm frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Shape {
-    Circle { centre: (f64, f64), radius: f64 },
+    Circle {
+        centre: (f64, f64),
+        radius: f64,
+    },
     /// Vertices in counter-clockwise order; must be strictly convex.
-    Polygon { vertices: Vec<(f64, f64)> },
+    Polygon {
+        vertices: Vec<(f64, f64)>,
+    },
 }
 
 /// The nearest boundary point of an object to a query point.
@@ -36,18 +41,23 @@ impl Shape {
         match &self {
             Shape::Circle { radius, centre } => {
                 if !(*radius > 0.0 && radius.is_finite() && centre.0.is_finite() && centre.1.is_finite()) {
-                    return Err(bad(format!("circle radius {radius} must be positive and the centre finite")));
+                    return Err(bad(format!(
+                        "circle radius {radius} must be positive and the centre finite"
+                    )));
                 }
             }
             Shape::Polygon { vertices } => {
                 if vertices.len() < 3 {
-                    return Err(bad(format!("a polygon needs at least 3 vertices, got {}", vertices.len())));
+                    return Err(bad(format!(
+                        "a polygon needs at least 3 vertices, got {}",
+                        vertices.len()
+                    )));
                 }
                 let n = vertices.len();
                 for i in 0..n {
                     let (a, b, c) = (vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]);
                     let cross = (b.0 - a.0) * (c.1 - b.1) - (b.1 - a.1) * (c.0 - b.0);
-                    if !(cross > 0.0) {
+                    if cross.is_nan() || cross <= 0.0 {
                         return Err(bad(format!(
                             "polygon vertices must be counter-clockwise and strictly convex (turn at vertex {} is not)",
                             (i + 1) % n
@@ -176,12 +186,25 @@ mod tests {
 
     #[test]
     fn bad_shapes_are_errors() {
-        assert!(Shape::Circle { centre: (0.0, 0.0), radius: 0.0 }.check().is_err());
+        assert!(
+            Shape::Circle {
+                centre: (0.0, 0.0),
+                radius: 0.0
+            }
+            .check()
+            .is_err()
+        );
         let clockwise = Shape::Polygon {
             vertices: vec![(0.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, 0.0)],
         };
         assert!(clockwise.check().is_err());
-        assert!(Shape::Polygon { vertices: vec![(0.0, 0.0), (1.0, 0.0)] }.check().is_err());
+        assert!(
+            Shape::Polygon {
+                vertices: vec![(0.0, 0.0), (1.0, 0.0)]
+            }
+            .check()
+            .is_err()
+        );
         assert!(Shape::regular_polygon((0.0, 0.0), 1.0, 6, 0.3).check().is_ok());
     }
 }

@@ -28,6 +28,7 @@ pub mod feasibility;
 pub mod geometry;
 pub mod kinematics;
 pub mod observation;
+pub mod scene;
 pub mod sensors;
 pub mod states;
 

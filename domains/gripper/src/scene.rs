@@ -1,0 +1,285 @@
+//! Scenes for the grasp simulator: a seeded distribution of objects and the
+//! geometry of the whole hand (palm and both fingers) against them.
+//!
+//! The distribution (section 7 of the reference): a circle or a regular
+//! convex polygon, of size (radius or circumradius) uniform in a range,
+//! placed below and beside the hand, at a uniform orientation, with a
+//! friction coefficient uniform in `[mu_min, mu_max]`. A scene is rejected
+//! and redrawn while the resting hand would touch the object, so every
+//! scene starts without contact.
+
+use nalgebra::Point2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::config::GripperConfig;
+use crate::error::{Error, Result};
+use crate::geometry::Shape;
+use crate::kinematics::{Finger, FingerPose};
+
+/// The scene distribution, as written in RON (metres).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneParams {
+    /// Probability that an object is a circle (else a regular polygon).
+    pub circle_probability: f64,
+    /// Polygon side counts to choose from, uniformly.
+    pub polygon_sides: Vec<usize>,
+    /// Size (radius or circumradius) range.
+    pub size: (f64, f64),
+    /// Range of the object centre's `x` relative to the hand's centreline.
+    pub offset_x: (f64, f64),
+    /// Range of the gap between the resting fingertips and the object's top.
+    pub gap_below_tips: (f64, f64),
+}
+
+impl Default for SceneParams {
+    fn default() -> Self {
+        Self {
+            circle_probability: 0.5,
+            polygon_sides: vec![3, 4, 5, 6],
+            size: (0.010, 0.030),
+            offset_x: (-0.040, 0.040),
+            gap_below_tips: (0.002, 0.030),
+        }
+    }
+}
+
+/// One drawn scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    pub shape: Shape,
+    /// The object's friction coefficient.
+    pub mu: f64,
+    /// The object's centre.
+    pub centre: (f64, f64),
+}
+
+fn range(field: &'static str, (lo, hi): (f64, f64), positive: bool) -> Result<()> {
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) || (positive && lo <= 0.0) {
+        return Err(Error::InvalidConfig {
+            field,
+            message: format!(
+                "[{lo}, {hi}] is not a valid range{}",
+                if positive { " of positive values" } else { "" }
+            ),
+        });
+    }
+    Ok(())
+}
+
+impl SceneParams {
+    pub fn check(self) -> Result<Self> {
+        if !(0.0..=1.0).contains(&self.circle_probability) {
+            return Err(Error::InvalidConfig {
+                field: "circle_probability",
+                message: format!("{} is not in [0, 1]", self.circle_probability),
+            });
+        }
+        if self.circle_probability < 1.0 && (self.polygon_sides.is_empty() || self.polygon_sides.iter().any(|&n| n < 3))
+        {
+            return Err(Error::InvalidConfig {
+                field: "polygon_sides",
+                message: "give side counts of at least 3".into(),
+            });
+        }
+        range("size", self.size, true)?;
+        range("offset_x", self.offset_x, false)?;
+        range("gap_below_tips", self.gap_below_tips, true)?;
+        Ok(self)
+    }
+}
+
+/// The whole hand at a base position and finger angles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandPose {
+    /// The right finger's J1; the left one is `palm_width` to the left.
+    pub base: Point2<f64>,
+    pub right: FingerPose,
+    pub left: FingerPose,
+}
+
+/// The finger of a configuration.
+pub fn finger_of(config: &GripperConfig) -> Finger {
+    let p = &config.params;
+    Finger {
+        l1: p.l1,
+        l2: p.l2,
+        k1: p.k1,
+        k2: p.k2,
+        phi1: config.phi1,
+        phi2: config.phi2,
+    }
+}
+
+impl HandPose {
+    /// Both fingers with the given angles (`right`, `left`), each measured
+    /// in its own finger's convention (flexion toward the centreline).
+    pub fn new(config: &GripperConfig, base: Point2<f64>, right: (f64, f64), left: (f64, f64)) -> Self {
+        let f = finger_of(config);
+        let w = config.params.palm_width;
+        let r = f.pose(base, right.0, right.1);
+        let l0 = f.mirrored_pose(w, left.0, left.1);
+        let shift = base - Point2::origin();
+        let left = FingerPose {
+            j1: l0.j1 + shift,
+            j2: l0.j2 + shift,
+            tip: l0.tip + shift,
+        };
+        Self { base, right: r, left }
+    }
+
+    /// The grasp polygon J1L, J2L, tipL, tipR, J2R, J1R.
+    pub fn grasp_polygon(&self) -> [Point2<f64>; 6] {
+        [
+            self.left.j1,
+            self.left.j2,
+            self.left.tip,
+            self.right.tip,
+            self.right.j2,
+            self.right.j1,
+        ]
+    }
+
+    /// Whether a point lies inside the grasp polygon (even-odd rule, so the
+    /// polygon need not be convex).
+    pub fn encloses(&self, p: Point2<f64>) -> bool {
+        let poly = self.grasp_polygon();
+        let mut inside = false;
+        for i in 0..poly.len() {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            if (a.y > p.y) != (b.y > p.y) {
+                let x = a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y);
+                if p.x < x {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
+    }
+
+    /// The smallest signed distance from the object to the hand's segments
+    /// (palm and both fingers), sampled along each segment.
+    pub fn clearance(&self, shape: &Shape) -> f64 {
+        let segments = [
+            (self.left.j1, self.right.j1),
+            (self.right.j1, self.right.j2),
+            (self.right.j2, self.right.tip),
+            (self.left.j1, self.left.j2),
+            (self.left.j2, self.left.tip),
+        ];
+        segments
+            .iter()
+            .flat_map(|&(a, b)| (0..=64).map(move |k| a + (b - a) * (k as f64 / 64.0)))
+            .map(|p| shape.proximity(p).signed_distance)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Draws scenes from the distribution, reproducibly from a seed: scene `i`
+/// of seed `s` is the same whatever else is drawn.
+pub fn draw_scene(config: &GripperConfig, params: &SceneParams, seed: u64, index: u64) -> Result<Scene> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index);
+    let rest = HandPose::new(
+        config,
+        Point2::origin(),
+        (config.phi1, config.phi2),
+        (config.phi1, config.phi2),
+    );
+    let tips_y = rest.right.tip.y.min(rest.left.tip.y);
+    let centreline = -config.params.palm_width / 2.0;
+    let uniform = |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| lo + (hi - lo) * rng.random::<f64>();
+    for _ in 0..1000 {
+        let size = uniform(&mut rng, params.size);
+        let cx = centreline + uniform(&mut rng, params.offset_x);
+        let cy = tips_y - uniform(&mut rng, params.gap_below_tips) - size;
+        let mu = uniform(&mut rng, (config.params.mu_min, config.params.mu_max));
+        let shape = if rng.random::<f64>() < params.circle_probability {
+            Shape::Circle {
+                centre: (cx, cy),
+                radius: size,
+            }
+        } else {
+            let sides = params.polygon_sides[rng.random_range(0..params.polygon_sides.len())];
+            let angle = uniform(&mut rng, (0.0, std::f64::consts::TAU));
+            Shape::regular_polygon((cx, cy), size, sides, angle)
+        };
+        if rest.clearance(&shape) > 0.0 {
+            return Ok(Scene {
+                shape,
+                mu,
+                centre: (cx, cy),
+            });
+        }
+    }
+    Err(Error::Simulation(
+        "no scene without initial contact in 1000 draws: widen gap_below_tips".into(),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> GripperConfig {
+        GripperConfig::default_config().unwrap()
+    }
+
+    #[test]
+    fn hand_is_mirror_symmetric_and_encloses_what_lies_between_the_fingers() {
+        let c = config();
+        let hand = HandPose::new(&c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
+        let w = c.params.palm_width;
+        assert!((hand.left.j1 - Point2::new(-w, 0.0)).norm() < 1e-15);
+        assert!((hand.left.tip.x + w + hand.right.tip.x).abs() < 1e-15);
+        assert!((hand.left.tip.y - hand.right.tip.y).abs() < 1e-15);
+        // The midpoint between the J2 joints lies inside; a point below the
+        // tips or beside the palm does not.
+        let mid = Point2::new(-w / 2.0, hand.right.j2.y);
+        assert!(hand.encloses(mid));
+        assert!(!hand.encloses(Point2::new(-w / 2.0, hand.right.tip.y - 0.01)));
+        assert!(!hand.encloses(Point2::new(0.05, -0.01)));
+    }
+
+    #[test]
+    fn scenes_are_reproducible_start_without_contact_and_respect_ranges() {
+        let c = config();
+        let params = SceneParams::default().check().unwrap();
+        for i in 0..50 {
+            let a = draw_scene(&c, &params, 7, i).unwrap();
+            assert_eq!(a, draw_scene(&c, &params, 7, i).unwrap());
+            assert!((c.params.mu_min..=c.params.mu_max).contains(&a.mu));
+            let rest = HandPose::new(&c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
+            assert!(rest.clearance(&a.shape) > 0.0);
+            let size = match &a.shape {
+                Shape::Circle { radius, .. } => *radius,
+                Shape::Polygon { vertices } => {
+                    ((vertices[0].0 - a.centre.0).powi(2) + (vertices[0].1 - a.centre.1).powi(2)).sqrt()
+                }
+            };
+            assert!((0.010 - 1e-12..=0.030 + 1e-12).contains(&size), "{size}");
+        }
+        assert_ne!(
+            draw_scene(&c, &params, 7, 0).unwrap(),
+            draw_scene(&c, &params, 8, 0).unwrap()
+        );
+    }
+
+    #[test]
+    fn bad_scene_parameters_are_errors() {
+        let bad = |f: fn(&mut SceneParams)| {
+            let mut p = SceneParams::default();
+            f(&mut p);
+            p.check().is_err()
+        };
+        assert!(bad(|p| p.size = (0.0, 0.01)));
+        assert!(bad(|p| p.size = (0.03, 0.01)));
+        assert!(bad(|p| p.circle_probability = 1.5));
+        assert!(bad(|p| p.polygon_sides = vec![2]));
+        assert!(!bad(|p| {
+            p.circle_probability = 1.0;
+            p.polygon_sides.clear();
+        }));
+    }
+}
