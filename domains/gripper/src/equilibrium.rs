@@ -1,14 +1,22 @@
 //! Quasi-static equilibrium of one compliant finger against a rigid object,
 //! with penalty contacts (section 7 of the reference).
 //!
-//! The finger's angles minimise the potential energy
-//! `E(theta) = 1/2 sum_i k_i (theta_i - phi_i)^2 + 1/2 k_c sum_p depth_p^2`,
-//! where `depth_p` is the penetration of contact sample `p` into the object;
-//! at the minimum `K (theta - phi) = sum_p J_p^T F_p`, `F_p = k_c depth_p n_p`.
+//! Each link is a segment; its contact is the point of the segment deepest
+//! inside the object, found by a golden-section search (the signed distance
+//! to a convex object is convex along a segment), so a contact slides along
+//! the link continuously. The finger's angles minimise the potential energy
+//! `E(theta) = 1/2 sum_i k_i (theta_i - phi_i)^2 + 1/2 k_c sum_c depth_c^2`;
+//! at the minimum `K (theta - phi) = sum_c J_c^T F_c`, `F_c = k_c depth_c n_c`.
 //! The solver is a damped Newton method with the Gauss-Newton Hessian
 //! `K + k_c sum_p J_p^T n_p n_p^T J_p` and a backtracking line search on `E`,
-//! warm-started from the previous configuration. Friction is not modelled
-//! here yet: the contacts are frictionless.
+//! warm-started from the previous configuration.
+//!
+//! Friction (Coulomb, stick/slip) comes from tangential springs anchored on
+//! the object: a sample that touches is anchored where it touched, the
+//! spring `F_t = -k_t u` (with `u` the sample's tangential displacement from
+//! its anchor) holds it while `|F_t| <= mu N`, and past that the anchor is
+//! dragged along so that `|F_t| = mu N` (the return map); the equilibrium is
+//! solved again until no anchor moves.
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
@@ -16,21 +24,24 @@ use crate::error::{Error, Result};
 use crate::geometry::Shape;
 use crate::kinematics::{ContactPoint, Finger};
 
+/// Residual torque (N m) accepted when the line search can make no more
+/// progress: 1e-5 N m is 1e-4 of the torque that 2 N at the tip exerts.
+const STALL_TOLERANCE: f64 = 1e-5;
+
 /// Penalty-contact settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactModel {
     /// Normal stiffness of the penalty springs (N/m).
     pub stiffness: f64,
-    /// Contact samples along each link (the J2 corner and the tip are
-    /// always sampled).
-    pub samples_per_link: usize,
+    /// Golden-section iterations when locating a link's deepest point.
+    pub search_iterations: usize,
 }
 
 impl Default for ContactModel {
     fn default() -> Self {
         Self {
             stiffness: 1e4,
-            samples_per_link: 32,
+            search_iterations: 80,
         }
     }
 }
@@ -38,14 +49,42 @@ impl Default for ContactModel {
 /// One penetrating contact sample at equilibrium.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactForce {
+    /// The link: 0 for link 1, 1 for link 2 (which owns the J2 corner).
+    pub sample: usize,
     pub at: ContactPoint,
     pub point: Point2<f64>,
     /// Penetration depth (positive).
     pub depth: f64,
     /// The object's outward normal.
     pub normal: Vector2<f64>,
-    /// Force by the object on the finger.
+    /// Force by the object on the finger (normal and friction).
     pub force: Vector2<f64>,
+    /// Whether the sample slipped during the last solve.
+    pub slipping: bool,
+}
+
+/// The friction state of one sample in contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Friction {
+    /// Held by a spring along `tangent` (the object's tangent when the
+    /// spring was set, kept fixed so that the spring has an exact
+    /// potential) to an anchor on the object.
+    Stick {
+        anchor: Point2<f64>,
+        tangent: Vector2<f64>,
+        /// The finger's material point that the spring holds.
+        material: ContactPoint,
+    },
+    /// Sliding: friction `mu N` opposes the tangential direction `sign`
+    /// (+1 along the object's tangent `(-n_y, n_x)`).
+    Slip(f64),
+}
+
+/// The friction state of the samples, carried from one increment to the
+/// next.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ContactMemory {
+    friction: Vec<Option<Friction>>,
 }
 
 /// A solved configuration.
@@ -63,18 +102,75 @@ impl Equilibrium {
     }
 }
 
-/// The points where contact is checked, nearest J1 first.
-fn samples(finger: &Finger, k: usize) -> Vec<ContactPoint> {
-    let k = k.max(1);
-    let mut out: Vec<ContactPoint> = (1..=k)
-        .map(|i| ContactPoint::Link1(finger.l1 * i as f64 / (k + 1) as f64))
-        .collect();
-    out.push(ContactPoint::Link2(0.0));
-    out.extend((1..=k).map(|i| ContactPoint::Link2(finger.l2 * i as f64 / k as f64)));
+/// The contacts of the two links: for each, the point of the link deepest
+/// inside the object, if it is inside. A link-1 contact at J2 itself is left
+/// to link 2, which owns the corner.
+fn link_contacts(
+    finger: &Finger,
+    j1: Point2<f64>,
+    shape: &Shape,
+    iterations: usize,
+    th: Vector2<f64>,
+) -> Vec<(usize, ContactPoint, Point2<f64>, crate::geometry::Proximity)> {
+    let mut out = Vec::new();
+    for link in 0..2 {
+        let len = if link == 0 { finger.l1 } else { finger.l2 };
+        let at = |x: f64| {
+            if link == 0 {
+                ContactPoint::Link1(x)
+            } else {
+                ContactPoint::Link2(x)
+            }
+        };
+        let point = |x: f64| j1 + (finger.point(th.x, th.y, at(x)) - Point2::origin());
+        let depth_at = |x: f64| shape.proximity(point(x)).signed_distance;
+        // Golden-section search for the minimum of a convex function.
+        let ratio = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut a, mut b) = (0.0, len);
+        let (mut c, mut d) = (b - ratio * (b - a), a + ratio * (b - a));
+        let (mut fc, mut fd) = (depth_at(c), depth_at(d));
+        for _ in 0..iterations {
+            if fc < fd {
+                b = d;
+                d = c;
+                fd = fc;
+                c = b - ratio * (b - a);
+                fc = depth_at(c);
+            } else {
+                a = c;
+                c = d;
+                fc = fd;
+                d = a + ratio * (b - a);
+                fd = depth_at(d);
+            }
+        }
+        // The ends are candidates too (the minimum may sit on one).
+        let mut x = 0.5 * (a + b);
+        for end in [0.0, len] {
+            if depth_at(end) < depth_at(x) {
+                x = end;
+            }
+        }
+        if link == 0 && x >= len * (1.0 - 1e-9) {
+            continue;
+        }
+        let p = point(x);
+        let prox = shape.proximity(p);
+        if prox.signed_distance < 0.0 {
+            out.push((link, at(x), p, prox));
+        }
+    }
     out
 }
 
+/// Where a material point of the finger is, in the palm frame.
+fn material_point(finger: &Finger, j1: Point2<f64>, th: Vector2<f64>, at: ContactPoint) -> Point2<f64> {
+    j1 + (finger.point(th.x, th.y, at) - Point2::origin())
+}
+
 struct Evaluation {
+    /// Potential energy, counting stuck friction springs (sliding friction
+    /// has none).
     energy: f64,
     gradient: Vector2<f64>,
     hessian: Matrix2<f64>,
@@ -86,7 +182,8 @@ fn evaluate(
     j1: Point2<f64>,
     shape: &Shape,
     model: &ContactModel,
-    pts: &[ContactPoint],
+    mu: f64,
+    friction: &[Option<Friction>],
     th: Vector2<f64>,
 ) -> Evaluation {
     let defl = Vector2::new(th.x - finger.phi1, th.y - finger.phi2);
@@ -95,27 +192,68 @@ fn evaluate(
     let mut gradient = k * defl;
     let mut hessian = k;
     let mut contacts = Vec::new();
-    for &at in pts {
-        let p = j1 + (finger.point(th.x, th.y, at) - Point2::origin());
-        let prox = shape.proximity(p);
-        if prox.signed_distance >= 0.0 {
-            continue;
-        }
+    let kc = model.stiffness;
+    for (sample, at, p, prox) in link_contacts(finger, j1, shape, model.search_iterations, th) {
         let depth = -prox.signed_distance;
         let n = prox.normal;
+        let tangent = Vector2::new(-n.y, n.x);
         let jac = finger.jacobian(th.x, th.y, at);
-        let force = model.stiffness * depth * n;
-        energy += 0.5 * model.stiffness * depth * depth;
-        // dE/dtheta of the penalty = -J^T F.
-        gradient -= jac.transpose() * force;
         let jn = jac.transpose() * n;
-        hessian += model.stiffness * jn * jn.transpose();
+        let normal_force = kc * depth * n;
+        energy += 0.5 * kc * depth * depth;
+        gradient -= jac.transpose() * normal_force;
+        hessian += kc * jn * jn.transpose();
+        let mut force = normal_force;
+        let mut slipping = false;
+        match friction.get(sample).copied().flatten() {
+            Some(Friction::Stick {
+                anchor,
+                tangent: fixed,
+                material,
+            }) => {
+                // The spring holds a material point, so it has an exact
+                // potential; over one small increment that point stays at
+                // the contact.
+                let q = material_point(finger, j1, th, material);
+                let u = (q - anchor).dot(&fixed);
+                if u.abs() <= mu * depth {
+                    let spring = -kc * u * fixed;
+                    energy += 0.5 * kc * u * u;
+                    let jm = finger.jacobian(th.x, th.y, material);
+                    let jf = jm.transpose() * fixed;
+                    gradient -= jm.transpose() * spring;
+                    hessian += kc * jf * jf.transpose();
+                    force += spring;
+                } else {
+                    // The return map inside the solve: beyond the cone the
+                    // spring slides, and friction is mu N against u.
+                    let sign = u.signum();
+                    let sliding = -sign * mu * kc * depth * fixed;
+                    gradient -= jac.transpose() * sliding;
+                    hessian -= sign * mu * kc * (jac.transpose() * fixed) * jn.transpose();
+                    force += sliding;
+                    slipping = true;
+                }
+            }
+            Some(Friction::Slip(sign)) => {
+                // F_t = -sign mu kc depth tangent; depth falls as the point
+                // moves along n.
+                let sliding = -sign * mu * kc * depth * tangent;
+                gradient -= jac.transpose() * sliding;
+                hessian -= sign * mu * kc * (jac.transpose() * tangent) * jn.transpose();
+                force += sliding;
+                slipping = true;
+            }
+            None => {}
+        }
         contacts.push(ContactForce {
+            sample,
             at,
             point: p,
             depth,
             normal: n,
             force,
+            slipping,
         });
     }
     Evaluation {
@@ -126,8 +264,8 @@ fn evaluate(
     }
 }
 
-/// Solves for the equilibrium of the right finger with J1 at `j1`,
-/// starting from `start` (the previous angles).
+/// Solves for the frictionless equilibrium of the right finger with J1 at
+/// `j1`, starting from `start` (the previous angles).
 pub fn solve_equilibrium(
     finger: &Finger,
     j1: Point2<f64>,
@@ -135,14 +273,131 @@ pub fn solve_equilibrium(
     model: &ContactModel,
     start: (f64, f64),
 ) -> Result<Equilibrium> {
-    let pts = samples(finger, model.samples_per_link);
+    newton(finger, j1, shape, model, 0.0, &[], start)
+}
+
+/// Solves for the equilibrium with Coulomb friction `mu`, updating the
+/// friction states in `memory` (warm start from `start`).
+///
+/// Every contact starts the increment sticking (a slipping one anchored at
+/// the edge of its friction cone); a stuck contact whose spring leaves the
+/// cone switches to slipping and the equilibrium is solved again, until no
+/// contact switches. A new contact sticks where it touched.
+pub fn solve_with_friction(
+    finger: &Finger,
+    j1: Point2<f64>,
+    shape: &Shape,
+    model: &ContactModel,
+    mu: f64,
+    start: (f64, f64),
+    memory: &mut ContactMemory,
+) -> Result<Equilibrium> {
+    memory.friction.resize(2, None);
+    // Re-anchor every stuck contact at its current contact point, keeping
+    // its friction force, so that a rolling contact point carries its force
+    // along.
+    let th0 = Vector2::new(start.0, start.1);
+    let current = link_contacts(finger, j1, shape, model.search_iterations, th0);
+    for slot in 0..2 {
+        let Some((_, at, p, prox)) = current.iter().find(|c| c.0 == slot).copied() else {
+            memory.friction[slot] = None;
+            continue;
+        };
+        if let Some(Friction::Stick {
+            anchor,
+            tangent,
+            material,
+        }) = memory.friction[slot]
+        {
+            let u = (material_point(finger, j1, th0, material) - anchor).dot(&tangent);
+            let fresh = Vector2::new(-prox.normal.y, prox.normal.x);
+            memory.friction[slot] = Some(Friction::Stick {
+                anchor: p - u * fresh,
+                tangent: fresh,
+                material: at,
+            });
+        }
+    }
+    let mut theta = start;
+    for _ in 0..4 {
+        let eq = newton(finger, j1, shape, model, mu, &memory.friction, theta)?;
+        theta = eq.theta;
+        let mut changed = false;
+        let touching: Vec<usize> = eq.contacts.iter().map(|c| c.sample).collect();
+        for c in &eq.contacts {
+            let slot = &mut memory.friction[c.sample];
+            let tangent = Vector2::new(-c.normal.y, c.normal.x);
+            let limit = mu * c.depth;
+            match *slot {
+                None => {
+                    *slot = Some(Friction::Stick {
+                        anchor: c.point,
+                        tangent,
+                        material: c.at,
+                    })
+                }
+                Some(Friction::Stick {
+                    anchor,
+                    tangent: fixed,
+                    material,
+                }) => {
+                    let q = material_point(finger, j1, Vector2::new(eq.theta.0, eq.theta.1), material);
+                    let u = (q - anchor).dot(&fixed);
+                    // 0.1% (or 1 nm) beyond the cone: a tighter test would
+                    // chase rounding.
+                    if u.abs() > limit * (1.0 + 1e-3) + 1e-9 {
+                        *slot = Some(Friction::Slip(u.signum()));
+                        changed = true;
+                    }
+                }
+                Some(Friction::Slip(_)) => {}
+            }
+        }
+        for (k, slot) in memory.friction.iter_mut().enumerate() {
+            if !touching.contains(&k) {
+                *slot = None;
+            }
+        }
+        if !changed {
+            // The next increment starts with every contact stuck at the edge
+            // of its cone, so that a contact that stops sliding sticks.
+            for c in &eq.contacts {
+                if let Some(Friction::Slip(sign)) = memory.friction[c.sample] {
+                    let tangent = Vector2::new(-c.normal.y, c.normal.x);
+                    memory.friction[c.sample] = Some(Friction::Stick {
+                        anchor: c.point - sign * mu * c.depth * tangent,
+                        tangent,
+                        material: c.at,
+                    });
+                }
+            }
+            return Ok(eq);
+        }
+    }
+    Err(Error::Simulation("stick/slip switching did not settle".into()))
+}
+
+fn newton(
+    finger: &Finger,
+    j1: Point2<f64>,
+    shape: &Shape,
+    model: &ContactModel,
+    mu: f64,
+    friction: &[Option<Friction>],
+    start: (f64, f64),
+) -> Result<Equilibrium> {
     let mut th = Vector2::new(start.0, start.1);
-    // Converged when the torque residual is below 1e-9 N m (a billionth of
-    // the default stiffness per radian), or when the step no longer moves
-    // the angles (the residual is then at rounding level).
+    // Converged when the torque residual is below 1e-9 N m. The line search
+    // decreases the potential energy, or, when a contact slides (sliding
+    // friction has no potential), the residual norm.
+    // Frictionless solves descend the energy; with friction (which may
+    // slide, and then has no potential) the residual norm.
+    let conservative = mu == 0.0;
+    let merit = |e: &Evaluation| if conservative { e.energy } else { e.gradient.norm() };
     for iteration in 0..200 {
-        let e = evaluate(finger, j1, shape, model, &pts, th);
-        if e.gradient.norm() <= 1e-9 {
+        let e = evaluate(finger, j1, shape, model, mu, friction, th);
+        let residual = e.gradient.norm();
+        if residual <= 1e-9 {
             return Ok(Equilibrium {
                 theta: (th.x, th.y),
                 contacts: e.contacts,
@@ -153,32 +408,35 @@ pub fn solve_equilibrium(
             .hessian
             .try_inverse()
             .map(|h| -(h * e.gradient))
-            .ok_or_else(|| Error::Simulation("singular equilibrium Hessian".into()))?;
-        if step.norm() <= 1e-13 {
-            return Ok(Equilibrium {
-                theta: (th.x, th.y),
-                contacts: e.contacts,
-                iterations: iteration,
-            });
-        }
-        // Backtracking line search on the energy.
+            .ok_or_else(|| Error::Simulation("singular equilibrium Jacobian".into()))?;
         let mut alpha = 1.0;
         loop {
             let trial = th + alpha * step;
-            if evaluate(finger, j1, shape, model, &pts, trial).energy
-                <= e.energy - 1e-4 * alpha * step.dot(&-e.gradient)
-            {
+            let moved = trial != th;
+            let decrease = if conservative {
+                1e-4 * alpha * step.dot(&-e.gradient)
+            } else {
+                1e-4 * alpha * residual
+            };
+            if moved && merit(&evaluate(finger, j1, shape, model, mu, friction, trial)) <= merit(&e) - decrease {
                 th = trial;
                 break;
             }
             alpha *= 0.5;
-            if alpha < 1e-12 {
-                // No decrease possible: the gradient is numerically zero.
-                return Ok(Equilibrium {
-                    theta: (th.x, th.y),
-                    contacts: e.contacts,
-                    iterations: iteration,
-                });
+            if alpha < 1e-10 || !moved {
+                // Contacts entering and leaving between samples make the
+                // residual piecewise smooth; a stall at a tiny residual is
+                // an equilibrium.
+                if residual <= STALL_TOLERANCE {
+                    return Ok(Equilibrium {
+                        theta: (th.x, th.y),
+                        contacts: e.contacts,
+                        iterations: iteration,
+                    });
+                }
+                return Err(Error::Simulation(format!(
+                    "the equilibrium solve stalled with a residual torque of {residual:e} N m"
+                )));
             }
         }
         if !(th.x.is_finite() && th.y.is_finite()) {

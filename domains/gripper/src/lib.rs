@@ -30,6 +30,7 @@ pub mod kinematics;
 pub mod observation;
 pub mod scene;
 pub mod sensors;
+pub mod sim;
 pub mod states;
 
 pub use builder::{GraspDynamics, build_pomdp};

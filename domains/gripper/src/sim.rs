@@ -1,0 +1,317 @@
+//! The quasi-static simulation of the right finger against a fixed object,
+//! and the classifier that labels each configuration with one of the 14
+//! contact states (section 7 of the reference).
+//!
+//! The base moves in increments of at most [`MAX_INCREMENT`]; after each,
+//! the finger settles into equilibrium with stick/slip friction. So far only
+//! the right finger is simulated; the palm and the left finger, joint
+//! limits, the `Fmax` stop, the actions and grasp closure are still to come.
+
+use nalgebra::{Point2, Vector2};
+
+use crate::config::GripperConfig;
+use crate::equilibrium::{ContactMemory, ContactModel, Equilibrium, solve_with_friction};
+use crate::error::{Error, Result};
+use crate::geometry::Shape;
+use crate::kinematics::{ContactPoint, Finger, n, t};
+use crate::scene::finger_of;
+use crate::states::ContactState;
+
+/// Largest base motion between two equilibrium solves (0.25 mm).
+pub const MAX_INCREMENT: f64 = 0.25e-3;
+
+/// The label of a configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Label {
+    pub state: ContactState,
+    /// Distinct contact features touching (link 1, J2 corner, link 2, tip).
+    pub features: usize,
+    /// Largest normal force.
+    pub normal_force: f64,
+}
+
+/// Labels a configuration from its contacts: the contact with the largest
+/// normal force decides; its feature (link 1, J2 corner, link 2, tip), its
+/// side (sign of the force along the link's inside normal: positive is an
+/// outside contact) and, on link 2 and the tip, stick or slip and the slip
+/// direction (sign of the friction along the link, positive toward the tip,
+/// or of `T/N` at the tip).
+pub fn classify(finger: &Finger, eq: &Equilibrium) -> Label {
+    use ContactState::*;
+    let Some(main) = eq.contacts.iter().max_by(|a, b| a.depth.total_cmp(&b.depth)) else {
+        return Label {
+            state: NoContact,
+            features: 0,
+            normal_force: 0.0,
+        };
+    };
+    let (th1, th2) = eq.theta;
+    let feature = |at: ContactPoint| match at {
+        ContactPoint::Link1(_) => 0,
+        // The deepest-point search returns the exact ends for the corner and
+        // the tip; the margin only absorbs rounding.
+        ContactPoint::Link2(s) if s <= 1e-9 * finger.l2 => 1,
+        ContactPoint::Link2(s) if s >= finger.l2 * (1.0 - 1e-9) => 3,
+        ContactPoint::Link2(_) => 2,
+    };
+    let mut seen = [false; 4];
+    for c in &eq.contacts {
+        seen[feature(c.at)] = true;
+    }
+    let features = seen.iter().filter(|&&x| x).count();
+    let f = main.force;
+    let n1 = n(th1);
+    let (t2, n2) = (t(th1 + th2), n(th1 + th2));
+    let state = match feature(main.at) {
+        0 => {
+            if f.dot(&n1) > 0.0 {
+                Link1Out
+            } else {
+                Link1In
+            }
+        }
+        1 => {
+            if f.dot(&n1) > 0.0 {
+                Tip1Out
+            } else {
+                Tip1In
+            }
+        }
+        2 => {
+            let outside = f.dot(&n2) > 0.0;
+            let ft = f.dot(&t2);
+            match (outside, main.slipping, ft > 0.0) {
+                (true, false, _) => Link2OutRoll,
+                (true, true, true) => Link2OutSlipDown,
+                (true, true, false) => Link2OutSlipUp,
+                (false, false, _) => Link2InRoll,
+                (false, true, true) => Link2InSlipDown,
+                (false, true, false) => Link2InSlipUp,
+            }
+        }
+        _ => {
+            // The finger's outward normal at the tip is minus the object's.
+            let nu = -main.normal;
+            let beta = nu.dot(&n2).atan2(nu.dot(&t2));
+            let tangent = -beta.sin() * t2 + beta.cos() * n2;
+            let ratio = f.dot(&tangent) / f.dot(&main.normal).max(f64::MIN_POSITIVE);
+            match (main.slipping, ratio > 0.0) {
+                (false, _) => Tip2Stick,
+                (true, true) => Tip2SlipOut,
+                (true, false) => Tip2SlipIn,
+            }
+        }
+    };
+    Label {
+        state,
+        features,
+        normal_force: f.dot(&main.normal),
+    }
+}
+
+/// The right finger moving against one object.
+#[derive(Debug, Clone)]
+pub struct FingerSim {
+    finger: Finger,
+    shape: Shape,
+    mu: f64,
+    model: ContactModel,
+    base: Point2<f64>,
+    memory: ContactMemory,
+    equilibrium: Equilibrium,
+}
+
+impl FingerSim {
+    /// Starts with J1 at `base` and the finger settled against the object.
+    pub fn new(config: &GripperConfig, shape: Shape, mu: f64, base: Point2<f64>) -> Result<Self> {
+        let finger = finger_of(config);
+        let model = ContactModel::default();
+        let mut memory = ContactMemory::default();
+        let equilibrium = solve_with_friction(
+            &finger,
+            base,
+            &shape,
+            &model,
+            mu,
+            (finger.phi1, finger.phi2),
+            &mut memory,
+        )?;
+        Ok(Self {
+            finger,
+            shape,
+            mu,
+            model,
+            base,
+            memory,
+            equilibrium,
+        })
+    }
+
+    pub fn equilibrium(&self) -> &Equilibrium {
+        &self.equilibrium
+    }
+
+    pub fn base(&self) -> Point2<f64> {
+        self.base
+    }
+
+    pub fn label(&self) -> Label {
+        classify(&self.finger, &self.equilibrium)
+    }
+
+    /// Moves the base by `delta` in increments of at most
+    /// [`MAX_INCREMENT`], calling `each` after every increment.
+    pub fn move_base(&mut self, delta: Vector2<f64>, mut each: impl FnMut(&FingerSim)) -> Result<()> {
+        if !(delta.x.is_finite() && delta.y.is_finite()) {
+            return Err(Error::Simulation("the base motion is not finite".into()));
+        }
+        let steps = (delta.norm() / MAX_INCREMENT).ceil().max(1.0) as usize;
+        let step = delta / steps as f64;
+        for _ in 0..steps {
+            self.base += step;
+            self.equilibrium = solve_with_friction(
+                &self.finger,
+                self.base,
+                &self.shape,
+                &self.model,
+                self.mu,
+                self.equilibrium.theta,
+                &mut self.memory,
+            )?;
+            each(self);
+        }
+        Ok(())
+    }
+
+    /// Position along link 2 (distance from J2) of the deepest contact, if
+    /// it is on link 2 between J2 and the tip.
+    pub fn link2_contact_length(&self) -> Option<f64> {
+        let main = self
+            .equilibrium
+            .contacts
+            .iter()
+            .max_by(|a, b| a.depth.total_cmp(&b.depth))?;
+        match main.at {
+            ContactPoint::Link2(s) if s > 0.0 && s < self.finger.l2 => Some(s),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> GripperConfig {
+        GripperConfig::default_config().unwrap()
+    }
+
+    #[test]
+    fn no_contact_is_state_14_at_rest() {
+        let c = config();
+        let far = Shape::Circle {
+            centre: (0.3, -0.3),
+            radius: 0.01,
+        };
+        let sim = FingerSim::new(&c, far, 0.5, Point2::origin()).unwrap();
+        let label = sim.label();
+        assert_eq!(label.state, ContactState::NoContact);
+        assert_eq!(label.features, 0);
+        let (th1, th2) = sim.equilibrium().theta;
+        assert!((th1 - c.phi1).abs() < 1e-12 && (th2 - c.phi2).abs() < 1e-12);
+    }
+
+    /// A disc pressing on the outside of link 2 at its middle, with J1 at
+    /// the origin.
+    fn disc_on_link2_outside(c: &GripperConfig) -> (Shape, Vector2<f64>) {
+        let f = finger_of(c);
+        let (t1, t2, n2) = (t(f.phi1), t(f.phi1 + f.phi2), n(f.phi1 + f.phi2));
+        let mid = Point2::origin() + f.l1 * t1 + 0.5 * f.l2 * t2;
+        let r = 0.005;
+        // The outside of link 2 faces -n2; the disc overlaps it by 1 mm.
+        let centre = mid - (r - 0.001) * n2;
+        (
+            Shape::Circle {
+                centre: (centre.x, centre.y),
+                radius: r,
+            },
+            t2,
+        )
+    }
+
+    #[test]
+    fn sliding_contacts_get_the_slip_label_of_their_motion() {
+        let c = config();
+        for (sign, want) in [
+            (1.0, ContactState::Link2OutSlipUp),
+            (-1.0, ContactState::Link2OutSlipDown),
+        ] {
+            let (disc, t2) = disc_on_link2_outside(&c);
+            let mut sim = FingerSim::new(&c, disc, 0.3, Point2::origin()).unwrap();
+            assert!(
+                matches!(sim.label().state, ContactState::Link2OutRoll),
+                "{:?}",
+                sim.label()
+            );
+            // Moving the base along +t2 slides the finger down past the disc:
+            // the contact moves up the link, toward J2 (and the reverse).
+            let mut trace: Vec<(f64, ContactState)> = Vec::new();
+            sim.move_base(sign * 0.006 * t2, |s| {
+                if let Some(len) = s.link2_contact_length() {
+                    trace.push((len, s.label().state));
+                }
+            })
+            .unwrap();
+            assert!(trace.len() > 10, "the contact was lost: {trace:?}");
+            let (first, last) = (trace[0].0, trace[trace.len() - 1].0);
+            // The contact point really moves the way the label says ...
+            if sign > 0.0 {
+                assert!(last < first - 0.002, "{first} -> {last}");
+            } else {
+                assert!(last > first + 0.002, "{first} -> {last}");
+            }
+            // ... and once sliding, every label is the slip of that direction.
+            let tail = &trace[trace.len() / 2..];
+            assert!(tail.iter().all(|(_, s)| *s == want), "{tail:?}");
+            // The friction is at its Coulomb limit while slipping.
+            let main = sim
+                .equilibrium()
+                .contacts
+                .iter()
+                .max_by(|a, b| a.depth.total_cmp(&b.depth))
+                .unwrap();
+            let normal = main.force.dot(&main.normal);
+            let tangential = (main.force - normal * main.normal).norm();
+            assert!(
+                (tangential - 0.3 * normal).abs() < 1e-4 * normal.max(1e-3),
+                "{tangential} vs {}",
+                0.3 * normal
+            );
+        }
+    }
+
+    #[test]
+    fn bad_motions_are_errors_not_nan() {
+        let c = config();
+        let (disc, _) = disc_on_link2_outside(&c);
+        let mut sim = FingerSim::new(&c, disc, 0.3, Point2::origin()).unwrap();
+        let e = sim.move_base(Vector2::new(f64::NAN, 0.0), |_| {}).unwrap_err();
+        assert!(matches!(e, Error::Simulation(_)), "{e}");
+        let (th1, th2) = sim.equilibrium().theta;
+        assert!(th1.is_finite() && th2.is_finite());
+    }
+
+    #[test]
+    fn equal_inputs_give_equal_trajectories() {
+        let c = config();
+        let run = || {
+            let (disc, t2) = disc_on_link2_outside(&c);
+            let mut sim = FingerSim::new(&c, disc, 0.3, Point2::origin()).unwrap();
+            let mut thetas = Vec::new();
+            sim.move_base(0.003 * t2, |s| thetas.push(s.equilibrium().theta))
+                .unwrap();
+            thetas
+        };
+        assert_eq!(run(), run());
+    }
+}
