@@ -24,6 +24,10 @@ use crate::error::{Error, Result};
 use crate::geometry::Shape;
 use crate::kinematics::{ContactPoint, Finger};
 
+/// `|u| / (mu depth)` beyond which a regularised friction spring counts as
+/// sliding: `tanh(3) = 0.995` of the Coulomb limit.
+pub const SATURATION: f64 = 3.0;
+
 /// Residual torque (N m) accepted when the line search can make no more
 /// progress: 1e-5 N m is 1e-4 of the torque that 2 N at the tip exerts.
 const STALL_TOLERANCE: f64 = 1e-5;
@@ -49,7 +53,9 @@ impl Default for ContactModel {
 /// One penetrating contact sample at equilibrium.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactForce {
-    /// The link: 0 for link 1, 1 for link 2 (which owns the J2 corner).
+    /// The contact slot: `3 * link + k` with `k` 0 for a point inside the
+    /// link, 1 for its upper end and 2 for its lower end (link 2 owns the
+    /// J2 corner).
     pub sample: usize,
     pub at: ContactPoint,
     pub point: Point2<f64>,
@@ -144,24 +150,35 @@ fn link_contacts(
                 fd = depth_at(d);
             }
         }
-        // The ends are candidates too (the minimum may sit on one).
-        let mut x = 0.5 * (a + b);
-        for end in [0.0, len] {
-            if depth_at(end) < depth_at(x) {
-                x = end;
+        // A deepest point inside the link is one contact. When the deepest
+        // point is an end, every end that is inside is a contact: a link
+        // lying flat on a face presses with both ends, and keeping only the
+        // deeper one would make the contact jump from end to end.
+        let interior = 0.5 * (a + b);
+        let ends = [0.0, len];
+        let at_end = ends.iter().any(|&e| depth_at(e) <= depth_at(interior));
+        let candidates: Vec<(usize, f64)> = if at_end {
+            vec![(1, 0.0), (2, len)]
+        } else {
+            vec![(0, interior)]
+        };
+        for (slot, x) in candidates {
+            // A link-1 contact at J2 belongs to link 2, which owns the corner.
+            if link == 0 && slot == 2 {
+                continue;
             }
-        }
-        if link == 0 && x >= len * (1.0 - 1e-9) {
-            continue;
-        }
-        let p = point(x);
-        let prox = shape.proximity(p);
-        if prox.signed_distance < 0.0 {
-            out.push((link, at(x), p, prox));
+            let p = point(x);
+            let prox = shape.proximity(p);
+            if prox.signed_distance < 0.0 {
+                out.push((link * 3 + slot, at(x), p, prox));
+            }
         }
     }
     out
 }
+
+/// Contact slots: for each link, an interior contact and one per end.
+const SLOTS: usize = 6;
 
 /// Where a material point of the finger is, in the palm frame.
 fn material_point(finger: &Finger, j1: Point2<f64>, th: Vector2<f64>, at: ContactPoint) -> Point2<f64> {
@@ -216,24 +233,19 @@ fn evaluate(
                 // the contact.
                 let q = material_point(finger, j1, th, material);
                 let u = (q - anchor).dot(&fixed);
-                if u.abs() <= mu * depth {
-                    let spring = -kc * u * fixed;
-                    energy += 0.5 * kc * u * u;
-                    let jm = finger.jacobian(th.x, th.y, material);
-                    let jf = jm.transpose() * fixed;
-                    gradient -= jm.transpose() * spring;
-                    hessian += kc * jf * jf.transpose();
-                    force += spring;
-                } else {
-                    // The return map inside the solve: beyond the cone the
-                    // spring slides, and friction is mu N against u.
-                    let sign = u.signum();
-                    let sliding = -sign * mu * kc * depth * fixed;
-                    gradient -= jac.transpose() * sliding;
-                    hessian -= sign * mu * kc * (jac.transpose() * fixed) * jn.transpose();
-                    force += sliding;
-                    slipping = true;
-                }
+                // Regularised Coulomb friction: a spring of stiffness k_c for
+                // small u that saturates smoothly at mu N (tanh), so that the
+                // stick/slip boundary has no kink for Newton to stall on.
+                let scale = (mu * depth).max(1e-12);
+                let x = u / scale;
+                let spring = -mu * kc * depth * x.tanh() * fixed;
+                let sech2 = 1.0 - x.tanh() * x.tanh();
+                let jm = finger.jacobian(th.x, th.y, material);
+                let jf = jm.transpose() * fixed;
+                gradient -= jm.transpose() * spring;
+                hessian += kc * sech2 * jf * jf.transpose();
+                force += spring;
+                slipping = x.abs() >= SATURATION;
             }
             Some(Friction::Slip(sign)) => {
                 // F_t = -sign mu kc depth tangent; depth falls as the point
@@ -292,13 +304,13 @@ pub fn solve_with_friction(
     start: (f64, f64),
     memory: &mut ContactMemory,
 ) -> Result<Equilibrium> {
-    memory.friction.resize(2, None);
+    memory.friction.resize(SLOTS, None);
     // Re-anchor every stuck contact at its current contact point, keeping
     // its friction force, so that a rolling contact point carries its force
     // along.
     let th0 = Vector2::new(start.0, start.1);
     let current = link_contacts(finger, j1, shape, model.search_iterations, th0);
-    for slot in 0..2 {
+    for slot in 0..SLOTS {
         let Some((_, at, p, prox)) = current.iter().find(|c| c.0 == slot).copied() else {
             memory.friction[slot] = None;
             continue;
@@ -318,63 +330,47 @@ pub fn solve_with_friction(
             });
         }
     }
-    let mut theta = start;
-    for _ in 0..4 {
-        let eq = newton(finger, j1, shape, model, mu, &memory.friction, theta)?;
-        theta = eq.theta;
-        let mut changed = false;
-        let touching: Vec<usize> = eq.contacts.iter().map(|c| c.sample).collect();
-        for c in &eq.contacts {
-            let slot = &mut memory.friction[c.sample];
-            let tangent = Vector2::new(-c.normal.y, c.normal.x);
-            let limit = mu * c.depth;
-            match *slot {
-                None => {
-                    *slot = Some(Friction::Stick {
-                        anchor: c.point,
-                        tangent,
-                        material: c.at,
-                    })
-                }
+    let eq = newton(finger, j1, shape, model, mu, &memory.friction, start)?;
+    let touching: Vec<usize> = eq.contacts.iter().map(|c| c.sample).collect();
+    for (k, slot) in memory.friction.iter_mut().enumerate() {
+        if !touching.contains(&k) {
+            *slot = None;
+        }
+    }
+    let theta = Vector2::new(eq.theta.0, eq.theta.1);
+    for c in &eq.contacts {
+        let tangent = Vector2::new(-c.normal.y, c.normal.x);
+        let slot = &mut memory.friction[c.sample];
+        *slot = match *slot {
+            // A new contact sticks where it touched.
+            None | Some(Friction::Slip(_)) => Some(Friction::Stick {
+                anchor: c.point,
+                tangent,
+                material: c.at,
+            }),
+            // A saturated spring slid: drag its anchor (the return map) so
+            // that it starts the next increment at the saturation point.
+            Some(Friction::Stick {
+                anchor,
+                tangent: fixed,
+                material,
+            }) => {
+                let u = (material_point(finger, j1, theta, material) - anchor).dot(&fixed);
+                let limit = SATURATION * mu * c.depth;
+                let anchor = if u.abs() > limit {
+                    material_point(finger, j1, theta, material) - u.signum() * limit * fixed
+                } else {
+                    anchor
+                };
                 Some(Friction::Stick {
                     anchor,
                     tangent: fixed,
                     material,
-                }) => {
-                    let q = material_point(finger, j1, Vector2::new(eq.theta.0, eq.theta.1), material);
-                    let u = (q - anchor).dot(&fixed);
-                    // 0.1% (or 1 nm) beyond the cone: a tighter test would
-                    // chase rounding.
-                    if u.abs() > limit * (1.0 + 1e-3) + 1e-9 {
-                        *slot = Some(Friction::Slip(u.signum()));
-                        changed = true;
-                    }
-                }
-                Some(Friction::Slip(_)) => {}
+                })
             }
-        }
-        for (k, slot) in memory.friction.iter_mut().enumerate() {
-            if !touching.contains(&k) {
-                *slot = None;
-            }
-        }
-        if !changed {
-            // The next increment starts with every contact stuck at the edge
-            // of its cone, so that a contact that stops sliding sticks.
-            for c in &eq.contacts {
-                if let Some(Friction::Slip(sign)) = memory.friction[c.sample] {
-                    let tangent = Vector2::new(-c.normal.y, c.normal.x);
-                    memory.friction[c.sample] = Some(Friction::Stick {
-                        anchor: c.point - sign * mu * c.depth * tangent,
-                        tangent,
-                        material: c.at,
-                    });
-                }
-            }
-            return Ok(eq);
-        }
+        };
     }
-    Err(Error::Simulation("stick/slip switching did not settle".into()))
+    Ok(eq)
 }
 
 fn newton(

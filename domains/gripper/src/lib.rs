@@ -26,6 +26,7 @@ pub mod equilibrium;
 pub mod error;
 pub mod feasibility;
 pub mod geometry;
+pub mod hand;
 pub mod kinematics;
 pub mod observation;
 pub mod scene;

@@ -159,6 +159,41 @@ impl FingerSim {
         classify(&self.finger, &self.equilibrium)
     }
 
+    /// One increment of base motion (no longer than [`MAX_INCREMENT`] for
+    /// the quasi-static assumption to hold).
+    pub fn step(&mut self, increment: Vector2<f64>) -> Result<()> {
+        if !(increment.x.is_finite() && increment.y.is_finite()) {
+            return Err(Error::Simulation("the base motion is not finite".into()));
+        }
+        self.base += increment;
+        self.resolve()
+    }
+
+    fn resolve(&mut self) -> Result<()> {
+        self.equilibrium = solve_with_friction(
+            &self.finger,
+            self.base,
+            &self.shape,
+            &self.model,
+            self.mu,
+            self.equilibrium.theta,
+            &mut self.memory,
+        )?;
+        Ok(())
+    }
+
+    /// The joints' rest angles.
+    pub fn rest(&self) -> (f64, f64) {
+        (self.finger.phi1, self.finger.phi2)
+    }
+
+    /// Changes the rest angles (the hand closing) and settles again.
+    pub fn set_rest(&mut self, phi1: f64, phi2: f64) -> Result<()> {
+        self.finger.phi1 = phi1;
+        self.finger.phi2 = phi2;
+        self.resolve()
+    }
+
     /// Moves the base by `delta` in increments of at most
     /// [`MAX_INCREMENT`], calling `each` after every increment.
     pub fn move_base(&mut self, delta: Vector2<f64>, mut each: impl FnMut(&FingerSim)) -> Result<()> {
@@ -168,16 +203,7 @@ impl FingerSim {
         let steps = (delta.norm() / MAX_INCREMENT).ceil().max(1.0) as usize;
         let step = delta / steps as f64;
         for _ in 0..steps {
-            self.base += step;
-            self.equilibrium = solve_with_friction(
-                &self.finger,
-                self.base,
-                &self.shape,
-                &self.model,
-                self.mu,
-                self.equilibrium.theta,
-                &mut self.memory,
-            )?;
+            self.step(step)?;
             each(self);
         }
         Ok(())
