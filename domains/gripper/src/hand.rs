@@ -110,6 +110,16 @@ impl HandSim {
     /// Moves the base by `delta` in increments of at most
     /// [`MAX_INCREMENT`], stopping early once a contact force exceeds `Fmax`.
     pub fn move_base(&mut self, delta: Vector2<f64>) -> Result<MotionOutcome> {
+        self.move_until(delta, |_, _| false)
+    }
+
+    /// Like [`HandSim::move_base`], and also stops once `done(self,
+    /// travelled)` holds after an increment.
+    pub fn move_until(
+        &mut self,
+        delta: Vector2<f64>,
+        mut done: impl FnMut(&HandSim, f64) -> bool,
+    ) -> Result<MotionOutcome> {
         let steps = (delta.norm() / MAX_INCREMENT).ceil().max(1.0) as usize;
         let step = delta / steps as f64;
         let mirrored = Vector2::new(-step.x, step.y);
@@ -127,6 +137,9 @@ impl HandSim {
             outcome.max_force = outcome.max_force.max(force);
             if force > self.config.params.f_max {
                 outcome.stopped_by_force = true;
+                break;
+            }
+            if done(self, outcome.travelled) {
                 break;
             }
         }

@@ -20,6 +20,7 @@
 //! # Ok::<(), pomdp_gripper::Error>(())
 //! ```
 
+pub mod actions;
 pub mod builder;
 pub mod config;
 pub mod equilibrium;

@@ -1,0 +1,205 @@
+//! The seven actions in the simulator, with their rewards (sections 6 and 7
+//! of the reference).
+
+use nalgebra::Vector2;
+
+use crate::error::{Error, Result};
+use crate::hand::HandSim;
+use crate::kinematics::t;
+use crate::sim::Label;
+use crate::states::GraspAction;
+
+/// Motion sizes and rewards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionParams {
+    /// Length of the four straight motions (5 mm).
+    pub step: f64,
+    /// Largest travel of a trace action (30 mm).
+    pub max_trace: f64,
+    /// Travel before a trace may stop on `theta2` returning to rest (2 mm).
+    pub min_trace: f64,
+    /// How close to `phi2` counts as returned (1 deg).
+    pub rest_tolerance: f64,
+    pub motion_reward: f64,
+    /// Further reward when a motion is stopped by `Fmax`.
+    pub force_stop_reward: f64,
+    pub grasp_success_reward: f64,
+    pub grasp_failure_reward: f64,
+}
+
+impl Default for ActionParams {
+    fn default() -> Self {
+        Self {
+            step: 0.005,
+            max_trace: 0.030,
+            min_trace: 0.002,
+            rest_tolerance: 1f64.to_radians(),
+            motion_reward: -1.0,
+            force_stop_reward: -10.0,
+            grasp_success_reward: 100.0,
+            grasp_failure_reward: -50.0,
+        }
+    }
+}
+
+impl ActionParams {
+    pub fn check(self) -> Result<Self> {
+        for (field, v) in [
+            ("step", self.step),
+            ("max_trace", self.max_trace),
+            ("min_trace", self.min_trace),
+            ("rest_tolerance", self.rest_tolerance),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(Error::InvalidConfig {
+                    field,
+                    message: format!("{v} must be a positive number"),
+                });
+            }
+        }
+        if self.min_trace > self.max_trace {
+            return Err(Error::InvalidConfig {
+                field: "min_trace",
+                message: "must not exceed max_trace".into(),
+            });
+        }
+        Ok(self)
+    }
+}
+
+/// What an action did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionOutcome {
+    /// The right finger's state afterwards.
+    pub label: Label,
+    pub reward: f64,
+    pub travelled: f64,
+    pub stopped_by_force: bool,
+    pub max_force: f64,
+    /// For Grasp: whether it held the object. The episode ends.
+    pub grasp_success: Option<bool>,
+}
+
+/// Performs an action; `object_centre` serves the Grasp success test.
+pub fn perform(
+    hand: &mut HandSim,
+    action: GraspAction,
+    params: &ActionParams,
+    object_centre: (f64, f64),
+) -> Result<ActionOutcome> {
+    let straight = |dx: f64, dy: f64| Vector2::new(dx, dy) * params.step;
+    let motion = match action {
+        GraspAction::Right => Some(hand.move_base(straight(1.0, 0.0))?),
+        GraspAction::Left => Some(hand.move_base(straight(-1.0, 0.0))?),
+        GraspAction::Up => Some(hand.move_base(straight(0.0, 1.0))?),
+        GraspAction::Down => Some(hand.move_base(straight(0.0, -1.0))?),
+        GraspAction::TraceDown | GraspAction::TraceUp => {
+            let (th1, th2) = hand.right().equilibrium().theta;
+            let sign = if action == GraspAction::TraceDown { 1.0 } else { -1.0 };
+            let direction = sign * t(th1 + th2);
+            let phi2 = hand.right().rest().1;
+            Some(hand.move_until(direction * params.max_trace, |h, travelled| {
+                travelled >= params.min_trace && (h.right().equilibrium().theta.1 - phi2).abs() <= params.rest_tolerance
+            })?)
+        }
+        GraspAction::Grasp => None,
+    };
+    Ok(match motion {
+        Some(m) => ActionOutcome {
+            label: hand.label(),
+            reward: params.motion_reward
+                + if m.stopped_by_force {
+                    params.force_stop_reward
+                } else {
+                    0.0
+                },
+            travelled: m.travelled,
+            stopped_by_force: m.stopped_by_force,
+            max_force: m.max_force,
+            grasp_success: None,
+        },
+        None => {
+            let success = hand.grasp(object_centre)?;
+            ActionOutcome {
+                label: hand.label(),
+                reward: if success {
+                    params.grasp_success_reward
+                } else {
+                    params.grasp_failure_reward
+                },
+                travelled: 0.0,
+                stopped_by_force: false,
+                max_force: hand.max_force(),
+                grasp_success: Some(success),
+            }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::GripperConfig;
+    use crate::geometry::Shape;
+    use crate::scene::HandPose;
+    use crate::states::ContactState;
+    use nalgebra::Point2;
+
+    fn config() -> GripperConfig {
+        GripperConfig::default_config().unwrap()
+    }
+
+    #[test]
+    fn free_motions_cost_one_and_travel_their_length() {
+        let c = config();
+        let far = Shape::Circle {
+            centre: (0.5, -0.5),
+            radius: 0.01,
+        };
+        let p = ActionParams::default().check().unwrap();
+        for action in [
+            GraspAction::Right,
+            GraspAction::Left,
+            GraspAction::Up,
+            GraspAction::Down,
+        ] {
+            let mut hand = HandSim::new(&c, far.clone(), 0.5, Point2::origin()).unwrap();
+            let o = perform(&mut hand, action, &p, (0.5, -0.5)).unwrap();
+            assert_eq!(o.reward, -1.0);
+            assert!((o.travelled - 0.005).abs() < 1e-12, "{action:?}: {}", o.travelled);
+            assert_eq!(o.label.state, ContactState::NoContact);
+        }
+        // Without contact theta2 stays at rest: a trace stops after its
+        // minimum travel.
+        let mut hand = HandSim::new(&c, far, 0.5, Point2::origin()).unwrap();
+        let o = perform(&mut hand, GraspAction::TraceDown, &p, (0.5, -0.5)).unwrap();
+        assert!((o.travelled - 0.002).abs() < 0.25e-3 + 1e-12, "{}", o.travelled);
+    }
+
+    #[test]
+    fn pushing_into_a_block_is_stopped_and_penalised_and_grasping_air_fails() {
+        let c = config();
+        let rest = HandPose::new(&c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
+        let top = rest.right.tip.y - 0.001;
+        let block = Shape::Polygon {
+            vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
+        };
+        // A long push: the compliant fingers take over 20 mm to reach Fmax.
+        let p = ActionParams {
+            step: 0.04,
+            ..ActionParams::default()
+        };
+        let mut hand = HandSim::new(&c, block, 0.5, Point2::origin()).unwrap();
+        let o = perform(&mut hand, GraspAction::Down, &p, (0.0, top - 0.05)).unwrap();
+        assert!(o.stopped_by_force);
+        assert_eq!(o.reward, -11.0);
+        assert!(o.label.state != ContactState::NoContact);
+        let far = Shape::Circle {
+            centre: (0.5, -0.5),
+            radius: 0.01,
+        };
+        let mut hand = HandSim::new(&c, far, 0.5, Point2::origin()).unwrap();
+        let o = perform(&mut hand, GraspAction::Grasp, &p, (0.5, -0.5)).unwrap();
+        assert_eq!((o.grasp_success, o.reward), (Some(false), -50.0));
+    }
+}
