@@ -22,6 +22,29 @@ pub enum GraspCommand {
     /// For each true state, the expected posterior over states after one
     /// observation from a uniform prior (a 14 x 14 table).
     Distinguishability(DistinguishabilityArgs),
+    /// Estimate Q(a) and R(s,a) by Monte Carlo simulation over scenes.
+    Estimate(EstimateArgs),
+}
+
+#[derive(Args)]
+pub struct EstimateArgs {
+    /// Gripper configuration (RON); the embedded default when absent.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Number of simulated scenes.
+    #[arg(long, default_value_t = 400)]
+    pub scenes: usize,
+    /// Steps per scene under the data-collection policy.
+    #[arg(long, default_value_t = 12)]
+    pub episode_length: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the estimate (counts, seeds, scene distribution) as RON.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print a JSON summary.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args)]
@@ -82,7 +105,77 @@ pub fn run(args: &GraspArgs) -> Result<()> {
     match &args.command {
         GraspCommand::ObservationModel(a) => observation_model(a),
         GraspCommand::Distinguishability(a) => distinguishability(a),
+        GraspCommand::Estimate(a) => estimate(a),
     }
+}
+
+fn estimate(args: &EstimateArgs) -> Result<()> {
+    use indicatif::{ProgressBar, ProgressStyle};
+    use pomdp_gripper::actions::ActionParams;
+    use pomdp_gripper::estimation::{EstimationParams, estimate};
+    use pomdp_gripper::scene::SceneParams;
+    use std::io::IsTerminal;
+
+    let config = load_config(args.config.as_ref())?;
+    let params = EstimationParams {
+        scenes: args.scenes,
+        episode_length: args.episode_length,
+        seed: args.seed,
+        ..EstimationParams::default()
+    }
+    .check()?;
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(params.scenes as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} scenes {elapsed_precise} (eta {eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let started = std::time::Instant::now();
+    let result = estimate(
+        &config,
+        &SceneParams::default(),
+        &ActionParams::default(),
+        &params,
+        &|done| bar.set_position(done as u64),
+    )?;
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    if let Some(path) = &args.out {
+        let text = ron::ser::to_string_pretty(&result, ron::ser::PrettyConfig::new().depth_limit(3))
+            .context("cannot serialise the estimate")?;
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    let steps: u64 = result.counts.samples.iter().flatten().sum();
+    if args.json {
+        let value = serde_json::json!({
+            "scenes": params.scenes,
+            "steps": steps,
+            "seconds": seconds,
+            "grasps": result.counts.grasps,
+            "grasp_successes": result.counts.grasp_successes,
+            "multiple_contacts": result.counts.multiple_contacts,
+            "failures": result.counts.failures,
+            "flagged_rows": result.flagged_rows.len(),
+        });
+        println!("{}", serde_json::to_string(&value)?);
+    } else {
+        println!(
+            "{} scenes, {steps} steps in {seconds:.1} s; {} of {} grasps held; {} steps with several contacts; {} failed steps; {} rows with fewer than {} samples",
+            params.scenes,
+            result.counts.grasp_successes,
+            result.counts.grasps,
+            result.counts.multiple_contacts,
+            result.counts.failures,
+            result.flagged_rows.len(),
+            params.min_samples
+        );
+    }
+    Ok(())
 }
 
 fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {

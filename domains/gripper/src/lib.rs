@@ -25,6 +25,7 @@ pub mod builder;
 pub mod config;
 pub mod equilibrium;
 pub mod error;
+pub mod estimation;
 pub mod feasibility;
 pub mod geometry;
 pub mod hand;
