@@ -21,8 +21,8 @@ use crate::backup::{Backed, PointBackup};
 use crate::bounds::check_precision;
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
-use crate::point_based::stall_factor;
 use crate::point_based::{initial_lower_bound, l1_distance, reference_upper_bound, sample_successor, stream};
+use crate::point_based::{max_improvement, stall_factor};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
 
@@ -214,11 +214,7 @@ impl Solver for Pbvi<'_> {
     fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
         let keep_old = self.horizon == Horizon::Infinite;
         let (alphas, values) = sweep(&self.backup, &self.beliefs, &self.alphas, keep_old, budget);
-        let improvement = values
-            .iter()
-            .zip(&self.values)
-            .map(|(n, o)| n - o)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let improvement = max_improvement(&values, &self.values);
         self.alphas = alphas;
         self.values = values;
         self.sweeps += 1;

@@ -30,8 +30,8 @@ use crate::bounds::check_precision;
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::pbvi::sweep;
-use crate::point_based::stall_factor;
 use crate::point_based::{l1_distance, reference_upper_bound, sample_successor, stream};
+use crate::point_based::{max_improvement, stall_factor};
 
 /// Consecutive stalled stages before Perseus declares convergence.
 pub const STALL_STAGES: usize = 3;
@@ -235,11 +235,7 @@ impl Solver for Perseus<'_> {
             Horizon::Infinite => self.stage(budget),
             Horizon::Finite(_) => sweep(&self.backup, &self.beliefs, &self.alphas, false, budget),
         };
-        let improvement = values
-            .iter()
-            .zip(&self.values)
-            .map(|(n, o)| n - o)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let improvement = max_improvement(&values, &self.values);
         self.alphas = alphas;
         self.values = values;
         self.stages += 1;

@@ -51,6 +51,14 @@ pub(crate) fn stall_factor(discount: f64) -> f64 {
     }
 }
 
+/// The largest gain of new values over old ones, belief by belief.
+pub(crate) fn max_improvement(new: &[f64], old: &[f64]) -> f64 {
+    new.iter()
+        .zip(old)
+        .map(|(n, o)| n - o)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// The random stream for one unit of work, keyed so that results do not
 /// depend on how work is spread over threads.
 pub(crate) fn stream(seed: u64, key: u64) -> ChaCha8Rng {

@@ -450,14 +450,7 @@ mod tests {
     use crate::kinematics::{n, t};
 
     fn finger() -> Finger {
-        Finger {
-            l1: 0.07,
-            l2: 0.05,
-            k1: 0.5,
-            k2: 0.2,
-            phi1: 25f64.to_radians(),
-            phi2: 45f64.to_radians(),
-        }
+        crate::scene::finger_of(&crate::config::GripperConfig::default_config().unwrap())
     }
 
     #[test]
