@@ -151,6 +151,8 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     let steps: u64 = result.counts.samples.iter().flatten().sum();
+    let analytic = ObservationModel::build(&config);
+    let validation = pomdp_gripper::estimation::observation_validation(&result, &analytic);
     if args.json {
         let value = serde_json::json!({
             "scenes": params.scenes,
@@ -161,6 +163,11 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
             "multiple_contacts": result.counts.multiple_contacts,
             "failures": result.counts.failures,
             "flagged_rows": result.flagged_rows.len(),
+            // Empirical P(o|s) of the simulated readings against the analytic model.
+            "observation_tv": validation
+                .iter()
+                .map(|&(state, n, tv)| serde_json::json!({"state": state, "readings": n, "total_variation": tv}))
+                .collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string(&value)?);
     } else {
@@ -174,6 +181,10 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
             result.flagged_rows.len(),
             params.min_samples
         );
+        println!("state  readings  TV(empirical P(o|s), analytic)");
+        for (state, n, tv) in &validation {
+            println!("{state:>5}  {n:>8}  {tv:.3}");
+        }
     }
     Ok(())
 }

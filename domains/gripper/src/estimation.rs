@@ -2,9 +2,14 @@
 //! rewards `R(s, a)` from simulated episodes (section 7 of the reference).
 //!
 //! Data-collection policy: every episode starts in a fresh scene with the
-//! hand at rest and no contact, then takes uniformly random actions among the
-//! six motions, with Grasp chosen with probability `grasp_probability` at
-//! each step, for at most `episode_length` steps; Grasp ends the episode.
+//! hand at rest and no contact, then takes random motions with the weights
+//! `motion_weights` (down is favoured, since objects start below the hand),
+//! with Grasp chosen with probability `grasp_probability` at each step, for
+//! at most `episode_length` steps; Grasp ends the episode.
+//!
+//! Every labelled configuration also yields a noisy joint reading (the true
+//! angles plus Gaussian noise of `sigma`, binned on the grid and clamped),
+//! from which the empirical `P(o|s)` is set beside the analytic model.
 //! Each step counts `n_a(s, s')` and the reward. Scenes are drawn from the
 //! scene distribution with their own seed streams and simulated in parallel;
 //! the counts are summed in scene order, so a seed gives the same estimate on
@@ -42,6 +47,8 @@ pub struct EstimationParams {
     /// Additive smoothing.
     pub alpha: f64,
     pub min_samples: usize,
+    /// Relative weights of right, left, up, down, trace-down, trace-up.
+    pub motion_weights: [f64; 6],
     pub seed: u64,
 }
 
@@ -53,6 +60,7 @@ impl Default for EstimationParams {
             grasp_probability: 0.1,
             alpha: 0.5,
             min_samples: 20,
+            motion_weights: [1.0, 1.0, 0.5, 3.0, 1.0, 1.0],
             seed: 0,
         }
     }
@@ -73,6 +81,11 @@ impl EstimationParams {
         if !(self.alpha > 0.0 && self.alpha.is_finite()) {
             return Err(bad("alpha", "must be positive"));
         }
+        if self.motion_weights.iter().any(|w| !(*w >= 0.0 && w.is_finite()))
+            || self.motion_weights.iter().sum::<f64>() <= 0.0
+        {
+            return Err(bad("motion_weights", "must be non-negative with a positive sum"));
+        }
         Ok(self)
     }
 }
@@ -91,6 +104,8 @@ pub struct Counts {
     pub failures: u64,
     pub grasp_successes: u64,
     pub grasps: u64,
+    /// `[state][cell]`: noisy joint readings per true label.
+    pub readings: Vec<Vec<u64>>,
 }
 
 impl Counts {
@@ -103,6 +118,7 @@ impl Counts {
             failures: 0,
             grasp_successes: 0,
             grasps: 0,
+            readings: Vec::new(),
         }
     }
 
@@ -121,6 +137,15 @@ impl Counts {
         self.grasp_successes += other.grasp_successes;
         self.grasps += other.grasps;
     }
+
+    fn add_readings(&mut self, readings: &[(usize, usize)], cells: usize) {
+        if self.readings.is_empty() {
+            self.readings = vec![vec![0; cells]; NS];
+        }
+        for &(s, o) in readings {
+            self.readings[s][o] += 1;
+        }
+    }
 }
 
 /// The estimate, with everything needed to reproduce it.
@@ -138,34 +163,76 @@ pub struct GraspEstimate {
     pub flagged_rows: Vec<(String, usize)>,
 }
 
+/// The empirical `P(o|s)` of the simulated readings against the analytic
+/// model: total variation per state, where the state has readings.
+pub fn observation_validation(
+    estimate: &GraspEstimate,
+    model: &crate::observation::ObservationModel,
+) -> Vec<(usize, u64, f64)> {
+    let mut out = Vec::new();
+    for (s, row) in estimate.counts.readings.iter().enumerate() {
+        let n: u64 = row.iter().sum();
+        if n == 0 || s >= model.probs.len() {
+            continue;
+        }
+        let tv = 0.5
+            * row
+                .iter()
+                .zip(&model.probs[s])
+                .map(|(&k, &p)| (k as f64 / n as f64 - p).abs())
+                .sum::<f64>();
+        out.push((s + 1, n, tv));
+    }
+    out
+}
+
+/// The grid cell of a noisy reading of the right finger, clamped.
+fn reading_cell(config: &GripperConfig, theta: (f64, f64), rng: &mut ChaCha8Rng) -> usize {
+    let noise =
+        rand_distr::Normal::new(0.0, config.sigma).unwrap_or_else(|_| unreachable!("sigma is checked positive"));
+    let (t1, t2) = (theta.0 + rng.sample(noise), theta.1 + rng.sample(noise));
+    let bin = |x: f64, lo: f64, n: usize| (((x - lo) / config.cell).floor().max(0.0) as usize).min(n - 1);
+    bin(t1, config.theta1_range.0, config.n1) * config.n2 + bin(t2, config.theta2_range.0, config.n2)
+}
+
 fn one_scene(
     config: &GripperConfig,
     scenes: &SceneParams,
     actions: &ActionParams,
     params: &EstimationParams,
     index: u64,
-) -> Counts {
+) -> (Counts, Vec<(usize, usize)>) {
     let mut counts = Counts::zero();
+    let mut readings = Vec::new();
     let Ok(scene) = draw_scene(config, scenes, params.seed, index) else {
         counts.failures += 1;
-        return counts;
+        return (counts, readings);
     };
     let Ok(mut hand) = HandSim::new(config, scene.shape.clone(), scene.mu, Point2::origin()) else {
         counts.failures += 1;
-        return counts;
+        return (counts, readings);
     };
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed ^ 0x5eed);
     rng.set_stream(index);
+    let total_weight: f64 = params.motion_weights.iter().sum();
     for _ in 0..params.episode_length {
         let s = hand.label().state.number() - 1;
+        let reading = (s, reading_cell(config, hand.right().equilibrium().theta, &mut rng));
         let action = if rng.random::<f64>() < params.grasp_probability {
             GraspAction::Grasp
         } else {
-            GraspAction::ALL[rng.random_range(0..6)]
+            let mut u = rng.random::<f64>() * total_weight;
+            let mut k = 0;
+            while k < 5 && u >= params.motion_weights[k] {
+                u -= params.motion_weights[k];
+                k += 1;
+            }
+            GraspAction::ALL[k]
         };
         let a = GraspAction::ALL.iter().position(|&x| x == action).unwrap_or(0);
         match perform(&mut hand, action, actions, scene.centre) {
             Ok(outcome) => {
+                readings.push(reading);
                 let s2 = outcome.label.state.number() - 1;
                 counts.reward_sum[a][s] += outcome.reward;
                 counts.samples[a][s] += 1;
@@ -186,7 +253,7 @@ fn one_scene(
             }
         }
     }
-    counts
+    (counts, readings)
 }
 
 /// Simulates `params.scenes` scenes and estimates `Q(a)` and `R(s, a)`.
@@ -199,7 +266,7 @@ pub fn estimate(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<GraspEstimate> {
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let per_scene: Vec<Counts> = (0..params.scenes as u64)
+    let per_scene: Vec<(Counts, Vec<(usize, usize)>)> = (0..params.scenes as u64)
         .into_par_iter()
         .map(|i| {
             let c = one_scene(config, scenes, actions, params, i);
@@ -208,8 +275,9 @@ pub fn estimate(
         })
         .collect();
     let mut counts = Counts::zero();
-    for c in &per_scene {
+    for (c, r) in &per_scene {
         counts.add(c);
+        counts.add_readings(r, config.num_observations());
     }
     Ok(finish(scenes.clone(), params.clone(), actions, counts))
 }
@@ -247,8 +315,8 @@ pub fn finish(scenes: SceneParams, params: EstimationParams, actions: &ActionPar
     GraspEstimate {
         scene_distribution: scenes,
         data_policy: format!(
-            "uniform random motions, Grasp with probability {} per step, at most {} steps per scene",
-            params.grasp_probability, params.episode_length
+            "random motions with weights {:?} (right, left, up, down, trace-down, trace-up), Grasp with probability {} per step, at most {} steps per scene",
+            params.motion_weights, params.grasp_probability, params.episode_length
         ),
         params,
         counts,
@@ -298,6 +366,23 @@ mod tests {
         // Unvisited rows are flagged and take the nominal reward.
         assert!(!e.flagged_rows.is_empty());
         assert_eq!(e.counts.failures, 0);
+    }
+
+    #[test]
+    fn readings_are_counted_per_label_and_no_contact_matches_the_model() {
+        let e = small(40, 2);
+        let c = GripperConfig::default_config().unwrap();
+        let model = crate::observation::ObservationModel::build(&c);
+        let total: u64 = e.counts.readings.iter().flatten().sum();
+        let steps: u64 = e.counts.samples.iter().flatten().sum();
+        // One reading before every action taken.
+        assert_eq!(total, steps);
+        let v = observation_validation(&e, &model);
+        // No Contact sits at the rest pose: its readings follow the model's
+        // row up to sampling noise (about 0.5 sqrt(4 / n) over its four cells).
+        let (_, n, tv) = v.iter().copied().find(|x| x.0 == 14).unwrap();
+        assert!(n >= 40);
+        assert!(tv < 0.05 + 2.0 / (n as f64).sqrt(), "TV {tv} with {n} readings");
     }
 
     #[test]
