@@ -1,5 +1,6 @@
 //! Figures, drawn with plotters as SVG (the SVG backend needs no fonts on
-//! the machine, so figures render the same on a fresh clone).
+//! the machine). A `.png` name renders that SVG with resvg, using the
+//! machine's fonts for the labels.
 
 use std::path::Path;
 
@@ -8,13 +9,58 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use pomdp_gripper::{GripperConfig, ObservationModel};
 
-fn check_svg(path: &Path) -> Result<()> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(()),
-        _ => bail!(
-            "{}: figures are written as SVG; name the file .svg (PNG would need fonts installed on the machine)",
-            path.display()
-        ),
+#[derive(Clone, Copy, PartialEq)]
+enum FigureFormat {
+    Svg,
+    Png,
+}
+
+fn figure_format(path: &Path) -> Result<FigureFormat> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("svg") => Ok(FigureFormat::Svg),
+        Some("png") => Ok(FigureFormat::Png),
+        _ => bail!("{}: name the figure .svg or .png", path.display()),
+    }
+}
+
+/// Writes an SVG document to `path`, as is or rendered to PNG.
+fn save_figure(svg: &str, path: &Path) -> Result<()> {
+    use anyhow::Context;
+    match figure_format(path)? {
+        FigureFormat::Svg => std::fs::write(path, svg).with_context(|| format!("cannot write {}", path.display())),
+        FigureFormat::Png => {
+            let mut options = resvg::usvg::Options::default();
+            let fonts = options.fontdb_mut();
+            fonts.load_system_fonts();
+            // plotters asks for the generic `sans-serif`; point it at a face
+            // the machine has (DejaVu Sans where present).
+            let families: Vec<String> = fonts
+                .faces()
+                .filter_map(|f| f.families.first().map(|(name, _)| name.clone()))
+                .collect();
+            let chosen = families
+                .iter()
+                .find(|f| f.as_str() == "DejaVu Sans")
+                .or_else(|| families.first())
+                .cloned();
+            match chosen {
+                Some(family) => fonts.set_sans_serif_family(family),
+                None => eprintln!("warning: no fonts found on this machine; the PNG has no labels (the SVG has them)"),
+            }
+            let tree = resvg::usvg::Tree::from_str(svg, &options).context("cannot read the drawn SVG")?;
+            let size = tree.size().to_int_size();
+            let mut pixmap =
+                resvg::tiny_skia::Pixmap::new(size.width(), size.height()).context("cannot allocate the PNG image")?;
+            resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+            pixmap
+                .save_png(path)
+                .with_context(|| format!("cannot write {}", path.display()))
+        }
     }
 }
 
@@ -27,106 +73,112 @@ fn shade(v: f64) -> RGBColor {
 /// each scaled to its own maximum (square-root scale, so that the low tails
 /// show).
 pub fn observation_heatmaps(config: &GripperConfig, model: &ObservationModel, path: &Path) -> Result<()> {
-    check_svg(path)?;
+    figure_format(path)?;
     let ns = model.states.len();
     let cols = 4;
     let rows = ns.div_ceil(cols);
-    let root = SVGBackend::new(path, (1200, 300 * rows as u32)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (t1lo, t1hi) = (config.theta1_range.0.to_degrees(), config.theta1_range.1.to_degrees());
-    let (t2lo, t2hi) = (config.theta2_range.0.to_degrees(), config.theta2_range.1.to_degrees());
-    let h = config.cell.to_degrees();
-    for (s, panel) in root.split_evenly((rows, cols)).iter().enumerate().take(ns) {
-        let state = model.states[s];
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!("{} {}", state.contact.number(), state.label()),
-                ("sans-serif", 15),
-            )
-            .margin(6)
-            .x_label_area_size(28)
-            .y_label_area_size(46)
-            .build_cartesian_2d(t1lo..t1hi, t2lo..t2hi)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("theta1 (deg)")
-            .y_desc("theta2 (deg)")
-            .x_labels(6)
-            .y_labels(6)
-            .draw()?;
-        let row = &model.probs[s];
-        let max = row.iter().copied().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        chart.draw_series((0..model.n1).flat_map(|i| {
-            (0..model.n2).map(move |j| {
-                let (x, y) = (t1lo + i as f64 * h, t2lo + j as f64 * h);
-                let v = (row[i * model.n2 + j] / max).sqrt();
-                Rectangle::new([(x, y), (x + h, y + h)], shade(v).filled())
-            })
-        }))?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1200, 300 * rows as u32)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (t1lo, t1hi) = (config.theta1_range.0.to_degrees(), config.theta1_range.1.to_degrees());
+        let (t2lo, t2hi) = (config.theta2_range.0.to_degrees(), config.theta2_range.1.to_degrees());
+        let h = config.cell.to_degrees();
+        for (s, panel) in root.split_evenly((rows, cols)).iter().enumerate().take(ns) {
+            let state = model.states[s];
+            let mut chart = ChartBuilder::on(panel)
+                .caption(
+                    format!("{} {}", state.contact.number(), state.label()),
+                    ("sans-serif", 15),
+                )
+                .margin(6)
+                .x_label_area_size(28)
+                .y_label_area_size(46)
+                .build_cartesian_2d(t1lo..t1hi, t2lo..t2hi)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("theta1 (deg)")
+                .y_desc("theta2 (deg)")
+                .x_labels(6)
+                .y_labels(6)
+                .draw()?;
+            let row = &model.probs[s];
+            let max = row.iter().copied().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+            chart.draw_series((0..model.n1).flat_map(|i| {
+                (0..model.n2).map(move |j| {
+                    let (x, y) = (t1lo + i as f64 * h, t2lo + j as f64 * h);
+                    let v = (row[i * model.n2 + j] / max).sqrt();
+                    Rectangle::new([(x, y), (x + h, y + h)], shade(v).filled())
+                })
+            }))?;
+        }
+        root.present()?;
     }
-    root.present()?;
-    Ok(())
+    save_figure(&svg, path)
 }
 
 /// The distinguishability table as a heat map with the values written in.
 pub fn distinguishability_map(labels: &[String], table: &[Vec<f64>], title: &str, path: &Path) -> Result<()> {
-    check_svg(path)?;
+    figure_format(path)?;
     let n = table.len();
-    let root = SVGBackend::new(path, (980, 840)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(190)
-        // A segmented range `0..m` has segments 0 to m inclusive.
-        .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())?;
-    let names = labels.to_vec();
-    let numbers = labels.to_vec();
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("state in the expected posterior")
-        .y_desc("true state")
-        .x_labels(n)
-        .y_labels(n)
-        .x_label_formatter(&|v| match v {
-            SegmentValue::CenterOf(k) => numbers
-                .get(*k)
-                .and_then(|l| l.split(' ').next())
-                .unwrap_or("")
-                .to_string(),
-            _ => String::new(),
-        })
-        .y_label_formatter(&|v| match v {
-            // Row 0 at the top.
-            SegmentValue::CenterOf(k) => names.get(n.saturating_sub(1 + *k)).cloned().unwrap_or_default(),
-            _ => String::new(),
-        })
-        .draw()?;
-    let centred = ("sans-serif", 12)
-        .into_font()
-        .into_text_style(&root)
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    for (r, row) in table.iter().enumerate() {
-        let y = n - 1 - r;
-        for (c, &p) in row.iter().enumerate() {
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [
-                    (SegmentValue::Exact(c), SegmentValue::Exact(y + 1)),
-                    (SegmentValue::Exact(c + 1), SegmentValue::Exact(y)),
-                ],
-                shade(p.sqrt()).filled(),
-            )))?;
-            let colour = if p > 0.35 { BLACK } else { WHITE };
-            chart.draw_series(std::iter::once(Text::new(
-                format!("{p:.2}"),
-                (SegmentValue::CenterOf(c), SegmentValue::CenterOf(y)),
-                centred.clone().color(&colour),
-            )))?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (980, 840)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(190)
+            // A segmented range `0..m` has segments 0 to m inclusive.
+            .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())?;
+        let names = labels.to_vec();
+        let numbers = labels.to_vec();
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("state in the expected posterior")
+            .y_desc("true state")
+            .x_labels(n)
+            .y_labels(n)
+            .x_label_formatter(&|v| match v {
+                SegmentValue::CenterOf(k) => numbers
+                    .get(*k)
+                    .and_then(|l| l.split(' ').next())
+                    .unwrap_or("")
+                    .to_string(),
+                _ => String::new(),
+            })
+            .y_label_formatter(&|v| match v {
+                // Row 0 at the top.
+                SegmentValue::CenterOf(k) => names.get(n.saturating_sub(1 + *k)).cloned().unwrap_or_default(),
+                _ => String::new(),
+            })
+            .draw()?;
+        let centred = ("sans-serif", 12)
+            .into_font()
+            .into_text_style(&root)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        for (r, row) in table.iter().enumerate() {
+            let y = n - 1 - r;
+            for (c, &p) in row.iter().enumerate() {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [
+                        (SegmentValue::Exact(c), SegmentValue::Exact(y + 1)),
+                        (SegmentValue::Exact(c + 1), SegmentValue::Exact(y)),
+                    ],
+                    shade(p.sqrt()).filled(),
+                )))?;
+                let colour = if p > 0.35 { BLACK } else { WHITE };
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("{p:.2}"),
+                    (SegmentValue::CenterOf(c), SegmentValue::CenterOf(y)),
+                    centred.clone().color(&colour),
+                )))?;
+            }
         }
+        root.present()?;
     }
-    root.present()?;
-    Ok(())
+    save_figure(&svg, path)
 }

@@ -312,12 +312,13 @@ fn grasp_distinguishability_and_bad_configs() {
     let o = pomdp(&["grasp", "observation-model", "--config", &f]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("broken.ron:2:"), "{}", stderr(&o));
-    let o = pomdp(&[
-        "grasp",
-        "observation-model",
-        "--plot",
-        &dir.join("x.png").display().to_string(),
-    ]);
+    let png = dir.join("x.png");
+    let o = pomdp(&["grasp", "distinguishability", "--plot", &png.display().to_string()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let pdf = dir.join("x.pdf").display().to_string();
+    let o = pomdp(&["grasp", "observation-model", "--plot", &pdf]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains(".svg"), "{}", stderr(&o));
+    assert!(stderr(&o).contains(".svg or .png"), "{}", stderr(&o));
 }
