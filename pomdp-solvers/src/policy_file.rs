@@ -61,7 +61,13 @@ fn file_error(file: &str, line: usize, column: usize, message: impl Into<String>
 
 /// Line and column (1-based) of a byte offset.
 fn position(text: &str, offset: usize) -> (usize, usize) {
-    let prefix = &text[..offset.min(text.len())];
+    // Reader offsets count bytes; step back to a character boundary so that
+    // an offset inside a multi-byte character cannot panic.
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let prefix = &text[..end];
     let line = prefix.matches('\n').count() + 1;
     let column = prefix.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, column)
@@ -371,5 +377,8 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("action"), "{e}");
         assert!(parse_sarsop_policy("<Policy></Vector>", "p.policy").is_err());
+        // Offsets inside a multi-byte character do not panic.
+        assert_eq!(position("aé\nb", 2), (1, 2));
+        assert!(parse_sarsop_policy("<Policy>é<Vector action=\"é\">", "p.policy").is_err());
     }
 }
