@@ -24,12 +24,7 @@ pub struct GraspDynamics {
 impl GraspDynamics {
     /// Reads dynamics from RON text.
     pub fn from_ron(text: &str, file: &str) -> Result<Self> {
-        ron::from_str(text).map_err(|e| Error::Parse {
-            file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        })
+        crate::error::from_ron(text, file)
     }
 }
 

@@ -103,12 +103,7 @@ fn finite(field: &'static str, v: f64) -> Result<()> {
 impl GripperParams {
     /// Reads parameters from RON text; `file` names the source in errors.
     pub fn from_ron(text: &str, file: &str) -> Result<Self> {
-        ron::from_str(text).map_err(|e| Error::Parse {
-            file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        })
+        crate::error::from_ron(text, file)
     }
 
     /// The embedded default parameters.

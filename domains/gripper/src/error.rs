@@ -25,5 +25,16 @@ pub enum Error {
     Core(#[from] pomdp_core::Error),
 }
 
+/// Reads any of the crate's RON files, with the file, line and column of a
+/// syntax error.
+pub fn from_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T> {
+    ron::from_str(text).map_err(|e| Error::Parse {
+        file: file.to_string(),
+        line: e.span.start.line,
+        column: e.span.start.col,
+        message: e.code.to_string(),
+    })
+}
+
 /// Result alias for `pomdp-gripper`.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

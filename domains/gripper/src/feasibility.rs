@@ -85,17 +85,9 @@ pub struct Feasibility<'c> {
 
 impl<'c> Feasibility<'c> {
     pub fn new(config: &'c GripperConfig) -> Self {
-        let p = &config.params;
         Self {
             config,
-            finger: Finger {
-                l1: p.l1,
-                l2: p.l2,
-                k1: p.k1,
-                k2: p.k2,
-                phi1: config.phi1,
-                phi2: config.phi2,
-            },
+            finger: Finger::from_config(config),
         }
     }
 

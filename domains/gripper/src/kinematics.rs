@@ -47,6 +47,19 @@ pub enum ContactPoint {
 }
 
 impl Finger {
+    /// The finger of a configuration, at its rest angles.
+    pub fn from_config(config: &crate::config::GripperConfig) -> Self {
+        let p = &config.params;
+        Self {
+            l1: p.l1,
+            l2: p.l2,
+            k1: p.k1,
+            k2: p.k2,
+            phi1: config.phi1,
+            phi2: config.phi2,
+        }
+    }
+
     /// Forward kinematics of the right finger with J1 at `j1`.
     pub fn pose(&self, j1: Point2<f64>, theta1: f64, theta2: f64) -> FingerPose {
         let j2 = j1 + self.l1 * t(theta1);

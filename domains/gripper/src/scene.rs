@@ -101,15 +101,7 @@ pub struct HandPose {
 
 /// The finger of a configuration.
 pub fn finger_of(config: &GripperConfig) -> Finger {
-    let p = &config.params;
-    Finger {
-        l1: p.l1,
-        l2: p.l2,
-        k1: p.k1,
-        k2: p.k2,
-        phi1: config.phi1,
-        phi2: config.phi2,
-    }
+    Finger::from_config(config)
 }
 
 impl HandPose {
