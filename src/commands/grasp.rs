@@ -31,12 +31,13 @@ pub struct EstimateArgs {
     /// Gripper configuration (RON); the embedded default when absent.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Number of simulated scenes.
-    #[arg(long, default_value_t = 400)]
-    pub scenes: usize,
-    /// Steps per scene under the data-collection policy.
-    #[arg(long, default_value_t = 12)]
-    pub episode_length: usize,
+    /// Number of simulated scenes [default: the configuration's, 2000].
+    #[arg(long)]
+    pub scenes: Option<usize>,
+    /// Steps per scene under the data-collection policy [default: the
+    /// configuration's, 16].
+    #[arg(long)]
+    pub episode_length: Option<usize>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Write the estimate (counts, seeds, scene distribution) as RON.
@@ -117,11 +118,12 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
     use std::io::IsTerminal;
 
     let config = load_config(args.config.as_ref())?;
+    let defaults = EstimationParams::default();
     let params = EstimationParams {
-        scenes: args.scenes,
-        episode_length: args.episode_length,
+        scenes: args.scenes.unwrap_or(defaults.scenes),
+        episode_length: args.episode_length.unwrap_or(defaults.episode_length),
         seed: args.seed,
-        ..EstimationParams::default()
+        ..defaults
     }
     .check()?;
     let bar = if std::io::stderr().is_terminal() {

@@ -183,6 +183,7 @@ mod tests {
         let top = rest.right.tip.y - 0.001;
         let block = Shape::Polygon {
             vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
+            corner_radius: 0.0,
         };
         // A long push: the compliant fingers take over 20 mm to reach Fmax.
         let p = ActionParams {

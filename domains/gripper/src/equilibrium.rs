@@ -5,7 +5,8 @@
 //! inside the object, found by a golden-section search (the signed distance
 //! to a convex object is convex along a segment), so a contact slides along
 //! the link continuously. The finger's angles minimise the potential energy
-//! `E(theta) = 1/2 sum_i k_i (theta_i - phi_i)^2 + 1/2 k_c sum_c depth_c^2`;
+//! `E(theta) = 1/2 sum_i k_i (theta_i - phi_i)^2 + 1/2 k_c sum_c depth_c^2`
+//! (plus a stiff spring past each joint limit);
 //! at the minimum `K (theta - phi) = sum_c J_c^T F_c`, `F_c = k_c depth_c n_c`.
 //! The solver is a damped Newton method with the Gauss-Newton Hessian
 //! `K + k_c sum_p J_p^T n_p n_p^T J_p` and a backtracking line search on `E`,
@@ -22,15 +23,21 @@ use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::error::{Error, Result};
 use crate::geometry::Shape;
-use crate::kinematics::{ContactPoint, Finger};
+use crate::kinematics::{ContactPoint, Finger, LIMIT_STIFFNESS};
 
 /// `|u| / (mu depth)` beyond which a regularised friction spring counts as
 /// sliding: `tanh(3) = 0.995` of the Coulomb limit.
 pub const SATURATION: f64 = 3.0;
 
-/// Residual torque (N m) accepted when the line search can make no more
-/// progress: 1e-5 N m is 1e-4 of the torque that 2 N at the tip exerts.
-const STALL_TOLERANCE: f64 = 1e-5;
+/// Residual torque (N m) accepted when the solve can make no more progress
+/// (a contact entering or leaving, or a friction spring saturating, makes
+/// the residual non-smooth there): 1e-4 N m moves J2 (stiffness 0.2 N m/rad)
+/// by 5e-4 rad, 0.03 deg, against a sensor noise of 1 deg.
+const STALL_TOLERANCE: f64 = 1e-4;
+
+/// Iterations over which the residual must at least halve; a solve that
+/// does not is stalled.
+const STALL_WINDOW: usize = 8;
 
 /// Penalty-contact settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,7 +52,8 @@ impl Default for ContactModel {
     fn default() -> Self {
         Self {
             stiffness: 1e4,
-            search_iterations: 80,
+            // 0.618^48 of a 70-mm link is below 1e-11 m.
+            search_iterations: 48,
         }
     }
 }
@@ -119,6 +127,7 @@ fn link_contacts(
     th: Vector2<f64>,
 ) -> Vec<(usize, ContactPoint, Point2<f64>, crate::geometry::Proximity)> {
     let mut out = Vec::new();
+    let (centre, radius) = shape.bounding_circle();
     for link in 0..2 {
         let len = if link == 0 { finger.l1 } else { finger.l2 };
         let at = |x: f64| {
@@ -129,6 +138,14 @@ fn link_contacts(
             }
         };
         let point = |x: f64| j1 + (finger.point(th.x, th.y, at(x)) - Point2::origin());
+        // Most of the time a link is nowhere near the object: skip the
+        // search when the segment misses the object's bounding circle.
+        let (a0, b0) = (point(0.0), point(len));
+        let e = b0 - a0;
+        let u = ((centre - a0).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+        if (a0 + u * e - centre).norm() > radius {
+            continue;
+        }
         let depth_at = |x: f64| shape.proximity(point(x)).signed_distance;
         // Golden-section search for the minimum of a convex function.
         let ratio = 0.5 * (5f64.sqrt() - 1.0);
@@ -180,6 +197,23 @@ fn link_contacts(
 /// Contact slots: for each link, an interior contact and one per end.
 const SLOTS: usize = 6;
 
+/// Hands each touching slot without a friction state the state of a slot
+/// on the same link that no longer touches: a contact whose deepest point
+/// moved between the link's interior and an end is the same contact, and
+/// dropping its spring would make the force jump.
+fn inherit_siblings(friction: &mut [Option<Friction>], touching: &[usize]) {
+    for &k in touching {
+        if friction.get(k).copied().flatten().is_some() {
+            continue;
+        }
+        let sibling = (3 * (k / 3)..3 * (k / 3) + 3)
+            .find(|&j| j != k && !touching.contains(&j) && friction.get(j).copied().flatten().is_some());
+        if let Some(j) = sibling {
+            friction[k] = friction[j].take();
+        }
+    }
+}
+
 /// Where a material point of the finger is, in the palm frame.
 fn material_point(finger: &Finger, j1: Point2<f64>, th: Vector2<f64>, at: ContactPoint) -> Point2<f64> {
     j1 + (finger.point(th.x, th.y, at) - Point2::origin())
@@ -208,9 +242,25 @@ fn evaluate(
     let mut energy = 0.5 * (finger.k1 * defl.x * defl.x + finger.k2 * defl.y * defl.y);
     let mut gradient = k * defl;
     let mut hessian = k;
+    for (joint, ((lo, hi), angle)) in finger.limits.iter().zip([th.x, th.y]).enumerate() {
+        let beyond = if angle < *lo {
+            angle - lo
+        } else if angle > *hi {
+            angle - hi
+        } else {
+            continue;
+        };
+        energy += 0.5 * LIMIT_STIFFNESS * beyond * beyond;
+        gradient[joint] += LIMIT_STIFFNESS * beyond;
+        hessian[(joint, joint)] += LIMIT_STIFFNESS;
+    }
     let mut contacts = Vec::new();
     let kc = model.stiffness;
-    for (sample, at, p, prox) in link_contacts(finger, j1, shape, model.search_iterations, th) {
+    let found = link_contacts(finger, j1, shape, model.search_iterations, th);
+    let mut friction = friction.to_vec();
+    friction.resize(SLOTS, None);
+    inherit_siblings(&mut friction, &found.iter().map(|c| c.0).collect::<Vec<_>>());
+    for (sample, at, p, prox) in found {
         let depth = -prox.signed_distance;
         let n = prox.normal;
         let tangent = Vector2::new(-n.y, n.x);
@@ -310,6 +360,7 @@ pub fn solve_with_friction(
     // along.
     let th0 = Vector2::new(start.0, start.1);
     let current = link_contacts(finger, j1, shape, model.search_iterations, th0);
+    inherit_siblings(&mut memory.friction, &current.iter().map(|c| c.0).collect::<Vec<_>>());
     for slot in 0..SLOTS {
         let Some((_, at, p, prox)) = current.iter().find(|c| c.0 == slot).copied() else {
             memory.friction[slot] = None;
@@ -332,6 +383,7 @@ pub fn solve_with_friction(
     }
     let eq = newton(finger, j1, shape, model, mu, &memory.friction, start)?;
     let touching: Vec<usize> = eq.contacts.iter().map(|c| c.sample).collect();
+    inherit_siblings(&mut memory.friction, &touching);
     for (k, slot) in memory.friction.iter_mut().enumerate() {
         if !touching.contains(&k) {
             *slot = None;
@@ -390,21 +442,39 @@ fn newton(
     // slide, and then has no potential) the residual norm.
     let conservative = mu == 0.0;
     let merit = |e: &Evaluation| if conservative { e.energy } else { e.gradient.norm() };
+    // The Gauss-Newton matrix is exact for frictionless contacts on straight
+    // faces; with friction springs or a contact on a curved face a step may
+    // then make slow progress, and from there on the solve uses the
+    // residual's finite-difference Jacobian (exact Newton).
+    let mut exact_jacobian = false;
+    let mut history: Vec<f64> = Vec::new();
     for iteration in 0..200 {
         let e = evaluate(finger, j1, shape, model, mu, friction, th);
         let residual = e.gradient.norm();
-        if residual <= 1e-9 {
+        let stalled = iteration >= STALL_WINDOW && residual > 0.5 * history[iteration - STALL_WINDOW];
+        history.push(residual);
+        if residual <= 1e-9 || (stalled && residual <= STALL_TOLERANCE) {
             return Ok(Equilibrium {
                 theta: (th.x, th.y),
                 contacts: e.contacts,
                 iterations: iteration,
             });
         }
-        let step = e
-            .hessian
-            .try_inverse()
-            .map(|h| -(h * e.gradient))
-            .ok_or_else(|| Error::Simulation("singular equilibrium Jacobian".into()))?;
+        if stalled {
+            return Err(Error::Simulation(format!(
+                "the equilibrium solve stalled with a residual torque of {residual:e} N m"
+            )));
+        }
+        let analytic = e.hessian.try_inverse().map(|h| -(h * e.gradient));
+        let step = if exact_jacobian {
+            finite_difference_jacobian(|x| evaluate(finger, j1, shape, model, mu, friction, x).gradient, th)
+                .try_inverse()
+                .map(|j| -(j * e.gradient))
+                .or(analytic)
+        } else {
+            analytic
+        }
+        .ok_or_else(|| Error::Simulation("singular equilibrium Jacobian".into()))?;
         let mut alpha = 1.0;
         loop {
             let trial = th + alpha * step;
@@ -414,7 +484,11 @@ fn newton(
             } else {
                 1e-4 * alpha * residual
             };
-            if moved && merit(&evaluate(finger, j1, shape, model, mu, friction, trial)) <= merit(&e) - decrease {
+            let next = evaluate(finger, j1, shape, model, mu, friction, trial);
+            if moved && merit(&next) <= merit(&e) - decrease {
+                if !conservative && next.gradient.norm() > 0.5 * residual {
+                    exact_jacobian = true;
+                }
                 th = trial;
                 break;
             }
@@ -430,9 +504,25 @@ fn newton(
                         iterations: iteration,
                     });
                 }
-                return Err(Error::Simulation(format!(
-                    "the equilibrium solve stalled with a residual torque of {residual:e} N m"
-                )));
+                // The Gauss-Newton matrix leaves out the friction springs'
+                // and the contact geometry's curvature, which matter at a
+                // stick/slip transition: fall back to Levenberg-Marquardt
+                // steps on the residual with its finite-difference Jacobian.
+                match levenberg_marquardt_step(
+                    |x| evaluate(finger, j1, shape, model, mu, friction, x).gradient,
+                    th,
+                    e.gradient,
+                ) {
+                    Some(next) => {
+                        th = next;
+                        break;
+                    }
+                    None => {
+                        return Err(Error::Simulation(format!(
+                            "the equilibrium solve stalled with a residual torque of {residual:e} N m"
+                        )));
+                    }
+                }
             }
         }
         if !(th.x.is_finite() && th.y.is_finite()) {
@@ -442,6 +532,44 @@ fn newton(
     Err(Error::Simulation(
         "the equilibrium solve did not converge in 200 iterations".into(),
     ))
+}
+
+/// The Jacobian of `residual` at `th` by central differences.
+fn finite_difference_jacobian(residual: impl Fn(Vector2<f64>) -> Vector2<f64>, th: Vector2<f64>) -> Matrix2<f64> {
+    // 1e-7 rad is far above rounding in the angles and far below the
+    // quasi-static motion of one increment.
+    let h = 1e-7;
+    let column = |k: usize| {
+        let mut d = Vector2::zeros();
+        d[k] = h;
+        (residual(th + d) - residual(th - d)) / (2.0 * h)
+    };
+    Matrix2::from_columns(&[column(0), column(1)])
+}
+
+/// One Levenberg-Marquardt step on the residual `r(theta)`: the damping
+/// grows until `|r|` falls, `None` when no damping helps.
+fn levenberg_marquardt_step(
+    residual: impl Fn(Vector2<f64>) -> Vector2<f64>,
+    th: Vector2<f64>,
+    r: Vector2<f64>,
+) -> Option<Vector2<f64>> {
+    let jac = finite_difference_jacobian(&residual, th);
+    let jtj = jac.transpose() * jac;
+    let jtr = jac.transpose() * r;
+    let scale = jtj.trace().max(1e-12);
+    let norm = r.norm();
+    for k in 0..24 {
+        let lambda = if k == 0 { 0.0 } else { scale * 1e-8 * 10f64.powi(k / 2) };
+        let Some(inv) = (jtj + Matrix2::identity() * lambda).try_inverse() else {
+            continue;
+        };
+        let trial = th - inv * jtr;
+        if trial.x.is_finite() && trial.y.is_finite() && trial != th && residual(trial).norm() < norm * (1.0 - 1e-6) {
+            return Some(trial);
+        }
+    }
+    None
 }
 
 #[cfg(test)]
@@ -466,6 +594,41 @@ mod tests {
     }
 
     #[test]
+    fn joint_stops_hold_the_finger_inside_its_limits() {
+        // A wall 20 mm above the resting tip pushes J2 far into flexion.
+        let free = Finger {
+            limits: crate::kinematics::UNLIMITED,
+            ..finger()
+        };
+        let rest = free.pose(Point2::origin(), free.phi1, free.phi2);
+        let top = rest.tip.y + 0.020;
+        let wall = Shape::Polygon {
+            vertices: vec![(-1.0, top - 1.0), (1.0, top - 1.0), (1.0, top), (-1.0, top)],
+            corner_radius: 0.0,
+        };
+        let m = ContactModel::default();
+        let unlimited = solve_equilibrium(&free, Point2::origin(), &wall, &m, (free.phi1, free.phi2)).unwrap();
+        let hi = free.phi2 + 0.1;
+        assert!(unlimited.theta.1 > hi + 0.05, "{:?}", unlimited.theta);
+        let stopped = Finger {
+            limits: [(f64::NEG_INFINITY, f64::INFINITY), (0.0, hi)],
+            ..free
+        };
+        let e = solve_equilibrium(&stopped, Point2::origin(), &wall, &m, (free.phi1, free.phi2)).unwrap();
+        // The stop gives way by its torque over LIMIT_STIFFNESS at most.
+        let k2_torque = free.k2 * (e.theta.1 - free.phi2);
+        let give = e.theta.1 - hi;
+        assert!(give > 0.0 && give < 0.5 / LIMIT_STIFFNESS, "give {give}");
+        // Joint 2's balance: k2 (theta2 - phi2) + stop torque = the contact's.
+        let contact: Vector2<f64> = e
+            .contacts
+            .iter()
+            .map(|c| stopped.jacobian(e.theta.0, e.theta.1, c.at).transpose() * c.force)
+            .sum();
+        assert!((k2_torque + LIMIT_STIFFNESS * give - contact.y).abs() < 1e-9);
+    }
+
+    #[test]
     fn frictionless_wall_at_the_tip_matches_the_closed_form() {
         let f = finger();
         let rest = f.pose(Point2::origin(), f.phi1, f.phi2);
@@ -474,6 +637,7 @@ mod tests {
         let top = rest.tip.y + 0.002;
         let wall = Shape::Polygon {
             vertices: vec![(-1.0, top - 1.0), (1.0, top - 1.0), (1.0, top), (-1.0, top)],
+            corner_radius: 0.0,
         }
         .check()
         .unwrap();

@@ -2,10 +2,16 @@
 //! rewards `R(s, a)` from simulated episodes (section 7 of the reference).
 //!
 //! Data-collection policy: every episode starts in a fresh scene with the
-//! hand at rest and no contact, then takes random motions with the weights
-//! `motion_weights` (down is favoured, since objects start below the hand),
-//! with Grasp chosen with probability `grasp_probability` at each step, for
-//! at most `episode_length` steps; Grasp ends the episode.
+//! hand at rest and no contact, then acts at random for at most
+//! `episode_length` steps, with weights that depend on whether the right
+//! finger touches (the simulator's true label, which the data policy may
+//! see): without contact it favours moving down, since objects start below
+//! the hand (`free_weights`) and grasps with probability
+//! `grasp_probability_free`; in contact it explores every motion
+//! (`contact_weights`) and grasps with probability
+//! `grasp_probability_contact`. Grasp ends the episode. A uniform random
+//! policy would spend nine steps in ten without contact and almost never
+//! grasp with an object between the fingers.
 //!
 //! Every labelled configuration also yields a noisy joint reading (the true
 //! angles plus Gaussian noise of `sigma`, binned on the grid and clamped),
@@ -23,6 +29,7 @@
 //! row has no data. Rows with fewer than `min_samples` are flagged.
 
 use nalgebra::Point2;
+use rand::distr::weighted::WeightedIndex;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -40,27 +47,36 @@ const NA: usize = 7;
 
 /// Estimation settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct EstimationParams {
     pub scenes: usize,
     pub episode_length: usize,
-    pub grasp_probability: f64,
+    /// Probability of Grasp at a step without contact.
+    pub grasp_probability_free: f64,
+    /// Probability of Grasp at a step in contact.
+    pub grasp_probability_contact: f64,
+    /// Relative weights of right, left, up, down, trace-down, trace-up
+    /// without contact.
+    pub free_weights: [f64; 6],
+    /// The same in contact.
+    pub contact_weights: [f64; 6],
     /// Additive smoothing.
     pub alpha: f64,
     pub min_samples: usize,
-    /// Relative weights of right, left, up, down, trace-down, trace-up.
-    pub motion_weights: [f64; 6],
     pub seed: u64,
 }
 
 impl Default for EstimationParams {
     fn default() -> Self {
         Self {
-            scenes: 400,
-            episode_length: 12,
-            grasp_probability: 0.1,
+            scenes: 2000,
+            episode_length: 20,
+            grasp_probability_free: 0.06,
+            grasp_probability_contact: 0.1,
+            free_weights: [0.5, 0.5, 0.2, 6.0, 0.3, 0.3],
+            contact_weights: [1.0, 1.0, 0.5, 3.0, 1.0, 1.0],
             alpha: 0.5,
             min_samples: 20,
-            motion_weights: [1.0, 1.0, 0.5, 3.0, 1.0, 1.0],
             seed: 0,
         }
     }
@@ -75,16 +91,24 @@ impl EstimationParams {
         if self.scenes == 0 || self.episode_length == 0 {
             return Err(bad("scenes", "scenes and episode_length must be at least 1"));
         }
-        if !(0.0..=1.0).contains(&self.grasp_probability) {
-            return Err(bad("grasp_probability", "must be in [0, 1]"));
+        for (field, p) in [
+            ("grasp_probability_free", self.grasp_probability_free),
+            ("grasp_probability_contact", self.grasp_probability_contact),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(bad(field, "must be in [0, 1]"));
+            }
         }
         if !(self.alpha > 0.0 && self.alpha.is_finite()) {
             return Err(bad("alpha", "must be positive"));
         }
-        if self.motion_weights.iter().any(|w| !(*w >= 0.0 && w.is_finite()))
-            || self.motion_weights.iter().sum::<f64>() <= 0.0
-        {
-            return Err(bad("motion_weights", "must be non-negative with a positive sum"));
+        for (field, w) in [
+            ("free_weights", &self.free_weights),
+            ("contact_weights", &self.contact_weights),
+        ] {
+            if w.iter().any(|w| !(*w >= 0.0 && w.is_finite())) || w.iter().sum::<f64>() <= 0.0 {
+                return Err(bad(field, "must be non-negative with a positive sum"));
+            }
         }
         Ok(self)
     }
@@ -214,20 +238,25 @@ fn one_scene(
     };
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed ^ 0x5eed);
     rng.set_stream(index);
-    let total_weight: f64 = params.motion_weights.iter().sum();
+    let free = WeightedIndex::new(params.free_weights).map_err(|e| e.to_string());
+    let contact = WeightedIndex::new(params.contact_weights).map_err(|e| e.to_string());
+    let (Ok(free), Ok(contact)) = (free, contact) else {
+        counts.failures += 1;
+        return (counts, readings);
+    };
     for _ in 0..params.episode_length {
         let s = hand.label().state.number() - 1;
         let reading = (s, reading_cell(config, hand.right().equilibrium().theta, &mut rng));
-        let action = if rng.random::<f64>() < params.grasp_probability {
+        let touching = hand.label().state != ContactState::NoContact;
+        let (grasp_probability, weights) = if touching {
+            (params.grasp_probability_contact, &contact)
+        } else {
+            (params.grasp_probability_free, &free)
+        };
+        let action = if rng.random::<f64>() < grasp_probability {
             GraspAction::Grasp
         } else {
-            let mut u = rng.random::<f64>() * total_weight;
-            let mut k = 0;
-            while k < 5 && u >= params.motion_weights[k] {
-                u -= params.motion_weights[k];
-                k += 1;
-            }
-            GraspAction::ALL[k]
+            GraspAction::ALL[rng.sample(weights)]
         };
         let a = GraspAction::ALL.iter().position(|&x| x == action).unwrap_or(0);
         match perform(&mut hand, action, actions, scene.centre) {
@@ -315,8 +344,12 @@ pub fn finish(scenes: SceneParams, params: EstimationParams, actions: &ActionPar
     GraspEstimate {
         scene_distribution: scenes,
         data_policy: format!(
-            "random motions with weights {:?} (right, left, up, down, trace-down, trace-up), Grasp with probability {} per step, at most {} steps per scene",
-            params.motion_weights, params.grasp_probability, params.episode_length
+            "random motions with weights (right, left, up, down, trace-down, trace-up) {:?} without contact and {:?} in contact; Grasp with probability {} without contact and {} in contact; at most {} steps per scene",
+            params.free_weights,
+            params.contact_weights,
+            params.grasp_probability_free,
+            params.grasp_probability_contact,
+            params.episode_length
         ),
         params,
         counts,

@@ -48,8 +48,12 @@ fn mirror_shape(shape: &Shape, axis: f64) -> Shape {
         },
         // Mirroring reverses the orientation; reversing the order keeps the
         // vertices counter-clockwise.
-        Shape::Polygon { vertices } => Shape::Polygon {
+        Shape::Polygon {
+            vertices,
+            corner_radius,
+        } => Shape::Polygon {
             vertices: vertices.iter().rev().map(|&v| m(v)).collect(),
+            corner_radius: *corner_radius,
         },
     }
 }
@@ -190,9 +194,8 @@ mod tests {
     fn grasping_an_object_between_the_fingers_succeeds_and_nothing_fails() {
         let c = config();
         let w = c.params.palm_width;
-        // A disc on the centreline, 40 mm below the palm: between the base
-        // links, above the point where the default preshape's distal links
-        // cross.
+        // A disc on the centreline, 40 mm below the palm: between the
+        // fingers, above their resting tips.
         let centre = (-w / 2.0, -0.040);
         let disc = Shape::Circle { centre, radius: 0.006 };
         let mut hand = HandSim::new(&c, disc, 0.5, Point2::origin()).unwrap();
@@ -216,6 +219,7 @@ mod tests {
         let top = rest.right.tip.y - 0.001;
         let block = Shape::Polygon {
             vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
+            corner_radius: 0.0,
         };
         let mut hand = HandSim::new(&c, block, 0.5, Point2::origin()).unwrap();
         let outcome = hand.move_base(Vector2::new(0.0, -0.030)).unwrap();

@@ -27,7 +27,17 @@ pub struct Finger {
     pub k2: f64,
     pub phi1: f64,
     pub phi2: f64,
+    /// Joint ranges `[(theta1 lo, hi), (theta2 lo, hi)]`: hard stops,
+    /// modelled as stiff springs ([`LIMIT_STIFFNESS`]) beyond them.
+    pub limits: [(f64, f64); 2],
 }
+
+/// Stiffness (N m/rad) of a joint stop, 100 times the default `k1`: a stop
+/// gives way by 0.01 rad under 0.5 N m, more than `Fmax` at full reach.
+pub const LIMIT_STIFFNESS: f64 = 50.0;
+
+/// No joint limits.
+pub const UNLIMITED: [(f64, f64); 2] = [(f64::NEG_INFINITY, f64::INFINITY); 2];
 
 /// Joint positions of a finger at given angles.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +67,9 @@ impl Finger {
             k2: p.k2,
             phi1: config.phi1,
             phi2: config.phi2,
+            // The joints stop at the edges of the sensed range, so every
+            // reading lies on the observation grid.
+            limits: [config.theta1_range, config.theta2_range],
         }
     }
 
@@ -129,6 +142,7 @@ mod tests {
             k2: 0.2,
             phi1: 25f64.to_radians(),
             phi2: 45f64.to_radians(),
+            limits: UNLIMITED,
         }
     }
 

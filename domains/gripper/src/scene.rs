@@ -2,7 +2,8 @@
 //! geometry of the whole hand (palm and both fingers) against them.
 //!
 //! The distribution (section 7 of the reference): a circle or a regular
-//! convex polygon, of size (radius or circumradius) uniform in a range,
+//! convex polygon, of size (diameter, or circumdiameter) uniform in a range
+//! (the reference's "size 10-30 mm"),
 //! placed below and beside the hand, at a uniform orientation, with a
 //! friction coefficient uniform in `[mu_min, mu_max]`. A scene is rejected
 //! and redrawn while the resting hand would touch the object, so every
@@ -25,12 +26,20 @@ pub struct SceneParams {
     pub circle_probability: f64,
     /// Polygon side counts to choose from, uniformly.
     pub polygon_sides: Vec<usize>,
-    /// Size (radius or circumradius) range.
+    /// Size range: the diameter of a circle, the circumdiameter of a
+    /// polygon.
     pub size: (f64, f64),
     /// Range of the object centre's `x` relative to the hand's centreline.
     pub offset_x: (f64, f64),
     /// Range of the gap between the resting fingertips and the object's top.
     pub gap_below_tips: (f64, f64),
+    /// Radius of the polygons' rounded corners (see [`Shape::Polygon`]).
+    #[serde(default = "default_corner_radius")]
+    pub corner_radius: f64,
+}
+
+fn default_corner_radius() -> f64 {
+    1e-3
 }
 
 impl Default for SceneParams {
@@ -41,6 +50,7 @@ impl Default for SceneParams {
             size: (0.010, 0.030),
             offset_x: (-0.040, 0.040),
             gap_below_tips: (0.002, 0.030),
+            corner_radius: default_corner_radius(),
         }
     }
 }
@@ -183,19 +193,19 @@ pub fn draw_scene(config: &GripperConfig, params: &SceneParams, seed: u64, index
     let centreline = -config.params.palm_width / 2.0;
     let uniform = |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| lo + (hi - lo) * rng.random::<f64>();
     for _ in 0..1000 {
-        let size = uniform(&mut rng, params.size);
+        let radius = uniform(&mut rng, params.size) / 2.0;
         let cx = centreline + uniform(&mut rng, params.offset_x);
-        let cy = tips_y - uniform(&mut rng, params.gap_below_tips) - size;
+        let cy = tips_y - uniform(&mut rng, params.gap_below_tips) - radius;
         let mu = uniform(&mut rng, (config.params.mu_min, config.params.mu_max));
         let shape = if rng.random::<f64>() < params.circle_probability {
             Shape::Circle {
                 centre: (cx, cy),
-                radius: size,
+                radius,
             }
         } else {
             let sides = params.polygon_sides[rng.random_range(0..params.polygon_sides.len())];
             let angle = uniform(&mut rng, (0.0, std::f64::consts::TAU));
-            Shape::regular_polygon((cx, cy), size, sides, angle)
+            Shape::regular_polygon((cx, cy), radius, sides, angle, params.corner_radius)
         };
         if rest.clearance(&shape) > 0.0 {
             return Ok(Scene {
@@ -246,11 +256,11 @@ mod tests {
             assert!(rest.clearance(&a.shape) > 0.0);
             let size = match &a.shape {
                 Shape::Circle { radius, .. } => *radius,
-                Shape::Polygon { vertices } => {
+                Shape::Polygon { vertices, .. } => {
                     ((vertices[0].0 - a.centre.0).powi(2) + (vertices[0].1 - a.centre.1).powi(2)).sqrt()
                 }
             };
-            assert!((0.010 - 1e-12..=0.030 + 1e-12).contains(&size), "{size}");
+            assert!((0.010 - 1e-12..=0.030 + 1e-12).contains(&(2.0 * size)), "{size}");
         }
         assert_ne!(
             draw_scene(&c, &params, 7, 0).unwrap(),

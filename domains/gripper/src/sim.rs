@@ -3,9 +3,11 @@
 //! contact states (section 7 of the reference).
 //!
 //! The base moves in increments of at most [`MAX_INCREMENT`]; after each,
-//! the finger settles into equilibrium with stick/slip friction. So far only
-//! the right finger is simulated; the palm and the left finger, joint
-//! limits, the `Fmax` stop, the actions and grasp closure are still to come.
+//! the finger settles into equilibrium with stick/slip friction, its joints
+//! held inside their limits. An increment whose solve fails is halved, up to
+//! [`MAX_SUBDIVISIONS`] times, then retried with fresh friction anchors; only
+//! then is it an error. The palm, the left finger, the `Fmax` stop and the
+//! actions are in [`crate::hand`] and [`crate::actions`].
 
 use nalgebra::{Point2, Vector2};
 
@@ -19,6 +21,9 @@ use crate::states::ContactState;
 
 /// Largest base motion between two equilibrium solves (0.25 mm).
 pub const MAX_INCREMENT: f64 = 0.25e-3;
+
+/// How many times a failed increment is halved before the failure counts.
+pub const MAX_SUBDIVISIONS: u32 = 4;
 
 /// The label of a configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +124,8 @@ pub struct FingerSim {
     base: Point2<f64>,
     memory: ContactMemory,
     equilibrium: Equilibrium,
+    /// Increments that only converged with fresh friction anchors.
+    friction_resets: u64,
 }
 
 impl FingerSim {
@@ -144,6 +151,7 @@ impl FingerSim {
             base,
             memory,
             equilibrium,
+            friction_resets: 0,
         })
     }
 
@@ -153,6 +161,12 @@ impl FingerSim {
 
     pub fn base(&self) -> Point2<f64> {
         self.base
+    }
+
+    /// Increments that converged only after their friction anchors were
+    /// reset (see [`FingerSim::step`]).
+    pub fn friction_resets(&self) -> u64 {
+        self.friction_resets
     }
 
     pub fn label(&self) -> Label {
@@ -165,8 +179,34 @@ impl FingerSim {
         if !(increment.x.is_finite() && increment.y.is_finite()) {
             return Err(Error::Simulation("the base motion is not finite".into()));
         }
+        self.step_subdivided(increment, MAX_SUBDIVISIONS)
+    }
+
+    /// A failed solve is retried as two half increments, down to
+    /// `MAX_INCREMENT / 2^MAX_SUBDIVISIONS`; only then is it an error.
+    fn step_subdivided(&mut self, increment: Vector2<f64>, depth: u32) -> Result<()> {
+        let (base, memory, equilibrium) = (self.base, self.memory.clone(), self.equilibrium.clone());
         self.base += increment;
-        self.resolve()
+        match self.resolve() {
+            Ok(()) => Ok(()),
+            Err(e) if depth == 0 => {
+                // A friction spring whose contact moved to another slot of
+                // the link mid-solve leaves the residual discontinuous;
+                // re-anchoring every contact where it now touches (losing
+                // one increment's friction history) removes the jump.
+                self.memory = ContactMemory::default();
+                self.resolve().map_err(|_| e)?;
+                self.friction_resets += 1;
+                Ok(())
+            }
+            Err(_) => {
+                self.base = base;
+                self.memory = memory;
+                self.equilibrium = equilibrium;
+                self.step_subdivided(increment / 2.0, depth - 1)?;
+                self.step_subdivided(increment / 2.0, depth - 1)
+            }
+        }
     }
 
     fn resolve(&mut self) -> Result<()> {
