@@ -182,3 +182,75 @@ pub fn distinguishability_map(labels: &[String], table: &[Vec<f64>], title: &str
     }
     save_figure(&svg, path)
 }
+
+/// One bar of a grouped bar chart: a label, a value and its interval.
+pub struct Bar {
+    pub label: String,
+    pub value: f64,
+    pub interval: (f64, f64),
+}
+
+/// Grouped bars in [0, 1] with their intervals as whiskers: one group per
+/// entry of `groups` (for example per sensor suite), one bar per policy.
+pub fn grouped_rates(groups: &[(String, Vec<Bar>)], title: &str, y_desc: &str, path: &Path) -> Result<()> {
+    figure_format(path)?;
+    let per_group = groups.iter().map(|(_, b)| b.len()).max().unwrap_or(1).max(1);
+    let width = groups.len().max(1) as f64;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 520)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..width, 0.0..1.0)?;
+        let names: Vec<String> = groups.iter().map(|(g, _)| g.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(groups.len().max(1) * 2 + 1)
+            .x_label_formatter(&|x| {
+                let k = x.floor() as usize;
+                if (x - k as f64 - 0.5).abs() < 1e-9 {
+                    names.get(k).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(y_desc)
+            .draw()?;
+        let slot = 0.8 / per_group as f64;
+        for (g, (_, bars)) in groups.iter().enumerate() {
+            for (k, bar) in bars.iter().enumerate() {
+                let colour = Palette99::pick(k).to_rgba();
+                let x0 = g as f64 + 0.1 + k as f64 * slot;
+                let x1 = x0 + slot * 0.9;
+                let xm = 0.5 * (x0 + x1);
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(x0, 0.0), (x1, bar.value)],
+                    colour.filled(),
+                )))?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(xm, bar.interval.0), (xm, bar.interval.1)],
+                    BLACK.stroke_width(2),
+                )))?;
+                let series = chart.draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?;
+                if g == 0 {
+                    series
+                        .label(bar.label.clone())
+                        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled()));
+                }
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+    }
+    save_figure(&svg, path)
+}

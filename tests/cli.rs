@@ -322,3 +322,140 @@ fn grasp_distinguishability_and_bad_configs() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains(".svg or .png"), "{}", stderr(&o));
 }
+
+/// The success rate of the named policy in a `grasp run --json` list.
+fn success_of(policies: &[serde_json::Value], name: &str) -> f64 {
+    policies
+        .iter()
+        .find(|p| p["name"] == name)
+        .and_then(|p| p["success_rate"].as_f64())
+        .unwrap_or_else(|| panic!("no policy {name} in {policies:?}"))
+}
+
+#[test]
+fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_once() {
+    let dir = scratch("grasp-run");
+    let out = dir.join("run");
+    let o = pomdp(&[
+        "grasp",
+        "run",
+        "--scenes",
+        "60",
+        "--episodes",
+        "24",
+        "--time-limit",
+        "1",
+        "--out",
+        &out.display().to_string(),
+        "--json",
+    ]);
+    let v = json(&o);
+    for file in [
+        "grasp.pomdp",
+        "grasp.ron",
+        "estimate.ron",
+        "greedy.policy",
+        "qmdp.policy",
+        "perseus.policy",
+        "report.md",
+        "success.svg",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing; stderr: {}", stderr(&o));
+    }
+    let policies = v["policies"].as_array().unwrap();
+    let names: Vec<&str> = policies.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        ["greedy", "qmdp", "perseus", "grasp-immediately", "scripted-descent"]
+    );
+    for p in policies {
+        let rate = p["success_rate"].as_f64().unwrap();
+        let ci = p["ci95"].as_array().unwrap();
+        let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
+        assert!((0.0..=1.0).contains(&rate) && lo <= rate && rate <= hi, "{p}");
+        assert!(p["mean_steps"].as_f64().unwrap() >= 1.0, "{p}");
+        assert_eq!(p["episodes"], 24);
+    }
+    // The same seeded scenes for every policy.
+    assert!(success_of(policies, "perseus") >= success_of(policies, "grasp-immediately"));
+    // Perseus's bounds are ordered.
+    let perseus = policies.iter().find(|p| p["name"] == "perseus").unwrap();
+    assert!(perseus["lower_bound"].as_f64().unwrap() <= perseus["upper_bound"].as_f64().unwrap() + 1e-9);
+    // The written model reads back with the sizes of the report.
+    let info = json(&pomdp(&[
+        "info",
+        &out.join("grasp.pomdp").display().to_string(),
+        "--json",
+    ]));
+    assert_eq!(info["states"], 14);
+    assert_eq!(info["actions"], 7);
+    assert_eq!(info["observations"], 900);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("| perseus |") && report.contains("scripted-descent"),
+        "{report}"
+    );
+}
+
+#[test]
+fn grasp_compare_sensors_runs_each_suite_on_the_same_scenes() {
+    let dir = scratch("grasp-sensors");
+    let out = dir.join("cmp");
+    let v = json(&pomdp(&[
+        "grasp",
+        "compare-sensors",
+        "--scenes",
+        "30",
+        "--episodes",
+        "12",
+        "--time-limit",
+        "0.5",
+        "--out",
+        &out.display().to_string(),
+        "--json",
+    ]));
+    let suites = v["suites"].as_array().unwrap();
+    let names: Vec<&str> = suites.iter().map(|s| s["suite"].as_str().unwrap()).collect();
+    assert_eq!(names, ["joints", "joints+pads", "pads"]);
+    let observations: Vec<u64> = suites.iter().map(|s| s["observations"].as_u64().unwrap()).collect();
+    assert_eq!(observations, [900, 900 * 32, 32]);
+    // Grasping at once ignores the sensors: identical on every suite.
+    let immediate: Vec<f64> = suites
+        .iter()
+        .map(|s| success_of(s["policies"].as_array().unwrap(), "grasp-immediately"))
+        .collect();
+    assert!(immediate.iter().all(|&r| r == immediate[0]), "{immediate:?}");
+    assert!(out.join("sensors.svg").is_file() && out.join("report.md").is_file());
+    assert!(out.join("joints-pads").join("grasp.pomdp").is_file());
+}
+
+#[test]
+fn grasp_run_rejects_bad_configurations_clearly() {
+    let dir = scratch("grasp-run-bad");
+    let out = dir.join("never").display().to_string();
+    let cases = [
+        ("size: (0.010, 0.030)", "size: (0.030, 0.010)", "`scenes.size`"),
+        ("episodes: 300", "episodes: 0", "`trials.episodes`"),
+        (
+            "        seed: 1,\n    ),\n    pads",
+            "        seed: 0,\n    ),\n    pads",
+            "`trials.seed`",
+        ),
+        ("discount: 0.95", "discount: 1.5", "`discount`"),
+        (
+            "refine_link2: 1",
+            "refine_link2: 2",
+            "refine_link2 and refine_link1 to 1",
+        ),
+    ];
+    for (from, to, expected) in cases {
+        assert!(pomdp_gripper::DEFAULT_CONFIG.contains(from), "{from}");
+        let f = write(&dir, "bad.ron", &pomdp_gripper::DEFAULT_CONFIG.replace(from, to));
+        let o = pomdp(&["grasp", "run", "--config", &f, "--out", &out]);
+        assert!(!o.status.success(), "{to} was accepted");
+        assert!(stderr(&o).contains(expected), "{to}: {}", stderr(&o));
+    }
+    let o = pomdp(&["grasp", "run", "--solver", "fib", "--out", &out]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("returns a policy"), "{}", stderr(&o));
+}

@@ -24,6 +24,12 @@ pub enum GraspCommand {
     Distinguishability(DistinguishabilityArgs),
     /// Estimate Q(a) and R(s,a) by Monte Carlo simulation over scenes.
     Estimate(EstimateArgs),
+    /// The offline pipeline: observation model, estimate, POMDP, solves,
+    /// closed-loop trials against baselines, and a report.
+    Run(super::grasp_pipeline::RunArgs),
+    /// The pipeline for each sensor suite (joints, joints+pads, pads) on
+    /// the same scenes.
+    CompareSensors(super::grasp_pipeline::PipelineArgs),
 }
 
 #[derive(Args)]
@@ -38,8 +44,9 @@ pub struct EstimateArgs {
     /// configuration's, 16].
     #[arg(long)]
     pub episode_length: Option<usize>,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Seed of the scenes and the data policy [default: the configuration's].
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Write the estimate (counts, seeds, scene distribution) as RON.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -87,15 +94,19 @@ pub struct ObservationModelArgs {
 }
 
 /// Reads and checks a gripper configuration, printing its warnings.
-pub fn load_config(path: Option<&PathBuf>) -> Result<GripperConfig> {
-    let params = match path {
+/// The parameters of a configuration file, or the embedded default.
+pub fn load_params(path: Option<&PathBuf>) -> Result<GripperParams> {
+    Ok(match path {
         Some(p) => {
             let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
             GripperParams::from_ron(&text, &p.display().to_string())?
         }
         None => GripperParams::from_ron(DEFAULT_CONFIG, "<embedded default.ron>")?,
-    };
-    let config = params.check()?;
+    })
+}
+
+pub fn load_config(path: Option<&PathBuf>) -> Result<GripperConfig> {
+    let config = load_params(path)?.check()?;
     for w in &config.warnings {
         eprintln!("warning: {w}");
     }
@@ -107,45 +118,32 @@ pub fn run(args: &GraspArgs) -> Result<()> {
         GraspCommand::ObservationModel(a) => observation_model(a),
         GraspCommand::Distinguishability(a) => distinguishability(a),
         GraspCommand::Estimate(a) => estimate(a),
+        GraspCommand::Run(a) => super::grasp_pipeline::run(a),
+        GraspCommand::CompareSensors(a) => super::grasp_pipeline::compare_sensors(a),
     }
 }
 
 fn estimate(args: &EstimateArgs) -> Result<()> {
-    use indicatif::{ProgressBar, ProgressStyle};
-    use pomdp_gripper::actions::ActionParams;
-    use pomdp_gripper::estimation::{EstimationParams, estimate};
-    use pomdp_gripper::scene::SceneParams;
-    use std::io::IsTerminal;
-
-    let config = load_config(args.config.as_ref())?;
-    let defaults = EstimationParams::default();
-    let params = EstimationParams {
-        scenes: args.scenes.unwrap_or(defaults.scenes),
-        episode_length: args.episode_length.unwrap_or(defaults.episode_length),
-        seed: args.seed,
-        ..defaults
+    let mut params = load_params(args.config.as_ref())?;
+    if let Some(n) = args.scenes {
+        params.estimation.scenes = n;
     }
-    .check()?;
-    let bar = if std::io::stderr().is_terminal() {
-        let bar = ProgressBar::new(params.scenes as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} scenes {elapsed_precise} (eta {eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
-    let started = std::time::Instant::now();
-    let result = estimate(
-        &config,
-        &SceneParams::default(),
-        &ActionParams::default(),
-        &params,
-        &|done| bar.set_position(done as u64),
-    )?;
-    bar.finish_and_clear();
-    let seconds = started.elapsed().as_secs_f64();
+    if let Some(n) = args.episode_length {
+        params.estimation.episode_length = n;
+    }
+    if let Some(s) = args.seed {
+        params.estimation.seed = s;
+        // Keep the trials' scenes apart from the estimate's.
+        if params.trials.seed == s {
+            params.trials.seed = s.wrapping_add(1);
+        }
+    }
+    let config = params.check()?;
+    for w in &config.warnings {
+        eprintln!("warning: {w}");
+    }
+    let params = &config.params.estimation;
+    let (result, seconds) = super::grasp_pipeline::run_estimate(&config)?;
     if let Some(path) = &args.out {
         let text = ron::ser::to_string_pretty(&result, ron::ser::PrettyConfig::new().depth_limit(3))
             .context("cannot serialise the estimate")?;

@@ -4,6 +4,7 @@ pub mod convert;
 pub mod episodes;
 pub mod evaluate;
 pub mod grasp;
+pub mod grasp_pipeline;
 pub mod info;
 pub mod simulate;
 pub mod solve;

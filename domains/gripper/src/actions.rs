@@ -2,6 +2,7 @@
 //! of the reference).
 
 use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::hand::HandSim;
@@ -9,8 +10,9 @@ use crate::kinematics::t;
 use crate::sim::Label;
 use crate::states::GraspAction;
 
-/// Motion sizes and rewards.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Motion sizes and rewards, as written in RON (metres, degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ActionParams {
     /// Length of the four straight motions (5 mm).
     pub step: f64,
@@ -19,7 +21,7 @@ pub struct ActionParams {
     /// Travel before a trace may stop on `theta2` returning to rest (2 mm).
     pub min_trace: f64,
     /// How close to `phi2` counts as returned (1 deg).
-    pub rest_tolerance: f64,
+    pub rest_tolerance_deg: f64,
     pub motion_reward: f64,
     /// Further reward when a motion is stopped by `Fmax`.
     pub force_stop_reward: f64,
@@ -33,7 +35,7 @@ impl Default for ActionParams {
             step: 0.005,
             max_trace: 0.030,
             min_trace: 0.002,
-            rest_tolerance: 1f64.to_radians(),
+            rest_tolerance_deg: 1.0,
             motion_reward: -1.0,
             force_stop_reward: -10.0,
             grasp_success_reward: 100.0,
@@ -48,12 +50,25 @@ impl ActionParams {
             ("step", self.step),
             ("max_trace", self.max_trace),
             ("min_trace", self.min_trace),
-            ("rest_tolerance", self.rest_tolerance),
+            ("rest_tolerance_deg", self.rest_tolerance_deg),
         ] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(Error::InvalidConfig {
                     field,
                     message: format!("{v} must be a positive number"),
+                });
+            }
+        }
+        for (field, v) in [
+            ("motion_reward", self.motion_reward),
+            ("force_stop_reward", self.force_stop_reward),
+            ("grasp_success_reward", self.grasp_success_reward),
+            ("grasp_failure_reward", self.grasp_failure_reward),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::InvalidConfig {
+                    field,
+                    message: format!("{v} is not a finite number"),
                 });
             }
         }
@@ -99,7 +114,8 @@ pub fn perform(
             let direction = sign * t(th1 + th2);
             let phi2 = hand.right().rest().1;
             Some(hand.move_until(direction * params.max_trace, |h, travelled| {
-                travelled >= params.min_trace && (h.right().equilibrium().theta.1 - phi2).abs() <= params.rest_tolerance
+                travelled >= params.min_trace
+                    && (h.right().equilibrium().theta.1 - phi2).abs() <= params.rest_tolerance_deg.to_radians()
             })?)
         }
         GraspAction::Grasp => None,

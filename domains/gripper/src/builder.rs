@@ -87,15 +87,16 @@ pub fn build_pomdp(observations: &SuiteObservations, states: &[GraspState], dyna
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::config::GripperConfig;
     use crate::observation::ObservationModel;
     use crate::sensors::SensorSuite;
     use pomdp_core::BeliefUpdater;
 
-    fn dynamics() -> GraspDynamics {
-        // Motions keep the state; Grasp resets to No Contact.
+    /// Motions keep the state; Grasp resets to No Contact and pays off only
+    /// from state 7.
+    pub(crate) fn dynamics() -> GraspDynamics {
         let stay: Vec<Vec<f64>> = (0..14)
             .map(|i| (0..14).map(|j| f64::from(u8::from(i == j))).collect())
             .collect();

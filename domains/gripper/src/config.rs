@@ -2,7 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::actions::ActionParams;
+use crate::error::{Error, Result, in_section};
+use crate::estimation::EstimationParams;
+use crate::scene::SceneParams;
+use crate::sensors::PadNoise;
+use crate::trials::TrialParams;
 
 /// The default configuration (section 5 of the reference), embedded.
 pub const DEFAULT_CONFIG: &str = include_str!("../configs/default.ron");
@@ -54,6 +59,28 @@ pub struct GripperParams {
     /// Sub-regions on link 1; 1 keeps the paper's states.
     #[serde(default = "one")]
     pub refine_link1: usize,
+    /// The simulator's scene distribution.
+    #[serde(default)]
+    pub scenes: SceneParams,
+    /// Motion sizes and rewards.
+    #[serde(default)]
+    pub actions: ActionParams,
+    /// Monte Carlo estimation of `Q(a)` and `R(s, a)`.
+    #[serde(default)]
+    pub estimation: EstimationParams,
+    /// Closed-loop trials of the grasp pipeline.
+    #[serde(default)]
+    pub trials: TrialParams,
+    /// Contact-pad error rates (for the sensor suites with pads).
+    #[serde(default)]
+    pub pads: PadNoise,
+    /// The grasp POMDP's discount.
+    #[serde(default = "default_discount")]
+    pub discount: f64,
+}
+
+fn default_discount() -> f64 {
+    0.95
 }
 
 fn one() -> usize {
@@ -113,7 +140,27 @@ impl GripperParams {
     }
 
     /// Checks every parameter and derives the grid.
-    pub fn check(self) -> Result<GripperConfig> {
+    pub fn check(mut self) -> Result<GripperConfig> {
+        self.scenes = std::mem::take(&mut self.scenes).check().map_err(in_section("scenes"))?;
+        self.actions = self.actions.check().map_err(in_section("actions"))?;
+        self.estimation = std::mem::take(&mut self.estimation)
+            .check()
+            .map_err(in_section("estimation"))?;
+        self.trials = std::mem::take(&mut self.trials).check().map_err(in_section("trials"))?;
+        self.pads = self.pads.check().map_err(in_section("pads"))?;
+        if !(self.discount > 0.0 && self.discount < 1.0) {
+            return Err(invalid("discount", format!("{} is outside (0, 1)", self.discount)));
+        }
+        if self.trials.seed == self.estimation.seed {
+            return Err(Error::InvalidSection {
+                section: "trials",
+                field: "seed",
+                message: format!(
+                    "{} is also the estimation seed: the trials must run on scenes the estimate never saw",
+                    self.trials.seed
+                ),
+            });
+        }
         positive("l1", self.l1)?;
         positive("l2", self.l2)?;
         positive("k1", self.k1)?;
@@ -204,14 +251,14 @@ impl GripperParams {
         if self.phi1_deg - d1 < g.theta1_min_deg || self.phi1_deg + d1 > g.theta1_max_deg {
             warnings.push(format!(
                 "theta1 can deflect by up to {d1:.1} deg (Fmax (l1 + l2) / k1), beyond the grid [{}, {}]; \
-                 readings off the grid are clamped onto its edge",
+                 the joint stops at the grid's edge hold it there",
                 g.theta1_min_deg, g.theta1_max_deg
             ));
         }
         if self.phi2_deg - d2 < g.theta2_min_deg || self.phi2_deg + d2 > g.theta2_max_deg {
             warnings.push(format!(
                 "theta2 can deflect by up to {d2:.1} deg (Fmax l2 / k2), beyond the grid [{}, {}]; \
-                 readings off the grid are clamped onto its edge",
+                 the joint stops at the grid's edge hold it there",
                 g.theta2_min_deg, g.theta2_max_deg
             ));
         }

@@ -147,31 +147,12 @@ fn link_contacts(
             continue;
         }
         let depth_at = |x: f64| shape.proximity(point(x)).signed_distance;
-        // Golden-section search for the minimum of a convex function.
-        let ratio = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut a, mut b) = (0.0, len);
-        let (mut c, mut d) = (b - ratio * (b - a), a + ratio * (b - a));
-        let (mut fc, mut fd) = (depth_at(c), depth_at(d));
-        for _ in 0..iterations {
-            if fc < fd {
-                b = d;
-                d = c;
-                fd = fc;
-                c = b - ratio * (b - a);
-                fc = depth_at(c);
-            } else {
-                a = c;
-                c = d;
-                fc = fd;
-                d = a + ratio * (b - a);
-                fd = depth_at(d);
-            }
-        }
+        // The signed distance to a convex object is convex along a link.
+        let interior = crate::geometry::golden_section_min(depth_at, 0.0, len, iterations);
         // A deepest point inside the link is one contact. When the deepest
         // point is an end, every end that is inside is a contact: a link
         // lying flat on a face presses with both ends, and keeping only the
         // deeper one would make the contact jump from end to end.
-        let interior = 0.5 * (a + b);
         let ends = [0.0, len];
         let at_end = ends.iter().any(|&e| depth_at(e) <= depth_at(interior));
         let candidates: Vec<(usize, f64)> = if at_end {

@@ -7,6 +7,15 @@ pub enum Error {
     #[error("invalid gripper configuration: `{field}`: {message}")]
     InvalidConfig { field: &'static str, message: String },
 
+    /// A parameter of one section of the configuration (scenes, actions,
+    /// estimation, trials, pads) outside its range.
+    #[error("invalid gripper configuration: `{section}.{field}`: {message}")]
+    InvalidSection {
+        section: &'static str,
+        field: &'static str,
+        message: String,
+    },
+
     /// A configuration file that is not valid RON of the expected shape.
     #[error("{file}:{line}:{column}: {message}")]
     Parse {
@@ -34,6 +43,18 @@ pub fn from_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Resul
         column: e.span.start.col,
         message: e.code.to_string(),
     })
+}
+
+/// Names the configuration section of a field error.
+pub fn in_section(section: &'static str) -> impl Fn(Error) -> Error {
+    move |e| match e {
+        Error::InvalidConfig { field, message } => Error::InvalidSection {
+            section,
+            field,
+            message,
+        },
+        other => other,
+    }
 }
 
 /// Result alias for `pomdp-gripper`.

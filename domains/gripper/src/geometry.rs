@@ -108,6 +108,19 @@ impl Shape {
         convex.then_some(core)
     }
 
+    /// The smallest signed distance from the object to the segment `a b`,
+    /// and where on the segment (`a + t (b - a)`) it is. The signed distance
+    /// to a convex object is convex along a segment, so a golden-section
+    /// search finds it; 48 iterations narrow `t` to 1e-10.
+    pub fn segment_distance(&self, a: Point2<f64>, b: Point2<f64>) -> (f64, f64) {
+        let f = |t: f64| self.proximity(a + (b - a) * t).signed_distance;
+        let t = golden_section_min(f, 0.0, 1.0, 48);
+        [(0.0, f(0.0)), (1.0, f(1.0)), (t, f(t))]
+            .into_iter()
+            .map(|(t, v)| (v, t))
+            .fold((f64::INFINITY, 0.0), |best, x| if x.0 < best.0 { x } else { best })
+    }
+
     /// A circle that contains the object: `(centre, radius)`.
     pub fn bounding_circle(&self) -> (Point2<f64>, f64) {
         match self {
@@ -173,6 +186,31 @@ impl Shape {
             corner_radius,
         }
     }
+}
+
+/// The minimiser in `[lo, hi]` of a convex function, by golden-section
+/// search: each iteration narrows the bracket by 0.618.
+pub fn golden_section_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, iterations: usize) -> f64 {
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (lo, hi);
+    let (mut c, mut d) = (b - ratio * (b - a), a + ratio * (b - a));
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..iterations {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - ratio * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + ratio * (b - a);
+            fd = f(d);
+        }
+    }
+    0.5 * (a + b)
 }
 
 /// Signed distance to the convex polygon with vertices `vertex(0..n)`

@@ -132,17 +132,33 @@ impl HandSim {
             stopped_by_force: false,
             max_force: self.max_force(),
         };
+        let f_max = self.config.params.f_max;
         for _ in 0..steps {
+            let before = self.max_force();
+            // Already over Fmax: an increment that pushes harder is undone,
+            // so that repeated motions into a blocked direction cannot
+            // ratchet the force up.
+            let saved = (before > f_max).then(|| (self.right.clone(), self.left.clone()));
             self.right.step(step)?;
             self.left.step(mirrored)?;
             self.base += step;
             outcome.travelled += step.norm();
             let force = self.max_force();
-            outcome.max_force = outcome.max_force.max(force);
-            if force > self.config.params.f_max {
+            if force > f_max {
                 outcome.stopped_by_force = true;
+                if let Some((right, left)) = saved
+                    && force > before
+                {
+                    self.right = right;
+                    self.left = left;
+                    self.base -= step;
+                    outcome.travelled -= step.norm();
+                } else {
+                    outcome.max_force = outcome.max_force.max(force);
+                }
                 break;
             }
+            outcome.max_force = outcome.max_force.max(force);
             if done(self, outcome.travelled) {
                 break;
             }
@@ -150,17 +166,21 @@ impl HandSim {
         Ok(outcome)
     }
 
-    /// Closes the hand: both fingers' J1 rest angles rise in small steps
-    /// until the finger touches the object or reaches the top of the grid,
-    /// then tests success: the object's centre inside the polygon J1L, J2L,
-    /// tipL, tipR, J2R, J1R with a contact on each finger.
+    /// Closes the hand: each finger's J1 rest angle rises in steps of
+    /// 0.1 deg (the base joint leads, as in a tendon-driven underactuated
+    /// finger; J2 keeps its preshape and its compliance) until the finger
+    /// touches the object or J1 reaches the top of its range, then tests
+    /// success: the object's centre inside the polygon J1L, J2L, tipL,
+    /// tipR, J2R, J1R with a contact on each finger.
     pub fn grasp(&mut self, object_centre: (f64, f64)) -> Result<bool> {
         let limit = self.config.theta1_range.1;
-        let step = 0.5f64.to_radians();
+        // 0.1 deg at the fingertip's reach of 0.12 m is 0.2 mm: the first
+        // touch presses about 2 N into the penalty spring at most.
+        let step = 0.1f64.to_radians();
         for finger in [&mut self.right, &mut self.left] {
-            while finger.equilibrium().contacts.is_empty() && finger.rest().0 + step <= limit {
+            while finger.equilibrium().contacts.is_empty() && finger.rest().0 < limit {
                 let (phi1, phi2) = finger.rest();
-                finger.set_rest(phi1 + step, phi2)?;
+                finger.set_rest((phi1 + step).min(limit), phi2)?;
             }
         }
         let touching = !self.right.equilibrium().contacts.is_empty() && !self.left.equilibrium().contacts.is_empty();
@@ -176,10 +196,7 @@ impl HandSim {
 
 /// How deep the palm segment reaches into the object (0 when clear).
 fn palm_penetration(shape: &Shape, a: Point2<f64>, b: Point2<f64>) -> f64 {
-    (0..=64)
-        .map(|k| a + (b - a) * (k as f64 / 64.0))
-        .map(|p| -shape.proximity(p).signed_distance)
-        .fold(0.0, f64::max)
+    (-shape.segment_distance(a, b).0).max(0.0)
 }
 
 #[cfg(test)]
@@ -226,6 +243,14 @@ mod tests {
         assert!(outcome.stopped_by_force, "{outcome:?}");
         assert!(outcome.travelled < 0.030 && outcome.travelled > 0.001, "{outcome:?}");
         assert!(outcome.max_force > c.params.f_max);
+        // Pushing on into the blocked direction moves nothing and cannot
+        // ratchet the force up.
+        let stopped_at = hand.max_force();
+        for _ in 0..3 {
+            let again = hand.move_base(Vector2::new(0.0, -0.005)).unwrap();
+            assert!(again.stopped_by_force && again.travelled == 0.0, "{again:?}");
+        }
+        assert!((hand.max_force() - stopped_at).abs() < 1e-9);
         // Both tips touch the block, symmetric about the centreline.
         let (r, l) = (hand.right().equilibrium().theta, hand.left().equilibrium().theta);
         assert!((r.0 - l.0).abs() < 1e-6 && (r.1 - l.1).abs() < 1e-6, "{r:?} vs {l:?}");

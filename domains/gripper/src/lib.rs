@@ -35,6 +35,7 @@ pub mod scene;
 pub mod sensors;
 pub mod sim;
 pub mod states;
+pub mod trials;
 
 pub use builder::{GraspDynamics, build_pomdp};
 pub use config::{DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationGrid};

@@ -21,6 +21,7 @@ use crate::kinematics::{Finger, FingerPose};
 
 /// The scene distribution, as written in RON (metres).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct SceneParams {
     /// Probability that an object is a circle (else a regular polygon).
     pub circle_probability: f64,
@@ -161,7 +162,7 @@ impl HandPose {
     }
 
     /// The smallest signed distance from the object to the hand's segments
-    /// (palm and both fingers), sampled along each segment.
+    /// (palm and both fingers).
     pub fn clearance(&self, shape: &Shape) -> f64 {
         let segments = [
             (self.left.j1, self.right.j1),
@@ -172,8 +173,7 @@ impl HandPose {
         ];
         segments
             .iter()
-            .flat_map(|&(a, b)| (0..=64).map(move |k| a + (b - a) * (k as f64 / 64.0)))
-            .map(|p| shape.proximity(p).signed_distance)
+            .map(|&(a, b)| shape.segment_distance(a, b).0)
             .fold(f64::INFINITY, f64::min)
     }
 }

@@ -10,7 +10,11 @@
 //! inner crease (state 2) the two inside pads, the outer corner (state 12)
 //! the two outside pads.
 
+use rand::Rng;
+use rand_distr::Normal;
 use serde::{Deserialize, Serialize};
+
+use crate::config::GripperConfig;
 
 use crate::error::{Error, Result};
 use crate::observation::ObservationModel;
@@ -21,6 +25,7 @@ pub const PADS: [&str; 5] = ["link1-in", "link1-out", "link2-in", "link2-out", "
 
 /// Error rates of the contact pads.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct PadNoise {
     pub false_positive: f64,
     pub false_negative: f64,
@@ -114,6 +119,50 @@ pub fn pad_likelihood(state: ContactState, reading: u32, noise: PadNoise) -> f64
             }
         })
         .product()
+}
+
+/// The grid cell of a noisy joint reading: the true angles plus Gaussian
+/// noise of `sigma`, binned on the grid, clamped onto its edge.
+pub fn sample_joint_cell(config: &GripperConfig, theta: (f64, f64), rng: &mut impl Rng) -> usize {
+    let noise = Normal::new(0.0, config.sigma).unwrap_or_else(|_| unreachable!("sigma is checked positive"));
+    let (t1, t2) = (theta.0 + rng.sample(noise), theta.1 + rng.sample(noise));
+    let bin = |x: f64, lo: f64, n: usize| (((x - lo) / config.cell).floor().max(0.0) as usize).min(n - 1);
+    bin(t1, config.theta1_range.0, config.n1) * config.n2 + bin(t2, config.theta2_range.0, config.n2)
+}
+
+/// A noisy pad reading (bit mask over [`PADS`]) in a true state.
+pub fn sample_pads(state: ContactState, noise: PadNoise, rng: &mut impl Rng) -> u32 {
+    let pressed = pressed_pads(state);
+    (0..PADS.len())
+        .filter(|&k| {
+            let p_on = if pressed >> k & 1 == 1 {
+                1.0 - noise.false_negative
+            } else {
+                noise.false_positive
+            };
+            rng.random::<f64>() < p_on
+        })
+        .fold(0, |mask, k| mask | 1 << k)
+}
+
+/// A simulated observation of a suite, indexed as in [`SuiteObservations`]:
+/// the joint cell, the pad mask, or `cell * 32 + mask`.
+pub fn sample_observation(
+    config: &GripperConfig,
+    suite: SensorSuite,
+    state: ContactState,
+    theta: (f64, f64),
+    rng: &mut impl Rng,
+) -> usize {
+    let readings = 1usize << PADS.len();
+    match suite {
+        SensorSuite::JointAngles => sample_joint_cell(config, theta, rng),
+        SensorSuite::PadsOnly(noise) => sample_pads(state, noise, rng) as usize,
+        SensorSuite::JointAnglesAndPads(noise) => {
+            let cell = sample_joint_cell(config, theta, rng);
+            cell * readings + sample_pads(state, noise, rng) as usize
+        }
+    }
 }
 
 /// The observation matrix of a suite: one row per state.
