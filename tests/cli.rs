@@ -357,6 +357,8 @@ fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_onc
         "greedy.policy",
         "qmdp.policy",
         "perseus.policy",
+        "grasp-split.pomdp",
+        "perseus-split.policy",
         "report.md",
         "success.svg",
     ] {
@@ -366,7 +368,14 @@ fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_onc
     let names: Vec<&str> = policies.iter().map(|p| p["name"].as_str().unwrap()).collect();
     assert_eq!(
         names,
-        ["greedy", "qmdp", "perseus", "grasp-immediately", "scripted-descent"]
+        [
+            "greedy",
+            "qmdp",
+            "perseus",
+            "perseus-split",
+            "grasp-immediately",
+            "scripted-descent"
+        ]
     );
     for p in policies {
         let rate = p["success_rate"].as_f64().unwrap();
@@ -378,6 +387,7 @@ fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_onc
     }
     // The same seeded scenes for every policy.
     assert!(success_of(policies, "perseus") >= success_of(policies, "grasp-immediately"));
+    assert!(success_of(policies, "perseus-split") >= success_of(policies, "grasp-immediately"));
     // Perseus's bounds are ordered.
     let perseus = policies.iter().find(|p| p["name"] == "perseus").unwrap();
     assert!(perseus["lower_bound"].as_f64().unwrap() <= perseus["upper_bound"].as_f64().unwrap() + 1e-9);
@@ -390,6 +400,12 @@ fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_onc
     assert_eq!(info["states"], 14);
     assert_eq!(info["actions"], 7);
     assert_eq!(info["observations"], 900);
+    let split = json(&pomdp(&[
+        "info",
+        &out.join("grasp-split.pomdp").display().to_string(),
+        "--json",
+    ]));
+    assert_eq!(split["states"], 15);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("| perseus |") && report.contains("scripted-descent"),

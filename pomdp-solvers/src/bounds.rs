@@ -277,6 +277,28 @@ impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     pub fn q_vectors(&self) -> &[Vec<f64>] {
         &self.state.vectors
     }
+
+    /// Inner-loop updates of one sweep:
+    /// `|A| sum_a sum_s sum_{s' in T(s, a)} |{o : O(a, s', o) > 0}|`.
+    pub fn sweep_cost(&self) -> u64 {
+        let m = self.model;
+        let na = m.num_actions() as u64;
+        (0..m.num_actions())
+            .map(|a| {
+                let t = m.transition(a);
+                (0..m.num_states())
+                    .map(|s| {
+                        t.row(s)
+                            .0
+                            .iter()
+                            .map(|&s2| self.support.by_state(a, s2 as usize).len() as u64)
+                            .sum::<u64>()
+                    })
+                    .sum::<u64>()
+            })
+            .sum::<u64>()
+            * na
+    }
 }
 
 impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {

@@ -6,7 +6,7 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::alpha::AlphaSet;
-use crate::bounds::{Blind, Fib, run_to_convergence};
+use crate::bounds::{Blind, Fib, Qmdp, run_to_convergence};
 use crate::error::Result;
 use crate::horizon::Horizon;
 use crate::run::Solver;
@@ -32,10 +32,23 @@ pub(crate) fn initial_lower_bound(model: &Pomdp, horizon: Horizon, precision: f6
     }
 }
 
+/// FIB sweeps dearer than this many inner-loop updates (about a tenth of a
+/// second each) give way to QMDP for the reported upper bound.
+const FIB_SWEEP_LIMIT: u64 = 50_000_000;
+
 /// The fast informed bound at the start belief, reported beside the lower
-/// bound so that the point-based solvers show a gap.
+/// bound so that the point-based solvers show a gap. On models where one
+/// FIB sweep is dear (dense observations over many states and actions,
+/// such as the grasp model with contact pads: 28,800 observations) the
+/// looser but cheaper QMDP bound is reported, so that setting up a solver
+/// never outlasts its time limit.
 pub(crate) fn reference_upper_bound(model: &Pomdp, horizon: Horizon, precision: f64) -> Result<f64> {
     let mut fib = Fib::new(model, model.start_belief(), horizon, precision)?;
+    if fib.sweep_cost() > FIB_SWEEP_LIMIT {
+        let mut qmdp = Qmdp::new(model, model.start_belief(), horizon, precision)?;
+        run_to_convergence(&mut qmdp, BOUND_ITERATIONS)?;
+        return Ok(qmdp.status().upper.unwrap_or(f64::INFINITY));
+    }
     run_to_convergence(&mut fib, BOUND_ITERATIONS)?;
     Ok(fib.status().upper.unwrap_or(f64::INFINITY))
 }

@@ -129,7 +129,6 @@ fn dynamics(config: &GripperConfig, estimate: &GraspEstimate) -> GraspDynamics {
 
 /// A solved policy with its solve report.
 struct Solved {
-    kind: SolverKind,
     policy: pomdp_solvers::AlphaVectorPolicy,
     report: SolveReport,
 }
@@ -144,7 +143,6 @@ fn run_solver(model: &Pomdp, kind: SolverKind, time_limit: f64, stop: &Arc<Atomi
     .check()?;
     let solution = solve(solver.as_mut(), &termination, &mut [])?;
     Ok(Solved {
-        kind,
         policy: solution.policy,
         report: solution.report,
     })
@@ -172,10 +170,11 @@ pub struct SuiteResult {
     pub files: Vec<String>,
 }
 
-/// Builds the POMDP of a suite, writes it, solves it with greedy, QMDP and
-/// `solver`, writes the policies and runs the trials of every policy and
-/// both baselines.
-fn run_suite(prepared: &Prepared, suite: SensorSuite, dir: &Path) -> Result<SuiteResult> {
+/// Builds the POMDPs of a suite (the paper's fourteen states, and the split
+/// model with fifteen), writes them, solves the first with greedy, QMDP and
+/// `solver` and the second with `solver`, writes the policies and runs the
+/// trials of every policy and both baselines.
+fn run_suite(prepared: &Prepared, suite: SensorSuite, dir: &Path, formats: &[&str]) -> Result<SuiteResult> {
     let Prepared {
         config,
         solver,
@@ -188,20 +187,39 @@ fn run_suite(prepared: &Prepared, suite: SensorSuite, dir: &Path) -> Result<Suit
     let (config, solver) = (config, *solver);
     let observations = SuiteObservations::new(joints, suite);
     let model = build_pomdp(&observations, &GraspState::paper_states(), &dynamics(config, estimate))?;
+    let split_dynamics = GraspDynamics {
+        discount: config.params.discount,
+        transitions: estimate.split.transitions.clone(),
+        rewards: estimate.split.rewards.clone(),
+        start: None,
+    };
+    let split_model = build_pomdp(&observations, &GraspState::split_states(), &split_dynamics)?;
     let mut files = Vec::new();
-    for ext in ["pomdp", "ron"] {
-        let path = dir.join(format!("grasp.{ext}"));
-        save_model(&model, &path).with_context(|| format!("cannot write {}", path.display()))?;
-        files.push(path.display().to_string());
-    }
-    let mut solved = Vec::new();
-    for kind in [SolverKind::Greedy, SolverKind::Qmdp, solver] {
-        if solved.iter().any(|s: &Solved| s.kind == kind) {
-            continue;
+    for (stem, m) in [("grasp", &model), ("grasp-split", &split_model)] {
+        for ext in formats {
+            let path = dir.join(format!("{stem}.{ext}"));
+            save_model(m, &path).with_context(|| format!("cannot write {}", path.display()))?;
+            files.push(path.display().to_string());
         }
-        eprintln!("solving the {} POMDP with {kind}", suite.name());
-        let s = run_solver(&model, kind, args.time_limit, stop)?;
-        let path = dir.join(format!("{kind}.policy"));
+    }
+    // The paper's model with every solver, and the split model (No Contact
+    // told apart by where the object is) with the chosen one.
+    let mut jobs: Vec<(SolverKind, &Pomdp, String)> = Vec::new();
+    for kind in [SolverKind::Greedy, SolverKind::Qmdp, solver] {
+        if !jobs.iter().any(|j| j.0 == kind) {
+            jobs.push((kind, &model, kind.name().to_string()));
+        }
+    }
+    jobs.push((solver, &split_model, format!("{solver}-split")));
+    let mut solved = Vec::new();
+    for (kind, m, name) in &jobs {
+        eprintln!(
+            "solving the {} POMDP ({} states) with {kind}",
+            suite.name(),
+            m.num_states()
+        );
+        let s = run_solver(m, *kind, args.time_limit, stop)?;
+        let path = dir.join(format!("{name}.policy"));
         write_policy(&s.policy, &path).with_context(|| format!("cannot write {}", path.display()))?;
         files.push(path.display().to_string());
         solved.push(s);
@@ -209,9 +227,10 @@ fn run_suite(prepared: &Prepared, suite: SensorSuite, dir: &Path) -> Result<Suit
     let setup = TrialSetup { config, suite };
     let belief_controllers: Vec<BeliefController> = solved
         .iter()
-        .map(|s| BeliefController {
-            name: s.kind.name().to_string(),
-            model: &model,
+        .zip(&jobs)
+        .map(|(s, (_, m, name))| BeliefController {
+            name: name.clone(),
+            model: m,
             policy: &s.policy,
         })
         .collect();
@@ -390,7 +409,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let (config, estimate, joints) = (&prepared.config, &prepared.estimate, &prepared.joints);
     let estimate_seconds = prepared.estimate_seconds;
     let suite = SensorSuite::from_name(&args.suite, config.params.pads)?;
-    let result = run_suite(&prepared, suite, &p.out)?;
+    let result = run_suite(&prepared, suite, &p.out, &["pomdp", "ron"])?;
     let figure = p.out.join("success.svg");
     grouped_rates(
         &[(suite.name().to_string(), bars(&result.policies))],
@@ -454,7 +473,9 @@ pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
         let suite = SensorSuite::from_name(name, config.params.pads)?;
         let dir = args.out.join(name.replace('+', "-"));
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        results.push(run_suite(&prepared, suite, &dir)?);
+        // One format per model: the joints+pads models have 28,800
+        // observations, and their RON text runs to tens of megabytes.
+        results.push(run_suite(&prepared, suite, &dir, &["pomdp"])?);
     }
     let figure = args.out.join("sensors.svg");
     let groups: Vec<(String, Vec<Bar>)> = results.iter().map(|r| (r.suite.clone(), bars(&r.policies))).collect();

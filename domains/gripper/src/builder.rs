@@ -33,6 +33,7 @@ impl GraspDynamics {
 pub fn build_pomdp(observations: &SuiteObservations, states: &[GraspState], dynamics: &GraspDynamics) -> Result<Pomdp> {
     let ns = states.len();
     let na = GraspAction::ALL.len();
+    let observations = &observations.for_states(states);
     if observations.probs.len() != ns {
         return Err(Error::InvalidConfig {
             field: "observations",
@@ -70,7 +71,13 @@ pub fn build_pomdp(observations: &SuiteObservations, states: &[GraspState], dyna
         Some(s) => s.clone(),
         None => states
             .iter()
-            .map(|s| if s.contact == ContactState::NoContact { 1.0 } else { 0.0 })
+            .map(|s| {
+                if s.contact == ContactState::NoContact && !s.between_fingers {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
             .collect(),
     };
     let b = observations.to_observation_matrix();

@@ -40,11 +40,17 @@ use crate::actions::{ActionParams, perform};
 use crate::config::GripperConfig;
 use crate::error::{Error, Result};
 use crate::hand::HandSim;
-use crate::scene::{SceneParams, draw_scene};
+use crate::scene::{HandPose, SceneParams, draw_scene};
 use crate::sensors::sample_joint_cell;
 use crate::states::{ContactState, GraspAction};
 
-const NS: usize = 14;
+/// Labels counted: the paper's fourteen states and No Contact with the
+/// object between the fingers ([`BETWEEN_FINGERS`]).
+pub const LABELS: usize = 15;
+/// The label of No Contact with the object's centre inside the grasp
+/// polygon.
+pub const BETWEEN_FINGERS: usize = 14;
+const NS: usize = LABELS;
 const NA: usize = 7;
 
 /// Estimation settings.
@@ -176,6 +182,43 @@ impl Counts {
         }
     }
 
+    /// The counts of the paper's fourteen states: No Contact between the
+    /// fingers merged into No Contact.
+    pub fn merged(&self) -> Counts {
+        let no_contact = ContactState::NoContact.number() - 1;
+        let to = |s: usize| if s == BETWEEN_FINGERS { no_contact } else { s };
+        let n = ContactState::ALL.len();
+        let mut out = Counts {
+            transitions: vec![vec![vec![0; n]; n]; NA],
+            reward_sum: vec![vec![0.0; n]; NA],
+            samples: vec![vec![0; n]; NA],
+            held_by_state: vec![0; n],
+            readings: Vec::new(),
+            ..self.clone()
+        };
+        for a in 0..NA {
+            for s in 0..self.samples[a].len() {
+                for (s2, &k) in self.transitions[a][s].iter().enumerate() {
+                    out.transitions[a][to(s)][to(s2)] += k;
+                }
+                out.reward_sum[a][to(s)] += self.reward_sum[a][s];
+                out.samples[a][to(s)] += self.samples[a][s];
+            }
+        }
+        for (s, &k) in self.held_by_state.iter().enumerate() {
+            out.held_by_state[to(s)] += k;
+        }
+        if let Some(cells) = self.readings.first().map(Vec::len) {
+            out.readings = vec![vec![0; cells]; n];
+            for (s, row) in self.readings.iter().enumerate() {
+                for (o, &k) in row.iter().enumerate() {
+                    out.readings[to(s)][o] += k;
+                }
+            }
+        }
+        out
+    }
+
     fn add_readings(&mut self, readings: &[(usize, usize)], cells: usize) {
         if self.readings.is_empty() {
             self.readings = vec![vec![0; cells]; NS];
@@ -192,7 +235,23 @@ pub struct GraspEstimate {
     pub scene_distribution: SceneParams,
     pub params: EstimationParams,
     pub data_policy: String,
+    /// Counts over the fifteen labels (see [`LABELS`]); [`Counts::merged`]
+    /// gives the paper's fourteen.
     pub counts: Counts,
+    /// The paper's fourteen states: `[a][s][s']`.
+    pub transitions: Vec<Vec<Vec<f64>>>,
+    /// `[a][s]`.
+    pub rewards: Vec<Vec<f64>>,
+    /// `(action, state)` rows with fewer than `min_samples` samples.
+    pub flagged_rows: Vec<(String, usize)>,
+    /// The same over fifteen states, No Contact split by whether the
+    /// object is between the fingers (state 15).
+    pub split: SmoothedModel,
+}
+
+/// Smoothed transitions and mean rewards over some set of states.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SmoothedModel {
     /// `[a][s][s']`.
     pub transitions: Vec<Vec<Vec<f64>>>,
     /// `[a][s]`.
@@ -208,7 +267,8 @@ pub fn observation_validation(
     model: &crate::observation::ObservationModel,
 ) -> Vec<(usize, u64, f64)> {
     let mut out = Vec::new();
-    for (s, row) in estimate.counts.readings.iter().enumerate() {
+    let counts = estimate.counts.merged();
+    for (s, row) in counts.readings.iter().enumerate() {
         let n: u64 = row.iter().sum();
         if n == 0 || s >= model.probs.len() {
             continue;
@@ -250,8 +310,27 @@ fn one_scene(
         return (counts, readings);
     };
     let approach = rng.random_range(0..=params.approach_steps);
+    let label_of = |hand: &HandSim| {
+        let state = hand.label().state;
+        // The resting outline, not the deflected one: a finger pushed aside
+        // by the object must not decide where the object is.
+        let outline = HandPose::new(
+            config,
+            hand.base(),
+            (config.phi1, config.phi2),
+            (config.phi1, config.phi2),
+        );
+        let (_, radius) = scene.shape.bounding_circle();
+        if state == ContactState::NoContact
+            && outline.contains_disc(Point2::new(scene.centre.0, scene.centre.1), radius)
+        {
+            BETWEEN_FINGERS
+        } else {
+            state.number() - 1
+        }
+    };
     for step in 0..params.episode_length {
-        let s = hand.label().state.number() - 1;
+        let s = label_of(&hand);
         let reading = (s, sample_joint_cell(config, hand.right().equilibrium().theta, &mut rng));
         let touching = hand.label().state != ContactState::NoContact;
         let (grasp_probability, weights) = if touching {
@@ -270,7 +349,7 @@ fn one_scene(
         match perform(&mut hand, action, actions, scene.centre) {
             Ok(outcome) => {
                 readings.push(reading);
-                let s2 = outcome.label.state.number() - 1;
+                let s2 = label_of(&hand);
                 counts.reward_sum[a][s] += outcome.reward;
                 counts.samples[a][s] += 1;
                 if outcome.label.features > 1 {
@@ -320,21 +399,23 @@ pub fn estimate(
     Ok(finish(scenes.clone(), params.clone(), actions, counts))
 }
 
-/// Smoothed transitions and mean rewards from counts.
-pub fn finish(scenes: SceneParams, params: EstimationParams, actions: &ActionParams, counts: Counts) -> GraspEstimate {
+/// Smoothed transitions and mean rewards from counts over any number of
+/// states; Grasp returns to No Contact.
+fn smooth(counts: &Counts, params: &EstimationParams, actions: &ActionParams) -> SmoothedModel {
+    let ns = counts.samples.first().map_or(0, Vec::len);
     let no_contact = ContactState::NoContact.number() - 1;
-    let mut transitions = vec![vec![vec![0.0; NS]; NS]; NA];
-    let mut rewards = vec![vec![0.0; NS]; NA];
+    let mut transitions = vec![vec![vec![0.0; ns]; ns]; NA];
+    let mut rewards = vec![vec![0.0; ns]; NA];
     let mut flagged = Vec::new();
     for (a, action) in GraspAction::ALL.iter().enumerate() {
-        for s in 0..NS {
+        for s in 0..ns {
             if *action == GraspAction::Grasp {
                 transitions[a][s][no_contact] = 1.0;
             } else {
                 let row = &counts.transitions[a][s];
                 let total: u64 = row.iter().sum();
-                for s2 in 0..NS {
-                    transitions[a][s][s2] = (row[s2] as f64 + params.alpha) / (total as f64 + NS as f64 * params.alpha);
+                for s2 in 0..ns {
+                    transitions[a][s][s2] = (row[s2] as f64 + params.alpha) / (total as f64 + ns as f64 * params.alpha);
                 }
             }
             let n = counts.samples[a][s];
@@ -350,6 +431,17 @@ pub fn finish(scenes: SceneParams, params: EstimationParams, actions: &ActionPar
             }
         }
     }
+    SmoothedModel {
+        transitions,
+        rewards,
+        flagged_rows: flagged,
+    }
+}
+
+/// The estimate from counts over the fifteen labels.
+pub fn finish(scenes: SceneParams, params: EstimationParams, actions: &ActionParams, counts: Counts) -> GraspEstimate {
+    let paper = smooth(&counts.merged(), &params, actions);
+    let split = smooth(&counts, &params, actions);
     GraspEstimate {
         scene_distribution: scenes,
         data_policy: format!(
@@ -363,9 +455,10 @@ pub fn finish(scenes: SceneParams, params: EstimationParams, actions: &ActionPar
         ),
         params,
         counts,
-        transitions,
-        rewards,
-        flagged_rows: flagged,
+        transitions: paper.transitions,
+        rewards: paper.rewards,
+        flagged_rows: paper.flagged_rows,
+        split,
     }
 }
 
@@ -374,10 +467,14 @@ mod tests {
     use super::*;
 
     fn small(scenes: usize, seed: u64) -> GraspEstimate {
+        with_length(scenes, seed, 4)
+    }
+
+    fn with_length(scenes: usize, seed: u64, episode_length: usize) -> GraspEstimate {
         let c = GripperConfig::default_config().unwrap();
         let params = EstimationParams {
             scenes,
-            episode_length: 4,
+            episode_length,
             seed,
             ..EstimationParams::default()
         }
@@ -389,6 +486,7 @@ mod tests {
     #[test]
     fn rows_are_stochastic_and_empty_rows_take_the_prior() {
         let e = small(6, 1);
+        let merged = e.counts.merged();
         for (a, rows) in e.transitions.iter().enumerate() {
             for (s, row) in rows.iter().enumerate() {
                 assert!(
@@ -396,7 +494,7 @@ mod tests {
                     "action {a} state {}",
                     s + 1
                 );
-                if a < 6 && e.counts.transitions[a][s].iter().sum::<u64>() == 0 {
+                if a < 6 && merged.transitions[a][s].iter().sum::<u64>() == 0 {
                     assert!(row.iter().all(|&p| (p - 1.0 / 14.0).abs() < 1e-15));
                 }
             }
@@ -404,13 +502,38 @@ mod tests {
         // Grasp returns to No Contact.
         assert!(e.transitions[6].iter().all(|r| r[13] == 1.0));
         // Every episode starts without contact, so No Contact has samples.
-        let from_rest: u64 = (0..7).map(|a| e.counts.samples[a][13]).sum();
+        let from_rest: u64 = (0..7).map(|a| merged.samples[a][13]).sum();
         assert!(from_rest >= 6);
         // Unvisited rows are flagged and take the nominal reward.
         assert!(!e.flagged_rows.is_empty());
         // A failed solve ends its episode and is counted; they are rare
         // (about one step in 200).
         assert!(e.counts.failures <= 1, "{} failures", e.counts.failures);
+    }
+
+    #[test]
+    fn the_split_model_has_fifteen_states_and_merges_back_to_fourteen() {
+        let e = with_length(40, 4, 14);
+        assert_eq!(e.split.transitions.len(), 7);
+        for rows in &e.split.transitions {
+            assert_eq!(rows.len(), LABELS);
+            assert!(
+                rows.iter()
+                    .all(|r| r.len() == LABELS && (r.iter().sum::<f64>() - 1.0).abs() < 1e-12)
+            );
+        }
+        // Merging moves counts, never loses them.
+        let m = e.counts.merged();
+        let total = |c: &Counts| c.transitions.iter().flatten().flatten().sum::<u64>();
+        assert_eq!(total(&m), total(&e.counts));
+        assert_eq!(
+            m.samples.iter().flatten().sum::<u64>(),
+            e.counts.samples.iter().flatten().sum::<u64>()
+        );
+        // Objects do get between the fingers; every episode starts outside.
+        let between: u64 = e.counts.samples.iter().map(|r| r[BETWEEN_FINGERS]).sum();
+        assert!(between > 0);
+        assert!(e.counts.transitions.iter().all(|rows| rows.len() == LABELS));
     }
 
     #[test]
@@ -434,9 +557,10 @@ mod tests {
     /// estimates.
     fn row_distance(a: &GraspEstimate, b: &GraspEstimate) -> f64 {
         let (mut sum, mut weight) = (0.0, 0.0);
+        let (ca, cb) = (a.counts.merged(), b.counts.merged());
         for act in 0..6 {
-            for s in 0..NS {
-                let w = (a.counts.samples[act][s] + b.counts.samples[act][s]) as f64;
+            for s in 0..a.transitions[act].len() {
+                let w = (ca.samples[act][s] + cb.samples[act][s]) as f64;
                 let tv: f64 = 0.5
                     * a.transitions[act][s]
                         .iter()

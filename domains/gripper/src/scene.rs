@@ -161,6 +161,18 @@ impl HandPose {
         inside
     }
 
+    /// Whether a disc lies wholly inside the grasp polygon.
+    pub fn contains_disc(&self, centre: Point2<f64>, radius: f64) -> bool {
+        let poly = self.grasp_polygon();
+        self.encloses(centre)
+            && (0..poly.len()).all(|i| {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                let e = b - a;
+                let t = ((centre - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+                (a + t * e - centre).norm() >= radius
+            })
+    }
+
     /// The smallest signed distance from the object to the hand's segments
     /// (palm and both fingers).
     pub fn clearance(&self, shape: &Shape) -> f64 {

@@ -206,6 +206,23 @@ impl SuiteObservations {
         Self { suite, names, probs }
     }
 
+    /// The rows for `states`: a No Contact state between the fingers reads
+    /// like No Contact (no pad pressed, joints at rest), so its row is No
+    /// Contact's. Other rows are kept as they are.
+    pub fn for_states(&self, states: &[crate::states::GraspState]) -> SuiteObservations {
+        // No Contact is the last of the paper's states and of the refined ones.
+        let no_contact = self.probs.len().checked_sub(1);
+        let mut out = self.clone();
+        if let Some(nc) = no_contact
+            && states.len() == self.probs.len() + states.iter().filter(|s| s.between_fingers).count()
+        {
+            for _ in states.iter().filter(|s| s.between_fingers) {
+                out.probs.push(self.probs[nc].clone());
+            }
+        }
+        out
+    }
+
     pub fn num_observations(&self) -> usize {
         self.names.len()
     }

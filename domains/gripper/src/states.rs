@@ -93,6 +93,10 @@ impl fmt::Display for ContactState {
 pub struct GraspState {
     pub contact: ContactState,
     pub region: Option<(usize, usize)>,
+    /// Only with No Contact: the object's centre lies between the fingers
+    /// (inside the grasp polygon). The paper's No Contact does not make
+    /// this distinction; the split model of the pipeline does.
+    pub between_fingers: bool,
 }
 
 impl GraspState {
@@ -103,6 +107,7 @@ impl GraspState {
             .map(|&c| GraspState {
                 contact: c,
                 region: None,
+                between_fingers: false,
             })
             .collect()
     }
@@ -122,19 +127,37 @@ impl GraspState {
                 out.push(GraspState {
                     contact: c,
                     region: None,
+                    between_fingers: false,
                 });
             } else {
                 out.extend((0..parts).map(|k| GraspState {
                     contact: c,
                     region: Some((k, parts)),
+                    between_fingers: false,
                 }));
             }
         }
         out
     }
 
+    /// The paper's fourteen states and a fifteenth, No Contact with the
+    /// object between the fingers: the joint readings cannot tell it from
+    /// No Contact, but its transitions and its Grasp reward differ.
+    pub fn split_states() -> Vec<GraspState> {
+        let mut states = Self::paper_states();
+        states.push(GraspState {
+            contact: ContactState::NoContact,
+            region: None,
+            between_fingers: true,
+        });
+        states
+    }
+
     /// A name without spaces for model files.
     pub fn identifier(&self) -> String {
+        if self.between_fingers {
+            return format!("{}-between", self.contact.identifier());
+        }
         match self.region {
             None => self.contact.identifier(),
             Some((k, of)) => format!("{}-r{}of{of}", self.contact.identifier(), k + 1),
@@ -143,6 +166,9 @@ impl GraspState {
 
     /// A readable label.
     pub fn label(&self) -> String {
+        if self.between_fingers {
+            return format!("{} (between the fingers)", self.contact.name());
+        }
         match self.region {
             None => self.contact.name().to_string(),
             Some((k, of)) => format!("{} [{}/{of}]", self.contact.name(), k + 1),
