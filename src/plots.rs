@@ -190,12 +190,18 @@ pub struct Bar {
     pub interval: (f64, f64),
 }
 
-/// Grouped bars in [0, 1] with their intervals as whiskers: one group per
+/// Grouped bars of rates with their intervals as whiskers: one group per
 /// entry of `groups` (for example per sensor suite), one bar per policy.
 pub fn grouped_rates(groups: &[(String, Vec<Bar>)], title: &str, y_desc: &str, path: &Path) -> Result<()> {
     figure_format(path)?;
     let per_group = groups.iter().map(|(_, b)| b.len()).max().unwrap_or(1).max(1);
     let width = groups.len().max(1) as f64;
+    // Rates near zero would vanish on a full [0, 1] axis.
+    let top = groups
+        .iter()
+        .flat_map(|(_, b)| b.iter().map(|bar| bar.interval.1.max(bar.value)))
+        .fold(0.0, f64::max);
+    let top = (top * 1.25).clamp(0.05, 1.0);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 520)).into_drawing_area();
@@ -205,7 +211,7 @@ pub fn grouped_rates(groups: &[(String, Vec<Bar>)], title: &str, y_desc: &str, p
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..width, 0.0..1.0)?;
+            .build_cartesian_2d(0.0..width, 0.0..top)?;
         let names: Vec<String> = groups.iter().map(|(g, _)| g.clone()).collect();
         chart
             .configure_mesh()
@@ -246,7 +252,7 @@ pub fn grouped_rates(groups: &[(String, Vec<Bar>)], title: &str, y_desc: &str, p
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()?;

@@ -14,7 +14,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pomdp_core::{Pomdp, save_model};
-use pomdp_gripper::estimation::{GraspEstimate, estimate};
+use pomdp_gripper::estimation::{BETWEEN_FINGERS, GraspEstimate, estimate};
 use pomdp_gripper::trials::{
     BeliefController, GraspController, GraspImmediately, ScriptedDescent, TrialSetup, TrialSummary, summarise,
 };
@@ -328,10 +328,16 @@ fn estimate_tables(estimate: &GraspEstimate, joints: &ObservationModel) -> Strin
     let mut out = String::from(
         "| state | visits | grasps | held | readings | TV(empirical P(o|s), analytic) |\n|---|---|---|---|---|---|\n",
     );
+    let merged = estimate.counts.merged();
+    let raw = &estimate.counts;
+    let row = |counts: &pomdp_gripper::estimation::Counts, s: usize| {
+        let visits: u64 = counts.samples.iter().map(|r| r[s]).sum();
+        let grasps = counts.samples[grasp][s];
+        let held = counts.held_by_state.get(s).copied().unwrap_or(0);
+        (visits, grasps, held)
+    };
     for (s, state) in ContactState::ALL.iter().enumerate() {
-        let visits: u64 = estimate.counts.samples.iter().map(|row| row[s]).sum();
-        let grasps = estimate.counts.samples[grasp][s];
-        let held = estimate.counts.held_by_state.get(s).copied().unwrap_or(0);
+        let (visits, grasps, held) = row(&merged, s);
         let (readings, tv) = validation
             .iter()
             .find(|v| v.0 == s + 1)
@@ -343,6 +349,12 @@ fn estimate_tables(estimate: &GraspEstimate, joints: &ObservationModel) -> Strin
             state.name()
         );
     }
+    // The split model's fifteenth state, part of No Contact above.
+    let (visits, grasps, held) = row(raw, BETWEEN_FINGERS);
+    let _ = writeln!(
+        out,
+        "| of which 15, No Contact between the fingers | {visits} | {grasps} | {held} | | |"
+    );
     out
 }
 

@@ -8,6 +8,11 @@
 //! discrete observation model `P(o | s)` derived from them. The conventions
 //! are those of `gripper-model.md` (see `docs/grasp-domain.md`).
 //!
+//! It also holds the quasi-static simulator of the hand against a rigid
+//! object ([`hand`], [`actions`]), the Monte Carlo estimate of the POMDP's
+//! transitions and rewards ([`estimation`]) and closed-loop trials of
+//! policies in the simulator ([`trials`]).
+//!
 //! ```
 //! use pomdp_gripper::{GripperConfig, ObservationModel};
 //!
@@ -17,6 +22,13 @@
 //! assert_eq!(model.num_observations(), 900);
 //! let row_sum: f64 = model.probs[4].iter().sum();
 //! assert!((row_sum - 1.0).abs() < 1e-12);
+//!
+//! // One simulated action: the hand moves 5 mm down, far from an object.
+//! use pomdp_gripper::{actions::perform, geometry::Shape, hand::HandSim, GraspAction};
+//! let far = Shape::Circle { centre: (0.5, -0.5), radius: 0.01 };
+//! let mut hand = HandSim::new(&config, far, 0.5, nalgebra::Point2::origin())?;
+//! let outcome = perform(&mut hand, GraspAction::Down, &config.params.actions, (0.5, -0.5))?;
+//! assert_eq!(outcome.reward, -1.0);
 //! # Ok::<(), pomdp_gripper::Error>(())
 //! ```
 
