@@ -27,6 +27,8 @@ enum Command {
     Solve(commands::solve::SolveArgs),
     /// Evaluate a policy file by Monte Carlo simulation.
     Evaluate(commands::evaluate::EvaluateArgs),
+    /// Write a benchmark model built in code (tiger, rocksample, random).
+    Generate(commands::generate::GenerateArgs),
     /// The compliant-gripper grasp domain.
     Grasp(commands::grasp::GraspArgs),
 }
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Solve(args) => commands::solve::run(&args),
         Command::Evaluate(args) => commands::evaluate::run(&args),
+        Command::Generate(args) => commands::generate::run(&args),
         Command::Grasp(args) => commands::grasp::run(&args),
     };
     match result {

@@ -14,7 +14,17 @@ pub enum ModelSource {
 }
 
 /// The generated models `gen:NAME` can name.
-pub const GENERATED: &[(&str, &str)] = &[("tiger", "Tiger (Kaelbling, Littman, Cassandra 1998), discount 0.95")];
+pub const GENERATED: &[(&str, &str)] = &[
+    ("tiger", "Tiger (Kaelbling, Littman, Cassandra 1998), discount 0.95"),
+    (
+        "rocksample-N-K",
+        "RockSample[N, K] (Smith, Simmons 2004), e.g. gen:rocksample-7-8; seeded layout for non-standard sizes",
+    ),
+    (
+        "random-S-A-O",
+        "a seeded random model with S states, A actions, O observations (5 successors, 3 observations per state, seed 0)",
+    ),
+];
 
 impl ModelSource {
     pub fn parse(spec: &str) -> Self {
@@ -53,7 +63,28 @@ pub fn load(spec: &str) -> Result<Loaded> {
     Ok(Loaded { model, warnings, label })
 }
 
+/// The numbers after `prefix-` in `name`, separated by `-`.
+fn numbers(name: &str, prefix: &str, count: usize) -> Option<Vec<usize>> {
+    let rest = name.strip_prefix(prefix)?.strip_prefix('-')?;
+    let parts: Vec<usize> = rest.split('-').map(str::parse).collect::<Result<_, _>>().ok()?;
+    (parts.len() == count).then_some(parts)
+}
+
 fn generate(name: &str) -> Result<Pomdp> {
+    if let Some(v) = numbers(name, "rocksample", 2) {
+        return Ok(pomdp_classic::rocksample::RockSampleParams::new(v[0], v[1]).build()?);
+    }
+    if let Some(v) = numbers(name, "random", 3) {
+        let p = pomdp_classic::random::RandomParams {
+            states: v[0],
+            actions: v[1],
+            observations: v[2],
+            successors: v[0].min(5),
+            observations_per_state: v[2].min(3),
+            ..Default::default()
+        };
+        return Ok(p.build()?);
+    }
     match name {
         "tiger" => Ok(pomdp_classic::tiger::TigerParams::default().build()?),
         _ => {

@@ -475,3 +475,50 @@ fn grasp_run_rejects_bad_configurations_clearly() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("returns a policy"), "{}", stderr(&o));
 }
+
+#[test]
+fn generate_writes_models_that_read_back_with_their_sizes() {
+    let dir = scratch("generate");
+    for (args, sizes) in [
+        (vec!["rocksample", "--n", "5", "--k", "5"], (801, 10, 2)),
+        (vec!["tiger"], (2, 3, 2)),
+        (
+            vec![
+                "random",
+                "--states",
+                "30",
+                "--actions",
+                "4",
+                "--observations",
+                "6",
+                "--seed",
+                "9",
+            ],
+            (30, 4, 6),
+        ),
+    ] {
+        for ext in ["pomdp", "ron"] {
+            let out = dir.join(format!("{}.{ext}", args[0])).display().to_string();
+            let mut full = vec!["generate"];
+            full.extend(args.iter().copied());
+            full.extend(["--out", &out]);
+            let o = pomdp(&full);
+            assert!(o.status.success(), "{full:?}: {}", stderr(&o));
+            let v = json(&pomdp(&["info", &out, "--json"]));
+            assert_eq!(
+                (v["states"].as_u64(), v["actions"].as_u64(), v["observations"].as_u64()),
+                (Some(sizes.0), Some(sizes.1), Some(sizes.2)),
+                "{full:?}"
+            );
+        }
+    }
+    // gen: names build the same models without a file.
+    let v = json(&pomdp(&["info", "gen:rocksample-4-4", "--json"]));
+    assert_eq!(v["states"], 257);
+    let o = pomdp(&["generate", "rocksample", "--n", "2", "--k", "9", "--out", "x.pomdp"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("`k`"), "{}", stderr(&o));
+    let o = pomdp(&["generate", "tiger"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
+}

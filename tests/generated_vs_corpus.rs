@@ -47,3 +47,37 @@ fn generated_tiger_equals_tiger_95() {
     let d = max_difference(&file, &generated).expect("same names and discount");
     assert!(d < 1e-15, "largest difference {d}");
 }
+
+/// A written `.pomdp` file of each generated model reads back to the same
+/// model (the writer prints every probability exactly).
+#[test]
+fn generated_models_round_trip_through_pomdp_files() {
+    let models = [
+        ("tiger", pomdp_classic::tiger::TigerParams::default().build().unwrap()),
+        (
+            "rocksample[4,4]",
+            pomdp_classic::rocksample::RockSampleParams::new(4, 4).build().unwrap(),
+        ),
+        (
+            "rocksample[3,2], seeded layout",
+            pomdp_classic::rocksample::RockSampleParams::new(3, 2).build().unwrap(),
+        ),
+        (
+            "random 40 x 3 x 5",
+            pomdp_classic::random::RandomParams {
+                states: 40,
+                actions: 3,
+                observations: 5,
+                ..Default::default()
+            }
+            .build()
+            .unwrap(),
+        ),
+    ];
+    for (name, model) in models {
+        let text = pomdp_core::write_pomdp(&model);
+        let back = pomdp_core::parse_pomdp(&text, name).unwrap().model;
+        let d = max_difference(&model, &back).unwrap_or_else(|| panic!("{name}: names or discount differ"));
+        assert!(d == 0.0, "{name}: largest difference {d}");
+    }
+}

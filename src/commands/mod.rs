@@ -3,6 +3,7 @@
 pub mod convert;
 pub mod episodes;
 pub mod evaluate;
+pub mod generate;
 pub mod grasp;
 pub mod grasp_pipeline;
 pub mod info;

@@ -5,6 +5,9 @@
 //!
 //! - [`tiger`]: Tiger (Kaelbling, Littman, Cassandra 1998), 2 states,
 //!   3 actions, 2 observations.
+//! - [`rocksample`]: RockSample[n, k] (Smith, Simmons 2004),
+//!   `n^2 2^k + 1` states, `k + 5` actions, 2 observations, built sparse.
+//! - [`random`]: seeded random models with given sizes and sparsity.
 //!
 //! ```
 //! use pomdp_classic::tiger::TigerParams;
@@ -15,6 +18,8 @@
 //! # Ok::<(), pomdp_classic::Error>(())
 //! ```
 
+pub mod random;
+pub mod rocksample;
 pub mod tiger;
 
 /// Errors of the generators.

@@ -1,0 +1,306 @@
+//! RockSample[n, k] (Smith, Simmons, "Heuristic search value iteration for
+//! POMDPs", UAI 2004), in the form the established solvers benchmark.
+//!
+//! A rover on an `n x n` grid (`x` = 0..n-1 west to east, `y` = 0..n-1 south
+//! to north) starts at `(0, floor(n/2))` among `k` rocks, each good with
+//! probability 1/2, independently. Actions, in this order: north, east,
+//! south, west, `check-i` for each rock, sample.
+//!
+//! - Moving east off the grid gives +10 and ends in an absorbing terminal
+//!   state; moving off any other edge, or sampling where there is no rock,
+//!   gives -100 and ends there too.
+//! - Sampling a rock gives +10 if it is good and -10 if it is bad, and the
+//!   rock becomes bad.
+//! - `check-i` reads rock `i` correctly with probability `(1 + e^-d) / 2`,
+//!   `d` the Euclidean distance to it. Its "bad" reading and every other
+//!   action's observation are one symbol, `none`, so that there are two
+//!   observations in all (`none`, `good`), as in the standard files.
+//! - Discount 0.95.
+//!
+//! Sizes: `|S| = n^2 2^k + 1` (257, 801, 3201 and 12545 for [4,4], [5,5],
+//! [5,7] and [7,8]), `|A| = k + 5`, `|O| = 2`. Every transition is
+//! deterministic, so `Q(a)` has one entry per row.
+//!
+//! ```
+//! use pomdp_classic::rocksample::RockSampleParams;
+//!
+//! let model = RockSampleParams::new(7, 8).build()?;
+//! assert_eq!((model.num_states(), model.num_actions(), model.num_observations()), (12545, 13, 2));
+//! # Ok::<(), pomdp_classic::Error>(())
+//! ```
+
+use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::Error;
+
+/// A grid cell `(x, y)`.
+type Cell = (usize, usize);
+
+/// The standard rock layouts, `(n, k, [(x, y)])`.
+const STANDARD_LAYOUTS: [(usize, usize, &[Cell]); 4] = [
+    (4, 4, &[(3, 1), (2, 1), (1, 3), (1, 0)]),
+    (5, 5, &[(2, 4), (0, 4), (3, 3), (2, 2), (4, 1)]),
+    (5, 7, &[(1, 0), (2, 1), (1, 2), (2, 2), (4, 2), (0, 3), (3, 4)]),
+    (7, 8, &[(2, 0), (0, 1), (3, 1), (6, 3), (2, 4), (3, 4), (5, 5), (1, 6)]),
+];
+
+/// Parameters of RockSample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RockSampleParams {
+    pub n: usize,
+    pub k: usize,
+    /// Seed of the rock layout for sizes without a standard one.
+    pub seed: u64,
+    pub discount: f64,
+}
+
+impl Default for RockSampleParams {
+    fn default() -> Self {
+        Self {
+            n: 4,
+            k: 4,
+            seed: 0,
+            discount: 0.95,
+        }
+    }
+}
+
+const NORTH: usize = 0;
+const EAST: usize = 1;
+const SOUTH: usize = 2;
+const WEST: usize = 3;
+
+impl RockSampleParams {
+    /// The standard `[n, k]` problem.
+    pub fn new(n: usize, k: usize) -> Self {
+        Self {
+            n,
+            k,
+            ..Self::default()
+        }
+    }
+
+    /// The rock positions: the standard layout for [4,4], [5,5], [5,7] and
+    /// [7,8], else `k` distinct cells drawn with `seed`.
+    pub fn layout(&self) -> Result<Vec<(usize, usize)>, Error> {
+        self.check()?;
+        if let Some((_, _, rocks)) = STANDARD_LAYOUTS.iter().find(|(n, k, _)| *n == self.n && *k == self.k) {
+            return Ok(rocks.to_vec());
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut rocks: Vec<(usize, usize)> = Vec::with_capacity(self.k);
+        while rocks.len() < self.k {
+            let cell = (rng.random_range(0..self.n), rng.random_range(0..self.n));
+            if !rocks.contains(&cell) {
+                rocks.push(cell);
+            }
+        }
+        Ok(rocks)
+    }
+
+    fn check(&self) -> Result<(), Error> {
+        let bad = |name: &'static str, message: String| Err(Error::InvalidParameter { name, message });
+        if self.n == 0 || self.n > 64 {
+            return bad("n", format!("{} is outside 1..=64", self.n));
+        }
+        if self.k > 16 {
+            return bad(
+                "k",
+                format!("{} rocks make 2^{} rock states; at most 16", self.k, self.k),
+            );
+        }
+        if self.k > self.n * self.n {
+            return bad("k", format!("{} rocks do not fit on {} cells", self.k, self.n * self.n));
+        }
+        let states = (self.n * self.n) << self.k;
+        if states > 20_000_000 {
+            return bad("n", format!("{states} states is too many"));
+        }
+        Ok(())
+    }
+
+    /// Builds the model.
+    pub fn build(&self) -> Result<Pomdp, Error> {
+        let rocks = self.layout()?;
+        let (n, k) = (self.n, self.k);
+        let masks = 1usize << k;
+        let terminal = n * n * masks;
+        let ns = terminal + 1;
+        let na = k + 5;
+        let sample = k + 4;
+        let index = |x: usize, y: usize, mask: usize| (x * n + y) * masks + mask;
+        let rock_at = |x: usize, y: usize| rocks.iter().position(|&r| r == (x, y));
+        // One successor and one reward per (state, action).
+        let mut next = vec![vec![terminal; ns]; na];
+        let mut rewards = vec![vec![0.0; ns]; na];
+        for x in 0..n {
+            for y in 0..n {
+                for mask in 0..masks {
+                    let s = index(x, y, mask);
+                    let moves = [
+                        (NORTH, (y + 1 < n).then(|| (x, y + 1))),
+                        (EAST, (x + 1 < n).then(|| (x + 1, y))),
+                        (SOUTH, y.checked_sub(1).map(|y| (x, y))),
+                        (WEST, x.checked_sub(1).map(|x| (x, y))),
+                    ];
+                    for (a, to) in moves {
+                        match to {
+                            Some((x2, y2)) => next[a][s] = index(x2, y2, mask),
+                            None => rewards[a][s] = if a == EAST { 10.0 } else { -100.0 },
+                        }
+                    }
+                    for i in 0..k {
+                        next[4 + i][s] = s;
+                    }
+                    match rock_at(x, y) {
+                        Some(i) => {
+                            let good = mask >> i & 1 == 1;
+                            rewards[sample][s] = if good { 10.0 } else { -10.0 };
+                            next[sample][s] = index(x, y, mask & !(1 << i));
+                        }
+                        None => rewards[sample][s] = -100.0,
+                    }
+                }
+            }
+        }
+        let transitions = next
+            .iter()
+            .map(|to| SparseMatrix::from_rows(ns, to.iter().map(|&s2| vec![(s2 as u32, 1.0)])))
+            .collect::<Result<Vec<_>, _>>()?;
+        // Observations after the action, in the end state: `none` = 0,
+        // `good` = 1.
+        let nothing = ObservationMatrix::from_fn(ns, 2, |_, o| if o == 0 { 1.0 } else { 0.0 });
+        let mut observation_probs = vec![nothing; 4];
+        for (i, &(rx, ry)) in rocks.iter().enumerate() {
+            observation_probs.push(ObservationMatrix::from_fn(ns, 2, |s, o| {
+                if s == terminal {
+                    return if o == 0 { 1.0 } else { 0.0 };
+                }
+                let (cell, mask) = (s / masks, s % masks);
+                let (x, y) = (cell / n, cell % n);
+                let d = ((x as f64 - rx as f64).powi(2) + (y as f64 - ry as f64).powi(2)).sqrt();
+                let correct = 0.5 * (1.0 + (-d).exp());
+                let good = mask >> i & 1 == 1;
+                let p_good = if good { correct } else { 1.0 - correct };
+                if o == 1 { p_good } else { 1.0 - p_good }
+            }));
+        }
+        observation_probs.push(ObservationMatrix::from_fn(ns, 2, |_, o| if o == 0 { 1.0 } else { 0.0 }));
+        let (sx, sy) = (0, n / 2);
+        let mut start = vec![0.0; ns];
+        for mask in 0..masks {
+            start[index(sx, sy, mask)] = 1.0 / masks as f64;
+        }
+        let mut states: Vec<String> = Vec::with_capacity(ns);
+        for x in 0..n {
+            for y in 0..n {
+                for mask in 0..masks {
+                    let rocks: String = (0..k).map(|i| if mask >> i & 1 == 1 { 'G' } else { 'B' }).collect();
+                    states.push(format!("x{x}y{y}-{rocks}"));
+                }
+            }
+        }
+        states.push("terminal".into());
+        let mut actions: Vec<String> = ["north", "east", "south", "west"].map(String::from).to_vec();
+        actions.extend((0..k).map(|i| format!("check-{i}")));
+        actions.push("sample".into());
+        Ok(Pomdp::new(ModelParts {
+            states,
+            actions,
+            observations: vec!["none".into(), "good".into()],
+            discount: self.discount,
+            start,
+            transitions,
+            observation_probs,
+            rewards,
+        })?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pomdp_core::BeliefUpdater;
+
+    #[test]
+    fn standard_sizes() {
+        for (n, k, states) in [(4, 4, 257), (5, 5, 801), (5, 7, 3201)] {
+            let m = RockSampleParams::new(n, k).build().unwrap();
+            assert_eq!(
+                (m.num_states(), m.num_actions(), m.num_observations()),
+                (states, k + 5, 2)
+            );
+            assert_eq!(m.discount(), 0.95);
+            // The start: 2^k states at (0, floor(n/2)), uniform.
+            let b0 = m.start_belief();
+            assert_eq!(b0.nnz(), 1 << k);
+            assert!(b0.iter().all(|(s, p)| (p - 1.0 / (1 << k) as f64).abs() < 1e-15
+                && m.states().name(s).starts_with(&format!("x0y{}-", n / 2))));
+        }
+    }
+
+    #[test]
+    fn rewards_and_moves_by_hand() {
+        let m = RockSampleParams::new(4, 4).build().unwrap();
+        let s = |name: &str| m.state_index(name).unwrap();
+        let a = |name: &str| m.action_index(name).unwrap();
+        // Rock 0 at (3, 1), good in mask bit 0.
+        let on_good = s("x3y1-GBBB");
+        assert_eq!(m.reward(on_good, a("sample")), 10.0);
+        assert_eq!(m.transition(a("sample")).row(on_good).0, &[s("x3y1-BBBB") as u32]);
+        assert_eq!(m.reward(s("x3y1-BBBB"), a("sample")), -10.0);
+        // No rock at (0, 2): -100 and the end.
+        let terminal = m.state_index("terminal").unwrap();
+        assert_eq!(m.reward(s("x0y2-GGGG"), a("sample")), -100.0);
+        assert_eq!(m.transition(a("sample")).row(s("x0y2-GGGG")).0, &[terminal as u32]);
+        // East off the grid pays, west off it costs; both end.
+        assert_eq!(m.reward(s("x3y0-BBBB"), a("east")), 10.0);
+        assert_eq!(m.reward(s("x0y0-BBBB"), a("west")), -100.0);
+        assert_eq!(m.reward(s("x0y3-BBBB"), a("north")), -100.0);
+        assert_eq!(m.transition(a("east")).row(s("x3y0-BBBB")).0, &[terminal as u32]);
+        assert_eq!(m.transition(a("north")).row(s("x0y2-BBBB")).0, &[s("x0y3-BBBB") as u32]);
+        // The terminal state absorbs with no reward.
+        for act in 0..m.num_actions() {
+            assert_eq!(m.transition(act).row(terminal).0, &[terminal as u32]);
+            assert_eq!(m.reward(terminal, act), 0.0);
+        }
+    }
+
+    #[test]
+    fn checking_a_rock_at_distance_d_is_right_with_probability_half_one_plus_e_minus_d() {
+        let m = RockSampleParams::new(4, 4).build().unwrap();
+        let mut u = BeliefUpdater::new(&m);
+        // From the start (0, 2), rock 2 at (1, 3) is sqrt(2) away.
+        let check = m.action_index("check-2").unwrap();
+        let p = u.observation_probabilities(&m.start_belief(), check);
+        // Half the rocks are good: P(good) = 1/2 whatever the accuracy.
+        assert!((p[1] - 0.5).abs() < 1e-12);
+        let post = u.update(&m.start_belief(), check, 1).unwrap();
+        let eta = 0.5 * (1.0 + (-(2f64.sqrt())).exp());
+        let good: f64 = post
+            .belief
+            .iter()
+            .filter(|&(s, _)| m.states().name(s).as_bytes()[5 + 2] == b'G')
+            .map(|(_, p)| p)
+            .sum();
+        assert!((good - eta).abs() < 1e-12, "{good} vs {eta}");
+    }
+
+    #[test]
+    fn other_sizes_get_a_seeded_layout_and_bad_sizes_are_errors() {
+        let a = RockSampleParams {
+            seed: 3,
+            ..RockSampleParams::new(6, 3)
+        };
+        assert_eq!(a.layout().unwrap(), a.layout().unwrap());
+        let l = a.layout().unwrap();
+        assert_eq!(l.len(), 3);
+        assert!(l.iter().all(|&(x, y)| x < 6 && y < 6));
+        assert_eq!(a.build().unwrap().num_states(), 36 * 8 + 1);
+        assert!(RockSampleParams::new(2, 5).build().is_err());
+        assert!(RockSampleParams::new(0, 1).build().is_err());
+        assert!(RockSampleParams::new(8, 20).build().is_err());
+    }
+}
