@@ -27,7 +27,7 @@ enum Command {
     Solve(commands::solve::SolveArgs),
     /// Evaluate a policy file by Monte Carlo simulation.
     Evaluate(commands::evaluate::EvaluateArgs),
-    /// Write a benchmark model built in code (tiger, rocksample, random).
+    /// Write a benchmark model built in code (tiger, tag, rocksample, random).
     Generate(commands::generate::GenerateArgs),
     /// The compliant-gripper grasp domain.
     Grasp(commands::grasp::GraspArgs),

@@ -17,6 +17,10 @@ pub enum ModelSource {
 pub const GENERATED: &[(&str, &str)] = &[
     ("tiger", "Tiger (Kaelbling, Littman, Cassandra 1998), discount 0.95"),
     (
+        "tag",
+        "Tag (Pineau, Gordon, Thrun 2003), 870 states, the encoding of TagAvoid",
+    ),
+    (
         "rocksample-N-K",
         "RockSample[N, K] (Smith, Simmons 2004), e.g. gen:rocksample-7-8; seeded layout for non-standard sizes",
     ),
@@ -87,6 +91,7 @@ fn generate(name: &str) -> Result<Pomdp> {
     }
     match name {
         "tiger" => Ok(pomdp_classic::tiger::TigerParams::default().build()?),
+        "tag" => Ok(pomdp_classic::tag::TagParams::default().build()?),
         _ => {
             let known: Vec<String> = GENERATED.iter().map(|(n, d)| format!("  gen:{n}  {d}")).collect();
             bail!("unknown generated model `gen:{name}`; known:\n{}", known.join("\n"))

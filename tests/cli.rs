@@ -482,6 +482,7 @@ fn generate_writes_models_that_read_back_with_their_sizes() {
     for (args, sizes) in [
         (vec!["rocksample", "--n", "5", "--k", "5"], (801, 10, 2)),
         (vec!["tiger"], (2, 3, 2)),
+        (vec!["tag"], (870, 5, 30)),
         (
             vec![
                 "random",

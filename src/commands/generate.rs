@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use pomdp_classic::random::RandomParams;
 use pomdp_classic::rocksample::RockSampleParams;
+use pomdp_classic::tag::TagParams;
 use pomdp_classic::tiger::TigerParams;
 use pomdp_core::Pomdp;
 
@@ -28,6 +29,12 @@ pub enum GeneratedModel {
         /// Probability that listening hears the tiger's side.
         #[arg(long, default_value_t = 0.85)]
         listen_accuracy: f64,
+        #[arg(long, default_value_t = 0.95)]
+        discount: f64,
+    },
+    /// Tag (Pineau, Gordon, Thrun 2003): 870 states, 5 actions, 30
+    /// observations.
+    Tag {
         #[arg(long, default_value_t = 0.95)]
         discount: f64,
     },
@@ -74,6 +81,7 @@ fn build(model: &GeneratedModel) -> Result<Pomdp> {
             ..TigerParams::default()
         }
         .build()?,
+        GeneratedModel::Tag { discount } => TagParams { discount }.build()?,
         GeneratedModel::Rocksample { n, k, seed } => RockSampleParams {
             seed,
             ..RockSampleParams::new(n, k)

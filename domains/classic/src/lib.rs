@@ -7,6 +7,8 @@
 //!   3 actions, 2 observations.
 //! - [`rocksample`]: RockSample[n, k] (Smith, Simmons 2004),
 //!   `n^2 2^k + 1` states, `k + 5` actions, 2 observations, built sparse.
+//! - [`tag`]: Tag (Pineau, Gordon, Thrun 2003), 870 states, 5 actions,
+//!   30 observations, in the encoding of the corpus's TagAvoid file.
 //! - [`random`]: seeded random models with given sizes and sparsity.
 //!
 //! ```
@@ -20,6 +22,7 @@
 
 pub mod random;
 pub mod rocksample;
+pub mod tag;
 pub mod tiger;
 
 /// Errors of the generators.
