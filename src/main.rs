@@ -27,6 +27,9 @@ enum Command {
     Solve(commands::solve::SolveArgs),
     /// Evaluate a policy file by Monte Carlo simulation.
     Evaluate(commands::evaluate::EvaluateArgs),
+    /// Run every solver on every problem and write results.csv, results.md
+    /// and bounds.svg.
+    Bench(commands::bench::BenchArgs),
     /// Write a benchmark model built in code (tiger, tag, rocksample, random).
     Generate(commands::generate::GenerateArgs),
     /// The compliant-gripper grasp domain.
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Solve(args) => commands::solve::run(&args),
         Command::Evaluate(args) => commands::evaluate::run(&args),
+        Command::Bench(args) => commands::bench::run(&args),
         Command::Generate(args) => commands::generate::run(&args),
         Command::Grasp(args) => commands::grasp::run(&args),
     };

@@ -260,3 +260,79 @@ pub fn grouped_rates(groups: &[(String, Vec<Bar>)], title: &str, y_desc: &str, p
     }
     save_figure(&svg, path)
 }
+
+/// One solver's bounds at the start belief over a run: `(seconds, lower,
+/// upper)` per iteration.
+pub struct BoundSeries {
+    pub label: String,
+    pub points: Vec<(f64, Option<f64>, Option<f64>)>,
+}
+
+/// The lower (solid) and upper (faded) bounds against time, one panel per
+/// problem, one colour per solver.
+pub fn bounds_against_time(problems: &[(String, Vec<BoundSeries>)], path: &Path) -> Result<()> {
+    figure_format(path)?;
+    let panels = problems.len().max(1);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 320 * panels as u32)).into_drawing_area();
+        root.fill(&WHITE)?;
+        for (area, (name, series)) in root.split_evenly((panels, 1)).iter().zip(problems) {
+            // The final bounds set the scale: first iterates (a blind bound,
+            // a pessimistic start) can sit orders of magnitude away.
+            let values: Vec<f64> = series
+                .iter()
+                .filter_map(|s| s.points.last())
+                .flat_map(|p| [p.1, p.2])
+                .flatten()
+                .filter(|v| v.is_finite())
+                .collect();
+            let t_max = series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0))
+                .fold(0.0, f64::max)
+                .max(1e-3);
+            let (lo, hi) = values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            if !lo.is_finite() {
+                continue;
+            }
+            let pad = ((hi - lo) * 0.15).max(1e-3);
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{name}: bounds at b0"), ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(32)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..t_max * 1.02, (lo - pad)..(hi + pad))?;
+            chart.configure_mesh().x_desc("seconds").y_desc("value at b0").draw()?;
+            for (k, s) in series.iter().enumerate() {
+                let colour = Palette99::pick(k).to_rgba();
+                let lower: Vec<(f64, f64)> = s.points.iter().filter_map(|p| Some((p.0, p.1?))).collect();
+                let upper: Vec<(f64, f64)> = s.points.iter().filter_map(|p| Some((p.0, p.2?))).collect();
+                let drawn = if lower.len() > 1 {
+                    chart.draw_series(LineSeries::new(lower.clone(), colour.stroke_width(2)))?
+                } else {
+                    chart.draw_series(lower.iter().map(|&p| Circle::new(p, 4, colour.filled())))?
+                };
+                drawn
+                    .label(s.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+                let faded = colour.mix(0.45);
+                if upper.len() > 1 {
+                    chart.draw_series(LineSeries::new(upper, faded.stroke_width(2)))?;
+                } else {
+                    chart.draw_series(upper.iter().map(|&p| Circle::new(p, 4, faded.filled())))?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()?;
+    }
+    save_figure(&svg, path)
+}

@@ -523,3 +523,41 @@ fn generate_writes_models_that_read_back_with_their_sizes() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
 }
+
+#[test]
+fn bench_quick_completes_and_every_bound_pair_is_ordered() {
+    let dir = scratch("bench");
+    let out = dir.join("quick");
+    let o = pomdp(&["bench", "--quick", "--out", &out.display().to_string()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some(
+            "problem,solver,lower_bound,upper_bound,seconds,return_mean,return_ci_low,return_ci_high,alpha_vectors,peak_memory_mb"
+        )
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Tiger and RockSample[4,4], every solver.
+    assert_eq!(rows.len(), 2 * 6, "{csv}");
+    for r in &rows {
+        assert_eq!(r.len(), 10, "{r:?}");
+        if let (Ok(lo), Ok(hi)) = (r[2].parse::<f64>(), r[3].parse::<f64>()) {
+            assert!(lo <= hi + 1e-9, "{r:?}");
+        }
+        let (mean, low, high): (f64, f64, f64) = (r[5].parse().unwrap(), r[6].parse().unwrap(), r[7].parse().unwrap());
+        assert!(low <= mean && mean <= high, "{r:?}");
+    }
+    assert!(out.join("results.md").is_file() && out.join("bounds.svg").is_file());
+    let o = pomdp(&[
+        "bench",
+        "--quick",
+        "--solvers",
+        "magic",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("unknown solver"), "{}", stderr(&o));
+}

@@ -1,0 +1,246 @@
+//! `pomdp bench`: every solver on every problem, with bounds, time, Monte
+//! Carlo return, alpha-vector count and peak memory, written as CSV,
+//! Markdown and a figure of the bounds against time.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use pomdp_core::{EvaluationParams, Pomdp, evaluate};
+use pomdp_solvers::{Progress, SolverKind, SolverOptions, Termination, build_solver, solve};
+use serde::Serialize;
+
+use crate::model_source::load;
+use crate::plots::{BoundSeries, bounds_against_time};
+
+/// The default problems: the set, the grasp POMDP last.
+const DEFAULT_PROBLEMS: &str = "tiger,rocksample-4-4,rocksample-5-5,rocksample-7-8,tag,grasp";
+const QUICK_PROBLEMS: &str = "tiger,rocksample-4-4";
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Comma-separated problems: generated names (tiger, tag,
+    /// rocksample-N-K, random-S-A-O, grasp) or model files [default: tiger,
+    /// rocksample-4-4, rocksample-5-5, rocksample-7-8, tag, grasp].
+    #[arg(long)]
+    pub problems: Option<String>,
+    /// Comma-separated solvers [default: every solver].
+    #[arg(long)]
+    pub solvers: Option<String>,
+    /// Wall-clock budget per solver and problem, in seconds [default: 20;
+    /// 2 with --quick].
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Monte Carlo episodes per policy [default: 500; 100 with --quick].
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Seed of the solvers and of the Monte Carlo runs.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory for results.csv, results.md and bounds.svg.
+    #[arg(long, default_value = "bench")]
+    pub out: PathBuf,
+    /// A smoke test: Tiger and RockSample[4,4], 2 s per solver, 100
+    /// episodes; under a minute.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+/// One (problem, solver) row of the results.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRow {
+    pub problem: String,
+    pub solver: String,
+    pub lower_bound: Option<f64>,
+    pub upper_bound: Option<f64>,
+    pub seconds: f64,
+    pub return_mean: Option<f64>,
+    pub return_ci_low: Option<f64>,
+    pub return_ci_high: Option<f64>,
+    pub alpha_vectors: Option<usize>,
+    pub peak_memory_mb: Option<f64>,
+}
+
+/// Resets the process's peak resident set (Linux: `5` to
+/// `/proc/self/clear_refs`), so that the next reading is this solve's.
+fn reset_peak_memory() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Peak resident set since the last reset, in MB (Linux `VmHWM`).
+fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+fn load_problem(name: &str, seed: u64) -> Result<Pomdp> {
+    if name == "grasp" {
+        return grasp_model(seed);
+    }
+    let looks_like_file = name.contains('/') || name.contains('.');
+    let spec = if looks_like_file || name.starts_with("gen:") {
+        name.to_string()
+    } else {
+        format!("gen:{name}")
+    };
+    Ok(load(&spec)?.model)
+}
+
+/// The grasp POMDP of the default configuration (14 states, joint angles),
+/// from a fresh estimate.
+fn grasp_model(seed: u64) -> Result<Pomdp> {
+    let mut params = super::grasp::load_params(None)?;
+    params.estimation.seed = seed;
+    params.trials.seed = seed.wrapping_add(1);
+    let config = params.check()?;
+    eprintln!(
+        "estimating the grasp POMDP ({} scenes)",
+        config.params.estimation.scenes
+    );
+    let (estimate, _) = super::grasp_pipeline::run_estimate(&config)?;
+    let joints = pomdp_gripper::ObservationModel::build(&config);
+    let observations = pomdp_gripper::SuiteObservations::new(&joints, pomdp_gripper::SensorSuite::JointAngles);
+    let dynamics = pomdp_gripper::GraspDynamics {
+        discount: config.params.discount,
+        transitions: estimate.transitions,
+        rewards: estimate.rewards,
+        start: None,
+    };
+    Ok(pomdp_gripper::build_pomdp(
+        &observations,
+        &pomdp_gripper::GraspState::paper_states(),
+        &dynamics,
+    )?)
+}
+
+fn fmt(x: Option<f64>) -> String {
+    x.map_or_else(String::new, |v| format!("{v}"))
+}
+
+fn fmt_md(x: Option<f64>, digits: usize) -> String {
+    x.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
+}
+
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let problems = args
+        .problems
+        .clone()
+        .unwrap_or_else(|| if args.quick { QUICK_PROBLEMS } else { DEFAULT_PROBLEMS }.to_string());
+    let solvers: Vec<SolverKind> = match &args.solvers {
+        Some(list) => list
+            .split(',')
+            .map(|s| s.trim().parse::<SolverKind>())
+            .collect::<Result<_, _>>()?,
+        None => SolverKind::ALL.to_vec(),
+    };
+    let time_limit = args.time_limit.unwrap_or(if args.quick { 2.0 } else { 20.0 });
+    if !(time_limit > 0.0 && time_limit.is_finite()) {
+        bail!("--time-limit {time_limit}: give a positive number of seconds");
+    }
+    let episodes = args.episodes.unwrap_or(if args.quick { 100 } else { 500 });
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let stop = super::solve::interrupt_flag();
+    let mut rows = Vec::new();
+    let mut series = Vec::new();
+    for name in problems.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let model = load_problem(name, args.seed).with_context(|| format!("problem `{name}`"))?;
+        let horizon = EvaluationParams::horizon_for(&model, 1e-2)
+            .with_context(|| format!("{name} is undiscounted; the benchmark needs discounted problems"))?;
+        let mc = EvaluationParams::new(episodes, horizon, args.seed)?;
+        let mut curves = Vec::new();
+        for &kind in &solvers {
+            eprintln!("{name} ({} states): {kind}, up to {time_limit} s", model.num_states());
+            let options = SolverOptions {
+                seed: args.seed,
+                ..SolverOptions::default()
+            };
+            reset_peak_memory();
+            let mut solver = build_solver(kind, &model, &options)?;
+            let termination = Termination {
+                time_limit: Some(Duration::from_secs_f64(time_limit)),
+                stop: Some(stop.clone()),
+                ..Termination::default()
+            }
+            .check()?;
+            let solution = solve(solver.as_mut(), &termination, &mut [])?;
+            let peak = peak_memory_mb();
+            let report = &solution.report;
+            let evaluation = evaluate(&model, &solution.policy, &mc)?;
+            rows.push(BenchRow {
+                problem: name.to_string(),
+                solver: kind.name().to_string(),
+                lower_bound: report.lower_bound,
+                upper_bound: report.upper_bound,
+                seconds: report.seconds,
+                return_mean: Some(evaluation.mean),
+                return_ci_low: Some(evaluation.ci95.0),
+                return_ci_high: Some(evaluation.ci95.1),
+                alpha_vectors: (report.alpha_vectors > 0).then_some(report.alpha_vectors),
+                peak_memory_mb: peak,
+            });
+            curves.push(BoundSeries {
+                label: kind.name().to_string(),
+                points: report
+                    .history
+                    .iter()
+                    .map(|p: &Progress| (p.seconds, p.status.lower, p.status.upper))
+                    .collect(),
+            });
+        }
+        series.push((name.to_string(), curves));
+    }
+    let mut csv = String::from(
+        "problem,solver,lower_bound,upper_bound,seconds,return_mean,return_ci_low,return_ci_high,alpha_vectors,peak_memory_mb\n",
+    );
+    let mut md = String::from(
+        "| problem | solver | lower | upper | seconds | return (95% CI) | alpha vectors | peak MB |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &rows {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{}",
+            r.problem,
+            r.solver,
+            fmt(r.lower_bound),
+            fmt(r.upper_bound),
+            r.seconds,
+            fmt(r.return_mean),
+            fmt(r.return_ci_low),
+            fmt(r.return_ci_high),
+            r.alpha_vectors.map_or_else(String::new, |n| n.to_string()),
+            fmt(r.peak_memory_mb)
+        );
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.2} | {} [{}, {}] | {} | {} |",
+            r.problem,
+            r.solver,
+            fmt_md(r.lower_bound, 4),
+            fmt_md(r.upper_bound, 4),
+            r.seconds,
+            fmt_md(r.return_mean, 3),
+            fmt_md(r.return_ci_low, 3),
+            fmt_md(r.return_ci_high, 3),
+            r.alpha_vectors.map_or_else(|| "-".to_string(), |n| n.to_string()),
+            fmt_md(r.peak_memory_mb, 0)
+        );
+    }
+    let csv_path = args.out.join("results.csv");
+    std::fs::write(&csv_path, &csv).with_context(|| format!("cannot write {}", csv_path.display()))?;
+    let md_path = args.out.join("results.md");
+    std::fs::write(&md_path, &md).with_context(|| format!("cannot write {}", md_path.display()))?;
+    let svg_path = args.out.join("bounds.svg");
+    bounds_against_time(&series, &svg_path)?;
+    print!("{md}");
+    eprintln!(
+        "wrote {}, {} and {}",
+        csv_path.display(),
+        md_path.display(),
+        svg_path.display()
+    );
+    Ok(())
+}
