@@ -104,17 +104,7 @@ fn grasp_model(seed: u64) -> Result<Pomdp> {
     let (estimate, _) = super::grasp_pipeline::run_estimate(&config)?;
     let joints = pomdp_gripper::ObservationModel::build(&config);
     let observations = pomdp_gripper::SuiteObservations::new(&joints, pomdp_gripper::SensorSuite::JointAngles);
-    let dynamics = pomdp_gripper::GraspDynamics {
-        discount: config.params.discount,
-        transitions: estimate.transitions,
-        rewards: estimate.rewards,
-        start: None,
-    };
-    Ok(pomdp_gripper::build_pomdp(
-        &observations,
-        &pomdp_gripper::GraspState::paper_states(),
-        &dynamics,
-    )?)
+    super::grasp_pipeline::grasp_pomdp(&config, &observations, &estimate, false)
 }
 
 fn fmt(x: Option<f64>) -> String {

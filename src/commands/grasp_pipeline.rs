@@ -118,13 +118,30 @@ pub fn run_estimate(config: &GripperConfig) -> Result<(GraspEstimate, f64)> {
     Ok((result, started.elapsed().as_secs_f64()))
 }
 
-fn dynamics(config: &GripperConfig, estimate: &GraspEstimate) -> GraspDynamics {
-    GraspDynamics {
+/// The grasp POMDP of the paper's fourteen states, or of the split model's
+/// fifteen, for a suite's observations and an estimate.
+pub fn grasp_pomdp(
+    config: &GripperConfig,
+    observations: &SuiteObservations,
+    estimate: &GraspEstimate,
+    split: bool,
+) -> Result<Pomdp> {
+    let (states, transitions, rewards) = if split {
+        (
+            GraspState::split_states(),
+            &estimate.split.transitions,
+            &estimate.split.rewards,
+        )
+    } else {
+        (GraspState::paper_states(), &estimate.transitions, &estimate.rewards)
+    };
+    let dynamics = GraspDynamics {
         discount: config.params.discount,
-        transitions: estimate.transitions.clone(),
-        rewards: estimate.rewards.clone(),
+        transitions: transitions.clone(),
+        rewards: rewards.clone(),
         start: None,
-    }
+    };
+    Ok(build_pomdp(observations, &states, &dynamics)?)
 }
 
 /// A solved policy with its solve report.
@@ -186,14 +203,8 @@ fn run_suite(prepared: &Prepared, suite: SensorSuite, dir: &Path, formats: &[&st
     } = prepared;
     let (config, solver) = (config, *solver);
     let observations = SuiteObservations::new(joints, suite);
-    let model = build_pomdp(&observations, &GraspState::paper_states(), &dynamics(config, estimate))?;
-    let split_dynamics = GraspDynamics {
-        discount: config.params.discount,
-        transitions: estimate.split.transitions.clone(),
-        rewards: estimate.split.rewards.clone(),
-        start: None,
-    };
-    let split_model = build_pomdp(&observations, &GraspState::split_states(), &split_dynamics)?;
+    let model = grasp_pomdp(config, &observations, estimate, false)?;
+    let split_model = grasp_pomdp(config, &observations, estimate, true)?;
     let mut files = Vec::new();
     for (stem, m) in [("grasp", &model), ("grasp-split", &split_model)] {
         for ext in formats {
