@@ -539,8 +539,8 @@ fn bench_quick_completes_and_every_bound_pair_is_ordered() {
         )
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    // Tiger and RockSample[4,4], every solver.
-    assert_eq!(rows.len(), 2 * 6, "{csv}");
+    // Tiger and RockSample[4,4], all seven solvers.
+    assert_eq!(rows.len(), 2 * 7, "{csv}");
     for r in &rows {
         assert_eq!(r.len(), 10, "{r:?}");
         if let (Ok(lo), Ok(hi)) = (r[2].parse::<f64>(), r[3].parse::<f64>()) {

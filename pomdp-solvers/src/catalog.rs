@@ -9,6 +9,7 @@ use pomdp_core::Pomdp;
 use crate::bounds::{Blind, Fib, Greedy, Qmdp};
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
+use crate::hsvi::{Hsvi, HsviParams};
 use crate::pbvi::{Pbvi, PbviParams};
 use crate::perseus::{Perseus, PerseusParams};
 use crate::run::Solver;
@@ -22,16 +23,18 @@ pub enum SolverKind {
     Blind,
     Pbvi,
     Perseus,
+    Hsvi,
 }
 
 impl SolverKind {
-    pub const ALL: [SolverKind; 6] = [
+    pub const ALL: [SolverKind; 7] = [
         SolverKind::Greedy,
         SolverKind::Qmdp,
         SolverKind::Fib,
         SolverKind::Blind,
         SolverKind::Pbvi,
         SolverKind::Perseus,
+        SolverKind::Hsvi,
     ];
 
     pub fn name(self) -> &'static str {
@@ -42,6 +45,7 @@ impl SolverKind {
             SolverKind::Blind => "blind",
             SolverKind::Pbvi => "pbvi",
             SolverKind::Perseus => "perseus",
+            SolverKind::Hsvi => "hsvi",
         }
     }
 }
@@ -114,6 +118,13 @@ pub fn build_solver<'m>(kind: SolverKind, model: &'m Pomdp, options: &SolverOpti
                 ..PerseusParams::default()
             };
             Box::new(Perseus::new(model, params.check()?, horizon)?)
+        }
+        SolverKind::Hsvi => {
+            let params = HsviParams {
+                precision: p,
+                ..HsviParams::default()
+            };
+            Box::new(Hsvi::new(model, params.check()?, horizon)?)
         }
     })
 }

@@ -140,6 +140,12 @@ fn undiscounted_models_need_a_horizon() {
             horizon: Some(3),
             ..SolverOptions::default()
         };
+        if kind == SolverKind::Hsvi {
+            // Heuristic search needs discounting; a horizon is refused clearly.
+            let e = build_solver(kind, &m, &options).err().expect("an error");
+            assert!(matches!(e, Error::InvalidParameter { name: "horizon", .. }), "{e}");
+            continue;
+        }
         let s = run(kind, &m, &options, 10);
         assert_eq!(s.report.iterations, 3, "{kind}");
     }

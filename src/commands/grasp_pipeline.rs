@@ -396,9 +396,9 @@ fn prepare(args: &PipelineArgs) -> Result<Prepared> {
     let solver: SolverKind = args.solver.parse()?;
     if !matches!(
         solver,
-        SolverKind::Perseus | SolverKind::Pbvi | SolverKind::Qmdp | SolverKind::Greedy
+        SolverKind::Perseus | SolverKind::Pbvi | SolverKind::Hsvi | SolverKind::Qmdp | SolverKind::Greedy
     ) {
-        bail!("--solver {solver}: choose a solver that returns a policy (perseus, pbvi, qmdp or greedy)");
+        bail!("--solver {solver}: choose a solver that returns a policy (perseus, pbvi, hsvi, qmdp or greedy)");
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let started = Instant::now();

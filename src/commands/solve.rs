@@ -18,7 +18,7 @@ use crate::model_source::{load, print_warnings};
 pub struct SolveArgs {
     /// Model file or `gen:NAME`.
     pub model: String,
-    /// greedy, qmdp, fib, blind, pbvi or perseus.
+    /// greedy, qmdp, fib, blind, pbvi, perseus or hsvi.
     #[arg(long, default_value = "perseus")]
     pub solver: String,
     /// Wall-clock budget in seconds; the best policy so far is kept.

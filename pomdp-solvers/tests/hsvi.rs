@@ -1,0 +1,79 @@
+//! HSVI2: the exact Tiger value, the RockSample reference bounds, monotone
+//! bounds, and a policy whose Monte Carlo return agrees with its bound.
+
+use std::time::Duration;
+
+use pomdp_core::{EvaluationParams, Pomdp, evaluate};
+use pomdp_solvers::{Solution, SolverKind, SolverOptions, StopReason, Termination, build_solver, solve};
+
+fn run(model: &Pomdp, seconds: u64) -> Solution {
+    let mut solver = build_solver(SolverKind::Hsvi, model, &SolverOptions::default()).unwrap();
+    let termination = Termination {
+        time_limit: Some(Duration::from_secs(seconds)),
+        target_gap: Some(1e-3),
+        ..Default::default()
+    };
+    solve(solver.as_mut(), &termination, &mut []).unwrap()
+}
+
+/// The lower bound never falls, the upper bound never rises, and the lower
+/// stays at or below the upper at every report.
+fn assert_monotone(s: &Solution) {
+    let mut last = (f64::NEG_INFINITY, f64::INFINITY);
+    for p in &s.report.history {
+        let (l, u) = (p.status.lower.unwrap(), p.status.upper.unwrap());
+        assert!(l <= u + 1e-9, "iteration {}: {l} > {u}", p.iteration);
+        assert!(l >= last.0 - 1e-12 && u <= last.1 + 1e-12, "iteration {}", p.iteration);
+        last = (l, u);
+    }
+}
+
+#[test]
+fn tiger_bounds_bracket_the_exact_value_and_meet() {
+    let m = pomdp_classic::tiger::TigerParams::default().build().unwrap();
+    let s = run(&m, 30);
+    let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
+    // 19.3714 is the exact optimum of tiger.95 (incremental pruning).
+    assert!(l <= 19.3714 + 1e-4 && u >= 19.3714 - 1e-4, "[{l}, {u}]");
+    assert!(u - l <= 1e-3, "gap {}", u - l);
+    assert!(matches!(
+        s.report.stop_reason,
+        StopReason::Converged | StopReason::TargetGap
+    ));
+    assert_monotone(&s);
+}
+
+#[test]
+fn rocksample_reaches_the_reference_bounds_within_three_percent() {
+    // REFERENCE.md, SARSOP on the same definition: [4,4] converged at
+    // 17.9245; [5,5] reached 19.2369 (upper 20.2671) in 120 s.
+    for (n, k, reference_lower, reference_upper) in [(4, 4, 17.9245, 17.9245), (5, 5, 19.2369, 20.2671)] {
+        let m = pomdp_classic::rocksample::RockSampleParams::new(n, k).build().unwrap();
+        let s = run(&m, 20);
+        let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
+        assert!(l >= 0.97 * reference_lower, "[{n},{k}]: lower {l}");
+        assert!(
+            l <= reference_upper + 1e-3 && u >= reference_lower - 1e-3,
+            "[{n},{k}]: [{l}, {u}]"
+        );
+        assert_monotone(&s);
+    }
+}
+
+#[test]
+fn the_policy_earns_its_lower_bound() {
+    let m = pomdp_classic::rocksample::RockSampleParams::new(4, 4).build().unwrap();
+    let s = run(&m, 20);
+    let bound = s.report.lower_bound.unwrap();
+    let horizon = EvaluationParams::horizon_for(&m, 1e-3).unwrap();
+    let r = evaluate(&m, &s.policy, &EvaluationParams::new(4000, horizon, 7).unwrap()).unwrap();
+    // A valid lower bound the policy carries out: the return is at least the
+    // bound, up to sampling error (3 standard errors, 99.7 %).
+    assert!(
+        r.mean >= bound - 3.0 * r.stderr,
+        "return {} ± {} against bound {bound}",
+        r.mean,
+        r.stderr
+    );
+    assert!(r.mean <= s.report.upper_bound.unwrap() + 3.0 * r.stderr);
+}
