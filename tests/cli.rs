@@ -513,6 +513,12 @@ fn generate_writes_models_that_read_back_with_their_sizes() {
             );
         }
     }
+    // Tiger's rewards are parameters.
+    let f = dir.join("t.pomdp").display().to_string();
+    let o = pomdp(&["generate", "tiger", "--tiger-reward", "-50", "--out", &f]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&f).unwrap();
+    assert!(text.contains("-50"), "{text}");
     // gen: names build the same models without a file.
     let v = json(&pomdp(&["info", "gen:rocksample-4-4", "--json"]));
     assert_eq!(v["states"], 257);

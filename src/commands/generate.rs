@@ -29,6 +29,15 @@ pub enum GeneratedModel {
         /// Probability that listening hears the tiger's side.
         #[arg(long, default_value_t = 0.85)]
         listen_accuracy: f64,
+        /// Reward of listening.
+        #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+        listen_reward: f64,
+        /// Reward of opening the door without the tiger.
+        #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+        treasure_reward: f64,
+        /// Reward of opening the door with the tiger.
+        #[arg(long, default_value_t = -100.0, allow_negative_numbers = true)]
+        tiger_reward: f64,
         #[arg(long, default_value_t = 0.95)]
         discount: f64,
     },
@@ -74,11 +83,16 @@ fn build(model: &GeneratedModel) -> Result<Pomdp> {
     Ok(match *model {
         GeneratedModel::Tiger {
             listen_accuracy,
+            listen_reward,
+            treasure_reward,
+            tiger_reward,
             discount,
         } => TigerParams {
             listen_accuracy,
+            listen_reward,
+            treasure_reward,
+            tiger_reward,
             discount,
-            ..TigerParams::default()
         }
         .build()?,
         GeneratedModel::Tag { discount } => TagParams { discount }.build()?,
