@@ -79,9 +79,10 @@ impl RandomParams {
                 ),
             );
         }
-        // The observation matrices are dense: states x observations each.
+        // The observation matrices are dense: states x observations each;
+        // 5e7 cells are 400 MB.
         let cells = self.states as u64 * self.observations as u64 * self.actions as u64;
-        if cells > 200_000_000 {
+        if cells > 50_000_000 {
             return bad("states", format!("{cells} observation cells is too many"));
         }
         Ok(())

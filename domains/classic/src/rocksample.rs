@@ -114,9 +114,11 @@ impl RockSampleParams {
         if self.k > self.n * self.n {
             return bad("k", format!("{} rocks do not fit on {} cells", self.k, self.n * self.n));
         }
+        // The observation matrices are dense (states x 2 per action): a
+        // million states with 16 rocks is about 340 MB.
         let states = (self.n * self.n) << self.k;
-        if states > 20_000_000 {
-            return bad("n", format!("{states} states is too many"));
+        if states > 1_000_000 {
+            return bad("n", format!("{states} states is too many (at most 1 000 000)"));
         }
         Ok(())
     }
