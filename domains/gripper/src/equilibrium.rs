@@ -2,9 +2,9 @@
 //! with penalty contacts (section 7 of the reference).
 //!
 //! Each link is a segment; its contact is the point of the segment deepest
-//! inside the object, found by a golden-section search (the signed distance
-//! to a convex object is convex along a segment), so a contact slides along
-//! the link continuously. The finger's angles minimise the potential energy
+//! inside the object, found in closed form
+//! ([`crate::geometry::PreparedShape::segment_distance`]), so a contact
+//! slides along the link continuously. The finger's angles minimise the potential energy
 //! `E(theta) = 1/2 sum_i k_i (theta_i - phi_i)^2 + 1/2 k_c sum_c depth_c^2`
 //! (plus a stiff spring past each joint limit);
 //! at the minimum `K (theta - phi) = sum_c J_c^T F_c`, `F_c = k_c depth_c n_c`.
@@ -22,8 +22,8 @@
 use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::error::{Error, Result};
-use crate::geometry::Shape;
-use crate::kinematics::{ContactPoint, Finger, LIMIT_STIFFNESS};
+use crate::geometry::{AsPrepared, PreparedShape};
+use crate::kinematics::{ContactPoint, Finger, LIMIT_STIFFNESS, t};
 
 /// `|u| / (mu depth)` beyond which a regularised friction spring counts as
 /// sliding: `tanh(3) = 0.995` of the Coulomb limit.
@@ -44,7 +44,10 @@ const STALL_WINDOW: usize = 8;
 pub struct ContactModel {
     /// Normal stiffness of the penalty springs (N/m).
     pub stiffness: f64,
-    /// Golden-section iterations when locating a link's deepest point.
+    /// Golden-section iterations that located a link's deepest point. The
+    /// point is now found in closed form
+    /// ([`crate::geometry::PreparedShape::segment_distance`]) and this is
+    /// ignored; the field stays so that code that sets it still builds.
     pub search_iterations: usize,
 }
 
@@ -116,20 +119,69 @@ impl Equilibrium {
     }
 }
 
+/// The finger's joints and link directions at one configuration. A Newton
+/// evaluation needs them for the contact search, every contact's Jacobian
+/// and every friction spring's material point: computing the sines and
+/// cosines once per evaluation rather than per use is a tenth of the
+/// simulator's time.
+struct Frame {
+    j1: Point2<f64>,
+    j2: Point2<f64>,
+    t1: Vector2<f64>,
+    n1: Vector2<f64>,
+    t2: Vector2<f64>,
+    n2: Vector2<f64>,
+    l1: f64,
+}
+
+impl Frame {
+    fn new(finger: &Finger, j1: Point2<f64>, th: Vector2<f64>) -> Self {
+        let (t1, t2) = (t(th.x), t(th.x + th.y));
+        Self {
+            j1,
+            j2: j1 + finger.l1 * t1,
+            t1,
+            // n(a) = (-cos a, sin a) from t(a) = (-sin a, -cos a).
+            n1: Vector2::new(t1.y, -t1.x),
+            t2,
+            n2: Vector2::new(t2.y, -t2.x),
+            l1: finger.l1,
+        }
+    }
+
+    /// Where a material point of the finger is, in the palm frame.
+    fn point(&self, at: ContactPoint) -> Point2<f64> {
+        match at {
+            ContactPoint::Link1(l) => self.j1 + l * self.t1,
+            ContactPoint::Link2(s) => self.j2 + s * self.t2,
+        }
+    }
+
+    /// [`Finger::jacobian`] at this configuration.
+    fn jacobian(&self, at: ContactPoint) -> Matrix2<f64> {
+        match at {
+            ContactPoint::Link1(l) => Matrix2::from_columns(&[l * self.n1, Vector2::zeros()]),
+            ContactPoint::Link2(s) => Matrix2::from_columns(&[self.l1 * self.n1 + s * self.n2, s * self.n2]),
+        }
+    }
+}
+
 /// The contacts of the two links: for each, the point of the link deepest
 /// inside the object, if it is inside. A link-1 contact at J2 itself is left
 /// to link 2, which owns the corner.
 fn link_contacts(
     finger: &Finger,
-    j1: Point2<f64>,
-    shape: &Shape,
-    iterations: usize,
-    th: Vector2<f64>,
+    frame: &Frame,
+    shape: &PreparedShape,
 ) -> Vec<(usize, ContactPoint, Point2<f64>, crate::geometry::Proximity)> {
     let mut out = Vec::new();
     let (centre, radius) = shape.bounding_circle();
     for link in 0..2 {
-        let len = if link == 0 { finger.l1 } else { finger.l2 };
+        let (start, along, len) = if link == 0 {
+            (frame.j1, frame.t1, finger.l1)
+        } else {
+            (frame.j2, frame.t2, finger.l2)
+        };
         let at = |x: f64| {
             if link == 0 {
                 ContactPoint::Link1(x)
@@ -137,35 +189,31 @@ fn link_contacts(
                 ContactPoint::Link2(x)
             }
         };
-        let point = |x: f64| j1 + (finger.point(th.x, th.y, at(x)) - Point2::origin());
+        let end = start + len * along;
         // Most of the time a link is nowhere near the object: skip the
         // search when the segment misses the object's bounding circle.
-        let (a0, b0) = (point(0.0), point(len));
-        let e = b0 - a0;
-        let u = ((centre - a0).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
-        if (a0 + u * e - centre).norm() > radius {
+        let u = (centre - start).dot(&along).clamp(0.0, len);
+        if (start + u * along - centre).norm() > radius {
             continue;
         }
-        let depth_at = |x: f64| shape.proximity(point(x)).signed_distance;
         // The signed distance to a convex object is convex along a link.
-        let interior = crate::geometry::golden_section_min(depth_at, 0.0, len, iterations);
+        let depth = shape.segment_depth(start, end);
         // A deepest point inside the link is one contact. When the deepest
         // point is an end, every end that is inside is a contact: a link
         // lying flat on a face presses with both ends, and keeping only the
         // deeper one would make the contact jump from end to end.
-        let ends = [0.0, len];
-        let at_end = ends.iter().any(|&e| depth_at(e) <= depth_at(interior));
-        let candidates: Vec<(usize, f64)> = if at_end {
-            vec![(1, 0.0), (2, len)]
-        } else {
-            vec![(0, interior)]
-        };
-        for (slot, x) in candidates {
+        let at_end = depth.at_a <= depth.deepest || depth.at_b <= depth.deepest;
+        let candidates: &[usize] = if at_end { &[1, 2] } else { &[0] };
+        for &slot in candidates {
             // A link-1 contact at J2 belongs to link 2, which owns the corner.
             if link == 0 && slot == 2 {
                 continue;
             }
-            let p = point(x);
+            let (p, x) = match slot {
+                1 => (start, 0.0),
+                2 => (end, len),
+                _ => (start + depth.t * len * along, depth.t * len),
+            };
             let prox = shape.proximity(p);
             if prox.signed_distance < 0.0 {
                 out.push((link * 3 + slot, at(x), p, prox));
@@ -195,11 +243,6 @@ fn inherit_siblings(friction: &mut [Option<Friction>], touching: &[usize]) {
     }
 }
 
-/// Where a material point of the finger is, in the palm frame.
-fn material_point(finger: &Finger, j1: Point2<f64>, th: Vector2<f64>, at: ContactPoint) -> Point2<f64> {
-    j1 + (finger.point(th.x, th.y, at) - Point2::origin())
-}
-
 struct Evaluation {
     /// Potential energy, counting stuck friction springs (sliding friction
     /// has none).
@@ -212,7 +255,7 @@ struct Evaluation {
 fn evaluate(
     finger: &Finger,
     j1: Point2<f64>,
-    shape: &Shape,
+    shape: &PreparedShape,
     model: &ContactModel,
     mu: f64,
     friction: &[Option<Friction>],
@@ -237,7 +280,8 @@ fn evaluate(
     }
     let mut contacts = Vec::new();
     let kc = model.stiffness;
-    let found = link_contacts(finger, j1, shape, model.search_iterations, th);
+    let frame = Frame::new(finger, j1, th);
+    let found = link_contacts(finger, &frame, shape);
     let mut friction = friction.to_vec();
     friction.resize(SLOTS, None);
     inherit_siblings(&mut friction, &found.iter().map(|c| c.0).collect::<Vec<_>>());
@@ -245,7 +289,7 @@ fn evaluate(
         let depth = -prox.signed_distance;
         let n = prox.normal;
         let tangent = Vector2::new(-n.y, n.x);
-        let jac = finger.jacobian(th.x, th.y, at);
+        let jac = frame.jacobian(at);
         let jn = jac.transpose() * n;
         let normal_force = kc * depth * n;
         energy += 0.5 * kc * depth * depth;
@@ -262,7 +306,7 @@ fn evaluate(
                 // The spring holds a material point, so it has an exact
                 // potential; over one small increment that point stays at
                 // the contact.
-                let q = material_point(finger, j1, th, material);
+                let q = frame.point(material);
                 let u = (q - anchor).dot(&fixed);
                 // Regularised Coulomb friction: a spring of stiffness k_c for
                 // small u that saturates smoothly at mu N (tanh), so that the
@@ -271,7 +315,7 @@ fn evaluate(
                 let x = u / scale;
                 let spring = -mu * kc * depth * x.tanh() * fixed;
                 let sech2 = 1.0 - x.tanh() * x.tanh();
-                let jm = finger.jacobian(th.x, th.y, material);
+                let jm = frame.jacobian(material);
                 let jf = jm.transpose() * fixed;
                 gradient -= jm.transpose() * spring;
                 hessian += kc * sech2 * jf * jf.transpose();
@@ -312,11 +356,11 @@ fn evaluate(
 pub fn solve_equilibrium(
     finger: &Finger,
     j1: Point2<f64>,
-    shape: &Shape,
+    shape: &(impl AsPrepared + ?Sized),
     model: &ContactModel,
     start: (f64, f64),
 ) -> Result<Equilibrium> {
-    newton(finger, j1, shape, model, 0.0, &[], start)
+    newton(finger, j1, &shape.as_prepared(), model, 0.0, &[], start)
 }
 
 /// Solves for the equilibrium with Coulomb friction `mu`, updating the
@@ -329,18 +373,20 @@ pub fn solve_equilibrium(
 pub fn solve_with_friction(
     finger: &Finger,
     j1: Point2<f64>,
-    shape: &Shape,
+    shape: &(impl AsPrepared + ?Sized),
     model: &ContactModel,
     mu: f64,
     start: (f64, f64),
     memory: &mut ContactMemory,
 ) -> Result<Equilibrium> {
+    let shape = &*shape.as_prepared();
     memory.friction.resize(SLOTS, None);
     // Re-anchor every stuck contact at its current contact point, keeping
     // its friction force, so that a rolling contact point carries its force
     // along.
     let th0 = Vector2::new(start.0, start.1);
-    let current = link_contacts(finger, j1, shape, model.search_iterations, th0);
+    let frame0 = Frame::new(finger, j1, th0);
+    let current = link_contacts(finger, &frame0, shape);
     inherit_siblings(&mut memory.friction, &current.iter().map(|c| c.0).collect::<Vec<_>>());
     for slot in 0..SLOTS {
         let Some((_, at, p, prox)) = current.iter().find(|c| c.0 == slot).copied() else {
@@ -353,7 +399,7 @@ pub fn solve_with_friction(
             material,
         }) = memory.friction[slot]
         {
-            let u = (material_point(finger, j1, th0, material) - anchor).dot(&tangent);
+            let u = (frame0.point(material) - anchor).dot(&tangent);
             let fresh = Vector2::new(-prox.normal.y, prox.normal.x);
             memory.friction[slot] = Some(Friction::Stick {
                 anchor: p - u * fresh,
@@ -370,7 +416,7 @@ pub fn solve_with_friction(
             *slot = None;
         }
     }
-    let theta = Vector2::new(eq.theta.0, eq.theta.1);
+    let frame = Frame::new(finger, j1, Vector2::new(eq.theta.0, eq.theta.1));
     for c in &eq.contacts {
         let tangent = Vector2::new(-c.normal.y, c.normal.x);
         let slot = &mut memory.friction[c.sample];
@@ -388,10 +434,10 @@ pub fn solve_with_friction(
                 tangent: fixed,
                 material,
             }) => {
-                let u = (material_point(finger, j1, theta, material) - anchor).dot(&fixed);
+                let u = (frame.point(material) - anchor).dot(&fixed);
                 let limit = SATURATION * mu * c.depth;
                 let anchor = if u.abs() > limit {
-                    material_point(finger, j1, theta, material) - u.signum() * limit * fixed
+                    frame.point(material) - u.signum() * limit * fixed
                 } else {
                     anchor
                 };
@@ -409,7 +455,7 @@ pub fn solve_with_friction(
 fn newton(
     finger: &Finger,
     j1: Point2<f64>,
-    shape: &Shape,
+    shape: &PreparedShape,
     model: &ContactModel,
     mu: f64,
     friction: &[Option<Friction>],
@@ -556,7 +602,8 @@ fn levenberg_marquardt_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::{n, t};
+    use crate::geometry::Shape;
+    use crate::kinematics::n;
 
     fn finger() -> Finger {
         crate::scene::finger_of(&crate::config::GripperConfig::default_config().unwrap())

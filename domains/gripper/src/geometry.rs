@@ -109,16 +109,55 @@ impl Shape {
     }
 
     /// The smallest signed distance from the object to the segment `a b`,
-    /// and where on the segment (`a + t (b - a)`) it is. The signed distance
-    /// to a convex object is convex along a segment, so a golden-section
-    /// search finds it; 48 iterations narrow `t` to 1e-10.
+    /// and where on the segment (`a + t (b - a)`) it is. See
+    /// [`PreparedShape::segment_distance`].
     pub fn segment_distance(&self, a: Point2<f64>, b: Point2<f64>) -> (f64, f64) {
-        let f = |t: f64| self.proximity(a + (b - a) * t).signed_distance;
-        let t = golden_section_min(f, 0.0, 1.0, 48);
-        [(0.0, f(0.0)), (1.0, f(1.0)), (t, f(t))]
-            .into_iter()
-            .map(|(t, v)| (v, t))
-            .fold((f64::INFINITY, 0.0), |best, x| if x.0 < best.0 { x } else { best })
+        self.prepare().segment_distance(a, b)
+    }
+
+    /// The shape with what every proximity query needs computed once (see
+    /// [`PreparedShape`]).
+    pub fn prepare(&self) -> PreparedShape {
+        let kind = match self {
+            Shape::Circle { centre, radius } => Prepared::Circle {
+                centre: Point2::new(centre.0, centre.1),
+                radius: *radius,
+            },
+            Shape::Polygon {
+                vertices,
+                corner_radius,
+            } => {
+                let rounding = corner_radius.max(0.0);
+                let n = vertices.len();
+                let corner: Vec<Point2<f64>> = (0..n)
+                    .map(|i| {
+                        if rounding > 0.0 {
+                            inset_vertex(vertices, i, rounding)
+                        } else {
+                            Point2::new(vertices[i].0, vertices[i].1)
+                        }
+                    })
+                    .collect();
+                let edges = (0..n)
+                    .map(|i| {
+                        let (a, b) = (corner[i], corner[(i + 1) % n]);
+                        let e = b - a;
+                        Edge {
+                            a,
+                            e,
+                            inv_length2: 1.0 / e.norm_squared(),
+                            // Outward normal of a counter-clockwise edge.
+                            out: Vector2::new(e.y, -e.x).normalize(),
+                        }
+                    })
+                    .collect();
+                Prepared::Polygon { rounding, edges }
+            }
+        };
+        PreparedShape {
+            kind,
+            bounding: self.bounding_circle(),
+        }
     }
 
     /// A circle that contains the object: `(centre, radius)`.
@@ -138,37 +177,10 @@ impl Shape {
         }
     }
 
-    /// Signed distance, nearest boundary point and outward normal.
+    /// Signed distance, nearest boundary point and outward normal. Many
+    /// queries on one shape are faster on [`Shape::prepare`]'s result.
     pub fn proximity(&self, p: Point2<f64>) -> Proximity {
-        match self {
-            Shape::Circle { centre, radius } => {
-                let c = Point2::new(centre.0, centre.1);
-                let d = p - c;
-                let dist = d.norm();
-                // At the centre any direction is nearest; pick +y.
-                let normal = if dist > 0.0 { d / dist } else { Vector2::new(0.0, 1.0) };
-                Proximity {
-                    signed_distance: dist - radius,
-                    boundary: c + *radius * normal,
-                    normal,
-                }
-            }
-            Shape::Polygon {
-                vertices,
-                corner_radius,
-            } if *corner_radius > 0.0 => {
-                // The rounded polygon is the core's Minkowski sum with a disc.
-                let inner = polygon_proximity(vertices.len(), |i| inset_vertex(vertices, i, *corner_radius), p);
-                Proximity {
-                    signed_distance: inner.signed_distance - corner_radius,
-                    boundary: inner.boundary + *corner_radius * inner.normal,
-                    normal: inner.normal,
-                }
-            }
-            Shape::Polygon { vertices, .. } => {
-                polygon_proximity(vertices.len(), |i| Point2::new(vertices[i].0, vertices[i].1), p)
-            }
-        }
+        self.prepare().proximity(p)
     }
 
     /// A regular polygon with `sides` vertices, circumradius `radius`,
@@ -213,50 +225,263 @@ pub fn golden_section_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, iterations: 
     0.5 * (a + b)
 }
 
-/// Signed distance to the convex polygon with vertices `vertex(0..n)`
-/// (counter-clockwise).
-fn polygon_proximity(n: usize, vertex: impl Fn(usize) -> Point2<f64>, p: Point2<f64>) -> Proximity {
-    let mut best: Option<(f64, Point2<f64>)> = None;
-    let mut inside = true;
-    let mut max_plane = f64::NEG_INFINITY;
-    let mut max_plane_normal = Vector2::new(0.0, 1.0);
-    for i in 0..n {
-        let (a, b) = (vertex(i), vertex((i + 1) % n));
-        let e = b - a;
-        // Outward normal of a counter-clockwise edge.
-        let out = Vector2::new(e.y, -e.x).normalize();
-        let plane = (p - a).dot(&out);
-        if plane > 0.0 {
-            inside = false;
-        }
-        if plane > max_plane {
-            max_plane = plane;
-            max_plane_normal = out;
-        }
-        let t = ((p - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
-        let q = a + t * e;
-        let d = (p - q).norm();
-        if best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, q));
+/// A shape ready for many proximity queries: the contact search asks for
+/// the signed distance about a hundred times per link and Newton
+/// evaluation, so a rounded polygon's core vertices, its edges and their
+/// unit normals (square roots and divisions) are computed once, when a
+/// simulation starts, rather than at every query. [`Shape`] stays the form
+/// that is written in files and passed around; this one is derived from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedShape {
+    kind: Prepared,
+    bounding: (Point2<f64>, f64),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Prepared {
+    Circle {
+        centre: Point2<f64>,
+        radius: f64,
+    },
+    /// The core polygon (the faces moved inward by `rounding`; the polygon
+    /// itself when `rounding` is 0), whose Minkowski sum with a disc of
+    /// radius `rounding` is the object.
+    Polygon {
+        rounding: f64,
+        edges: Vec<Edge>,
+    },
+}
+
+/// One counter-clockwise edge of a core polygon, from `a` to `a + e`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Edge {
+    a: Point2<f64>,
+    e: Vector2<f64>,
+    inv_length2: f64,
+    /// Outward unit normal.
+    out: Vector2<f64>,
+}
+
+impl PreparedShape {
+    /// A circle that contains the object: `(centre, radius)`.
+    pub fn bounding_circle(&self) -> (Point2<f64>, f64) {
+        self.bounding
+    }
+
+    /// Signed distance, nearest boundary point and outward normal.
+    pub fn proximity(&self, p: Point2<f64>) -> Proximity {
+        match &self.kind {
+            Prepared::Circle { centre, radius } => {
+                let d = p - centre;
+                let dist = d.norm();
+                // At the centre any direction is nearest; pick +y.
+                let normal = if dist > 0.0 { d / dist } else { Vector2::new(0.0, 1.0) };
+                Proximity {
+                    signed_distance: dist - radius,
+                    boundary: centre + *radius * normal,
+                    normal,
+                }
+            }
+            Prepared::Polygon { rounding, edges } => {
+                let core = polygon_proximity(edges, p);
+                Proximity {
+                    signed_distance: core.signed_distance - rounding,
+                    boundary: core.boundary + *rounding * core.normal,
+                    normal: core.normal,
+                }
+            }
         }
     }
-    let (dist, q) = best.unwrap_or((0.0, p));
-    if inside {
-        // Inside a convex polygon the nearest boundary point lies
-        // on the least-violated edge plane.
-        Proximity {
+
+    /// The signed distance alone (what the deepest-point search needs).
+    pub fn signed_distance(&self, p: Point2<f64>) -> f64 {
+        match &self.kind {
+            Prepared::Circle { centre, radius } => (p - centre).norm() - radius,
+            Prepared::Polygon { rounding, edges } => polygon_signed_distance(edges, p) - rounding,
+        }
+    }
+
+    /// The smallest signed distance from the object to the segment `a b`,
+    /// and where on the segment (`a + t (b - a)`) it is, in closed form:
+    /// for a circle the segment's point nearest the centre; for a polygon
+    /// see [`polygon_deepest`]. The ends are evaluated at `a` and `b`
+    /// themselves, so that a deepest point at an end has exactly the end's
+    /// signed distance.
+    pub fn segment_distance(&self, a: Point2<f64>, b: Point2<f64>) -> (f64, f64) {
+        let d = self.segment_depth(a, b);
+        (d.deepest, d.t)
+    }
+
+    /// [`PreparedShape::segment_distance`] with the signed distances at the
+    /// two ends, which the contact search also needs.
+    pub(crate) fn segment_depth(&self, a: Point2<f64>, b: Point2<f64>) -> SegmentDepth {
+        let e = b - a;
+        let t = match &self.kind {
+            Prepared::Circle { centre, .. } => {
+                let length2 = e.norm_squared();
+                if length2 > 0.0 {
+                    ((centre - a).dot(&e) / length2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }
+            Prepared::Polygon { edges, .. } => polygon_deepest(edges, a, e),
+        };
+        let (at_a, at_b) = (self.signed_distance(a), self.signed_distance(b));
+        let inner = (t > 0.0 && t < 1.0).then(|| (self.signed_distance(a + e * t), t));
+        let (deepest, t) = [(at_a, 0.0), (at_b, 1.0)]
+            .into_iter()
+            .chain(inner)
+            .fold((f64::INFINITY, 0.0), |best, x| if x.0 < best.0 { x } else { best });
+        SegmentDepth { deepest, t, at_a, at_b }
+    }
+}
+
+/// Where on the segment `a + t e`, `t` in `[0, 1]`, the signed distance to
+/// the convex polygon with these edges is smallest. The contact search
+/// asks this for every link at every Newton evaluation, and a
+/// golden-section search needed fifty distance queries for it; this is
+/// exact and takes a handful.
+///
+/// Where the segment enters the polygon, the signed distance there is the
+/// largest of the edge-plane distances, each affine in `t`, so its minimum
+/// is at an end or where two planes with slopes of opposite signs (or one
+/// flat) cross. Where it misses the polygon, the nearest pair of points of
+/// two disjoint convex sets includes a vertex of one of them: an end of the
+/// segment, or a polygon vertex's projection onto it.
+fn polygon_deepest(edges: &[Edge], a: Point2<f64>, e: Vector2<f64>) -> f64 {
+    let plane = |edge: &Edge, t: f64| (a + e * t - edge.a).dot(&edge.out);
+    let largest = |t: f64| {
+        edges
+            .iter()
+            .map(|edge| plane(edge, t))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let mut best = [0.0, 1.0]
+        .into_iter()
+        .map(|t| (largest(t), t))
+        .fold((f64::INFINITY, 0.0), |b, x| if x.0 < b.0 { x } else { b });
+    for (i, p) in edges.iter().enumerate() {
+        let sp = e.dot(&p.out);
+        for q in &edges[i + 1..] {
+            let sq = e.dot(&q.out);
+            // At a minimum inside (0, 1), one active plane does not fall
+            // and another does not rise.
+            if sp == sq || (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) {
+                continue;
+            }
+            let t = (plane(q, 0.0) - plane(p, 0.0)) / (sp - sq);
+            if t > 0.0 && t < 1.0 {
+                let v = largest(t);
+                if v < best.0 {
+                    best = (v, t);
+                }
+            }
+        }
+    }
+    if best.0 < 0.0 {
+        return best.1;
+    }
+    let length2 = e.norm_squared();
+    let projections = edges.iter().map(|edge| {
+        if length2 > 0.0 {
+            ((edge.a - a).dot(&e) / length2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    });
+    [0.0, 1.0]
+        .into_iter()
+        .chain(projections)
+        .map(|t| (nearest_on_edges(edges, a + e * t).0, t))
+        .fold((f64::INFINITY, 0.0), |b, x| if x.0 < b.0 { x } else { b })
+        .1
+}
+
+/// The deepest point of a segment `a b` in an object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SegmentDepth {
+    /// The smallest signed distance along the segment ...
+    pub deepest: f64,
+    /// ... at `a + t (b - a)`.
+    pub t: f64,
+    /// The signed distances at `a` and `b`.
+    pub at_a: f64,
+    pub at_b: f64,
+}
+
+/// An object the equilibrium solver accepts: a [`Shape`], prepared on each
+/// call, or a [`PreparedShape`], prepared once by the caller.
+pub trait AsPrepared {
+    fn as_prepared(&self) -> std::borrow::Cow<'_, PreparedShape>;
+}
+
+impl AsPrepared for Shape {
+    fn as_prepared(&self) -> std::borrow::Cow<'_, PreparedShape> {
+        std::borrow::Cow::Owned(self.prepare())
+    }
+}
+
+impl AsPrepared for PreparedShape {
+    fn as_prepared(&self) -> std::borrow::Cow<'_, PreparedShape> {
+        std::borrow::Cow::Borrowed(self)
+    }
+}
+
+/// Signed distance to a convex polygon given by its counter-clockwise
+/// edges, with the nearest boundary point and the outward normal there.
+fn polygon_proximity(edges: &[Edge], p: Point2<f64>) -> Proximity {
+    let (max_plane, max_plane_normal) = edges
+        .iter()
+        .fold((f64::NEG_INFINITY, Vector2::new(0.0, 1.0)), |best, edge| {
+            let plane = (p - edge.a).dot(&edge.out);
+            if plane > best.0 { (plane, edge.out) } else { best }
+        });
+    if max_plane <= 0.0 {
+        // Inside a convex polygon the nearest boundary point lies on the
+        // least-violated edge plane.
+        return Proximity {
             signed_distance: max_plane,
             boundary: p - max_plane * max_plane_normal,
             normal: max_plane_normal,
-        }
+        };
+    }
+    let (dist2, q) = nearest_on_edges(edges, p);
+    let dist = dist2.sqrt();
+    let normal = if dist > 0.0 { (p - q) / dist } else { max_plane_normal };
+    Proximity {
+        signed_distance: dist,
+        boundary: q,
+        normal,
+    }
+}
+
+/// [`polygon_proximity`]'s signed distance alone.
+fn polygon_signed_distance(edges: &[Edge], p: Point2<f64>) -> f64 {
+    let max_plane = edges
+        .iter()
+        .map(|edge| (p - edge.a).dot(&edge.out))
+        .fold(f64::NEG_INFINITY, f64::max);
+    if max_plane <= 0.0 {
+        max_plane
     } else {
-        let normal = if dist > 0.0 { (p - q) / dist } else { max_plane_normal };
-        Proximity {
-            signed_distance: dist,
-            boundary: q,
-            normal,
+        nearest_on_edges(edges, p).0.sqrt()
+    }
+}
+
+/// The squared distance from `p` to the nearest point of the edges, and
+/// that point.
+fn nearest_on_edges(edges: &[Edge], p: Point2<f64>) -> (f64, Point2<f64>) {
+    let mut best = (f64::INFINITY, p);
+    for edge in edges {
+        let t = ((p - edge.a).dot(&edge.e) * edge.inv_length2).clamp(0.0, 1.0);
+        let q = edge.a + t * edge.e;
+        let d2 = (p - q).norm_squared();
+        if d2 < best.0 {
+            best = (d2, q);
         }
     }
+    best
 }
 
 /// Vertex `i` of the polygon moved `rounding` inside both of its edges.
@@ -332,6 +557,43 @@ mod tests {
         let p = sq.proximity(q);
         assert!((p.signed_distance + 0.01).abs() < 1e-12);
         assert!((p.normal - Vector2::new(0.6, 0.8)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn deepest_points_of_segments_match_dense_sampling_and_golden_section() {
+        let shapes = [
+            Shape::Circle {
+                centre: (0.01, -0.02),
+                radius: 0.012,
+            },
+            Shape::regular_polygon((0.0, 0.0), 0.015, 6, 0.3, 0.001),
+            Shape::regular_polygon((0.0, 0.0), 0.015, 3, 1.1, 0.001),
+            Shape::regular_polygon((0.0, 0.0), 0.015, 4, 0.2, 0.0),
+        ];
+        for shape in &shapes {
+            let prepared = shape.clone().check().unwrap().prepare();
+            for k in 0..200 {
+                // Deterministic segments of 5 to 70 mm through, beside and
+                // far from the object, at every angle.
+                let x = k as f64;
+                let a = Point2::new(0.04 * (x * 0.713).sin(), 0.04 * (x * 1.37).cos());
+                let angle = x * 2.399;
+                let length = 0.005 + 0.065 * (0.5 + 0.5 * (x * 0.31).sin());
+                let b = a + length * Vector2::new(angle.cos(), angle.sin());
+                let (value, t) = prepared.segment_distance(a, b);
+                let f = |t: f64| prepared.signed_distance(a + (b - a) * t);
+                // The value is the signed distance at the returned point ...
+                assert!((f(t) - value).abs() < 1e-15, "{shape:?} {k}");
+                // ... no sample of the segment is deeper ...
+                let sampled = (0..=4000).map(|i| f(i as f64 / 4000.0)).fold(f64::INFINITY, f64::min);
+                assert!(value <= sampled + 1e-15, "{shape:?} {k}: {value} vs {sampled}");
+                // ... and a golden-section search (valid since the signed
+                // distance is convex along a segment) agrees.
+                let g = golden_section_min(f, 0.0, 1.0, 80);
+                let golden = f(g).min(f(0.0)).min(f(1.0));
+                assert!((value - golden).abs() < 1e-12, "{shape:?} {k}: {value} vs {golden}");
+            }
+        }
     }
 
     #[test]

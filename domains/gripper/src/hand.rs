@@ -10,7 +10,7 @@ use nalgebra::{Point2, Vector2};
 
 use crate::config::GripperConfig;
 use crate::error::Result;
-use crate::geometry::Shape;
+use crate::geometry::{PreparedShape, Shape};
 use crate::scene::HandPose;
 use crate::sim::{FingerSim, Label, MAX_INCREMENT};
 
@@ -18,7 +18,8 @@ use crate::sim::{FingerSim, Label, MAX_INCREMENT};
 #[derive(Debug, Clone)]
 pub struct HandSim {
     config: GripperConfig,
-    shape: Shape,
+    /// The object, prepared for the palm's contact search.
+    shape: PreparedShape,
     right: FingerSim,
     /// The left finger, in the mirrored scene.
     left: FingerSim,
@@ -67,7 +68,7 @@ impl HandSim {
         let left = FingerSim::new(config, mirror_shape(&shape, axis), mu, base)?;
         Ok(Self {
             config: config.clone(),
-            shape,
+            shape: shape.prepare(),
             right,
             left,
             base,
@@ -195,7 +196,7 @@ impl HandSim {
 }
 
 /// How deep the palm segment reaches into the object (0 when clear).
-fn palm_penetration(shape: &Shape, a: Point2<f64>, b: Point2<f64>) -> f64 {
+fn palm_penetration(shape: &PreparedShape, a: Point2<f64>, b: Point2<f64>) -> f64 {
     (-shape.segment_distance(a, b).0).max(0.0)
 }
 

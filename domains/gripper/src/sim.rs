@@ -14,7 +14,7 @@ use nalgebra::{Point2, Vector2};
 use crate::config::GripperConfig;
 use crate::equilibrium::{ContactMemory, ContactModel, Equilibrium, solve_with_friction};
 use crate::error::{Error, Result};
-use crate::geometry::Shape;
+use crate::geometry::{PreparedShape, Shape};
 use crate::kinematics::{ContactPoint, Finger, n, t};
 use crate::scene::finger_of;
 use crate::states::ContactState;
@@ -118,7 +118,8 @@ pub fn classify(finger: &Finger, eq: &Equilibrium) -> Label {
 #[derive(Debug, Clone)]
 pub struct FingerSim {
     finger: Finger,
-    shape: Shape,
+    /// The object, prepared once for the many proximity queries.
+    shape: PreparedShape,
     mu: f64,
     model: ContactModel,
     base: Point2<f64>,
@@ -134,6 +135,7 @@ impl FingerSim {
         let finger = finger_of(config);
         let model = ContactModel::default();
         let mut memory = ContactMemory::default();
+        let shape = shape.prepare();
         let equilibrium = solve_with_friction(
             &finger,
             base,
