@@ -336,3 +336,298 @@ pub fn bounds_against_time(problems: &[(String, Vec<BoundSeries>)], path: &Path)
     }
     save_figure(&svg, path)
 }
+
+/// One trial episode as frames, one panel per step: the palm and both
+/// fingers (the left one mirrored), the object, the contact points (red),
+/// the action taken, what the sensors then reported (each finger's contact
+/// class and its most likely contact state, and whether `Fmax` stopped
+/// the motion) and the controller's most likely state before acting. The
+/// panels share their axes (millimetres), so the hand's motion shows.
+pub fn replay(
+    config: &GripperConfig,
+    classes: &pomdp_gripper::finger_readings::ReadingClasses,
+    policy: &str,
+    episode: u64,
+    trace: &pomdp_gripper::trials::EpisodeTrace,
+    path: &Path,
+) -> Result<()> {
+    use nalgebra::Point2;
+    use pomdp_gripper::finger_readings::CLASSES;
+    use pomdp_gripper::geometry::Shape;
+    use pomdp_gripper::scene::HandPose;
+    figure_format(path)?;
+    let frames = &trace.frames;
+    if frames.is_empty() {
+        bail!("the episode has no frames");
+    }
+    let poses: Vec<HandPose> = frames
+        .iter()
+        .map(|f| HandPose::new(config, Point2::new(f.base.0, f.base.1), f.right, f.left))
+        .collect();
+    let outline: Vec<(f64, f64)> = match &trace.scene.shape {
+        Shape::Circle { centre, radius } => (0..=48)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 48.0;
+                (centre.0 + radius * a.cos(), centre.1 + radius * a.sin())
+            })
+            .collect(),
+        Shape::Polygon { vertices, .. } => vertices.iter().chain(vertices.first()).copied().collect(),
+    };
+    let mm = |p: (f64, f64)| (p.0 * 1e3, p.1 * 1e3);
+    // Shared axes: everything any frame shows, with a margin, made square.
+    let mut xs: Vec<f64> = outline.iter().map(|p| p.0).collect();
+    let mut ys: Vec<f64> = outline.iter().map(|p| p.1).collect();
+    for pose in &poses {
+        for p in pose.grasp_polygon() {
+            xs.push(p.x);
+            ys.push(p.y);
+        }
+    }
+    let (x0, x1) = (
+        xs.iter().copied().fold(f64::INFINITY, f64::min),
+        xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let (y0, y1) = (
+        ys.iter().copied().fold(f64::INFINITY, f64::min),
+        ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let side = (x1 - x0).max(y1 - y0) * 1e3 + 20.0;
+    let (cx, cy) = (0.5 * (x0 + x1) * 1e3, 0.5 * (y0 + y1) * 1e3);
+    let xr = (cx - side / 2.0)..(cx + side / 2.0);
+    let yr = (cy - side / 2.0)..(cy + side / 2.0);
+    let cols = 6usize.min(frames.len());
+    let rows = frames.len().div_ceil(cols);
+    let panel = 240u32;
+    let header = 40u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (cols as u32 * panel, rows as u32 * (panel + 44) + header))
+            .into_drawing_area();
+        root.fill(&WHITE)?;
+        let (title, body) = root.split_vertically(header);
+        let verdict = if trace.result.success {
+            "held"
+        } else if trace.result.simulation_failed {
+            "simulation failed"
+        } else {
+            "not held"
+        };
+        title.draw(&Text::new(
+            format!(
+                "{policy}, trial episode {episode}: {verdict} after {} actions (object diameter {:.1} mm, friction {:.2})",
+                trace.result.steps,
+                2e3 * trace.scene.shape.bounding_circle().1,
+                trace.scene.mu
+            ),
+            (10, 12),
+            ("sans-serif", 16).into_font(),
+        ))?;
+        let cells = body.split_evenly((rows, cols));
+        for (k, (frame, pose)) in frames.iter().zip(&poses).enumerate() {
+            let area = &cells[k];
+            let action = frame.action.map_or("(end)".to_string(), |a| a.name().to_string());
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{k}: {action}"), ("sans-serif", 13))
+                .margin(4)
+                .build_cartesian_2d(xr.clone(), yr.clone())?;
+            chart.draw_series(std::iter::once(Polygon::new(
+                outline.iter().map(|&p| mm(p)).collect::<Vec<_>>(),
+                RGBColor(200, 200, 200).filled(),
+            )))?;
+            let finger = |f: &pomdp_gripper::FingerPose| {
+                vec![mm((f.j1.x, f.j1.y)), mm((f.j2.x, f.j2.y)), mm((f.tip.x, f.tip.y))]
+            };
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![
+                    mm((pose.left.j1.x, pose.left.j1.y)),
+                    mm((pose.right.j1.x, pose.right.j1.y)),
+                ],
+                BLACK.stroke_width(4),
+            )))?;
+            for f in [&pose.right, &pose.left] {
+                chart.draw_series(std::iter::once(PathElement::new(finger(f), BLUE.stroke_width(2))))?;
+            }
+            chart.draw_series(frame.contacts.iter().map(|&p| Circle::new(mm(p), 3, RED.filled())))?;
+            let mut lines = vec![format!(
+                "true: R {} / L {}",
+                frame.states.0.number(),
+                frame.states.1.number()
+            )];
+            if let Some((r, l, stopped)) = frame.sensed {
+                lines.push(format!(
+                    "read: R {} ({}) / L {} ({}){}",
+                    CLASSES[classes.class(r)],
+                    classes.state(r).number(),
+                    CLASSES[classes.class(l)],
+                    classes.state(l).number(),
+                    if stopped { ", stopped" } else { "" }
+                ));
+            }
+            if let Some(b) = &frame.belief {
+                lines.push(format!("belief: {b}"));
+            }
+            for (i, line) in lines.iter().enumerate() {
+                area.draw(&Text::new(
+                    line.clone(),
+                    (6, panel as i32 - 2 + 13 * i as i32),
+                    ("sans-serif", 11).into_font(),
+                ))?;
+            }
+        }
+        root.present()?;
+    }
+    save_figure(&svg, path)
+}
+
+/// The position model's cells, drawn over the resting hand in the hand
+/// frame (millimetres from the centreline and the resting-tip line): on the
+/// left, how often a grasp from the cell held in the estimate, with the
+/// cells the trial scenes start in outlined; on the right, what the fingers
+/// touch there most often. Unreachable cells are dark grey.
+pub fn position_cells(
+    config: &GripperConfig,
+    grid: &pomdp_gripper::position_grid::PositionGrid,
+    exploration: &pomdp_gripper::exploration::Exploration,
+    start: &[f64],
+    path: &Path,
+) -> Result<()> {
+    use nalgebra::Point2;
+    use pomdp_gripper::finger_readings::class_of_state;
+    use pomdp_gripper::position_grid::HandFrame;
+    use pomdp_gripper::scene::HandPose;
+    use pomdp_gripper::states::GraspAction;
+    figure_format(path)?;
+    let frame = HandFrame::of(config);
+    let rest = HandPose::new(
+        config,
+        Point2::origin(),
+        (config.phi1, config.phi2),
+        (config.phi1, config.phi2),
+    );
+    let hand = |f: &pomdp_gripper::FingerPose| -> Vec<(f64, f64)> {
+        [f.j1, f.j2, f.tip]
+            .iter()
+            .map(|p| {
+                let r = frame.relative(Point2::origin(), (p.x, p.y));
+                (r.0 * 1e3, r.1 * 1e3)
+            })
+            .collect()
+    };
+    let grasp = GraspAction::ALL
+        .iter()
+        .position(|&a| a == GraspAction::Grasp)
+        .unwrap_or(6);
+    let h = grid.cell_size() * 1e3;
+    let (nx, ny) = grid.shape();
+    let (x0, y0) = grid.corner(0);
+    let (x0, y0) = (x0 * 1e3, y0 * 1e3);
+    let (x1, y1) = (x0 + nx as f64 * h, y0 + ny as f64 * h);
+    // Contact categories: none, inside, outside, tip, several.
+    let category = |cell: usize| -> Option<usize> {
+        let seen = &exploration.seen[cell];
+        if seen.is_empty() {
+            return None;
+        }
+        let mut counts = [0usize; 5];
+        for s in seen {
+            let (r, l) = (class_of_state(s.right_state()), class_of_state(s.left_state()));
+            let kind = |c: usize| match c {
+                0 => 0,
+                1 | 2 => 1,
+                3 => 3,
+                _ => 2,
+            };
+            let k = match (kind(r), kind(l)) {
+                (0, k) | (k, 0) => k,
+                (a, b) if a == b => a,
+                _ => 4,
+            };
+            counts[k] += 1;
+        }
+        (0..5).max_by_key(|&k| counts[k])
+    };
+    let palette = [
+        RGBColor(245, 245, 245),
+        RGBColor(80, 160, 80),
+        RGBColor(220, 120, 50),
+        RGBColor(90, 120, 220),
+        RGBColor(160, 90, 160),
+    ];
+    let names = [
+        "no contact",
+        "inside a finger",
+        "outside a finger",
+        "fingertip",
+        "several",
+    ];
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1200, 640)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((1, 2));
+        for (p, area) in panels.iter().enumerate() {
+            let caption = if p == 0 {
+                "P(grasp holds) per cell; trial starts outlined"
+            } else {
+                "what the fingers touch most often"
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(caption, ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(44)
+                .build_cartesian_2d(x0..x1, y0..(y1 + 45.0))?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("object centre x from the centreline (mm)")
+                .y_desc("y from the resting-tip line (mm)")
+                .draw()?;
+            for cell in 0..grid.len() / grid.size_classes() {
+                let (cx, cy) = grid.corner(cell);
+                let r = [(cx * 1e3, cy * 1e3), (cx * 1e3 + h, cy * 1e3 + h)];
+                let colour = if !exploration.reached(cell) {
+                    RGBColor(70, 70, 70)
+                } else if p == 0 {
+                    let n = exploration.samples[grasp][cell];
+                    let held = exploration.held[cell];
+                    if n == 0 {
+                        RGBColor(255, 255, 255)
+                    } else {
+                        shade(f64::from(held) / f64::from(n))
+                    }
+                } else {
+                    category(cell).map_or(RGBColor(70, 70, 70), |k| palette[k])
+                };
+                chart.draw_series(std::iter::once(Rectangle::new(r, colour.filled())))?;
+                if p == 0 && start.get(cell).copied().unwrap_or(0.0) > 0.0 {
+                    chart.draw_series(std::iter::once(Rectangle::new(r, RED.stroke_width(1))))?;
+                }
+            }
+            for f in [&rest.right, &rest.left] {
+                chart.draw_series(std::iter::once(PathElement::new(hand(f), BLACK.stroke_width(3))))?;
+            }
+            let palm = [hand(&rest.left)[0], hand(&rest.right)[0]];
+            chart.draw_series(std::iter::once(PathElement::new(palm.to_vec(), BLACK.stroke_width(5))))?;
+            if p == 1 {
+                for (k, name) in names.iter().enumerate() {
+                    let colour = palette[k];
+                    chart.draw_series(std::iter::once(Rectangle::new(
+                        [
+                            (x0 + 2.0, y1 + 40.0 - 8.0 * k as f64),
+                            (x0 + 6.0, y1 + 36.0 - 8.0 * k as f64),
+                        ],
+                        colour.filled(),
+                    )))?;
+                    chart.draw_series(std::iter::once(Text::new(
+                        name.to_string(),
+                        (x0 + 8.0, y1 + 40.5 - 8.0 * k as f64),
+                        ("sans-serif", 12).into_font(),
+                    )))?;
+                }
+            }
+        }
+        root.present()?;
+    }
+    save_figure(&svg, path)
+}

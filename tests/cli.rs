@@ -325,24 +325,47 @@ fn grasp_distinguishability_and_bad_configs() {
 
 /// The success rate of the named policy in a `grasp run --json` list.
 fn success_of(policies: &[serde_json::Value], name: &str) -> f64 {
+    row_of(policies, name)["success_rate"].as_f64().unwrap()
+}
+
+fn row_of<'a>(policies: &'a [serde_json::Value], name: &str) -> &'a serde_json::Value {
     policies
         .iter()
         .find(|p| p["name"] == name)
-        .and_then(|p| p["success_rate"].as_f64())
         .unwrap_or_else(|| panic!("no policy {name} in {policies:?}"))
 }
 
+/// The default grasp configuration with objects at most 20 mm off-centre,
+/// a grid to match, three samples per row and `episodes` trial scenes.
+fn small_grasp_config(episodes: usize) -> String {
+    let mut text = pomdp_gripper::DEFAULT_CONFIG.to_string();
+    for (from, to) in [
+        ("offset_x: (-0.040, 0.040)", "offset_x: (-0.020, 0.020)".to_string()),
+        ("x: (-0.060, 0.060)", "x: (-0.030, 0.030)".to_string()),
+        (
+            "min_samples: 20,\n        walk_length",
+            "min_samples: 3,\n        walk_length".to_string(),
+        ),
+        ("episodes: 300", format!("episodes: {episodes}")),
+    ] {
+        assert!(text.contains(from), "the default configuration has no `{from}`");
+        text = text.replace(from, &to);
+    }
+    text
+}
+
 #[test]
-fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_once() {
+fn grasp_run_writes_every_output_and_agrees_with_the_library() {
     let dir = scratch("grasp-run");
+    let config_file = write(&dir, "small.ron", &small_grasp_config(40));
     let out = dir.join("run");
     let o = pomdp(&[
         "grasp",
         "run",
-        "--scenes",
-        "60",
-        "--episodes",
-        "24",
+        "--config",
+        &config_file,
+        "--solver",
+        "qmdp,hsvi",
         "--time-limit",
         "1",
         "--out",
@@ -351,16 +374,18 @@ fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_onc
     ]);
     let v = json(&o);
     for file in [
-        "grasp.pomdp",
-        "grasp.ron",
+        "config.ron",
         "estimate.ron",
-        "greedy.policy",
+        "run.ron",
+        "grasp-position.pomdp",
         "qmdp.policy",
-        "perseus.policy",
-        "grasp-split.pomdp",
-        "perseus-split.policy",
+        "qmdp.ron",
+        "hsvi.policy",
+        "results.json",
         "report.md",
         "success.svg",
+        "cells.svg",
+        "replay-success.svg",
     ] {
         assert!(out.join(file).is_file(), "{file} missing; stderr: {}", stderr(&o));
     }
@@ -369,12 +394,12 @@ fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_onc
     assert_eq!(
         names,
         [
-            "greedy",
-            "qmdp",
-            "perseus",
-            "perseus-split",
+            "oracle",
+            "tactile-search",
+            "scripted-descent",
             "grasp-immediately",
-            "scripted-descent"
+            "qmdp",
+            "hsvi"
         ]
     );
     for p in policies {
@@ -383,49 +408,115 @@ fn grasp_run_writes_every_output_and_the_policy_is_no_worse_than_grasping_at_onc
         let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
         assert!((0.0..=1.0).contains(&rate) && lo <= rate && rate <= hi, "{p}");
         assert!(p["mean_steps"].as_f64().unwrap() >= 1.0, "{p}");
-        assert_eq!(p["episodes"], 24);
+        assert_eq!(p["episodes"], 40);
     }
-    // The same seeded scenes for every policy.
-    assert!(success_of(policies, "perseus") >= success_of(policies, "grasp-immediately"));
-    assert!(success_of(policies, "perseus-split") >= success_of(policies, "grasp-immediately"));
-    // Perseus's bounds are ordered.
-    let perseus = policies.iter().find(|p| p["name"] == "perseus").unwrap();
-    assert!(perseus["lower_bound"].as_f64().unwrap() <= perseus["upper_bound"].as_f64().unwrap() + 1e-9);
+    // Grasping at once never holds: every scene starts below the tips.
+    assert_eq!(success_of(policies, "grasp-immediately"), 0.0);
+    let hsvi = row_of(policies, "hsvi");
+    assert!(hsvi["lower_bound"].as_f64().unwrap() <= hsvi["upper_bound"].as_f64().unwrap() + 1e-9);
+    assert!(hsvi["model_return"].is_array(), "{hsvi}");
     // The written model reads back with the sizes of the report.
     let info = json(&pomdp(&[
         "info",
-        &out.join("grasp.pomdp").display().to_string(),
+        &out.join("grasp-position.pomdp").display().to_string(),
         "--json",
     ]));
-    assert_eq!(info["states"], 14);
+    assert_eq!(info["states"], v["states"]);
     assert_eq!(info["actions"], 7);
-    assert_eq!(info["observations"], 900);
-    let split = json(&pomdp(&[
-        "info",
-        &out.join("grasp-split.pomdp").display().to_string(),
-        "--json",
-    ]));
-    assert_eq!(split["states"], 15);
+    assert_eq!(info["observations"], 72);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
-        report.contains("| perseus |") && report.contains("scripted-descent"),
+        report.contains("| hsvi |") && report.contains("Markov check"),
         "{report}"
     );
+    // The library, on the same configuration, gives the same rows for
+    // everything that does not depend on a solver's wall clock.
+    use pomdp_gripper::pipeline::{NoProgress, PipelineOptions, prepare, run_suite};
+    let config = pomdp_gripper::GripperParams::from_ron(&small_grasp_config(40), "small.ron")
+        .unwrap()
+        .check()
+        .unwrap();
+    let options = PipelineOptions {
+        solvers: vec![pomdp_solvers::SolverKind::Qmdp],
+        ..PipelineOptions::default()
+    }
+    .check()
+    .unwrap();
+    let prepared = prepare(&config, &options, &NoProgress).unwrap();
+    let run = run_suite(
+        &prepared,
+        pomdp_gripper::SensorSuite::JointAngles,
+        &options,
+        &NoProgress,
+    )
+    .unwrap();
+    for row in &run.rows {
+        let cli = row_of(policies, &row.trials.name);
+        assert_eq!(cli["successes"], row.trials.successes, "{}", row.trials.name);
+        assert_eq!(
+            cli["mean_steps"].as_f64().unwrap(),
+            row.trials.mean_steps,
+            "{}",
+            row.trials.name
+        );
+    }
+    // A replay redraws a trial episode: a valid SVG whose title names the
+    // policy and the episode, and whose outcome is the trial's.
+    let qmdp_row = run.rows.iter().position(|r| r.trials.name == "qmdp").unwrap();
+    for (policy, row) in [("qmdp", qmdp_row), ("tactile-search", 1)] {
+        let figure = dir.join(format!("replay-{policy}.svg"));
+        let o = pomdp(&[
+            "grasp",
+            "replay",
+            "--run",
+            &out.display().to_string(),
+            "--policy",
+            policy,
+            "--episode",
+            "0",
+            "--out",
+            &figure.display().to_string(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let held = run.episodes[row][0].success;
+        assert!(
+            stderr(&o).contains(if held { ": held in" } else { ": not held in" }),
+            "{}",
+            stderr(&o)
+        );
+        let svg = std::fs::read_to_string(&figure).unwrap();
+        let tree = resvg::usvg::Tree::from_str(&svg, &resvg::usvg::Options::default());
+        assert!(tree.is_ok(), "{policy}: not a valid SVG");
+        assert!(svg.contains(&format!("{policy}, trial episode 0")), "{policy}");
+    }
+    let o = pomdp(&[
+        "grasp",
+        "replay",
+        "--run",
+        &out.display().to_string(),
+        "--policy",
+        "nope",
+        "--episode",
+        "0",
+        "--out",
+        &dir.join("x.svg").display().to_string(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("qmdp, hsvi"), "{}", stderr(&o));
 }
 
 #[test]
 fn grasp_compare_sensors_runs_each_suite_on_the_same_scenes() {
     let dir = scratch("grasp-sensors");
+    let config_file = write(&dir, "small.ron", &small_grasp_config(12));
     let out = dir.join("cmp");
     let v = json(&pomdp(&[
         "grasp",
         "compare-sensors",
-        "--scenes",
-        "30",
-        "--episodes",
-        "12",
-        "--time-limit",
-        "0.5",
+        "--config",
+        &config_file,
+        "--solver",
+        "qmdp",
         "--out",
         &out.display().to_string(),
         "--json",
@@ -433,31 +524,36 @@ fn grasp_compare_sensors_runs_each_suite_on_the_same_scenes() {
     let suites = v["suites"].as_array().unwrap();
     let names: Vec<&str> = suites.iter().map(|s| s["suite"].as_str().unwrap()).collect();
     assert_eq!(names, ["joints", "joints+pads", "pads"]);
-    let observations: Vec<u64> = suites.iter().map(|s| s["observations"].as_u64().unwrap()).collect();
-    assert_eq!(observations, [900, 900 * 32, 32]);
-    // Grasping at once ignores the sensors: identical on every suite.
-    let immediate: Vec<f64> = suites
-        .iter()
-        .map(|s| success_of(s["policies"].as_array().unwrap(), "grasp-immediately"))
-        .collect();
-    assert!(immediate.iter().all(|&r| r == immediate[0]), "{immediate:?}");
+    // Grasping at once and the oracle ignore the sensors: identical on
+    // every suite.
+    for rule in ["grasp-immediately", "oracle"] {
+        let rates: Vec<f64> = suites
+            .iter()
+            .map(|s| success_of(s["policies"].as_array().unwrap(), rule))
+            .collect();
+        assert!(rates.iter().all(|&r| r == rates[0]), "{rule}: {rates:?}");
+    }
     assert!(out.join("sensors.svg").is_file() && out.join("report.md").is_file());
-    assert!(out.join("joints-pads").join("grasp.pomdp").is_file());
+    assert!(out.join("joints-pads").join("grasp-position.pomdp").is_file());
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("| joints+pads | qmdp |"), "{report}");
 }
 
 #[test]
-fn grasp_run_rejects_bad_configurations_clearly() {
+fn grasp_run_rejects_bad_configurations_and_options_clearly() {
     let dir = scratch("grasp-run-bad");
     let out = dir.join("never").display().to_string();
     let cases = [
         ("size: (0.010, 0.030)", "size: (0.030, 0.010)", "`scenes.size`"),
         ("episodes: 300", "episodes: 0", "`trials.episodes`"),
-        (
-            "        seed: 1,\n    ),\n    pads",
-            "        seed: 0,\n    ),\n    pads",
-            "`trials.seed`",
-        ),
+        ("        seed: 2,\n    ),", "        seed: 1,\n    ),", "`trials.seed`"),
         ("discount: 0.95", "discount: 1.5", "`discount`"),
+        ("x: (-0.060, 0.060)", "x: (-0.060, 0.061)", "`position.x`"),
+        (
+            "min_samples: 20,\n        walk_length",
+            "min_samples: 0,\n        walk_length",
+            "`exploration.min_samples`",
+        ),
         (
             "refine_link2: 1",
             "refine_link2: 2",
@@ -471,9 +567,23 @@ fn grasp_run_rejects_bad_configurations_clearly() {
         assert!(!o.status.success(), "{to} was accepted");
         assert!(stderr(&o).contains(expected), "{to}: {}", stderr(&o));
     }
-    let o = pomdp(&["grasp", "run", "--solver", "fib", "--out", &out]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("returns a policy"), "{}", stderr(&o));
+    for (args, expected) in [
+        (&["--solver", "fib"][..], "gives a bound, not a policy"),
+        (&["--model", "tiny"][..], "expected position or paper"),
+        (
+            &["--observations", "guessed"][..],
+            "expected analytic, empirical or mixed",
+        ),
+        (&["--time-limit", "0"][..], "`time_limit`"),
+        (&["--model", "paper", "--observations", "empirical"][..], "analytic"),
+    ] {
+        let mut all = vec!["grasp", "run", "--out", &out];
+        all.extend_from_slice(args);
+        let o = pomdp(&all);
+        assert!(!o.status.success(), "{args:?} was accepted");
+        assert!(stderr(&o).contains(expected), "{args:?}: {}", stderr(&o));
+    }
+    assert!(!dir.join("never").exists(), "a rejected run left a folder behind");
 }
 
 #[test]

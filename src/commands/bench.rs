@@ -90,21 +90,22 @@ fn load_problem(name: &str, seed: u64) -> Result<Pomdp> {
     Ok(load(&spec)?.model)
 }
 
-/// The grasp POMDP of the default configuration (14 states, joint angles),
-/// from a fresh estimate.
+/// The position-aware grasp POMDP of the default configuration (joint
+/// angles, analytic observations), from a fresh exploring-start estimate.
 fn grasp_model(seed: u64) -> Result<Pomdp> {
+    use pomdp_gripper::pipeline::{NoProgress, PipelineOptions, build_models, prepare};
     let mut params = super::grasp::load_params(None)?;
+    params.exploration.seed = seed;
     params.estimation.seed = seed;
     params.trials.seed = seed.wrapping_add(1);
     let config = params.check()?;
-    eprintln!(
-        "estimating the grasp POMDP ({} scenes)",
-        config.params.estimation.scenes
-    );
-    let (estimate, _) = super::grasp_pipeline::run_estimate(&config)?;
-    let joints = pomdp_gripper::ObservationModel::build(&config);
-    let observations = pomdp_gripper::SuiteObservations::new(&joints, pomdp_gripper::SensorSuite::JointAngles);
-    super::grasp_pipeline::grasp_pomdp(&config, &observations, &estimate, false)
+    eprintln!("estimating the grasp POMDP (exploring starts over the position grid)");
+    let options = PipelineOptions::default().check()?;
+    let prepared = prepare(&config, &options, &NoProgress)?;
+    let classes =
+        pomdp_gripper::finger_readings::ReadingClasses::new(&prepared.joints, pomdp_gripper::SensorSuite::JointAngles);
+    let (mut models, _) = build_models(&prepared, &classes, options.observations)?;
+    Ok(models.swap_remove(0).pomdp)
 }
 
 fn fmt(x: Option<f64>) -> String {

@@ -22,7 +22,8 @@ pub enum GraspCommand {
     /// For each true state, the expected posterior over states after one
     /// observation from a uniform prior (a 14 x 14 table).
     Distinguishability(DistinguishabilityArgs),
-    /// Estimate Q(a) and R(s,a) by Monte Carlo simulation over scenes.
+    /// Estimate Q(a) and R(s,a) of the paper's 14-state model by Monte
+    /// Carlo simulation over scenes.
     Estimate(EstimateArgs),
     /// The offline pipeline: observation model, estimate, POMDP, solves,
     /// closed-loop trials against baselines, and a report.
@@ -30,6 +31,9 @@ pub enum GraspCommand {
     /// The pipeline for each sensor suite (joints, joints+pads, pads) on
     /// the same scenes.
     CompareSensors(super::grasp_pipeline::PipelineArgs),
+    /// Redraw one trial episode of a finished run as a figure: the hand,
+    /// the object, the contacts, the actions, the readings and the belief.
+    Replay(super::grasp_pipeline::ReplayArgs),
 }
 
 #[derive(Args)]
@@ -120,6 +124,7 @@ pub fn run(args: &GraspArgs) -> Result<()> {
         GraspCommand::Estimate(a) => estimate(a),
         GraspCommand::Run(a) => super::grasp_pipeline::run(a),
         GraspCommand::CompareSensors(a) => super::grasp_pipeline::compare_sensors(a),
+        GraspCommand::Replay(a) => super::grasp_pipeline::replay(a),
     }
 }
 
@@ -143,7 +148,10 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
         eprintln!("warning: {w}");
     }
     let params = &config.params.estimation;
-    let (result, seconds) = super::grasp_pipeline::run_estimate(&config)?;
+    let started = std::time::Instant::now();
+    let result =
+        pomdp_gripper::estimation::estimate(&config, &config.params.scenes, &config.params.actions, params, &|_| {})?;
+    let seconds = started.elapsed().as_secs_f64();
     if let Some(path) = &args.out {
         let text = ron::ser::to_string_pretty(&result, ron::ser::PrettyConfig::new().depth_limit(3))
             .context("cannot serialise the estimate")?;

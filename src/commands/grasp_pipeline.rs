@@ -1,29 +1,25 @@
-//! `pomdp grasp run` and `pomdp grasp compare-sensors`: the offline grasp
-//! pipeline. Observation model, Monte Carlo estimate of `Q(a)` and
-//! `R(s, a)`, the POMDP, offline solves, and closed-loop trials on fresh
-//! scenes against two baselines.
+//! `pomdp grasp run`, `pomdp grasp compare-sensors` and `pomdp grasp
+//! replay`: the command line of the grasp pipeline in
+//! `pomdp_gripper::pipeline`. This module parses arguments, shows progress,
+//! writes the files and the report, and prints.
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
-use std::time::{Duration, Instant};
+use std::sync::Mutex;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pomdp_core::{Pomdp, save_model};
-use pomdp_gripper::estimation::{BETWEEN_FINGERS, GraspEstimate, estimate};
-use pomdp_gripper::trials::{
-    BeliefController, GraspController, GraspImmediately, ScriptedDescent, TrialSetup, TrialSummary, summarise,
+use pomdp_core::save_model;
+use pomdp_gripper::pipeline::{
+    CheckedOptions, Estimate, ModelKind, PipelineOptions, PipelineProgress, PolicyRow, Prepared, SuiteRun, prepare,
+    run_suite,
 };
-use pomdp_gripper::{
-    ContactState, GraspAction, GraspDynamics, GraspState, GripperConfig, ObservationModel, SensorSuite,
-    SuiteObservations, build_pomdp,
-};
-use pomdp_solvers::{SolveReport, SolverKind, SolverOptions, Termination, build_solver, solve, write_policy};
-use serde::Serialize;
+use pomdp_gripper::position_model::ObservationSource;
+use pomdp_gripper::{GripperConfig, GripperParams, SensorSuite};
+use pomdp_solvers::{SolverKind, write_policy};
+use serde::{Deserialize, Serialize};
 
 use crate::plots::{Bar, grouped_rates};
 
@@ -36,8 +32,17 @@ pub struct PipelineArgs {
     /// Directory for the model, the estimate, the policies and the report.
     #[arg(long, default_value = "grasp-run")]
     pub out: PathBuf,
-    /// The offline solver besides greedy and QMDP: perseus or pbvi.
-    #[arg(long, default_value = "perseus")]
+    /// The POMDP: `position` (where the object lies relative to the hand,
+    /// both fingers sensed) or `paper` (the paper's 14 contact states of the
+    /// right finger).
+    #[arg(long, default_value = "position")]
+    pub model: String,
+    /// Where the position model's P(o|s) comes from: analytic (the paper's
+    /// statics), empirical (simulated readings) or mixed.
+    #[arg(long, default_value = "analytic")]
+    pub observations: String,
+    /// Offline solvers, comma-separated: greedy, qmdp, pbvi, perseus, hsvi.
+    #[arg(long, default_value = "greedy,qmdp,hsvi")]
     pub solver: String,
     /// Trial episodes per policy [default: the configuration's, 300].
     #[arg(long)]
@@ -46,12 +51,13 @@ pub struct PipelineArgs {
     /// configuration's].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Scenes simulated for the estimate [default: the configuration's, 2000].
+    /// Scenes simulated for the paper model's estimate [default: the
+    /// configuration's, 2000].
     #[arg(long)]
     pub scenes: Option<usize>,
-    /// Wall-clock budget of the offline solver, in seconds; Ctrl-C also
+    /// Wall-clock budget of each offline solve, in seconds; Ctrl-C also
     /// stops it and keeps its best policy.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 30.0)]
     pub time_limit: f64,
     /// Print one JSON object on standard output at the end.
     #[arg(long)]
@@ -67,6 +73,32 @@ pub struct RunArgs {
     pub suite: String,
 }
 
+#[derive(Args)]
+pub struct ReplayArgs {
+    /// The directory of a `grasp run`.
+    #[arg(long, default_value = "grasp-run")]
+    pub run: PathBuf,
+    /// The policy or rule to replay, as named in the results table.
+    #[arg(long)]
+    pub policy: String,
+    /// The trial episode (scene index, from 0).
+    #[arg(long)]
+    pub episode: u64,
+    /// The figure to write (.svg or .png).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// What `grasp replay` needs to find a run's models and policies.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Manifest {
+    model: String,
+    observations: String,
+    suite: String,
+    /// `(row name, model file, policy file)`, in row order.
+    policies: Vec<(String, String, String)>,
+}
+
 /// The configuration with the command line's overrides, checked.
 fn configure(args: &PipelineArgs) -> Result<GripperConfig> {
     let mut params = super::grasp::load_params(args.config.as_ref())?;
@@ -78,6 +110,7 @@ fn configure(args: &PipelineArgs) -> Result<GripperConfig> {
     }
     if let Some(s) = args.seed {
         params.estimation.seed = s;
+        params.exploration.seed = s;
         params.trials.seed = s.wrapping_add(1);
     }
     let config = params.check()?;
@@ -92,189 +125,75 @@ fn configure(args: &PipelineArgs) -> Result<GripperConfig> {
     Ok(config)
 }
 
-fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
+fn options(args: &PipelineArgs) -> Result<CheckedOptions> {
+    let solvers = args
+        .solver
+        .split(',')
+        .map(|s| s.trim().parse::<SolverKind>())
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(PipelineOptions {
+        model: ModelKind::from_name(&args.model)?,
+        observations: ObservationSource::from_name(&args.observations)?,
+        solvers,
+        time_limit: args.time_limit,
+        stop: Some(super::solve::interrupt_flag()),
     }
-    let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{{bar:40}} {{pos}}/{{len}} {what} {{elapsed_precise}} (eta {{eta}})"
-        ))
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
+    .check()?)
 }
 
-/// The Monte Carlo estimate, with a progress bar on a terminal.
-pub fn run_estimate(config: &GripperConfig) -> Result<(GraspEstimate, f64)> {
-    let p = &config.params;
-    let bar = progress_bar(p.estimation.scenes as u64, "scenes simulated");
-    let started = Instant::now();
-    let result = estimate(config, &p.scenes, &p.actions, &p.estimation, &|done| {
-        bar.set_position(done as u64)
-    })?;
-    bar.finish_and_clear();
-    Ok((result, started.elapsed().as_secs_f64()))
+/// Progress bars on a terminal, notes on standard error.
+struct Bars {
+    bar: Mutex<Option<ProgressBar>>,
 }
 
-/// The grasp POMDP of the paper's fourteen states, or of the split model's
-/// fifteen, for a suite's observations and an estimate.
-pub fn grasp_pomdp(
-    config: &GripperConfig,
-    observations: &SuiteObservations,
-    estimate: &GraspEstimate,
-    split: bool,
-) -> Result<Pomdp> {
-    let (states, transitions, rewards) = if split {
-        (
-            GraspState::split_states(),
-            &estimate.split.transitions,
-            &estimate.split.rewards,
-        )
-    } else {
-        (GraspState::paper_states(), &estimate.transitions, &estimate.rewards)
-    };
-    let dynamics = GraspDynamics {
-        discount: config.params.discount,
-        transitions: transitions.clone(),
-        rewards: rewards.clone(),
-        start: None,
-    };
-    Ok(build_pomdp(observations, &states, &dynamics)?)
-}
-
-/// A solved policy with its solve report.
-struct Solved {
-    policy: pomdp_solvers::AlphaVectorPolicy,
-    report: SolveReport,
-}
-
-fn run_solver(model: &Pomdp, kind: SolverKind, time_limit: f64, stop: &Arc<AtomicBool>) -> Result<Solved> {
-    let mut solver = build_solver(kind, model, &SolverOptions::default())?;
-    let termination = Termination {
-        time_limit: Some(Duration::from_secs_f64(time_limit)),
-        stop: Some(stop.clone()),
-        ..Termination::default()
+impl Bars {
+    fn new() -> Self {
+        Self { bar: Mutex::new(None) }
     }
-    .check()?;
-    let solution = solve(solver.as_mut(), &termination, &mut [])?;
-    Ok(Solved {
-        policy: solution.policy,
-        report: solution.report,
-    })
-}
 
-/// One row of the results table.
-#[derive(Debug, Clone, Serialize)]
-pub struct PolicyRow {
-    #[serde(flatten)]
-    pub trials: TrialSummary,
-    /// Seconds to solve (absent for the baselines).
-    pub solve_seconds: Option<f64>,
-    /// The solver's lower and upper bound at b0, where it has them.
-    pub lower_bound: Option<f64>,
-    pub upper_bound: Option<f64>,
-}
-
-/// Everything one suite's pipeline produced.
-#[derive(Debug, Clone, Serialize)]
-pub struct SuiteResult {
-    pub suite: String,
-    pub states: usize,
-    pub observations: usize,
-    pub policies: Vec<PolicyRow>,
-    pub files: Vec<String>,
-}
-
-/// Builds the POMDPs of a suite (the paper's fourteen states, and the split
-/// model with fifteen), writes them, solves the first with greedy, QMDP and
-/// `solver` and the second with `solver`, writes the policies and runs the
-/// trials of every policy and both baselines.
-fn run_suite(prepared: &Prepared, suite: SensorSuite, dir: &Path, formats: &[&str]) -> Result<SuiteResult> {
-    let Prepared {
-        config,
-        solver,
-        joints,
-        estimate,
-        args,
-        stop,
-        ..
-    } = prepared;
-    let (config, solver) = (config, *solver);
-    let observations = SuiteObservations::new(joints, suite);
-    let model = grasp_pomdp(config, &observations, estimate, false)?;
-    let split_model = grasp_pomdp(config, &observations, estimate, true)?;
-    let mut files = Vec::new();
-    for (stem, m) in [("grasp", &model), ("grasp-split", &split_model)] {
-        for ext in formats {
-            let path = dir.join(format!("{stem}.{ext}"));
-            save_model(m, &path).with_context(|| format!("cannot write {}", path.display()))?;
-            files.push(path.display().to_string());
+    fn clear(&self) {
+        if let Ok(mut b) = self.bar.lock()
+            && let Some(bar) = b.take()
+        {
+            bar.finish_and_clear();
         }
     }
-    // The paper's model with every solver, and the split model (No Contact
-    // told apart by where the object is) with the chosen one.
-    let mut jobs: Vec<(SolverKind, &Pomdp, String)> = Vec::new();
-    for kind in [SolverKind::Greedy, SolverKind::Qmdp, solver] {
-        if !jobs.iter().any(|j| j.0 == kind) {
-            jobs.push((kind, &model, kind.name().to_string()));
+}
+
+impl PipelineProgress for Bars {
+    fn stage(&self, name: &str, total: u64) {
+        self.clear();
+        if !std::io::stderr().is_terminal() {
+            return;
+        }
+        let bar = if total > 0 {
+            ProgressBar::new(total)
+        } else {
+            ProgressBar::new_spinner()
+        };
+        let template = if total > 0 {
+            format!("{{bar:40}} {{pos}}/{{len}} {name} {{elapsed_precise}} (eta {{eta}})")
+        } else {
+            format!("{{spinner}} {{pos}} {name} {{elapsed_precise}}")
+        };
+        bar.set_style(ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar()));
+        if let Ok(mut b) = self.bar.lock() {
+            *b = Some(bar);
         }
     }
-    jobs.push((solver, &split_model, format!("{solver}-split")));
-    let mut solved = Vec::new();
-    for (kind, m, name) in &jobs {
-        eprintln!(
-            "solving the {} POMDP ({} states) with {kind}",
-            suite.name(),
-            m.num_states()
-        );
-        let s = run_solver(m, *kind, args.time_limit, stop)?;
-        let path = dir.join(format!("{name}.policy"));
-        write_policy(&s.policy, &path).with_context(|| format!("cannot write {}", path.display()))?;
-        files.push(path.display().to_string());
-        solved.push(s);
+
+    fn advance(&self, done: u64) {
+        if let Ok(b) = self.bar.lock()
+            && let Some(bar) = b.as_ref()
+        {
+            bar.set_position(done);
+        }
     }
-    let setup = TrialSetup { config, suite };
-    let belief_controllers: Vec<BeliefController> = solved
-        .iter()
-        .zip(&jobs)
-        .map(|(s, (_, m, name))| BeliefController {
-            name: name.clone(),
-            model: m,
-            policy: &s.policy,
-        })
-        .collect();
-    let scripted = ScriptedDescent {
-        observations: &observations,
-        max_descents: config.params.trials.max_steps.saturating_sub(1),
-    };
-    let mut controllers: Vec<(&dyn GraspController, Option<&Solved>)> = Vec::new();
-    for (c, s) in belief_controllers.iter().zip(&solved) {
-        controllers.push((c, Some(s)));
+
+    fn note(&self, message: &str) {
+        self.clear();
+        eprintln!("{message}");
     }
-    controllers.push((&GraspImmediately, None));
-    controllers.push((&scripted, None));
-    let episodes = config.params.trials.episodes as u64;
-    let bar = progress_bar(episodes * controllers.len() as u64, "trial episodes");
-    let mut policies = Vec::new();
-    for (controller, solved) in controllers {
-        let results = setup.run(controller, &|| bar.inc(1));
-        policies.push(PolicyRow {
-            trials: summarise(&controller.name(), &results),
-            solve_seconds: solved.map(|s| s.report.seconds),
-            lower_bound: solved.and_then(|s| s.report.lower_bound),
-            upper_bound: solved.and_then(|s| s.report.upper_bound),
-        });
-    }
-    bar.finish_and_clear();
-    Ok(SuiteResult {
-        suite: suite.name().to_string(),
-        states: model.num_states(),
-        observations: model.num_observations(),
-        policies,
-        files,
-    })
 }
 
 fn fmt_opt(x: Option<f64>, digits: usize) -> String {
@@ -282,16 +201,16 @@ fn fmt_opt(x: Option<f64>, digits: usize) -> String {
 }
 
 /// The results table, as Markdown.
-fn table(rows: &[PolicyRow]) -> String {
+pub fn table(rows: &[PolicyRow]) -> String {
     let mut out = String::from(
-        "| policy | success | 95% CI | mean steps | mean max force (N) | max force (N) | discounted return | model bounds at b0 | solve (s) |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+        "| policy | success | 95% CI | mean steps | max force (N) | sim. failures | return in the simulator | return in the POMDP | difference | model bounds at b0 | solve (s) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let t = &r.trials;
         let _ = writeln!(
             out,
-            "| {} | {:.3} ({}/{}) | [{:.3}, {:.3}] | {:.2} | {:.2} | {:.2} | {:.2} | {} | {} |",
+            "| {} | {:.3} ({}/{}) | [{:.3}, {:.3}] | {:.1} | {:.2} | {} | {:.2} | {} | {} | {} | {} |",
             t.name,
             t.success_rate,
             t.successes,
@@ -299,73 +218,22 @@ fn table(rows: &[PolicyRow]) -> String {
             t.ci95.0,
             t.ci95.1,
             t.mean_steps,
-            t.mean_max_force,
             t.max_force,
+            t.simulation_failures,
             t.mean_discounted_return,
+            r.model_return.map_or_else(
+                || "-".to_string(),
+                |(m, ci)| format!("{m:.2} [{:.2}, {:.2}]", ci.0, ci.1)
+            ),
+            r.model_disagreement()
+                .map_or_else(|| "-".to_string(), |d| format!("{:+.0} %", 100.0 * d)),
             match (r.lower_bound, r.upper_bound) {
                 (None, None) => "-".to_string(),
                 (lo, hi) => format!("[{}, {}]", fmt_opt(lo, 2), fmt_opt(hi, 2)),
             },
-            fmt_opt(r.solve_seconds, 2)
+            fmt_opt(r.solve_seconds, 1)
         );
     }
-    out
-}
-
-fn estimate_summary(estimate: &GraspEstimate, seconds: f64) -> String {
-    let c = &estimate.counts;
-    let steps: u64 = c.samples.iter().flatten().sum();
-    format!(
-        "{} scenes, {steps} simulated steps in {seconds:.1} s; {} of {} grasps held; {} steps with several contacts; \
-         {} failed steps; {} of 98 (action, state) rows with fewer than {} samples",
-        estimate.params.scenes,
-        c.grasp_successes,
-        c.grasps,
-        c.multiple_contacts,
-        c.failures,
-        estimate.flagged_rows.len(),
-        estimate.params.min_samples
-    )
-}
-
-/// Per state: grasps tried by the data policy and how many held, and the
-/// empirical P(o|s) of the simulated readings against the analytic model.
-fn estimate_tables(estimate: &GraspEstimate, joints: &ObservationModel) -> String {
-    let grasp = GraspAction::ALL
-        .iter()
-        .position(|&a| a == GraspAction::Grasp)
-        .unwrap_or(6);
-    let validation = pomdp_gripper::estimation::observation_validation(estimate, joints);
-    let mut out = String::from(
-        "| state | visits | grasps | held | readings | TV(empirical P(o|s), analytic) |\n|---|---|---|---|---|---|\n",
-    );
-    let merged = estimate.counts.merged();
-    let raw = &estimate.counts;
-    let row = |counts: &pomdp_gripper::estimation::Counts, s: usize| {
-        let visits: u64 = counts.samples.iter().map(|r| r[s]).sum();
-        let grasps = counts.samples[grasp][s];
-        let held = counts.held_by_state.get(s).copied().unwrap_or(0);
-        (visits, grasps, held)
-    };
-    for (s, state) in ContactState::ALL.iter().enumerate() {
-        let (visits, grasps, held) = row(&merged, s);
-        let (readings, tv) = validation
-            .iter()
-            .find(|v| v.0 == s + 1)
-            .map_or((0, "-".to_string()), |v| (v.1, format!("{:.3}", v.2)));
-        let _ = writeln!(
-            out,
-            "| {} {} | {visits} | {grasps} | {held} | {readings} | {tv} |",
-            state.number(),
-            state.name()
-        );
-    }
-    // The split model's fifteenth state, part of No Contact above.
-    let (visits, grasps, held) = row(raw, BETWEEN_FINGERS);
-    let _ = writeln!(
-        out,
-        "| of which 15, No Contact between the fingers | {visits} | {grasps} | {held} | | |"
-    );
     out
 }
 
@@ -379,129 +247,324 @@ fn bars(rows: &[PolicyRow]) -> Vec<Bar> {
         .collect()
 }
 
-/// What every suite's run shares: the checked configuration, the solver,
-/// the joint-angle model and the estimate.
-struct Prepared {
-    config: GripperConfig,
-    solver: SolverKind,
-    joints: ObservationModel,
-    estimate: GraspEstimate,
-    estimate_seconds: f64,
-    args: PipelineArgs,
-    stop: Arc<AtomicBool>,
+/// What the estimate did, in one line.
+fn estimate_summary(prepared: &Prepared) -> String {
+    match &prepared.estimate {
+        Estimate::Position { grid, exploration, .. } => {
+            let e = exploration;
+            let reached = (0..grid.len()).filter(|&c| e.reached(c)).count();
+            let (nx, ny) = grid.shape();
+            format!(
+                "exploring starts over {} cells ({nx} x {ny}{}), {reached} reached, {} unreachable; {} simulated actions in {:.1} s over {} rounds, {} failed ({:.2} %); {} of {} (state, action) rows with fewer than {} samples",
+                grid.len(),
+                if grid.size_classes() > 1 {
+                    format!(" x {} sizes", grid.size_classes())
+                } else {
+                    String::new()
+                },
+                e.unreachable.len(),
+                e.simulated,
+                prepared.estimate_seconds,
+                e.rounds,
+                e.failures,
+                100.0 * e.failures as f64 / e.simulated.max(1) as f64,
+                e.short_rows().len(),
+                reached * e.samples.len(),
+                e.params.min_samples
+            )
+        }
+        Estimate::Paper(e) => {
+            let c = &e.counts;
+            let steps: u64 = c.samples.iter().flatten().sum();
+            format!(
+                "{} scenes, {steps} simulated steps in {:.1} s; {} of {} grasps held; {} failed steps; {} of 98 (action, state) rows with fewer than {} samples",
+                e.params.scenes,
+                prepared.estimate_seconds,
+                c.grasp_successes,
+                c.grasps,
+                c.failures,
+                e.flagged_rows.len(),
+                e.params.min_samples
+            )
+        }
+    }
 }
 
-fn prepare(args: &PipelineArgs) -> Result<Prepared> {
-    let config = configure(args)?;
-    let solver: SolverKind = args.solver.parse()?;
-    if !matches!(
-        solver,
-        SolverKind::Perseus | SolverKind::Pbvi | SolverKind::Hsvi | SolverKind::Qmdp | SolverKind::Greedy
-    ) {
-        bail!("--solver {solver}: choose a solver that returns a policy (perseus, pbvi, hsvi, qmdp or greedy)");
+fn write_estimate(prepared: &Prepared, dir: &Path) -> Result<PathBuf> {
+    let path = dir.join("estimate.ron");
+    let pretty = ron::ser::PrettyConfig::new().depth_limit(3);
+    let text = match &prepared.estimate {
+        Estimate::Position { exploration, .. } => ron::ser::to_string_pretty(exploration.as_ref(), pretty),
+        Estimate::Paper(e) => ron::ser::to_string_pretty(e.as_ref(), pretty),
     }
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let started = Instant::now();
-    let joints = ObservationModel::build(&config);
-    eprintln!(
-        "observation model: 14 states x {} cells in {:.2} s",
-        joints.num_observations(),
-        started.elapsed().as_secs_f64()
-    );
-    let (estimate, seconds) = run_estimate(&config)?;
-    eprintln!("estimate: {}", estimate_summary(&estimate, seconds));
-    let path = args.out.join("estimate.ron");
-    let text = ron::ser::to_string_pretty(&estimate, ron::ser::PrettyConfig::new().depth_limit(3))
-        .context("cannot serialise the estimate")?;
+    .context("cannot serialise the estimate")?;
     std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(Prepared {
-        config,
-        solver,
-        joints,
-        estimate,
-        estimate_seconds: seconds,
-        args: args.clone(),
-        stop: super::solve::interrupt_flag(),
-    })
+    Ok(path)
+}
+
+/// Writes a suite's models and policies, and the manifest `grasp replay`
+/// reads. Returns the files written.
+fn write_suite(run: &SuiteRun, options: &CheckedOptions, dir: &Path, formats: &[&str]) -> Result<Vec<String>> {
+    let mut files = Vec::new();
+    let mut model_files = Vec::new();
+    for m in &run.models {
+        for ext in formats {
+            let path = dir.join(format!("{}.{ext}", m.name));
+            save_model(&m.pomdp, &path).with_context(|| format!("cannot write {}", path.display()))?;
+            files.push(path.display().to_string());
+        }
+        model_files.push(format!("{}.{}", m.name, formats.first().copied().unwrap_or("pomdp")));
+    }
+    let mut policies = Vec::new();
+    for p in &run.policies {
+        for ext in ["policy", "ron"] {
+            let path = dir.join(format!("{}.{ext}", p.name));
+            write_policy(&p.policy, &path).with_context(|| format!("cannot write {}", path.display()))?;
+            files.push(path.display().to_string());
+        }
+        policies.push((p.name.clone(), model_files[p.model].clone(), format!("{}.ron", p.name)));
+    }
+    let manifest = Manifest {
+        model: options.model.name().to_string(),
+        observations: options.observations.name().to_string(),
+        suite: run.suite.name().to_string(),
+        policies,
+    };
+    let path = dir.join("run.ron");
+    let text = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::new())
+        .context("cannot serialise the manifest")?;
+    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    files.push(path.display().to_string());
+    let path = dir.join("config.ron");
+    let text = ron::ser::to_string_pretty(&run.config.params, ron::ser::PrettyConfig::new())
+        .context("cannot serialise the configuration")?;
+    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    files.push(path.display().to_string());
+    Ok(files)
+}
+
+/// The verdict lines under the table: the best POMDP policy against the
+/// oracle and against the best hand-written rule.
+fn verdict(run: &SuiteRun) -> String {
+    let mut out = String::new();
+    let oracle = run
+        .rows
+        .iter()
+        .find(|r| r.trials.name == pomdp_gripper::pipeline::ORACLE);
+    if let (Some(best), Some(rule)) = (run.best_policy_row(), run.best_rule_row()) {
+        let (b, r) = (&best.trials, &rule.trials);
+        let _ = writeln!(
+            out,
+            "- Best POMDP policy: **{}**, {:.1} % [{:.1}, {:.1}].",
+            b.name,
+            100.0 * b.success_rate,
+            100.0 * b.ci95.0,
+            100.0 * b.ci95.1
+        );
+        if let Some(o) = oracle {
+            let _ = writeln!(
+                out,
+                "- Oracle (the ceiling): {:.1} % [{:.1}, {:.1}]; the best POMDP policy reaches {:.2} of it.",
+                100.0 * o.trials.success_rate,
+                100.0 * o.trials.ci95.0,
+                100.0 * o.trials.ci95.1,
+                b.success_rate / o.trials.success_rate.max(1e-9)
+            );
+        }
+        let _ = writeln!(
+            out,
+            "- Best hand-written rule: {}, {:.1} % [{:.1}, {:.1}]: the POMDP policy is {:+.1} points above it; the 95 % intervals {}.",
+            r.name,
+            100.0 * r.success_rate,
+            100.0 * r.ci95.0,
+            100.0 * r.ci95.1,
+            100.0 * (b.success_rate - r.success_rate),
+            if b.ci95.0 > r.ci95.1 {
+                "do not overlap"
+            } else {
+                "overlap"
+            }
+        );
+    }
+    out
+}
+
+/// The first successful and the first failed episode of a row.
+fn examples(run: &SuiteRun, row: usize) -> (Option<u64>, Option<u64>) {
+    let episodes = &run.episodes[row];
+    (
+        episodes.iter().position(|e| e.success).map(|i| i as u64),
+        episodes.iter().position(|e| !e.success).map(|i| i as u64),
+    )
+}
+
+fn replay_figure(run: &SuiteRun, row: usize, episode: u64, path: &Path) -> Result<()> {
+    let controllers = run.controllers();
+    let setup = pomdp_gripper::trials::TrialSetup {
+        config: &run.config,
+        suite: run.suite,
+    };
+    let trace = setup.trace(controllers[row].as_ref(), episode)?;
+    crate::plots::replay(
+        &run.config,
+        &run.classes,
+        &controllers[row].name(),
+        episode,
+        &trace,
+        path,
+    )
 }
 
 /// `pomdp grasp run`.
 pub fn run(args: &RunArgs) -> Result<()> {
     let p = &args.pipeline;
-    let prepared = prepare(p)?;
-    let (config, estimate, joints) = (&prepared.config, &prepared.estimate, &prepared.joints);
-    let estimate_seconds = prepared.estimate_seconds;
+    let config = configure(p)?;
+    let options = options(p)?;
     let suite = SensorSuite::from_name(&args.suite, config.params.pads)?;
-    let result = run_suite(&prepared, suite, &p.out, &["pomdp", "ron"])?;
+    std::fs::create_dir_all(&p.out).with_context(|| format!("cannot create {}", p.out.display()))?;
+    let started = std::time::Instant::now();
+    let progress = Bars::new();
+    let prepared = prepare(&config, &options, &progress)?;
+    progress.note(&format!("estimate: {}", estimate_summary(&prepared)));
+    let estimate_file = write_estimate(&prepared, &p.out)?;
+    if let Estimate::Position {
+        grid,
+        exploration,
+        start,
+    } = &prepared.estimate
+    {
+        crate::plots::position_cells(&config, grid, exploration, start, &p.out.join("cells.svg"))?;
+    }
+    let run = run_suite(&prepared, suite, &options, &progress)?;
+    progress.clear();
+    let formats: &[&str] = if options.model == ModelKind::Paper {
+        &["pomdp", "ron"]
+    } else {
+        &["pomdp"]
+    };
+    let mut files = write_suite(&run, &options, &p.out, formats)?;
+    files.push(estimate_file.display().to_string());
     let figure = p.out.join("success.svg");
     grouped_rates(
-        &[(suite.name().to_string(), bars(&result.policies))],
+        &[(suite.name().to_string(), bars(&run.rows))],
         "Grasp success rate on fresh scenes (95% Wilson intervals)",
         "success rate",
         &figure,
     )?;
     let mut report = String::from("# Grasp pipeline report\n\n");
+    let m = &run.models[0].pomdp;
     let _ = writeln!(
         report,
-        "Configuration: {}. Sensor suite: {}. POMDP: {} states, 7 actions, {} observations, discount {}.\n",
+        "Configuration: {}. Model: {} ({} states, {} actions, {} observations, discount {}); observation model: {}. Sensor suite: {}.\n",
         p.config
             .as_ref()
             .map_or_else(|| "the embedded default".to_string(), |c| c.display().to_string()),
-        suite.name(),
-        result.states,
-        result.observations,
-        config.params.discount
+        options.model.name(),
+        m.num_states(),
+        m.num_actions(),
+        m.num_observations(),
+        m.discount(),
+        options.observations.name(),
+        suite.name()
     );
-    let _ = writeln!(report, "Estimate: {}.\n", estimate_summary(estimate, estimate_seconds));
-    let _ = writeln!(report, "Data-collection policy: {}.\n", estimate.data_policy);
+    let _ = writeln!(report, "Estimate: {}.\n", estimate_summary(&prepared));
+    if let Estimate::Position { exploration, .. } = &prepared.estimate {
+        let m = &exploration.markov;
+        let _ = writeln!(
+            report,
+            "Markov check: split by the motion that led to the cell, the transition rows differ from their whole by a total variation of {:.3} on average ({} samples); with those motions shuffled, sampling alone gives {:.3}.\n\n![cells](cells.svg)\n",
+            m.history_tv, m.samples, m.shuffled_tv
+        );
+    }
     let _ = writeln!(
         report,
-        "Trials: {} fresh scenes (seed {}), the same for every policy, at most {} actions each.\n",
+        "Trials: {} fresh scenes (seed {}), the same scenes and sensor noise for every policy, at most {} actions each.\n",
         config.params.trials.episodes, config.params.trials.seed, config.params.trials.max_steps
     );
-    report.push_str(&table(&result.policies));
-    report.push_str("\n![success rates](success.svg)\n\n");
+    report.push_str(&table(&run.rows));
+    report.push('\n');
+    report.push_str(&verdict(&run));
     report.push_str(
-        "The model bounds at b0 are the solver's lower and upper bounds on the value of the estimated POMDP, \
-         where it has them; the discounted return is what the policy earned in the simulator over one episode. \
-         In the POMDP, Grasp starts the next episode, so its value counts every episode to come: a Grasp pays \
-         there only when its success rate beats a third (100 p - 50 (1 - p) > -1).\n\n## The estimate, state by state\n\n",
+        "\nThe return in the simulator is the mean discounted return of the trial episodes; the return in the POMDP is \
+         the same policy's mean discounted return over the same step budget when the POMDP itself is simulated \
+         (Monte Carlo); their difference measures how well the abstraction predicts the simulator.\n\n\
+         ![success rates](success.svg)\n",
     );
-    report.push_str(&estimate_tables(estimate, joints));
+    // Replays of the best POMDP policy.
+    if let Some(best) = run.best_policy_row() {
+        let row = run.rows.iter().position(|r| std::ptr::eq(r, best)).unwrap_or(0);
+        let (success, failure) = examples(&run, row);
+        for (kind, episode) in [("success", success), ("failure", failure)] {
+            if let Some(e) = episode {
+                let name = format!("replay-{kind}.svg");
+                replay_figure(&run, row, e, &p.out.join(&name))?;
+                files.push(p.out.join(&name).display().to_string());
+                let _ = writeln!(
+                    report,
+                    "\n## A {kind} of {} (trial episode {e})\n\n`pomdp grasp replay --run {} --policy {} --episode {e} --out {name}`\n\n![{kind}]({name})",
+                    best.trials.name,
+                    p.out.display(),
+                    best.trials.name
+                );
+            }
+        }
+    }
     let report_path = p.out.join("report.md");
     std::fs::write(&report_path, &report).with_context(|| format!("cannot write {}", report_path.display()))?;
+    let results = p.out.join("results.json");
+    let value = serde_json::json!({
+        "model": options.model.name(),
+        "observations": options.observations.name(),
+        "suite": suite.name(),
+        "states": m.num_states(),
+        "observations_count": m.num_observations(),
+        "out": p.out.display().to_string(),
+        "seconds": started.elapsed().as_secs_f64(),
+        "policies": run.rows,
+        "files": files,
+        "report": report_path.display().to_string(),
+    });
+    std::fs::write(&results, serde_json::to_string_pretty(&value)?)
+        .with_context(|| format!("cannot write {}", results.display()))?;
     if p.json {
-        let value = serde_json::json!({
-            "suite": result.suite,
-            "out": p.out.display().to_string(),
-            "policies": result.policies,
-            "files": result.files,
-            "report": report_path.display().to_string(),
-        });
         println!("{}", serde_json::to_string(&value)?);
     } else {
-        print!("{}", table(&result.policies));
-        eprintln!("wrote {} and {}", report_path.display(), figure.display());
+        print!("{}", table(&run.rows));
+        print!("{}", verdict(&run));
+        eprintln!(
+            "wrote {} and {} ({:.0} s)",
+            report_path.display(),
+            figure.display(),
+            started.elapsed().as_secs_f64()
+        );
     }
     Ok(())
 }
 
 /// `pomdp grasp compare-sensors`.
 pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
-    let prepared = prepare(args)?;
-    let (config, estimate) = (&prepared.config, &prepared.estimate);
-    let estimate_seconds = prepared.estimate_seconds;
-    let mut results = Vec::new();
+    let config = configure(args)?;
+    let options = options(args)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let progress = Bars::new();
+    let prepared = prepare(&config, &options, &progress)?;
+    progress.note(&format!("estimate: {}", estimate_summary(&prepared)));
+    write_estimate(&prepared, &args.out)?;
+    let mut runs = Vec::new();
     for name in ["joints", "joints+pads", "pads"] {
         let suite = SensorSuite::from_name(name, config.params.pads)?;
         let dir = args.out.join(name.replace('+', "-"));
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        // One format per model: the joints+pads models have 28,800
-        // observations, and their RON text runs to tens of megabytes.
-        results.push(run_suite(&prepared, suite, &dir, &["pomdp"])?);
+        let run = run_suite(&prepared, suite, &options, &progress)?;
+        progress.clear();
+        write_suite(&run, &options, &dir, &["pomdp"])?;
+        runs.push(run);
     }
     let figure = args.out.join("sensors.svg");
-    let groups: Vec<(String, Vec<Bar>)> = results.iter().map(|r| (r.suite.clone(), bars(&r.policies))).collect();
+    let groups: Vec<(String, Vec<Bar>)> = runs
+        .iter()
+        .map(|r| (r.suite.name().to_string(), bars(&r.rows)))
+        .collect();
     grouped_rates(
         &groups,
         "Grasp success rate per sensor suite (95% Wilson intervals)",
@@ -511,31 +574,129 @@ pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
     let mut report = String::from("# Sensor-suite comparison\n\n");
     let _ = writeln!(
         report,
-        "One estimate of Q(a) and R(s,a) ({}), three observation models; every policy meets the same {} trial scenes.\n",
-        estimate_summary(estimate, estimate_seconds),
+        "One estimate ({}), one model per suite; every policy meets the same {} trial scenes.\n",
+        estimate_summary(&prepared),
         config.params.trials.episodes
     );
-    for r in &results {
+    let _ = writeln!(
+        report,
+        "| suite | best POMDP policy | success [95% CI] | tactile search | success [95% CI] | difference (points) |\n|---|---|---|---|---|---|"
+    );
+    for r in &runs {
+        let tactile = r.rows.iter().find(|x| x.trials.name == "tactile-search");
+        if let (Some(best), Some(t)) = (r.best_policy_row(), tactile) {
+            let _ = writeln!(
+                report,
+                "| {} | {} | {:.3} [{:.3}, {:.3}] | {} | {:.3} [{:.3}, {:.3}] | {:+.1} |",
+                r.suite.name(),
+                best.trials.name,
+                best.trials.success_rate,
+                best.trials.ci95.0,
+                best.trials.ci95.1,
+                t.trials.name,
+                t.trials.success_rate,
+                t.trials.ci95.0,
+                t.trials.ci95.1,
+                100.0 * (best.trials.success_rate - t.trials.success_rate)
+            );
+        }
+    }
+    report.push('\n');
+    for r in &runs {
         let _ = writeln!(
             report,
-            "## {} ({} observations)\n\n{}",
-            r.suite,
-            r.observations,
-            table(&r.policies)
+            "## {} ({} observations)\n\n{}\n{}",
+            r.suite.name(),
+            r.models[0].pomdp.num_observations(),
+            table(&r.rows),
+            verdict(r)
         );
     }
     report.push_str("![success per suite](sensors.svg)\n");
     let report_path = args.out.join("report.md");
     std::fs::write(&report_path, &report).with_context(|| format!("cannot write {}", report_path.display()))?;
     if args.json {
-        let value = serde_json::json!({ "suites": results, "report": report_path.display().to_string() });
+        let suites: Vec<serde_json::Value> = runs
+            .iter()
+            .map(|r| serde_json::json!({"suite": r.suite.name(), "policies": r.rows}))
+            .collect();
+        let value = serde_json::json!({ "suites": suites, "report": report_path.display().to_string() });
         println!("{}", serde_json::to_string(&value)?);
     } else {
-        for r in &results {
-            println!("suite {}:", r.suite);
-            print!("{}", table(&r.policies));
+        for r in &runs {
+            println!("suite {}:", r.suite.name());
+            print!("{}", table(&r.rows));
+            print!("{}", verdict(r));
         }
         eprintln!("wrote {} and {}", report_path.display(), figure.display());
     }
+    Ok(())
+}
+
+/// `pomdp grasp replay`: one trial episode of a finished run, redrawn.
+pub fn replay(args: &ReplayArgs) -> Result<()> {
+    let read = |name: &str| -> Result<String> {
+        let path = args.run.join(name);
+        std::fs::read_to_string(&path).with_context(|| {
+            format!(
+                "cannot read {} (is {} a grasp run?)",
+                path.display(),
+                args.run.display()
+            )
+        })
+    };
+    let manifest: Manifest = pomdp_gripper::error::from_ron(&read("run.ron")?, "run.ron")?;
+    let params = GripperParams::from_ron(&read("config.ron")?, &args.run.join("config.ron").display().to_string())?;
+    let config = params.check()?;
+    if args.episode >= config.params.trials.episodes as u64 {
+        bail!(
+            "--episode {}: the run has trial episodes 0 to {}",
+            args.episode,
+            config.params.trials.episodes.saturating_sub(1)
+        );
+    }
+    let suite = SensorSuite::from_name(&manifest.suite, config.params.pads)?;
+    let joints = pomdp_gripper::ObservationModel::build(&config);
+    let classes = pomdp_gripper::finger_readings::ReadingClasses::new(&joints, suite);
+    let rules = pomdp_gripper::pipeline::rule_controllers(&config, &classes);
+    let setup = pomdp_gripper::trials::TrialSetup { config: &config, suite };
+    let trace = if let Some(rule) = rules.iter().find(|r| r.name() == args.policy) {
+        setup.trace(rule.as_ref(), args.episode)?
+    } else {
+        let Some((_, model_file, policy_file)) = manifest.policies.iter().find(|(n, _, _)| *n == args.policy) else {
+            let mut names: Vec<String> = rules.iter().map(|r| r.name()).collect();
+            names.extend(manifest.policies.iter().map(|p| p.0.clone()));
+            bail!(
+                "no policy `{}` in {}; the run has {}",
+                args.policy,
+                args.run.display(),
+                names.join(", ")
+            );
+        };
+        let model = pomdp_core::load_model(&args.run.join(model_file))?.model;
+        let policy = pomdp_solvers::read_policy(&args.run.join(policy_file))?;
+        policy.check_fits(&model)?;
+        let encoder: &dyn pomdp_gripper::controllers::ObservationEncoder = if manifest.model == "position" {
+            &classes
+        } else {
+            &pomdp_gripper::controllers::RightFingerReading
+        };
+        let controller = pomdp_gripper::controllers::BeliefController {
+            name: args.policy.clone(),
+            model: &model,
+            policy: &policy,
+            encoder,
+        };
+        setup.trace(&controller, args.episode)?
+    };
+    crate::plots::replay(&config, &classes, &args.policy, args.episode, &trace, &args.out)?;
+    eprintln!(
+        "episode {} of {}: {} in {} steps; wrote {}",
+        args.episode,
+        args.policy,
+        if trace.result.success { "held" } else { "not held" },
+        trace.result.steps,
+        args.out.display()
+    );
     Ok(())
 }

@@ -2,85 +2,14 @@
 //! of the reference).
 
 use nalgebra::Vector2;
-use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::hand::HandSim;
 use crate::kinematics::t;
 use crate::sim::Label;
 use crate::states::GraspAction;
 
-/// Motion sizes and rewards, as written in RON (metres, degrees).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct ActionParams {
-    /// Length of the four straight motions (5 mm).
-    pub step: f64,
-    /// Largest travel of a trace action (30 mm).
-    pub max_trace: f64,
-    /// Travel before a trace may stop on `theta2` returning to rest (2 mm).
-    pub min_trace: f64,
-    /// How close to `phi2` counts as returned (1 deg).
-    pub rest_tolerance_deg: f64,
-    pub motion_reward: f64,
-    /// Further reward when a motion is stopped by `Fmax`.
-    pub force_stop_reward: f64,
-    pub grasp_success_reward: f64,
-    pub grasp_failure_reward: f64,
-}
-
-impl Default for ActionParams {
-    fn default() -> Self {
-        Self {
-            step: 0.005,
-            max_trace: 0.030,
-            min_trace: 0.002,
-            rest_tolerance_deg: 1.0,
-            motion_reward: -1.0,
-            force_stop_reward: -10.0,
-            grasp_success_reward: 100.0,
-            grasp_failure_reward: -50.0,
-        }
-    }
-}
-
-impl ActionParams {
-    pub fn check(self) -> Result<Self> {
-        for (field, v) in [
-            ("step", self.step),
-            ("max_trace", self.max_trace),
-            ("min_trace", self.min_trace),
-            ("rest_tolerance_deg", self.rest_tolerance_deg),
-        ] {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(Error::InvalidConfig {
-                    field,
-                    message: format!("{v} must be a positive number"),
-                });
-            }
-        }
-        for (field, v) in [
-            ("motion_reward", self.motion_reward),
-            ("force_stop_reward", self.force_stop_reward),
-            ("grasp_success_reward", self.grasp_success_reward),
-            ("grasp_failure_reward", self.grasp_failure_reward),
-        ] {
-            if !v.is_finite() {
-                return Err(Error::InvalidConfig {
-                    field,
-                    message: format!("{v} is not a finite number"),
-                });
-            }
-        }
-        if self.min_trace > self.max_trace {
-            return Err(Error::InvalidConfig {
-                field: "min_trace",
-                message: "must not exceed max_trace".into(),
-            });
-        }
-        Ok(self)
-    }
-}
+pub use crate::config::sections::ActionParams;
 
 /// What an action did.
 #[derive(Debug, Clone, Copy, PartialEq)]

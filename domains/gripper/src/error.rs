@@ -32,6 +32,10 @@ pub enum Error {
     /// An error from the model layer.
     #[error(transparent)]
     Core(#[from] pomdp_core::Error),
+
+    /// An error from a solver.
+    #[error(transparent)]
+    Solver(#[from] pomdp_solvers::Error),
 }
 
 /// Reads any of the crate's RON files, with the file, line and column of a

@@ -38,11 +38,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::actions::{ActionParams, perform};
 use crate::config::GripperConfig;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::hand::HandSim;
 use crate::scene::{HandPose, SceneParams, draw_scene};
 use crate::sensors::sample_joint_cell;
 use crate::states::{ContactState, GraspAction};
+
+pub use crate::config::sections::EstimationParams;
 
 /// Labels counted: the paper's fourteen states and No Contact with the
 /// object between the fingers ([`BETWEEN_FINGERS`]).
@@ -52,79 +54,6 @@ pub const LABELS: usize = 15;
 pub const BETWEEN_FINGERS: usize = 14;
 const NS: usize = LABELS;
 const NA: usize = 7;
-
-/// Estimation settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct EstimationParams {
-    pub scenes: usize,
-    pub episode_length: usize,
-    /// Each episode first moves down a number of times drawn uniformly from
-    /// `0..=approach_steps` (the object starts below), then explores.
-    pub approach_steps: usize,
-    /// Probability of Grasp at a step without contact.
-    pub grasp_probability_free: f64,
-    /// Probability of Grasp at a step in contact.
-    pub grasp_probability_contact: f64,
-    /// Relative weights of right, left, up, down, trace-down, trace-up
-    /// without contact.
-    pub free_weights: [f64; 6],
-    /// The same in contact.
-    pub contact_weights: [f64; 6],
-    /// Additive smoothing.
-    pub alpha: f64,
-    pub min_samples: usize,
-    pub seed: u64,
-}
-
-impl Default for EstimationParams {
-    fn default() -> Self {
-        Self {
-            scenes: 2000,
-            episode_length: 20,
-            approach_steps: 10,
-            grasp_probability_free: 0.06,
-            grasp_probability_contact: 0.1,
-            free_weights: [0.5, 0.5, 0.2, 6.0, 0.3, 0.3],
-            contact_weights: [1.0, 1.0, 0.5, 3.0, 1.0, 1.0],
-            alpha: 0.5,
-            min_samples: 20,
-            seed: 0,
-        }
-    }
-}
-
-impl EstimationParams {
-    pub fn check(self) -> Result<Self> {
-        let bad = |field: &'static str, message: &str| Error::InvalidConfig {
-            field,
-            message: message.into(),
-        };
-        if self.scenes == 0 || self.episode_length == 0 {
-            return Err(bad("scenes", "scenes and episode_length must be at least 1"));
-        }
-        for (field, p) in [
-            ("grasp_probability_free", self.grasp_probability_free),
-            ("grasp_probability_contact", self.grasp_probability_contact),
-        ] {
-            if !(0.0..=1.0).contains(&p) {
-                return Err(bad(field, "must be in [0, 1]"));
-            }
-        }
-        if !(self.alpha > 0.0 && self.alpha.is_finite()) {
-            return Err(bad("alpha", "must be positive"));
-        }
-        for (field, w) in [
-            ("free_weights", &self.free_weights),
-            ("contact_weights", &self.contact_weights),
-        ] {
-            if w.iter().any(|w| !(*w >= 0.0 && w.is_finite())) || w.iter().sum::<f64>() <= 0.0 {
-                return Err(bad(field, "must be non-negative with a positive sum"));
-            }
-        }
-        Ok(self)
-    }
-}
 
 /// Counts from the simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -19,42 +19,7 @@ use crate::error::{Error, Result};
 use crate::geometry::Shape;
 use crate::kinematics::{Finger, FingerPose};
 
-/// The scene distribution, as written in RON (metres).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct SceneParams {
-    /// Probability that an object is a circle (else a regular polygon).
-    pub circle_probability: f64,
-    /// Polygon side counts to choose from, uniformly.
-    pub polygon_sides: Vec<usize>,
-    /// Size range: the diameter of a circle, the circumdiameter of a
-    /// polygon.
-    pub size: (f64, f64),
-    /// Range of the object centre's `x` relative to the hand's centreline.
-    pub offset_x: (f64, f64),
-    /// Range of the gap between the resting fingertips and the object's top.
-    pub gap_below_tips: (f64, f64),
-    /// Radius of the polygons' rounded corners (see [`Shape::Polygon`]).
-    #[serde(default = "default_corner_radius")]
-    pub corner_radius: f64,
-}
-
-fn default_corner_radius() -> f64 {
-    1e-3
-}
-
-impl Default for SceneParams {
-    fn default() -> Self {
-        Self {
-            circle_probability: 0.5,
-            polygon_sides: vec![3, 4, 5, 6],
-            size: (0.010, 0.030),
-            offset_x: (-0.040, 0.040),
-            gap_below_tips: (0.002, 0.030),
-            corner_radius: default_corner_radius(),
-        }
-    }
-}
+pub use crate::config::sections::SceneParams;
 
 /// One drawn scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -64,41 +29,6 @@ pub struct Scene {
     pub mu: f64,
     /// The object's centre.
     pub centre: (f64, f64),
-}
-
-fn range(field: &'static str, (lo, hi): (f64, f64), positive: bool) -> Result<()> {
-    if !(lo.is_finite() && hi.is_finite() && lo <= hi) || (positive && lo <= 0.0) {
-        return Err(Error::InvalidConfig {
-            field,
-            message: format!(
-                "[{lo}, {hi}] is not a valid range{}",
-                if positive { " of positive values" } else { "" }
-            ),
-        });
-    }
-    Ok(())
-}
-
-impl SceneParams {
-    pub fn check(self) -> Result<Self> {
-        if !(0.0..=1.0).contains(&self.circle_probability) {
-            return Err(Error::InvalidConfig {
-                field: "circle_probability",
-                message: format!("{} is not in [0, 1]", self.circle_probability),
-            });
-        }
-        if self.circle_probability < 1.0 && (self.polygon_sides.is_empty() || self.polygon_sides.iter().any(|&n| n < 3))
-        {
-            return Err(Error::InvalidConfig {
-                field: "polygon_sides",
-                message: "give side counts of at least 3".into(),
-            });
-        }
-        range("size", self.size, true)?;
-        range("offset_x", self.offset_x, false)?;
-        range("gap_below_tips", self.gap_below_tips, true)?;
-        Ok(self)
-    }
 }
 
 /// The whole hand at a base position and finger angles.

@@ -12,7 +12,6 @@
 
 use rand::Rng;
 use rand_distr::Normal;
-use serde::{Deserialize, Serialize};
 
 use crate::config::GripperConfig;
 
@@ -20,42 +19,10 @@ use crate::error::{Error, Result};
 use crate::observation::ObservationModel;
 use crate::states::ContactState;
 
+pub use crate::config::sections::PadNoise;
+
 /// The pads, in bit order of a pad reading.
 pub const PADS: [&str; 5] = ["link1-in", "link1-out", "link2-in", "link2-out", "tip"];
-
-/// Error rates of the contact pads.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct PadNoise {
-    pub false_positive: f64,
-    pub false_negative: f64,
-}
-
-impl Default for PadNoise {
-    fn default() -> Self {
-        Self {
-            false_positive: 0.05,
-            false_negative: 0.1,
-        }
-    }
-}
-
-impl PadNoise {
-    pub fn check(self) -> Result<Self> {
-        for (field, v) in [
-            ("false_positive", self.false_positive),
-            ("false_negative", self.false_negative),
-        ] {
-            if !(0.0..1.0).contains(&v) {
-                return Err(Error::InvalidConfig {
-                    field,
-                    message: format!("{v} is outside [0, 1)"),
-                });
-            }
-        }
-        Ok(self)
-    }
-}
 
 /// Which sensors the observation holds.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,7 +3,7 @@
 use std::fmt;
 
 /// A contact state of the right finger, numbered as in the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum ContactState {
     Link1In = 1,
     Tip1In = 2,
@@ -177,7 +177,8 @@ impl GraspState {
 }
 
 /// The six motions of the paper and the added Grasp (section 6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum GraspAction {
     /// Move the base a fixed distance right (+x).
     Right,

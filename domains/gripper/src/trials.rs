@@ -9,207 +9,25 @@
 //! or after `max_steps` actions without a grasp (a failure to grasp).
 
 use nalgebra::Point2;
-use pomdp_core::{Belief, BeliefUpdater, Policy, Pomdp};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::actions::{ActionParams, perform};
 use crate::config::GripperConfig;
-use crate::error::{Error, Result};
+use crate::controllers::{GraspController, Sensed, Truth};
+use crate::error::Result;
 use crate::hand::HandSim;
-use crate::scene::{SceneParams, draw_scene};
-use crate::sensors::{SensorSuite, SuiteObservations, sample_observation};
+use crate::position_grid::HandFrame;
+use crate::scene::{Scene, SceneParams, draw_scene};
+use crate::sensors::{SensorSuite, sample_observation};
 use crate::states::{ContactState, GraspAction};
 
-/// Trial settings, as written in RON.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct TrialParams {
-    /// Episodes (scenes) per controller.
-    pub episodes: usize,
-    /// Actions before an episode is cut as a failure to grasp.
-    pub max_steps: usize,
-    /// Seed of the trial scenes and sensor noise; must differ from the
-    /// estimate's.
-    pub seed: u64,
-}
-
-impl Default for TrialParams {
-    fn default() -> Self {
-        Self {
-            episodes: 300,
-            max_steps: 30,
-            seed: 1,
-        }
-    }
-}
-
-impl TrialParams {
-    pub fn check(self) -> Result<Self> {
-        if self.episodes == 0 || self.max_steps == 0 {
-            return Err(Error::InvalidConfig {
-                field: "episodes",
-                message: "episodes and max_steps must be at least 1".into(),
-            });
-        }
-        Ok(self)
-    }
-}
-
-/// One episode of a controller: it is told what each action observed and
-/// picks the next action.
-pub trait ControllerEpisode {
-    fn act(&mut self, rng: &mut ChaCha8Rng) -> GraspAction;
-    /// The observation (index in the suite's observation space) after
-    /// `action`.
-    fn observe(&mut self, action: GraspAction, observation: usize);
-    /// Times the belief met an observation the model gives probability 0
-    /// and restarted from the observation alone.
-    fn belief_resets(&self) -> u64 {
-        0
-    }
-}
-
-/// A way of choosing grasp actions.
-pub trait GraspController: Sync {
-    fn name(&self) -> String;
-    fn start(&self) -> Box<dyn ControllerEpisode + '_>;
-}
-
-/// A POMDP policy acting on the belief, updated by `p' = p Q(a) B(o) / N`.
-pub struct BeliefController<'a> {
-    pub name: String,
-    pub model: &'a Pomdp,
-    pub policy: &'a dyn Policy,
-}
-
-struct BeliefEpisode<'a> {
-    controller: &'a BeliefController<'a>,
-    updater: BeliefUpdater<'a>,
-    belief: Belief,
-    resets: u64,
-}
-
-impl ControllerEpisode for BeliefEpisode<'_> {
-    fn act(&mut self, rng: &mut ChaCha8Rng) -> GraspAction {
-        let a = self.controller.policy.action(&self.belief, rng);
-        GraspAction::ALL.get(a).copied().unwrap_or(GraspAction::Grasp)
-    }
-
-    fn observe(&mut self, action: GraspAction, observation: usize) {
-        let a = GraspAction::ALL.iter().position(|&x| x == action).unwrap_or(0);
-        match self.updater.update(&self.belief, a, observation) {
-            Ok(post) => self.belief = post.belief,
-            Err(_) => {
-                // The model rules this observation out after this action
-                // from this belief: start again from what it says alone.
-                self.resets += 1;
-                let likelihood = self.controller.model.observation(a).column(observation);
-                let total: f64 = likelihood.iter().sum();
-                if total > 0.0 {
-                    let posterior: Vec<f64> = likelihood.iter().map(|p| p / total).collect();
-                    if let Ok(b) = Belief::from_dense(&posterior) {
-                        self.belief = b;
-                    }
-                }
-            }
-        }
-    }
-
-    fn belief_resets(&self) -> u64 {
-        self.resets
-    }
-}
-
-impl GraspController for BeliefController<'_> {
-    fn name(&self) -> String {
-        self.name.clone()
-    }
-
-    fn start(&self) -> Box<dyn ControllerEpisode + '_> {
-        Box::new(BeliefEpisode {
-            controller: self,
-            updater: BeliefUpdater::new(self.model),
-            belief: self.model.start_belief(),
-            resets: 0,
-        })
-    }
-}
-
-/// Baseline: Grasp at once.
-pub struct GraspImmediately;
-
-struct Immediate;
-
-impl ControllerEpisode for Immediate {
-    fn act(&mut self, _: &mut ChaCha8Rng) -> GraspAction {
-        GraspAction::Grasp
-    }
-
-    fn observe(&mut self, _: GraspAction, _: usize) {}
-}
-
-impl GraspController for GraspImmediately {
-    fn name(&self) -> String {
-        "grasp-immediately".into()
-    }
-
-    fn start(&self) -> Box<dyn ControllerEpisode + '_> {
-        Box::new(Immediate)
-    }
-}
-
-/// Baseline: move down until the sensors report contact, then grasp. A
-/// reading reports contact when its most likely state (under the suite's
-/// observation model) is not No Contact. After `max_descents` moves without
-/// contact it grasps anyway.
-pub struct ScriptedDescent<'a> {
-    pub observations: &'a SuiteObservations,
-    pub max_descents: usize,
-}
-
-struct Descent<'a> {
-    script: &'a ScriptedDescent<'a>,
-    descents: usize,
-    contact: bool,
-}
-
-impl ControllerEpisode for Descent<'_> {
-    fn act(&mut self, _: &mut ChaCha8Rng) -> GraspAction {
-        if self.contact || self.descents >= self.script.max_descents {
-            GraspAction::Grasp
-        } else {
-            self.descents += 1;
-            GraspAction::Down
-        }
-    }
-
-    fn observe(&mut self, _: GraspAction, observation: usize) {
-        let probs = &self.script.observations.probs;
-        let no_contact = ContactState::NoContact.number() - 1;
-        let best = (0..probs.len()).max_by(|&a, &b| probs[a][observation].total_cmp(&probs[b][observation]));
-        self.contact = best.is_some_and(|s| s != no_contact);
-    }
-}
-
-impl GraspController for ScriptedDescent<'_> {
-    fn name(&self) -> String {
-        "scripted-descent".into()
-    }
-
-    fn start(&self) -> Box<dyn ControllerEpisode + '_> {
-        Box::new(Descent {
-            script: self,
-            descents: 0,
-            contact: false,
-        })
-    }
-}
+pub use crate::config::sections::TrialParams;
 
 /// What one episode did.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct EpisodeResult {
     pub success: bool,
     /// Actions taken, Grasp included.
@@ -262,6 +80,66 @@ pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
     (lo, hi)
 }
 
+/// One step of a recorded episode, for replays.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Frame {
+    /// The right J1 and both fingers' angles, each in its own convention.
+    pub base: (f64, f64),
+    pub right: (f64, f64),
+    pub left: (f64, f64),
+    /// Contact points on either finger, in the palm frame.
+    pub contacts: Vec<(f64, f64)>,
+    /// The true contact states of the right and the left finger.
+    pub states: (ContactState, ContactState),
+    /// The action taken from here (absent on the last frame).
+    pub action: Option<GraspAction>,
+    /// What the sensors then reported: raw readings and the stop.
+    pub sensed: Option<(usize, usize, bool)>,
+    /// What the controller believed before acting.
+    pub belief: Option<String>,
+}
+
+/// A recorded episode: its scene and every frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EpisodeTrace {
+    pub scene: Scene,
+    pub result: EpisodeResult,
+    pub frames: Vec<Frame>,
+}
+
+fn frame_of(hand: &HandSim) -> Frame {
+    let pose = hand.pose();
+    let base = hand.base();
+    // The left finger is simulated in the mirrored scene: its contact
+    // points mirror back in the hand's centreline.
+    let axis = hand.mirror_axis();
+    let mut contacts: Vec<(f64, f64)> = hand
+        .right()
+        .equilibrium()
+        .contacts
+        .iter()
+        .map(|c| (c.point.x, c.point.y))
+        .collect();
+    contacts.extend(
+        hand.left()
+            .equilibrium()
+            .contacts
+            .iter()
+            .map(|c| (2.0 * axis - c.point.x, c.point.y)),
+    );
+    debug_assert!((pose.base - base).norm() == 0.0);
+    Frame {
+        base: (base.x, base.y),
+        right: hand.right().equilibrium().theta,
+        left: hand.left().equilibrium().theta,
+        contacts,
+        states: (hand.label().state, hand.left().label().state),
+        action: None,
+        sensed: None,
+        belief: None,
+    }
+}
+
 /// Everything a trial needs besides the controller.
 pub struct TrialSetup<'a> {
     pub config: &'a GripperConfig,
@@ -283,6 +161,41 @@ impl TrialSetup<'_> {
 
     /// Runs one episode on trial scene `index`.
     pub fn episode(&self, controller: &dyn GraspController, index: u64) -> EpisodeResult {
+        self.run_episode(controller, index, None)
+    }
+
+    /// Runs one episode on trial scene `index` and records every frame.
+    pub fn trace(&self, controller: &dyn GraspController, index: u64) -> Result<EpisodeTrace> {
+        let scene = draw_scene(self.config, self.scenes(), self.trials().seed, index)?;
+        let mut frames = Vec::new();
+        let result = self.run_episode(controller, index, Some(&mut frames));
+        Ok(EpisodeTrace { scene, result, frames })
+    }
+
+    fn run_episode(
+        &self,
+        controller: &dyn GraspController,
+        index: u64,
+        frames: Option<&mut Vec<Frame>>,
+    ) -> EpisodeResult {
+        match draw_scene(self.config, self.scenes(), self.trials().seed, index) {
+            Ok(scene) => self.episode_on(controller, &scene, index, frames),
+            Err(_) => EpisodeResult {
+                simulation_failed: true,
+                ..EpisodeResult::default()
+            },
+        }
+    }
+
+    /// Runs one episode of `controller` on `scene`, with the sensor noise
+    /// of trial episode `index`, recording its frames when asked.
+    pub fn episode_on(
+        &self,
+        controller: &dyn GraspController,
+        scene: &Scene,
+        index: u64,
+        mut frames: Option<&mut Vec<Frame>>,
+    ) -> EpisodeResult {
         let mut result = EpisodeResult {
             success: false,
             steps: 0,
@@ -294,21 +207,22 @@ impl TrialSetup<'_> {
             belief_resets: 0,
         };
         let config = self.config;
-        let scene = draw_scene(config, self.scenes(), self.trials().seed, index);
-        let hand = scene
-            .as_ref()
-            .ok()
-            .map(|s| HandSim::new(config, s.shape.clone(), s.mu, Point2::origin()));
-        let (Ok(scene), Some(Ok(mut hand))) = (scene.as_ref(), hand) else {
+        let Ok(mut hand) = HandSim::new(config, scene.shape.clone(), scene.mu, Point2::origin()) else {
             result.simulation_failed = true;
             return result;
         };
+        let frame = HandFrame::of(config);
         let mut rng = ChaCha8Rng::seed_from_u64(self.trials().seed ^ 0x7121_a15e);
         rng.set_stream(index);
         let mut episode = controller.start();
         let mut discount = 1.0;
         for _ in 0..self.trials().max_steps {
-            let action = episode.act(&mut rng);
+            let truth = Truth {
+                relative: frame.relative(hand.base(), scene.centre),
+            };
+            let belief = frames.as_ref().and_then(|_| episode.describe());
+            let action = episode.act(&truth, &mut rng);
+            let mut shot = frames.as_ref().map(|_| frame_of(&hand));
             result.steps += 1;
             let outcome = match perform(&mut hand, action, self.actions(), scene.centre) {
                 Ok(o) => o,
@@ -321,14 +235,40 @@ impl TrialSetup<'_> {
             result.force_stops += usize::from(outcome.stopped_by_force);
             result.discounted_return += discount * outcome.reward;
             discount *= config.params.discount;
-            if let Some(success) = outcome.grasp_success {
+            let finished = outcome.grasp_success;
+            let sensed = Sensed {
+                action,
+                right: sample_observation(
+                    config,
+                    self.suite,
+                    outcome.label.state,
+                    hand.right().equilibrium().theta,
+                    &mut rng,
+                ),
+                left: sample_observation(
+                    config,
+                    self.suite,
+                    hand.left().label().state,
+                    hand.left().equilibrium().theta,
+                    &mut rng,
+                ),
+                stopped: outcome.stopped_by_force,
+            };
+            if let (Some(frames), Some(mut f)) = (frames.as_mut(), shot.take()) {
+                f.action = Some(action);
+                f.sensed = Some((sensed.right, sensed.left, sensed.stopped));
+                f.belief = belief;
+                frames.push(f);
+            }
+            if let Some(success) = finished {
                 result.grasped = true;
                 result.success = success;
                 break;
             }
-            let theta = hand.right().equilibrium().theta;
-            let observation = sample_observation(config, self.suite, outcome.label.state, theta, &mut rng);
-            episode.observe(action, observation);
+            episode.observe(&sensed);
+        }
+        if let Some(frames) = frames {
+            frames.push(frame_of(&hand));
         }
         result.belief_resets = episode.belief_resets();
         result
@@ -378,8 +318,12 @@ pub fn summarise(name: &str, results: &[EpisodeResult]) -> TrialSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controllers::{BeliefController, GraspImmediately, RightFingerReading, ScriptedDescent};
+    use crate::finger_readings::ReadingClasses;
     use crate::observation::ObservationModel;
+    use crate::sensors::SuiteObservations;
     use crate::states::GraspState;
+    use pomdp_core::Pomdp;
 
     fn small_config() -> GripperConfig {
         let mut p = crate::GripperParams::default_params();
@@ -396,7 +340,9 @@ mod tests {
     #[test]
     fn baselines_and_a_fixed_policy_behave_as_scripted() {
         let c = small_config();
-        let obs = SuiteObservations::new(&ObservationModel::build(&c), SensorSuite::JointAngles);
+        let joints = ObservationModel::build(&c);
+        let obs = SuiteObservations::new(&joints, SensorSuite::JointAngles);
+        let classes = ReadingClasses::new(&joints, SensorSuite::JointAngles);
         let setup = TrialSetup {
             config: &c,
             suite: SensorSuite::JointAngles,
@@ -412,12 +358,13 @@ mod tests {
             name: "always-grasp".into(),
             model: &model,
             policy: &always,
+            encoder: &RightFingerReading,
         };
         assert_eq!(setup.run(&controller, &|| {}), now);
         // The scripted descent moves down until a reading points to contact:
         // it takes more than one step and never exceeds the step limit.
         let script = ScriptedDescent {
-            observations: &obs,
+            classes: &classes,
             max_descents: 7,
         };
         let scripted = setup.run(&script, &|| {});
@@ -431,9 +378,10 @@ mod tests {
     #[test]
     fn trials_are_the_same_on_one_and_two_threads() {
         let c = small_config();
-        let obs = SuiteObservations::new(&ObservationModel::build(&c), SensorSuite::JointAngles);
+        let joints = ObservationModel::build(&c);
+        let classes = ReadingClasses::new(&joints, SensorSuite::JointAngles);
         let script = ScriptedDescent {
-            observations: &obs,
+            classes: &classes,
             max_descents: 7,
         };
         let setup = TrialSetup {

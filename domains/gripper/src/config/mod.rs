@@ -2,15 +2,16 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::actions::ActionParams;
+pub mod sections;
+
+pub use sections::{
+    ActionParams, EstimationParams, ExplorationParams, PadNoise, PositionGridParams, SceneParams, TrialParams,
+};
+
 use crate::error::{Error, Result, in_section};
-use crate::estimation::EstimationParams;
-use crate::scene::SceneParams;
-use crate::sensors::PadNoise;
-use crate::trials::TrialParams;
 
 /// The default configuration (section 5 of the reference), embedded.
-pub const DEFAULT_CONFIG: &str = include_str!("../configs/default.ron");
+pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.ron");
 
 /// The joint-angle observation grid, in degrees.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -71,6 +72,13 @@ pub struct GripperParams {
     /// Closed-loop trials of the grasp pipeline.
     #[serde(default)]
     pub trials: TrialParams,
+    /// The position model's grid of where the object lies relative to the
+    /// hand.
+    #[serde(default)]
+    pub position: PositionGridParams,
+    /// The exploring-start estimate of the position model.
+    #[serde(default)]
+    pub exploration: ExplorationParams,
     /// Contact-pad error rates (for the sensor suites with pads).
     #[serde(default)]
     pub pads: PadNoise,
@@ -147,11 +155,15 @@ impl GripperParams {
             .check()
             .map_err(in_section("estimation"))?;
         self.trials = std::mem::take(&mut self.trials).check().map_err(in_section("trials"))?;
+        self.exploration = std::mem::take(&mut self.exploration)
+            .check()
+            .map_err(in_section("exploration"))?;
+        self.position.cells(self.actions.step).map_err(in_section("position"))?;
         self.pads = self.pads.check().map_err(in_section("pads"))?;
         if !(self.discount > 0.0 && self.discount < 1.0) {
             return Err(invalid("discount", format!("{} is outside (0, 1)", self.discount)));
         }
-        if self.trials.seed == self.estimation.seed {
+        if self.trials.seed == self.estimation.seed || self.trials.seed == self.exploration.seed {
             return Err(Error::InvalidSection {
                 section: "trials",
                 field: "seed",

@@ -1,0 +1,431 @@
+//! The sections of a gripper configuration file: the scene distribution,
+//! the actions, the estimates, the position grid, the trials and the pads.
+//!
+//! Each section is a plain RON struct with its defaults and a `check` that
+//! names the field at fault. They depend on nothing else in the crate, so
+//! the modules that use them and the configuration that holds them import
+//! them from here, and no module imports the configuration back through
+//! them.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Largest number of cells of the position grid (all size classes).
+pub const MAX_CELLS: usize = 20_000;
+
+// ---- from scene.rs
+/// The scene distribution, as written in RON (metres).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SceneParams {
+    /// Probability that an object is a circle (else a regular polygon).
+    pub circle_probability: f64,
+    /// Polygon side counts to choose from, uniformly.
+    pub polygon_sides: Vec<usize>,
+    /// Size range: the diameter of a circle, the circumdiameter of a
+    /// polygon.
+    pub size: (f64, f64),
+    /// Range of the object centre's `x` relative to the hand's centreline.
+    pub offset_x: (f64, f64),
+    /// Range of the gap between the resting fingertips and the object's top.
+    pub gap_below_tips: (f64, f64),
+    /// Radius of the polygons' rounded corners (see [`Shape::Polygon`]).
+    #[serde(default = "default_corner_radius")]
+    pub corner_radius: f64,
+}
+
+impl Default for SceneParams {
+    fn default() -> Self {
+        Self {
+            circle_probability: 0.5,
+            polygon_sides: vec![3, 4, 5, 6],
+            size: (0.010, 0.030),
+            offset_x: (-0.040, 0.040),
+            gap_below_tips: (0.002, 0.030),
+            corner_radius: default_corner_radius(),
+        }
+    }
+}
+
+impl SceneParams {
+    pub fn check(self) -> Result<Self> {
+        if !(0.0..=1.0).contains(&self.circle_probability) {
+            return Err(Error::InvalidConfig {
+                field: "circle_probability",
+                message: format!("{} is not in [0, 1]", self.circle_probability),
+            });
+        }
+        if self.circle_probability < 1.0 && (self.polygon_sides.is_empty() || self.polygon_sides.iter().any(|&n| n < 3))
+        {
+            return Err(Error::InvalidConfig {
+                field: "polygon_sides",
+                message: "give side counts of at least 3".into(),
+            });
+        }
+        range("size", self.size, true)?;
+        range("offset_x", self.offset_x, false)?;
+        range("gap_below_tips", self.gap_below_tips, true)?;
+        Ok(self)
+    }
+}
+
+fn default_corner_radius() -> f64 {
+    1e-3
+}
+
+fn range(field: &'static str, (lo, hi): (f64, f64), positive: bool) -> Result<()> {
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) || (positive && lo <= 0.0) {
+        return Err(Error::InvalidConfig {
+            field,
+            message: format!(
+                "[{lo}, {hi}] is not a valid range{}",
+                if positive { " of positive values" } else { "" }
+            ),
+        });
+    }
+    Ok(())
+}
+
+// ---- from actions.rs
+/// Motion sizes and rewards, as written in RON (metres, degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ActionParams {
+    /// Length of the four straight motions (5 mm).
+    pub step: f64,
+    /// Largest travel of a trace action (30 mm).
+    pub max_trace: f64,
+    /// Travel before a trace may stop on `theta2` returning to rest (2 mm).
+    pub min_trace: f64,
+    /// How close to `phi2` counts as returned (1 deg).
+    pub rest_tolerance_deg: f64,
+    pub motion_reward: f64,
+    /// Further reward when a motion is stopped by `Fmax`.
+    pub force_stop_reward: f64,
+    pub grasp_success_reward: f64,
+    pub grasp_failure_reward: f64,
+}
+
+impl Default for ActionParams {
+    fn default() -> Self {
+        Self {
+            step: 0.005,
+            max_trace: 0.030,
+            min_trace: 0.002,
+            rest_tolerance_deg: 1.0,
+            motion_reward: -1.0,
+            force_stop_reward: -10.0,
+            grasp_success_reward: 100.0,
+            grasp_failure_reward: -50.0,
+        }
+    }
+}
+
+impl ActionParams {
+    pub fn check(self) -> Result<Self> {
+        for (field, v) in [
+            ("step", self.step),
+            ("max_trace", self.max_trace),
+            ("min_trace", self.min_trace),
+            ("rest_tolerance_deg", self.rest_tolerance_deg),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(Error::InvalidConfig {
+                    field,
+                    message: format!("{v} must be a positive number"),
+                });
+            }
+        }
+        for (field, v) in [
+            ("motion_reward", self.motion_reward),
+            ("force_stop_reward", self.force_stop_reward),
+            ("grasp_success_reward", self.grasp_success_reward),
+            ("grasp_failure_reward", self.grasp_failure_reward),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::InvalidConfig {
+                    field,
+                    message: format!("{v} is not a finite number"),
+                });
+            }
+        }
+        if self.min_trace > self.max_trace {
+            return Err(Error::InvalidConfig {
+                field: "min_trace",
+                message: "must not exceed max_trace".into(),
+            });
+        }
+        Ok(self)
+    }
+}
+
+// ---- from estimation.rs
+/// Estimation settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EstimationParams {
+    pub scenes: usize,
+    pub episode_length: usize,
+    /// Each episode first moves down a number of times drawn uniformly from
+    /// `0..=approach_steps` (the object starts below), then explores.
+    pub approach_steps: usize,
+    /// Probability of Grasp at a step without contact.
+    pub grasp_probability_free: f64,
+    /// Probability of Grasp at a step in contact.
+    pub grasp_probability_contact: f64,
+    /// Relative weights of right, left, up, down, trace-down, trace-up
+    /// without contact.
+    pub free_weights: [f64; 6],
+    /// The same in contact.
+    pub contact_weights: [f64; 6],
+    /// Additive smoothing.
+    pub alpha: f64,
+    pub min_samples: usize,
+    pub seed: u64,
+}
+
+impl Default for EstimationParams {
+    fn default() -> Self {
+        Self {
+            scenes: 2000,
+            episode_length: 20,
+            approach_steps: 10,
+            grasp_probability_free: 0.06,
+            grasp_probability_contact: 0.1,
+            free_weights: [0.5, 0.5, 0.2, 6.0, 0.3, 0.3],
+            contact_weights: [1.0, 1.0, 0.5, 3.0, 1.0, 1.0],
+            alpha: 0.5,
+            min_samples: 20,
+            seed: 0,
+        }
+    }
+}
+
+impl EstimationParams {
+    pub fn check(self) -> Result<Self> {
+        let bad = |field: &'static str, message: &str| Error::InvalidConfig {
+            field,
+            message: message.into(),
+        };
+        if self.scenes == 0 || self.episode_length == 0 {
+            return Err(bad("scenes", "scenes and episode_length must be at least 1"));
+        }
+        for (field, p) in [
+            ("grasp_probability_free", self.grasp_probability_free),
+            ("grasp_probability_contact", self.grasp_probability_contact),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(bad(field, "must be in [0, 1]"));
+            }
+        }
+        if !(self.alpha > 0.0 && self.alpha.is_finite()) {
+            return Err(bad("alpha", "must be positive"));
+        }
+        for (field, w) in [
+            ("free_weights", &self.free_weights),
+            ("contact_weights", &self.contact_weights),
+        ] {
+            if w.iter().any(|w| !(*w >= 0.0 && w.is_finite())) || w.iter().sum::<f64>() <= 0.0 {
+                return Err(bad(field, "must be non-negative with a positive sum"));
+            }
+        }
+        Ok(self)
+    }
+}
+
+// ---- from exploration.rs
+/// Settings of the exploring-start estimate, as written in RON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ExplorationParams {
+    /// Samples wanted in every `(state, action)` row.
+    pub min_samples: usize,
+    /// Random motions after an episode lands, each a visit.
+    pub walk_length: usize,
+    /// Rounds of episodes on the cells still short of samples.
+    pub max_rounds: usize,
+    /// Attempts on a cell that no episode lands in before it counts as
+    /// unreachable.
+    pub give_up_after: usize,
+    /// Most motion steps of an approach.
+    pub max_approach: usize,
+    pub seed: u64,
+}
+
+impl Default for ExplorationParams {
+    fn default() -> Self {
+        Self {
+            min_samples: 20,
+            walk_length: 1,
+            max_rounds: 6,
+            give_up_after: 12,
+            max_approach: 16,
+            seed: 0,
+        }
+    }
+}
+
+impl ExplorationParams {
+    pub fn check(self) -> Result<Self> {
+        for (field, v) in [
+            ("min_samples", self.min_samples),
+            ("max_rounds", self.max_rounds),
+            ("give_up_after", self.give_up_after),
+            ("max_approach", self.max_approach),
+        ] {
+            if v == 0 {
+                return Err(Error::InvalidConfig {
+                    field,
+                    message: "must be at least 1".into(),
+                });
+            }
+        }
+        if self.min_samples > 100_000 || self.walk_length > 1000 || self.max_rounds > 1000 || self.max_approach > 1000 {
+            return Err(Error::InvalidConfig {
+                field: "min_samples",
+                message: "min_samples is at most 100000, walk_length, max_rounds and max_approach at most 1000".into(),
+            });
+        }
+        Ok(self)
+    }
+}
+
+// ---- from position_grid.rs
+/// The grid as written in RON (metres, relative to the hand frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PositionGridParams {
+    /// Range of the object centre's `x` relative to the centreline.
+    pub x: (f64, f64),
+    /// Range of the object centre's `y` relative to the resting-tip line.
+    pub y: (f64, f64),
+    /// Diameters that split the objects into size classes, ascending;
+    /// empty for one class.
+    pub size_bounds: Vec<f64>,
+}
+
+impl Default for PositionGridParams {
+    fn default() -> Self {
+        Self {
+            x: (-0.060, 0.060),
+            y: (-0.050, 0.055),
+            size_bounds: Vec::new(),
+        }
+    }
+}
+
+impl PositionGridParams {
+    /// Checks the ranges against the cell size (the motion step), each of
+    /// which must hold a whole number of cells, and returns the columns and
+    /// rows.
+    pub fn cells(&self, cell: f64) -> Result<(usize, usize)> {
+        let invalid = |field: &'static str, message: String| Error::InvalidConfig { field, message };
+        if !(cell > 0.0 && cell.is_finite()) {
+            return Err(invalid("cell", format!("{cell} must be a positive length")));
+        }
+        let count = |field: &'static str, (lo, hi): (f64, f64)| -> Result<usize> {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(invalid(field, format!("[{lo}, {hi}] is not a range")));
+            }
+            let n = ((hi - lo) / cell).round();
+            if n < 1.0 || ((hi - lo) - n * cell).abs() > 1e-9 || n > MAX_CELLS as f64 {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "the range [{lo}, {hi}] must hold a whole number (1 to {MAX_CELLS}) of cells of the motion step {cell}"
+                    ),
+                ));
+            }
+            Ok(n as usize)
+        };
+        let nx = count("x", self.x)?;
+        let ny = count("y", self.y)?;
+        if self.size_bounds.iter().any(|d| !(d.is_finite() && *d > 0.0))
+            || self.size_bounds.windows(2).any(|w| w[0] >= w[1])
+        {
+            return Err(invalid(
+                "size_bounds",
+                format!("{:?} must be positive diameters in ascending order", self.size_bounds),
+            ));
+        }
+        let total = nx
+            .checked_mul(ny)
+            .and_then(|n| n.checked_mul(self.size_bounds.len() + 1))
+            .filter(|&n| n <= MAX_CELLS)
+            .ok_or_else(|| invalid("x", format!("more than {MAX_CELLS} cells")))?;
+        debug_assert!(total > 0);
+        Ok((nx, ny))
+    }
+}
+
+// ---- from sensors.rs
+/// Error rates of the contact pads.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PadNoise {
+    pub false_positive: f64,
+    pub false_negative: f64,
+}
+
+impl Default for PadNoise {
+    fn default() -> Self {
+        Self {
+            false_positive: 0.05,
+            false_negative: 0.1,
+        }
+    }
+}
+
+impl PadNoise {
+    pub fn check(self) -> Result<Self> {
+        for (field, v) in [
+            ("false_positive", self.false_positive),
+            ("false_negative", self.false_negative),
+        ] {
+            if !(0.0..1.0).contains(&v) {
+                return Err(Error::InvalidConfig {
+                    field,
+                    message: format!("{v} is outside [0, 1)"),
+                });
+            }
+        }
+        Ok(self)
+    }
+}
+
+// ---- from trials.rs
+/// Trial settings, as written in RON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TrialParams {
+    /// Episodes (scenes) per controller.
+    pub episodes: usize,
+    /// Actions before an episode is cut as a failure to grasp.
+    pub max_steps: usize,
+    /// Seed of the trial scenes and sensor noise; must differ from the
+    /// estimate's.
+    pub seed: u64,
+}
+
+impl Default for TrialParams {
+    fn default() -> Self {
+        Self {
+            episodes: 300,
+            max_steps: 30,
+            seed: 1,
+        }
+    }
+}
+
+impl TrialParams {
+    pub fn check(self) -> Result<Self> {
+        if self.episodes == 0 || self.max_steps == 0 {
+            return Err(Error::InvalidConfig {
+                field: "episodes",
+                message: "episodes and max_steps must be at least 1".into(),
+            });
+        }
+        Ok(self)
+    }
+}

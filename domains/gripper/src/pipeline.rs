@@ -1,0 +1,565 @@
+//! The offline grasp pipeline, callable from Rust: the observation model,
+//! the Monte Carlo estimate, the POMDP, offline solves, and closed-loop
+//! trials of every policy against hand-written rules and the oracle on the
+//! same fresh scenes (see `docs/grasp-domain.md`, "The pipeline").
+//!
+//! ```no_run
+//! use pomdp_gripper::pipeline::{PipelineOptions, prepare, run_suite, NoProgress};
+//! use pomdp_gripper::{GripperConfig, SensorSuite};
+//!
+//! let config = GripperConfig::default_config()?;
+//! let options = PipelineOptions::default().check()?;
+//! let prepared = prepare(&config, &options, &NoProgress)?;
+//! let run = run_suite(&prepared, SensorSuite::JointAngles, &options, &NoProgress)?;
+//! let best = run.best_policy_row().expect("the default run solves POMDPs");
+//! println!("{}: {:.3}", best.trials.name, best.trials.success_rate);
+//! # Ok::<(), pomdp_gripper::Error>(())
+//! ```
+//!
+//! Two models can be built:
+//! - `position` (the default): the position-aware POMDP of
+//!   [`crate::position_model`], estimated with exploring starts;
+//! - `paper`: the paper's fourteen contact states of the right finger (and
+//!   the split model with No Contact told apart by where the object is),
+//!   estimated by [`crate::estimation`], kept as the comparison the new
+//!   model has to beat.
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use pomdp_core::{EvaluationParams, Pomdp, evaluate};
+use pomdp_solvers::{
+    AlphaVectorPolicy, Horizon, Hsvi, HsviParams, SolveReport, SolverKind, SolverOptions, Termination, build_solver,
+    solve,
+};
+use serde::Serialize;
+
+use crate::builder::{GraspDynamics, build_pomdp};
+use crate::config::GripperConfig;
+use crate::controllers::{
+    BeliefController, GraspController, GraspImmediately, ObservationEncoder, Oracle, RightFingerReading,
+    ScriptedDescent, TactileSearch,
+};
+use crate::error::{Error, Result};
+use crate::estimation::{GraspEstimate, estimate};
+use crate::exploration::{Exploration, explore};
+use crate::finger_readings::ReadingClasses;
+use crate::observation::ObservationModel;
+use crate::position_grid::PositionGrid;
+use crate::position_model::{ObservationSource, PositionModel, build_position_model, start_distribution};
+use crate::sensors::{SensorSuite, SuiteObservations};
+use crate::states::GraspState;
+use crate::trials::{EpisodeResult, TrialSetup, TrialSummary, summarise};
+
+/// Which abstraction the POMDP uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    /// Where the object lies relative to the hand, seen by both fingers.
+    Position,
+    /// The paper's fourteen contact states of the right finger.
+    Paper,
+}
+
+impl ModelKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Position => "position",
+            Self::Paper => "paper",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "position" => Ok(Self::Position),
+            "paper" => Ok(Self::Paper),
+            _ => Err(Error::InvalidConfig {
+                field: "model",
+                message: format!("unknown model `{name}`; expected position or paper"),
+            }),
+        }
+    }
+}
+
+/// Episodes of the Monte Carlo evaluation of a policy inside its own POMDP.
+pub const MODEL_EPISODES: usize = 4000;
+
+/// What the pipeline builds and solves, before checking.
+#[derive(Debug, Clone)]
+pub struct PipelineOptions {
+    pub model: ModelKind,
+    pub observations: ObservationSource,
+    /// The offline solvers, each giving one policy row.
+    pub solvers: Vec<SolverKind>,
+    /// Wall-clock budget of each solve, in seconds.
+    pub time_limit: f64,
+    /// Set from elsewhere (a Ctrl-C handler) to stop the solves; each keeps
+    /// its best policy so far.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+impl Default for PipelineOptions {
+    fn default() -> Self {
+        Self {
+            model: ModelKind::Position,
+            observations: ObservationSource::Analytic,
+            solvers: vec![SolverKind::Greedy, SolverKind::Qmdp, SolverKind::Hsvi],
+            time_limit: 30.0,
+            stop: None,
+        }
+    }
+}
+
+/// Checked pipeline options.
+#[derive(Debug, Clone)]
+pub struct CheckedOptions(PipelineOptions);
+
+impl PipelineOptions {
+    pub fn check(self) -> Result<CheckedOptions> {
+        let invalid = |field: &'static str, message: String| Error::InvalidConfig { field, message };
+        if !(self.time_limit > 0.0 && self.time_limit <= 86_400.0) {
+            return Err(invalid(
+                "time_limit",
+                format!("{} s is not in (0, 86400]", self.time_limit),
+            ));
+        }
+        if self.solvers.is_empty() {
+            return Err(invalid("solvers", "give at least one solver".into()));
+        }
+        if let Some(k) = self
+            .solvers
+            .iter()
+            .find(|k| matches!(k, SolverKind::Fib | SolverKind::Blind))
+        {
+            return Err(invalid(
+                "solvers",
+                format!("{k} gives a bound, not a policy; choose greedy, qmdp, pbvi, perseus or hsvi"),
+            ));
+        }
+        if self.model == ModelKind::Paper && self.observations != ObservationSource::Analytic {
+            return Err(invalid(
+                "observations",
+                "the paper's model uses the analytic P(o|s); empirical and mixed are for the position model".into(),
+            ));
+        }
+        Ok(CheckedOptions(self))
+    }
+}
+
+impl std::ops::Deref for CheckedOptions {
+    type Target = PipelineOptions;
+    fn deref(&self) -> &PipelineOptions {
+        &self.0
+    }
+}
+
+/// Reports the pipeline's progress: stages with a known amount of work.
+pub trait PipelineProgress: Sync {
+    /// A stage starts with `total` units of work (0 when unknown).
+    fn stage(&self, _name: &str, _total: u64) {}
+    /// `done` units of the current stage are finished.
+    fn advance(&self, _done: u64) {}
+    /// A line worth telling the user.
+    fn note(&self, _message: &str) {}
+}
+
+/// Reports nothing.
+pub struct NoProgress;
+
+impl PipelineProgress for NoProgress {}
+
+/// The estimate behind the models.
+#[derive(Debug, Clone)]
+pub enum Estimate {
+    Position {
+        grid: PositionGrid,
+        exploration: Box<Exploration>,
+        /// The scene distribution's starting cells.
+        start: Vec<f64>,
+    },
+    Paper(Box<GraspEstimate>),
+}
+
+/// What every suite's run shares: the configuration, the joint-angle model
+/// and the estimate.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    pub config: GripperConfig,
+    pub joints: ObservationModel,
+    pub estimate: Estimate,
+    pub estimate_seconds: f64,
+}
+
+/// Builds the observation model and runs the estimate.
+pub fn prepare(config: &GripperConfig, options: &CheckedOptions, progress: &dyn PipelineProgress) -> Result<Prepared> {
+    let started = Instant::now();
+    let joints = ObservationModel::build(config);
+    progress.note(&format!(
+        "observation model: 14 states x {} cells in {:.2} s",
+        joints.num_observations(),
+        started.elapsed().as_secs_f64()
+    ));
+    let p = &config.params;
+    let started = Instant::now();
+    let estimate = match options.model {
+        ModelKind::Position => {
+            let grid = PositionGrid::new(&p.position, p.actions.step)?;
+            progress.stage("exploring-start episodes", 0);
+            let exploration = explore(config, &grid, &p.exploration, &|done, _| progress.advance(done as u64));
+            let start = start_distribution(config, &grid, &p.scenes, p.exploration.seed, START_DRAWS)?;
+            Estimate::Position {
+                grid,
+                exploration: Box::new(exploration),
+                start,
+            }
+        }
+        ModelKind::Paper => {
+            progress.stage("scenes simulated", p.estimation.scenes as u64);
+            let e = estimate(config, &p.scenes, &p.actions, &p.estimation, &|done| {
+                progress.advance(done as u64)
+            })?;
+            Estimate::Paper(Box::new(e))
+        }
+    };
+    Ok(Prepared {
+        config: config.clone(),
+        joints,
+        estimate,
+        estimate_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Scenes drawn for the start distribution of the position model.
+pub const START_DRAWS: usize = 20_000;
+
+/// A solved policy.
+#[derive(Debug, Clone)]
+pub struct SolvedPolicy {
+    /// The row's name: the solver's, with the model's suffix.
+    pub name: String,
+    /// Which of the suite's models it solves.
+    pub model: usize,
+    pub policy: AlphaVectorPolicy,
+    pub report: SolveReport,
+}
+
+/// One row of the results table.
+#[derive(Debug, Clone, Serialize)]
+pub struct PolicyRow {
+    #[serde(flatten)]
+    pub trials: TrialSummary,
+    /// Whether the row is a POMDP policy (else a rule or the oracle).
+    pub pomdp: bool,
+    /// Seconds to solve (POMDP policies only).
+    pub solve_seconds: Option<f64>,
+    /// The solver's lower and upper bound at b0, where it has them.
+    pub lower_bound: Option<f64>,
+    pub upper_bound: Option<f64>,
+    /// The policy's discounted return inside its own POMDP over the trials'
+    /// step budget (Monte Carlo, with a 95 % interval).
+    pub model_return: Option<(f64, (f64, f64))>,
+}
+
+impl PolicyRow {
+    /// `(simulator - model) / |model|`, where the row has a model return.
+    pub fn model_disagreement(&self) -> Option<f64> {
+        self.model_return
+            .map(|(m, _)| (self.trials.mean_discounted_return - m) / m.abs().max(1e-9))
+    }
+}
+
+/// A named POMDP built for a suite.
+#[derive(Debug, Clone)]
+pub struct SuiteModel {
+    pub name: String,
+    pub pomdp: Pomdp,
+}
+
+/// Everything one suite's run produced.
+#[derive(Debug, Clone)]
+pub struct SuiteRun {
+    pub config: GripperConfig,
+    pub suite: SensorSuite,
+    pub models: Vec<SuiteModel>,
+    pub position: Option<PositionModel>,
+    pub classes: ReadingClasses,
+    pub policies: Vec<SolvedPolicy>,
+    pub rows: Vec<PolicyRow>,
+    /// Every episode of every row, in row order and scene order.
+    pub episodes: Vec<Vec<EpisodeResult>>,
+}
+
+impl SuiteRun {
+    /// The POMDP policy row with the highest success rate (the first on a
+    /// tie).
+    pub fn best_policy_row(&self) -> Option<&PolicyRow> {
+        self.rows
+            .iter()
+            .filter(|r| r.pomdp)
+            .fold(None, |best: Option<&PolicyRow>, r| match best {
+                Some(b) if b.trials.successes >= r.trials.successes => Some(b),
+                _ => Some(r),
+            })
+    }
+
+    /// The rule row (tactile search, scripted descent, grasp at once) with
+    /// the highest success rate.
+    pub fn best_rule_row(&self) -> Option<&PolicyRow> {
+        self.rows
+            .iter()
+            .filter(|r| !r.pomdp && r.trials.name != ORACLE)
+            .fold(None, |best: Option<&PolicyRow>, r| match best {
+                Some(b) if b.trials.successes >= r.trials.successes => Some(b),
+                _ => Some(r),
+            })
+    }
+
+    /// The controllers of this run, in row order: the oracle and the rules,
+    /// then the POMDP policies.
+    pub fn controllers(&self) -> Vec<Box<dyn GraspController + '_>> {
+        let encoder: &dyn ObservationEncoder = if self.position.is_some() {
+            &self.classes
+        } else {
+            &RightFingerReading
+        };
+        controllers(&self.config, &self.classes, &self.models, &self.policies, encoder)
+    }
+}
+
+/// The oracle's row name.
+pub const ORACLE: &str = "oracle";
+
+/// How far above the resting-tip line the oracle brings the object's
+/// centre before grasping: inside the band where every size of the default
+/// scenes is held when centred (see `docs/grasp-domain.md`).
+pub const ORACLE_GRASP_HEIGHT: f64 = 0.030;
+
+/// The tactile rule's settings for a configuration: grasp once the hand is
+/// as deep as an object of the mean starting depth needs to sit at the
+/// oracle's grasp height; lift two steps and move four over.
+fn tactile_rule<'a>(config: &GripperConfig, classes: &'a ReadingClasses) -> TactileSearch<'a> {
+    let s = &config.params.scenes;
+    let mean_depth = 0.5 * (s.gap_below_tips.0 + s.gap_below_tips.1) + 0.25 * (s.size.0 + s.size.1);
+    let step = config.params.actions.step;
+    TactileSearch {
+        classes,
+        grasp_depth: ((mean_depth + ORACLE_GRASP_HEIGHT) / step).round() as i32,
+        lift: 2,
+        over: 4,
+    }
+}
+
+/// The oracle and the hand-written rules, in row order.
+pub fn rule_controllers<'a>(
+    config: &'a GripperConfig,
+    classes: &'a ReadingClasses,
+) -> Vec<Box<dyn GraspController + 'a>> {
+    vec![
+        Box::new(Oracle {
+            step: config.params.actions.step,
+            grasp_height: ORACLE_GRASP_HEIGHT,
+        }),
+        Box::new(tactile_rule(config, classes)),
+        Box::new(ScriptedDescent {
+            classes,
+            max_descents: config.params.trials.max_steps.saturating_sub(1),
+        }),
+        Box::new(GraspImmediately),
+    ]
+}
+
+fn controllers<'a>(
+    config: &'a GripperConfig,
+    classes: &'a ReadingClasses,
+    models: &'a [SuiteModel],
+    policies: &'a [SolvedPolicy],
+    encoder: &'a dyn ObservationEncoder,
+) -> Vec<Box<dyn GraspController + 'a>> {
+    let mut out = rule_controllers(config, classes);
+    for p in policies {
+        out.push(Box::new(BeliefController {
+            name: p.name.clone(),
+            model: &models[p.model].pomdp,
+            policy: &p.policy,
+            encoder,
+        }));
+    }
+    out
+}
+
+/// Rows before the POMDP policies: the oracle and the three rules.
+pub const RULE_ROWS: usize = 4;
+
+/// The memory HSVI's belief tree may use in the pipeline, in MiB. Past it,
+/// trials stop at the tree's leaves and backups go on, so a long solve of
+/// the position model stays within about 1.5 GB (`docs/grasp-domain.md`).
+pub const HSVI_TREE_MIB: usize = 1024;
+
+fn solve_one(model: &Pomdp, kind: SolverKind, options: &CheckedOptions) -> Result<(AlphaVectorPolicy, SolveReport)> {
+    let mut solver: Box<dyn pomdp_solvers::Solver + '_> = if kind == SolverKind::Hsvi {
+        let params = HsviParams {
+            tree_memory_mib: HSVI_TREE_MIB,
+            ..HsviParams::default()
+        };
+        Box::new(Hsvi::new(model, params.check()?, Horizon::for_model(model, None)?)?)
+    } else {
+        build_solver(kind, model, &SolverOptions::default())?
+    };
+    let termination = Termination {
+        time_limit: Some(Duration::from_secs_f64(options.time_limit)),
+        stop: options.stop.clone(),
+        ..Termination::default()
+    }
+    .check()?;
+    let solution = solve(solver.as_mut(), &termination, &mut [])?;
+    Ok((solution.policy, solution.report))
+}
+
+/// The suite's POMDPs from the estimate: the position model, or the paper's
+/// fourteen-state model and its split variant.
+pub fn build_models(
+    prepared: &Prepared,
+    classes: &ReadingClasses,
+    observations: ObservationSource,
+) -> Result<(Vec<SuiteModel>, Option<PositionModel>)> {
+    let config = &prepared.config;
+    let suite = classes.suite;
+    Ok(match &prepared.estimate {
+        Estimate::Position {
+            grid,
+            exploration,
+            start,
+        } => {
+            let m = build_position_model(config, grid, exploration, classes, observations, start)?;
+            (
+                vec![SuiteModel {
+                    name: "grasp-position".into(),
+                    pomdp: m.pomdp.clone(),
+                }],
+                Some(m),
+            )
+        }
+        Estimate::Paper(estimate) => {
+            let observations = SuiteObservations::new(&prepared.joints, suite);
+            let paper = |split: bool| -> Result<Pomdp> {
+                let (states, transitions, rewards) = if split {
+                    (
+                        GraspState::split_states(),
+                        &estimate.split.transitions,
+                        &estimate.split.rewards,
+                    )
+                } else {
+                    (GraspState::paper_states(), &estimate.transitions, &estimate.rewards)
+                };
+                build_pomdp(
+                    &observations,
+                    &states,
+                    &GraspDynamics {
+                        discount: config.params.discount,
+                        transitions: transitions.clone(),
+                        rewards: rewards.clone(),
+                        start: None,
+                    },
+                )
+            };
+            (
+                vec![
+                    SuiteModel {
+                        name: "grasp".into(),
+                        pomdp: paper(false)?,
+                    },
+                    SuiteModel {
+                        name: "grasp-split".into(),
+                        pomdp: paper(true)?,
+                    },
+                ],
+                None,
+            )
+        }
+    })
+}
+
+/// Builds a suite's models, solves them, and runs the trials of every
+/// policy, rule and the oracle on the same scenes.
+pub fn run_suite(
+    prepared: &Prepared,
+    suite: SensorSuite,
+    options: &CheckedOptions,
+    progress: &dyn PipelineProgress,
+) -> Result<SuiteRun> {
+    let config = &prepared.config;
+    let classes = ReadingClasses::new(&prepared.joints, suite);
+    let (models, position) = build_models(prepared, &classes, options.observations)?;
+    // Every solver on the first model; on the paper's, the split model
+    // with the last solver too.
+    let mut jobs: Vec<(usize, SolverKind, String)> =
+        options.solvers.iter().map(|&k| (0, k, k.name().to_string())).collect();
+    if models.len() > 1
+        && let Some(&last) = options.solvers.last()
+    {
+        jobs.push((1, last, format!("{last}-split")));
+    }
+    let mut policies = Vec::new();
+    for (m, kind, name) in jobs {
+        progress.note(&format!(
+            "solving the {} POMDP ({} states, {} observations) with {kind}",
+            models[m].name,
+            models[m].pomdp.num_states(),
+            models[m].pomdp.num_observations()
+        ));
+        let (policy, report) = solve_one(&models[m].pomdp, kind, options)?;
+        policies.push(SolvedPolicy {
+            name,
+            model: m,
+            policy,
+            report,
+        });
+    }
+    let mut run = SuiteRun {
+        config: config.clone(),
+        suite,
+        models,
+        position,
+        classes,
+        policies,
+        rows: Vec::new(),
+        episodes: Vec::new(),
+    };
+    let setup = TrialSetup { config, suite };
+    let max_steps = config.params.trials.max_steps;
+    let mut rows = Vec::new();
+    let mut episodes = Vec::new();
+    {
+        let controllers = run.controllers();
+        let per = config.params.trials.episodes as u64;
+        progress.stage("trial episodes", per * controllers.len() as u64);
+        let done = std::sync::atomic::AtomicU64::new(0);
+        for (k, controller) in controllers.iter().enumerate() {
+            let results = setup.run(controller.as_ref(), &|| {
+                progress.advance(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1)
+            });
+            let solved = k.checked_sub(RULE_ROWS).map(|p| &run.policies[p]);
+            let model_return = match solved {
+                Some(p) => {
+                    let params = EvaluationParams::new(MODEL_EPISODES, max_steps, config.params.trials.seed)?;
+                    let r = evaluate(&run.models[p.model].pomdp, &p.policy, &params)?;
+                    Some((r.mean, r.ci95))
+                }
+                None => None,
+            };
+            rows.push(PolicyRow {
+                trials: summarise(&controller.name(), &results),
+                pomdp: solved.is_some(),
+                solve_seconds: solved.map(|p| p.report.seconds),
+                lower_bound: solved.and_then(|p| p.report.lower_bound),
+                upper_bound: solved.and_then(|p| p.report.upper_bound),
+                model_return,
+            });
+            episodes.push(results);
+        }
+    }
+    run.rows = rows;
+    run.episodes = episodes;
+    Ok(run)
+}
