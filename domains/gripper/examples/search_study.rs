@@ -240,7 +240,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         quantiles(&mut peaks)
     );
     let mut finals: Vec<f64> = episodes.iter().flat_map(|e| e.stopped_final.clone()).collect();
-    println!("force at the end of a stopped motion: {}", quantiles(&mut finals));
+    let below = finals.iter().filter(|&&f| f <= config.params.f_max).count();
+    println!(
+        "force at the end of a stopped motion: {} ({below} at or below Fmax)",
+        quantiles(&mut finals)
+    );
     let mut stopped_peaks: Vec<f64> = episodes.iter().flat_map(|e| e.stopped_peak.clone()).collect();
     println!("peak force of a stopped motion: {}", quantiles(&mut stopped_peaks));
     let mut grasps: Vec<f64> = episodes.iter().filter_map(|e| e.grasp_force).collect();

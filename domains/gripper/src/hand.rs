@@ -28,6 +28,15 @@ pub struct HandSim {
     axis: f64,
 }
 
+/// How far above `Fmax` a stopped motion or a grasp may leave a contact
+/// force, as a fraction of `Fmax` (see [`HandSim::move_until`]).
+pub const FORCE_MARGIN: f64 = 0.1;
+
+/// Halvings of an increment, at most, while looking for where the force
+/// crosses `Fmax`: down to 0.25 mm / 1024, 0.24 um, where a contact as
+/// stiff as the penalty spring (1e4 N/m) changes its force by 2.4 mN.
+pub const FORCE_BISECTIONS: u32 = 10;
+
 /// How a base motion ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionOutcome {
@@ -120,6 +129,21 @@ impl HandSim {
 
     /// Like [`HandSim::move_base`], and also stops once `done(self,
     /// travelled)` holds after an increment.
+    ///
+    /// A motion that starts at or below `Fmax` ends with every contact force
+    /// at most `Fmax (1 + FORCE_MARGIN)`: an increment that would press
+    /// beyond that is undone and retried in halves, down to
+    /// `MAX_INCREMENT / 2^FORCE_BISECTIONS`, so the motion stops close to
+    /// where the force crosses `Fmax`. Without this a stop overshot by up to
+    /// one increment against a stiff contact (a palm, a finger pushed along
+    /// its base link or against a joint stop: 2.5 N per 0.25 mm), and a
+    /// solve warm-started a whole increment away could jump to a deep,
+    /// spurious equilibrium (up to 55 N) that smaller steps do not reach.
+    /// Where the force jumps even over the smallest piece (a snap-through),
+    /// the motion stops before the jump. A motion that starts above `Fmax`
+    /// (at most the margin, after a stop) undoes an increment that pushes
+    /// harder, so that repeated motions into a blocked direction cannot
+    /// ratchet the force up.
     pub fn move_until(
         &mut self,
         delta: Vector2<f64>,
@@ -127,44 +151,88 @@ impl HandSim {
     ) -> Result<MotionOutcome> {
         let steps = (delta.norm() / MAX_INCREMENT).ceil().max(1.0) as usize;
         let step = delta / steps as f64;
-        let mirrored = Vector2::new(-step.x, step.y);
         let mut outcome = MotionOutcome {
             travelled: 0.0,
             stopped_by_force: false,
             max_force: self.max_force(),
         };
         let f_max = self.config.params.f_max;
-        for _ in 0..steps {
+        let limit = f_max * (1.0 + FORCE_MARGIN);
+        let smallest = 0.5f64.powi(FORCE_BISECTIONS as i32);
+        'motion: for _ in 0..steps {
             let before = self.max_force();
-            // Already over Fmax: an increment that pushes harder is undone,
-            // so that repeated motions into a blocked direction cannot
-            // ratchet the force up.
-            let saved = (before > f_max).then(|| (self.right.clone(), self.left.clone()));
-            self.right.step(step)?;
-            self.left.step(mirrored)?;
-            self.base += step;
-            outcome.travelled += step.norm();
-            let force = self.max_force();
-            if force > f_max {
-                outcome.stopped_by_force = true;
-                if let Some((right, left)) = saved
-                    && force > before
-                {
-                    self.right = right;
-                    self.left = left;
-                    self.base -= step;
-                    outcome.travelled -= step.norm();
-                } else {
-                    outcome.max_force = outcome.max_force.max(force);
+            if before > f_max {
+                let saved = self.save();
+                self.advance(step)?;
+                outcome.travelled += step.norm();
+                let force = self.max_force();
+                if force > f_max {
+                    outcome.stopped_by_force = true;
+                    if force > before {
+                        self.restore(saved);
+                        outcome.travelled -= step.norm();
+                    } else {
+                        outcome.max_force = outcome.max_force.max(force);
+                    }
+                    break;
                 }
-                break;
+                outcome.max_force = outcome.max_force.max(force);
+                if done(self, outcome.travelled) {
+                    break;
+                }
+                continue;
             }
-            outcome.max_force = outcome.max_force.max(force);
-            if done(self, outcome.travelled) {
-                break;
+            // The fraction of this increment still to go, and the piece of
+            // it to try next. Both stay dyadic, so they sum exactly.
+            let (mut to_go, mut piece) = (1.0f64, 1.0f64);
+            while to_go > 0.0 {
+                let h = piece.min(to_go);
+                let saved = self.save();
+                self.advance(step * h)?;
+                let force = self.max_force();
+                if force > limit {
+                    self.restore(saved);
+                    if h <= smallest {
+                        outcome.stopped_by_force = true;
+                        break 'motion;
+                    }
+                    piece = h / 2.0;
+                    continue;
+                }
+                outcome.travelled += (step * h).norm();
+                outcome.max_force = outcome.max_force.max(force);
+                to_go -= h;
+                piece = to_go;
+                if force > f_max {
+                    outcome.stopped_by_force = true;
+                    break 'motion;
+                }
+                if done(self, outcome.travelled) {
+                    break 'motion;
+                }
             }
         }
         Ok(outcome)
+    }
+
+    /// Both fingers and the base, to undo a trial increment.
+    fn save(&self) -> (FingerSim, FingerSim, Point2<f64>) {
+        (self.right.clone(), self.left.clone(), self.base)
+    }
+
+    fn restore(&mut self, (right, left, base): (FingerSim, FingerSim, Point2<f64>)) {
+        self.right = right;
+        self.left = left;
+        self.base = base;
+    }
+
+    /// Moves the base by one increment (the left finger in its mirrored
+    /// scene).
+    fn advance(&mut self, step: Vector2<f64>) -> Result<()> {
+        self.right.step(step)?;
+        self.left.step(Vector2::new(-step.x, step.y))?;
+        self.base += step;
+        Ok(())
     }
 
     /// Closes the hand: each finger's J1 rest angle rises in steps of
@@ -173,18 +241,38 @@ impl HandSim {
     /// touches the object or J1 reaches the top of its range, then tests
     /// success: the object's centre inside the polygon J1L, J2L, tipL,
     /// tipR, J2R, J1R with a contact on each finger.
+    ///
+    /// A step that would press beyond `Fmax (1 + FORCE_MARGIN)` is undone
+    /// and retried in halves, as in [`HandSim::move_until`], so that a
+    /// grasp ends with every finger force within that bound. A finger whose
+    /// force jumps even over the smallest step stops just before the jump;
+    /// it is that close to touching, and counts as touching.
     pub fn grasp(&mut self, object_centre: (f64, f64)) -> Result<bool> {
         let limit = self.config.theta1_range.1;
+        let f_max = self.config.params.f_max * (1.0 + FORCE_MARGIN);
         // 0.1 deg at the fingertip's reach of 0.12 m is 0.2 mm: the first
         // touch presses about 2 N into the penalty spring at most.
         let step = 0.1f64.to_radians();
-        for finger in [&mut self.right, &mut self.left] {
+        let smallest = step * 0.5f64.powi(FORCE_BISECTIONS as i32);
+        let mut blocked = [false; 2];
+        for (k, finger) in [&mut self.right, &mut self.left].into_iter().enumerate() {
+            let mut piece = step;
             while finger.equilibrium().contacts.is_empty() && finger.rest().0 < limit {
                 let (phi1, phi2) = finger.rest();
-                finger.set_rest((phi1 + step).min(limit), phi2)?;
+                let saved = finger.clone();
+                finger.set_rest((phi1 + piece).min(limit), phi2)?;
+                if finger.equilibrium().total_force().norm() > f_max {
+                    *finger = saved;
+                    if piece <= smallest {
+                        blocked[k] = true;
+                        break;
+                    }
+                    piece /= 2.0;
+                }
             }
         }
-        let touching = !self.right.equilibrium().contacts.is_empty() && !self.left.equilibrium().contacts.is_empty();
+        let touches = |f: &FingerSim, blocked: bool| blocked || !f.equilibrium().contacts.is_empty();
+        let touching = touches(&self.right, blocked[0]) && touches(&self.left, blocked[1]);
         let centre = Point2::new(object_centre.0, object_centre.1);
         Ok(touching && self.pose().encloses(centre))
     }
@@ -203,6 +291,7 @@ fn palm_penetration(shape: &PreparedShape, a: Point2<f64>, b: Point2<f64>) -> f6
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::GripperParams;
 
     fn config() -> GripperConfig {
         GripperConfig::default_config().unwrap()
@@ -255,5 +344,84 @@ mod tests {
         // Both tips touch the block, symmetric about the centreline.
         let (r, l) = (hand.right().equilibrium().theta, hand.left().equilibrium().theta);
         assert!((r.0 - l.0).abs() < 1e-6 && (r.1 - l.1).abs() < 1e-6, "{r:?} vs {l:?}");
+    }
+
+    /// The bound of [`HandSim::move_until`]: a stopped motion ends with
+    /// the force past `Fmax` by at most the margin, during the motion and
+    /// after it.
+    fn assert_stops_within_the_margin(c: &GripperConfig, hand: &mut HandSim, delta: Vector2<f64>) {
+        let f_max = c.params.f_max;
+        let outcome = hand.move_base(delta).unwrap();
+        assert!(outcome.stopped_by_force && outcome.travelled > 0.0, "{outcome:?}");
+        let bound = f_max * (1.0 + FORCE_MARGIN);
+        assert!(outcome.max_force > f_max && outcome.max_force <= bound, "{outcome:?}");
+        let left = hand.max_force();
+        assert!(left > f_max && left <= bound, "{left}");
+    }
+
+    #[test]
+    fn stopped_motions_end_within_the_force_margin() {
+        let c = config();
+        // Both tips pressing down on a wide block.
+        let rest = HandPose::new(&c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
+        let top = rest.right.tip.y - 0.001;
+        let block = Shape::Polygon {
+            vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
+            corner_radius: 0.0,
+        };
+        let mut hand = HandSim::new(&c, block, 0.5, Point2::origin()).unwrap();
+        assert_stops_within_the_margin(&c, &mut hand, Vector2::new(0.0, -0.030));
+        // Sideways into a disc beside the right finger's base link, 5 mm
+        // from J1: the short lever makes the finger stiff there (the force
+        // rises by over 1 N per 0.25-mm increment), so stopping at the
+        // first increment past Fmax would overshoot beyond the margin.
+        let (t1, n1) = (crate::kinematics::t(c.phi1), crate::kinematics::n(c.phi1));
+        let r = 0.005;
+        let centre = Point2::origin() + 0.005 * t1 - (r + 0.001) * n1;
+        let disc = Shape::Circle {
+            centre: (centre.x, centre.y),
+            radius: r,
+        };
+        let mut hand = HandSim::new(&c, disc, 0.5, Point2::origin()).unwrap();
+        assert_stops_within_the_margin(&c, &mut hand, Vector2::new(0.005, 0.0));
+        assert_eq!(hand.label().state, crate::states::ContactState::Link1Out);
+        // Pushing on does not raise the force.
+        let stopped_at = hand.max_force();
+        let again = hand.move_base(Vector2::new(0.005, 0.0)).unwrap();
+        assert!(again.stopped_by_force && again.travelled == 0.0, "{again:?}");
+        assert!((hand.max_force() - stopped_at).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_grasp_with_long_stiff_fingers_ends_within_the_force_margin() {
+        // A 0.1-deg step of J1's rest angle moves a fingertip at reach R by
+        // R * 0.1 deg. With the default hand (R = 0.12 m) and the penalty
+        // spring that presses the first touch with 2.1 N at most; with the
+        // hand scaled by two and joints stiff enough not to give way, with
+        // up to 4.2 N.
+        let mut params = GripperParams::default_params();
+        params.l1 *= 2.0;
+        params.l2 *= 2.0;
+        params.palm_width *= 2.0;
+        params.k1 = 5000.0;
+        params.k2 = 2000.0;
+        let c = params.check().unwrap();
+        let bound = c.params.f_max * (1.0 + FORCE_MARGIN);
+        let w = c.params.palm_width;
+        let force = |f: &FingerSim| f.equilibrium().total_force().norm();
+        let mut largest: f64 = 0.0;
+        for k in 0..10 {
+            let centre = (-w / 2.0, -0.080 - 0.001 * k as f64);
+            let disc = Shape::Circle { centre, radius: 0.012 };
+            let mut hand = HandSim::new(&c, disc, 0.5, Point2::origin()).unwrap();
+            assert!(hand.grasp(centre).unwrap(), "{k}");
+            for f in [hand.right(), hand.left()] {
+                assert!(force(f) > 0.0 && force(f) <= bound, "{k}: {}", force(f));
+                largest = largest.max(force(f));
+            }
+        }
+        // The fingers do press: stepping on without halving the last step
+        // went to 2.8 N in one of these.
+        assert!(largest > c.params.f_max * 0.5, "{largest}");
     }
 }
