@@ -52,6 +52,8 @@ struct Episode {
     grasp_force: Option<f64>,
     /// Steps that started with a finger touching the object.
     in_contact: usize,
+    /// Increments that converged only with fresh friction anchors.
+    resets: u64,
     nan: bool,
     log: Vec<String>,
 }
@@ -140,12 +142,19 @@ fn run_episode(
             }
             Err(e) => {
                 ep.failed = Some(format!("{e}"));
-                ep.log
-                    .push(format!("scene {index} step {step} {}: FAILED: {e}", action.name()));
+                let kind = match &scene.shape {
+                    pomdp_gripper::geometry::Shape::Circle { .. } => "circle".to_string(),
+                    pomdp_gripper::geometry::Shape::Polygon { vertices, .. } => format!("{}-gon", vertices.len()),
+                };
+                ep.log.push(format!(
+                    "scene {index} step {step} {}: FAILED ({kind}): {e}",
+                    action.name()
+                ));
                 break;
             }
         }
     }
+    ep.resets = hand.right().friction_resets() + hand.left().friction_resets();
     ep
 }
 
@@ -233,7 +242,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  {n} x {kind}");
     }
     let in_contact: usize = episodes.iter().map(|e| e.in_contact).sum();
-    println!("steps starting in contact {in_contact}, motions stopped by force {stopped}");
+    let resets: u64 = episodes.iter().map(|e| e.resets).sum();
+    println!(
+        "steps starting in contact {in_contact}, motions stopped by force {stopped}, increments solved only with fresh friction anchors {resets}"
+    );
     let mut peaks: Vec<f64> = episodes.iter().map(|e| e.peak).filter(|&p| p > 0.0).collect();
     println!(
         "peak force per episode (episodes with contact): {}",

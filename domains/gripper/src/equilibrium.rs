@@ -4,20 +4,32 @@
 //! Each link is a segment; its contact is the point of the segment deepest
 //! inside the object, found in closed form
 //! ([`crate::geometry::PreparedShape::segment_distance`]), so a contact
-//! slides along the link continuously. The finger's angles minimise the potential energy
+//! slides along the link continuously. The finger's angles minimise the
+//! potential energy
 //! `E(theta) = 1/2 sum_i k_i (theta_i - phi_i)^2 + 1/2 k_c sum_c depth_c^2`
 //! (plus a stiff spring past each joint limit);
 //! at the minimum `K (theta - phi) = sum_c J_c^T F_c`, `F_c = k_c depth_c n_c`.
-//! The solver is a damped Newton method with the Gauss-Newton Hessian
-//! `K + k_c sum_p J_p^T n_p n_p^T J_p` and a backtracking line search on `E`,
-//! warm-started from the previous configuration.
+//! The solver is a damped Newton method warm-started from the previous
+//! configuration, with the Gauss-Newton Hessian
+//! `K + k_c sum_p J_p^T n_p n_p^T J_p`.
 //!
-//! Friction (Coulomb, stick/slip) comes from tangential springs anchored on
-//! the object: a sample that touches is anchored where it touched, the
-//! spring `F_t = -k_t u` (with `u` the sample's tangential displacement from
-//! its anchor) holds it while `|F_t| <= mu N`, and past that the anchor is
-//! dragged along so that `|F_t| = mu N` (the return map); the equilibrium is
-//! solved again until no anchor moves.
+//! Friction (Coulomb) comes from tangential springs anchored on the object
+//! at the material point that touched, regularised so that they saturate
+//! smoothly (`tanh`) at `mu N`; between increments a saturated spring's
+//! anchor is dragged along (the return map). A spring whose limit depends on
+//! the depth has no potential, so with springs the line search decreases the
+//! residual norm, and without them (no friction, or an increment whose
+//! contacts are all new or reset) the energy. Where a step makes slow
+//! progress the solve switches to the residual's finite-difference Jacobian,
+//! corrects rejected trial points back onto curved contact surfaces, and
+//! last falls back to Levenberg-Marquardt steps.
+//!
+//! What still fails, rarely (0.07 % of the steps of search episodes, see
+//! `examples/search_study.rs`): a link lying nearly flat across a polygon's
+//! face, its deepest point jumping between the face's two corners as the
+//! link tilts through parallel. With one point contact per link no
+//! equilibrium exists there (the resultant would have to lie between the
+//! corners); two-point face contacts would remove it.
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
@@ -244,8 +256,8 @@ fn inherit_siblings(friction: &mut [Option<Friction>], touching: &[usize]) {
 }
 
 struct Evaluation {
-    /// Potential energy, counting stuck friction springs (sliding friction
-    /// has none).
+    /// Potential energy of the joints, their stops and the normal penalty
+    /// springs; the merit only where no friction spring acts.
     energy: f64,
     gradient: Vector2<f64>,
     hessian: Matrix2<f64>,
@@ -463,11 +475,15 @@ fn newton(
 ) -> Result<Equilibrium> {
     let mut th = Vector2::new(start.0, start.1);
     // Converged when the torque residual is below 1e-9 N m. The line search
-    // decreases the potential energy, or, when a contact slides (sliding
-    // friction has no potential), the residual norm.
-    // Frictionless solves descend the energy; with friction (which may
-    // slide, and then has no potential) the residual norm.
-    let conservative = mu == 0.0;
+    // decreases the potential energy when no contact carries a friction
+    // spring (without friction, or in an increment where every contact is
+    // new or its anchors were reset), and the residual norm otherwise
+    // (friction whose cone depends on the depth has no potential). The
+    // energy is the better guide where it applies: where a finger snaps off
+    // a corner no equilibrium lies near the warm start, and descending the
+    // energy finds the one it snaps to, while the residual norm has local
+    // minima that are not equilibria.
+    let conservative = mu == 0.0 || friction.iter().all(Option::is_none);
     let merit = |e: &Evaluation| if conservative { e.energy } else { e.gradient.norm() };
     // The Gauss-Newton matrix is exact for frictionless contacts on straight
     // faces; with friction springs or a contact on a curved face a step may
@@ -511,7 +527,16 @@ fn newton(
             } else {
                 1e-4 * alpha * residual
             };
-            let next = evaluate(finger, j1, shape, model, mu, friction, trial);
+            let mut next = evaluate(finger, j1, shape, model, mu, friction, trial);
+            let mut trial = trial;
+            if moved && merit(&next) > merit(&e) - decrease {
+                if let Some(corrected) = second_order_correction(finger, j1, shape, &e, th, trial) {
+                    let again = evaluate(finger, j1, shape, model, mu, friction, corrected);
+                    if merit(&again) <= merit(&e) - decrease {
+                        (trial, next) = (corrected, again);
+                    }
+                }
+            }
             if moved && merit(&next) <= merit(&e) - decrease {
                 if !conservative && next.gradient.norm() > 0.5 * residual {
                     exact_jacobian = true;
@@ -561,6 +586,69 @@ fn newton(
     ))
 }
 
+/// The signed distance of a contact slot's point at `th`: the deepest point
+/// of its link for an interior slot, the link's end otherwise (negative
+/// inside).
+fn slot_distance(finger: &Finger, frame: &Frame, shape: &PreparedShape, slot: usize) -> f64 {
+    let (start, along, len) = if slot / 3 == 0 {
+        (frame.j1, frame.t1, finger.l1)
+    } else {
+        (frame.j2, frame.t2, finger.l2)
+    };
+    match slot % 3 {
+        1 => shape.signed_distance(start),
+        2 => shape.signed_distance(start + len * along),
+        _ => shape.segment_depth(start, start + len * along).deepest,
+    }
+}
+
+/// A second-order correction of a rejected Newton trial point. The linear
+/// model keeps a contact's depth constant along the surface, but a step
+/// tangent to a curved surface (a fingertip on a disc or on a 1-mm rounded
+/// corner) lifts the finger off it by `s^2 / 2R` for a travel `s` on a
+/// radius `R`: the trial loses a contact of a few micrometres, and the
+/// line search shrinks the step to a small fraction of it, iteration after
+/// iteration, until the solve counts as stalled (the failures on discs in
+/// the search study). Moving the trial back by the least change of angles that gives
+/// the contacts their predicted depths follows the surface instead.
+fn second_order_correction(
+    finger: &Finger,
+    j1: Point2<f64>,
+    shape: &PreparedShape,
+    current: &Evaluation,
+    th: Vector2<f64>,
+    trial: Vector2<f64>,
+) -> Option<Vector2<f64>> {
+    let contacts = &current.contacts;
+    if contacts.is_empty() || contacts.len() > 2 {
+        return None;
+    }
+    let (frame, moved) = (Frame::new(finger, j1, th), Frame::new(finger, j1, trial));
+    // The change of each contact's signed distance per radian, and how far
+    // the trial's distance is from the linear prediction.
+    let rows: Vec<Vector2<f64>> = contacts
+        .iter()
+        .map(|c| frame.jacobian(c.at).transpose() * c.normal)
+        .collect();
+    let gaps: Vec<f64> = contacts
+        .iter()
+        .zip(&rows)
+        .map(|(c, g)| slot_distance(finger, &moved, shape, c.sample) - (g.dot(&(trial - th)) - c.depth))
+        .collect();
+    let correction = if let [g] = rows[..] {
+        let length2 = g.norm_squared();
+        if length2 <= 0.0 {
+            return None;
+        }
+        -g * (gaps[0] / length2)
+    } else {
+        let a = Matrix2::from_rows(&[rows[0].transpose(), rows[1].transpose()]);
+        -(a.try_inverse()? * Vector2::new(gaps[0], gaps[1]))
+    };
+    let corrected = trial + correction;
+    (corrected.x.is_finite() && corrected.y.is_finite()).then_some(corrected)
+}
+
 /// The Jacobian of `residual` at `th` by central differences.
 fn finite_difference_jacobian(residual: impl Fn(Vector2<f64>) -> Vector2<f64>, th: Vector2<f64>) -> Matrix2<f64> {
     // 1e-7 rad is far above rounding in the angles and far below the
@@ -603,6 +691,7 @@ fn levenberg_marquardt_step(
 mod tests {
     use super::*;
     use crate::geometry::Shape;
+    use crate::kinematics::ContactPoint;
     use crate::kinematics::n;
 
     fn finger() -> Finger {
@@ -700,5 +789,140 @@ mod tests {
         );
         // And the penetration is what the spring needs: |F| / k_c.
         assert!((e.contacts[0].depth - force.norm() / 1e4).abs() < 1e-12);
+    }
+
+    /// The finger of the captured states: the default one, written out so
+    /// that the states stay what they were if the defaults change.
+    fn captured_finger() -> Finger {
+        let r = f64::to_radians;
+        Finger {
+            l1: 0.07,
+            l2: 0.05,
+            k1: 0.5,
+            k2: 0.2,
+            phi1: r(25.0),
+            phi2: r(45.0),
+            limits: [(r(-5.0), r(55.0)), (r(15.0), r(75.0))],
+        }
+    }
+
+    /// A state captured from the search study (seed 0, scene 53, the 13th
+    /// action, a 16-um increment at the end of the subdivisions): the tip
+    /// rests on a disc with a few micrometres of penetration and a friction
+    /// spring. The old solve stalled here with a residual of 1.5e-3 N m;
+    /// now it must solve it, and the result must balance.
+    #[test]
+    fn a_fingertip_on_a_disc_that_used_to_stall_solves_and_balances() {
+        let f = captured_finger();
+        let j1 = Point2::new(0.012598683396768305, -0.01076954532248276);
+        let disc = Shape::Circle {
+            centre: (-0.0737479607977885, -0.0970089438456248),
+            radius: 0.011738484403332645,
+        };
+        let mu = 0.6596706404507944;
+        let mut memory = ContactMemory {
+            friction: vec![
+                None,
+                None,
+                None,
+                None,
+                None,
+                Some(Friction::Stick {
+                    anchor: Point2::new(-0.06582496160594731, -0.08835656731649473),
+                    tangent: Vector2::new(-0.7364206846532181, 0.6765238910895058),
+                    material: ContactPoint::Link2(0.05),
+                }),
+            ],
+        };
+        let start = (0.4524526041116769, 0.8211195260441648);
+        let model = ContactModel::default();
+        let e = solve_with_friction(&f, j1, &disc, &model, mu, start, &mut memory).unwrap();
+        let (th1, th2) = e.theta;
+        assert!(th1.is_finite() && th2.is_finite());
+        // K (theta - phi) = sum J^T F, to the accepted residual (no joint
+        // is at its stop here).
+        assert!(th1 > f.limits[0].0 && th1 < f.limits[0].1 && th2 > f.limits[1].0 && th2 < f.limits[1].1);
+        let jt_f: Vector2<f64> = e
+            .contacts
+            .iter()
+            .map(|c| f.jacobian(th1, th2, c.at).transpose() * c.force)
+            .sum();
+        assert!(
+            (f.torques(th1, th2) - jt_f).norm() <= STALL_TOLERANCE,
+            "{:?}",
+            f.torques(th1, th2) - jt_f
+        );
+        // One contact, at the tip, pushing, its friction within the Coulomb
+        // limit of its penalty force, mu k_c depth.
+        assert_eq!(e.contacts.len(), 1, "{:?}", e.contacts);
+        let c = e.contacts[0];
+        assert_eq!(c.at, ContactPoint::Link2(f.l2));
+        let penalty = model.stiffness * c.depth;
+        let friction = c.force - penalty * c.normal;
+        assert!(c.force.dot(&c.normal) > 0.0 && friction.norm() <= mu * penalty * (1.0 + 1e-9));
+        // The tip is where the contact says, just inside the disc.
+        let tip = j1 + (f.point(th1, th2, ContactPoint::Link2(f.l2)) - Point2::origin());
+        let centre = Point2::new(-0.0737479607977885, -0.0970089438456248);
+        assert!(((tip - centre).norm() - (0.011738484403332645 - c.depth)).abs() < 1e-12);
+    }
+
+    /// Another captured state (seed 0, scene 80): the tip on a pentagon's
+    /// rounded corner, solved with fresh friction anchors (the last retry
+    /// of an increment). No equilibrium lies near the start: the tip slides
+    /// off the corner and comes to rest 11 mm along the next face.
+    /// Descending the residual norm stalled at 4.8e-3 N m; descending the
+    /// energy, which applies without friction springs, finds the rest.
+    #[test]
+    fn a_fingertip_slipping_off_a_rounded_corner_finds_where_it_comes_to_rest() {
+        let f = captured_finger();
+        let j1 = Point2::new(0.017272381669893748, -0.022835841618410666);
+        let pentagon = Shape::Polygon {
+            vertices: vec![
+                (-0.07565790115762909, -0.0975933167761261),
+                (-0.07573147619521681, -0.10871963850905064),
+                (-0.0651724513456989, -0.11222783502834209),
+                (-0.05857304006305439, -0.10326969798355375),
+                (-0.06505340443415844, -0.09422506829470355),
+            ],
+            corner_radius: 0.001,
+        }
+        .check()
+        .unwrap();
+        let start = (0.498688765710879, 0.8676088838319521);
+        let mut memory = ContactMemory::default();
+        let e = solve_with_friction(
+            &f,
+            j1,
+            &pentagon,
+            &ContactModel::default(),
+            0.4619971506684801,
+            start,
+            &mut memory,
+        )
+        .unwrap();
+        let (th1, th2) = e.theta;
+        let jt_f: Vector2<f64> = e
+            .contacts
+            .iter()
+            .map(|c| f.jacobian(th1, th2, c.at).transpose() * c.force)
+            .sum();
+        assert!(th1 > f.limits[0].0 && th1 < f.limits[0].1 && th2 > f.limits[1].0 && th2 < f.limits[1].1);
+        assert!(
+            (f.torques(th1, th2) - jt_f).norm() <= STALL_TOLERANCE,
+            "{:?}",
+            f.torques(th1, th2) - jt_f
+        );
+        // Without friction springs every contact force is along its normal.
+        for c in &e.contacts {
+            assert!((c.force - c.force.norm() * c.normal).norm() < 1e-12, "{c:?}");
+        }
+        // It is a minimum of the energy: no small move lowers it.
+        let energy =
+            |x: Vector2<f64>| evaluate(&f, j1, &pentagon.prepare(), &ContactModel::default(), 0.0, &[], x).energy;
+        let at = Vector2::new(th1, th2);
+        for k in 0..8 {
+            let a = k as f64 * std::f64::consts::FRAC_PI_4;
+            assert!(energy(at + 1e-4 * Vector2::new(a.cos(), a.sin())) >= energy(at));
+        }
     }
 }

@@ -193,9 +193,11 @@ impl FingerSim {
             Ok(()) => Ok(()),
             Err(e) if depth == 0 => {
                 // A friction spring whose contact moved to another slot of
-                // the link mid-solve leaves the residual discontinuous;
-                // re-anchoring every contact where it now touches (losing
-                // one increment's friction history) removes the jump.
+                // the link mid-solve leaves the residual discontinuous, and
+                // where a finger snaps off a corner no equilibrium holds the
+                // springs near the warm start. Without springs (losing one
+                // increment's friction history) the solve descends the
+                // energy and finds where the finger comes to rest.
                 self.memory = ContactMemory::default();
                 self.resolve().map_err(|_| e)?;
                 self.friction_resets += 1;
