@@ -25,6 +25,9 @@
 //! force exceeds `Fmax` by more than 10 %; `--trace K` prints every step
 //! of scene `K` alone, with the joint angles. Scenes run in parallel; the
 //! results do not depend on the number of threads.
+//!
+//! The figures before and after the bounded force stop and the solver fixes
+//! are in `docs/grasp-domain.md`, "Search episodes".
 
 use nalgebra::Point2;
 use pomdp_gripper::actions::perform;
