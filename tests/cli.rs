@@ -536,7 +536,10 @@ fn grasp_compare_sensors_runs_each_suite_on_the_same_scenes() {
     assert!(out.join("sensors.svg").is_file() && out.join("report.md").is_file());
     assert!(out.join("joints-pads").join("grasp-position.pomdp").is_file());
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("| joints+pads | qmdp |"), "{report}");
+    assert!(
+        report.contains("| joints+pads | qmdp |") && report.contains("| pads | qmdp |"),
+        "{report}"
+    );
 }
 
 #[test]

@@ -580,20 +580,19 @@ pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
     );
     let _ = writeln!(
         report,
-        "| suite | best POMDP policy | success [95% CI] | tactile search | success [95% CI] | difference (points) |\n|---|---|---|---|---|---|"
+        "| suite | best POMDP policy | success [95% CI] | tactile search [95% CI] | difference (points) |\n|---|---|---|---|---|"
     );
     for r in &runs {
         let tactile = r.rows.iter().find(|x| x.trials.name == "tactile-search");
         if let (Some(best), Some(t)) = (r.best_policy_row(), tactile) {
             let _ = writeln!(
                 report,
-                "| {} | {} | {:.3} [{:.3}, {:.3}] | {} | {:.3} [{:.3}, {:.3}] | {:+.1} |",
+                "| {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} [{:.3}, {:.3}] | {:+.1} |",
                 r.suite.name(),
                 best.trials.name,
                 best.trials.success_rate,
                 best.trials.ci95.0,
                 best.trials.ci95.1,
-                t.trials.name,
                 t.trials.success_rate,
                 t.trials.ci95.0,
                 t.trials.ci95.1,

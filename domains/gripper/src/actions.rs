@@ -86,7 +86,6 @@ mod tests {
     use super::*;
     use crate::config::GripperConfig;
     use crate::geometry::Shape;
-    use crate::scene::HandPose;
     use crate::states::ContactState;
     use nalgebra::Point2;
 
@@ -124,19 +123,15 @@ mod tests {
     #[test]
     fn pushing_into_a_block_is_stopped_and_penalised_and_grasping_air_fails() {
         let c = config();
-        let rest = HandPose::new(&c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
-        let top = rest.right.tip.y - 0.001;
-        let block = Shape::Polygon {
-            vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
-            corner_radius: 0.0,
-        };
+        let block = crate::hand::tests::block_below_the_tips(&c);
+        let centre = block.bounding_circle().0;
         // A long push: the compliant fingers take over 20 mm to reach Fmax.
         let p = ActionParams {
             step: 0.04,
             ..ActionParams::default()
         };
         let mut hand = HandSim::new(&c, block, 0.5, Point2::origin()).unwrap();
-        let o = perform(&mut hand, GraspAction::Down, &p, (0.0, top - 0.05)).unwrap();
+        let o = perform(&mut hand, GraspAction::Down, &p, (centre.x, centre.y)).unwrap();
         assert!(o.stopped_by_force);
         assert_eq!(o.reward, -11.0);
         assert!(o.label.state != ContactState::NoContact);

@@ -11,7 +11,6 @@ use pomdp_core::{Belief, BeliefUpdater, Policy, Pomdp};
 use rand_chacha::ChaCha8Rng;
 
 use crate::finger_readings::{HandObservation, ReadingClasses, class_of_state};
-use crate::sensors::SuiteObservations;
 use crate::states::{ContactState, GraspAction};
 
 /// What the sensors reported after an action.
@@ -177,20 +176,6 @@ impl GraspController for GraspImmediately {
     fn start(&self) -> Box<dyn ControllerEpisode + '_> {
         Box::new(Immediate)
     }
-}
-
-/// The most likely contact state of a finger's reading under a suite's
-/// analytic model (uniform prior).
-pub fn most_likely_state(observations: &SuiteObservations, reading: usize) -> ContactState {
-    let probs = &observations.probs;
-    (0..probs.len())
-        .max_by(|&a, &b| {
-            let pa = probs[a].get(reading).copied().unwrap_or(0.0);
-            let pb = probs[b].get(reading).copied().unwrap_or(0.0);
-            pa.total_cmp(&pb)
-        })
-        .and_then(|s| ContactState::ALL.get(s).copied())
-        .unwrap_or(ContactState::NoContact)
 }
 
 /// Baseline: move down until the right finger's reading points to contact
@@ -436,28 +421,31 @@ mod tests {
         assert_eq!(actions.last(), Some(&GraspAction::Grasp));
     }
 
-    /// A right-finger reading whose most likely state is Link2 Out Roll.
-    fn outside_reading(classes: &ReadingClasses) -> usize {
+    /// A reading whose most likely state is `state`.
+    fn reading_of(classes: &ReadingClasses, state: ContactState) -> usize {
         (0..classes.class_of.len())
-            .find(|&o| classes.state(o) == ContactState::Link2OutRoll)
+            .find(|&o| classes.state(o) == state)
             .unwrap()
+    }
+
+    /// The pipeline's tactile rule on the default configuration.
+    fn rule(classes: &ReadingClasses) -> TactileSearch<'_> {
+        TactileSearch {
+            classes,
+            grasp_depth: 11,
+            lift: 2,
+            over: 4,
+        }
     }
 
     #[test]
     fn the_tactile_rule_lifts_moves_toward_a_touched_outside_and_comes_down() {
         let c = config();
         let classes = ReadingClasses::new(&ObservationModel::build(&c), SensorSuite::JointAngles);
-        let rule = TactileSearch {
-            classes: &classes,
-            grasp_depth: 11,
-            lift: 2,
-            over: 4,
-        };
-        let out = outside_reading(&classes);
+        let rule = rule(&classes);
+        let out = reading_of(&classes, ContactState::Link2OutRoll);
         assert_eq!(CLASSES[classes.class(out)], "out2");
-        let rest = (0..classes.class_of.len())
-            .find(|&o| classes.state(o) == ContactState::NoContact)
-            .unwrap();
+        let rest = reading_of(&classes, ContactState::NoContact);
         let truth = Truth { relative: (0.0, 0.0) };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         for (right, left, side) in [(out, rest, GraspAction::Right), (rest, out, GraspAction::Left)] {
@@ -494,18 +482,9 @@ mod tests {
     fn the_tactile_rule_centres_on_an_inside_contact_and_grasps() {
         let c = config();
         let classes = ReadingClasses::new(&ObservationModel::build(&c), SensorSuite::JointAngles);
-        let rule = TactileSearch {
-            classes: &classes,
-            grasp_depth: 11,
-            lift: 2,
-            over: 4,
-        };
-        let inside = (0..classes.class_of.len())
-            .find(|&o| classes.state(o) == ContactState::Link2InRoll)
-            .unwrap();
-        let rest = (0..classes.class_of.len())
-            .find(|&o| classes.state(o) == ContactState::NoContact)
-            .unwrap();
+        let rule = rule(&classes);
+        let inside = reading_of(&classes, ContactState::Link2InRoll);
+        let rest = reading_of(&classes, ContactState::NoContact);
         let truth = Truth { relative: (0.0, 0.0) };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let mut e = rule.start();

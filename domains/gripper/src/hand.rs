@@ -289,7 +289,7 @@ fn palm_penetration(shape: &PreparedShape, a: Point2<f64>, b: Point2<f64>) -> f6
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::config::GripperParams;
 
@@ -318,16 +318,20 @@ mod tests {
         assert!(!hand.grasp(far_centre).unwrap());
     }
 
+    /// A wide block 1 mm below the resting tips.
+    pub(crate) fn block_below_the_tips(c: &GripperConfig) -> Shape {
+        let rest = HandPose::new(c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
+        let top = rest.right.tip.y - 0.001;
+        Shape::Polygon {
+            vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
+            corner_radius: 0.0,
+        }
+    }
+
     #[test]
     fn pressing_down_stops_once_the_force_exceeds_fmax() {
         let c = config();
-        let rest = HandPose::new(&c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
-        // A wide block just below the tips.
-        let top = rest.right.tip.y - 0.001;
-        let block = Shape::Polygon {
-            vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
-            corner_radius: 0.0,
-        };
+        let block = block_below_the_tips(&c);
         let mut hand = HandSim::new(&c, block, 0.5, Point2::origin()).unwrap();
         let outcome = hand.move_base(Vector2::new(0.0, -0.030)).unwrap();
         assert!(outcome.stopped_by_force, "{outcome:?}");
@@ -363,12 +367,7 @@ mod tests {
     fn stopped_motions_end_within_the_force_margin() {
         let c = config();
         // Both tips pressing down on a wide block.
-        let rest = HandPose::new(&c, Point2::origin(), (c.phi1, c.phi2), (c.phi1, c.phi2));
-        let top = rest.right.tip.y - 0.001;
-        let block = Shape::Polygon {
-            vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
-            corner_radius: 0.0,
-        };
+        let block = block_below_the_tips(&c);
         let mut hand = HandSim::new(&c, block, 0.5, Point2::origin()).unwrap();
         assert_stops_within_the_margin(&c, &mut hand, Vector2::new(0.0, -0.030));
         // Sideways into a disc beside the right finger's base link, 5 mm

@@ -9,9 +9,13 @@
 //! are those of `gripper-model.md` (see `docs/grasp-domain.md`).
 //!
 //! It also holds the quasi-static simulator of the hand against a rigid
-//! object ([`hand`], [`actions`]), the Monte Carlo estimate of the POMDP's
-//! transitions and rewards ([`estimation`]) and closed-loop trials of
-//! policies in the simulator ([`trials`]).
+//! object ([`hand`], [`actions`]); the position-aware POMDP of where the
+//! object lies relative to the hand ([`position_grid`], [`finger_readings`],
+//! [`position_model`]) and its exploring-start estimate ([`exploration`]);
+//! the paper's 14-state model's estimate ([`estimation`], [`builder`]); the
+//! controllers that the trials compare ([`controllers`]); closed-loop trials
+//! in the simulator ([`trials`]); and the whole offline pipeline
+//! ([`pipeline`]).
 //!
 //! ```
 //! use pomdp_gripper::{GripperConfig, ObservationModel};

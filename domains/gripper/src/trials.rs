@@ -1,6 +1,6 @@
 //! Closed-loop grasp trials: a controller acts in the simulator on what the
 //! sensors report, over fresh scenes, and the trials count how often the
-//! grasp holds (the last step of the offline pipeline, issue 5).
+//! grasp holds (the last step of the offline pipeline).
 //!
 //! Every controller meets the same scenes (drawn with the trials' seed, a
 //! different one from the estimate's) and the same sensor noise (one seeded
@@ -196,16 +196,7 @@ impl TrialSetup<'_> {
         index: u64,
         mut frames: Option<&mut Vec<Frame>>,
     ) -> EpisodeResult {
-        let mut result = EpisodeResult {
-            success: false,
-            steps: 0,
-            grasped: false,
-            simulation_failed: false,
-            max_force: 0.0,
-            force_stops: 0,
-            discounted_return: 0.0,
-            belief_resets: 0,
-        };
+        let mut result = EpisodeResult::default();
         let config = self.config;
         let Ok(mut hand) = HandSim::new(config, scene.shape.clone(), scene.mu, Point2::origin()) else {
             result.simulation_failed = true;
