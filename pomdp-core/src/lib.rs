@@ -50,14 +50,17 @@
 
 pub mod belief;
 pub mod capabilities;
+pub mod check;
 pub mod corpus;
 pub mod error;
 pub mod format;
 pub mod model;
+pub mod seeded;
 pub mod simulate;
 pub mod sparse;
 
 pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
+pub use check::Check;
 pub use error::{Error, Result};
 pub use format::{
     ModelFormat, Parsed, Warning, load_model, parse_pomdp, parse_ron, save_model, write_pomdp, write_ron,

@@ -108,7 +108,7 @@ impl Solver for Greedy {
             lower: None,
             upper: None,
             alpha_vectors: self.alphas.len(),
-            beliefs: 0,
+            ..Status::default()
         }
     }
 
@@ -195,7 +195,7 @@ impl VectorIteration {
             lower,
             upper,
             alpha_vectors: self.vectors.len(),
-            beliefs: 0,
+            ..Status::default()
         }
     }
 
@@ -423,14 +423,19 @@ impl<M: Rewards + Transitions> Solver for Blind<'_, M> {
     }
 }
 
-/// Runs a bound solver to convergence (or its horizon) without limits, for
-/// solvers that need a bound to start from.
-pub(crate) fn run_to_convergence(solver: &mut dyn Solver, max_iterations: usize) -> Result<()> {
-    let budget = Budget::unlimited();
-    for _ in 0..max_iterations {
-        if solver.step(&budget)? == StepOutcome::Converged {
+/// Sweeps a bound solver until it converges (or ends its horizon) or the
+/// budget runs out, for solvers that start from its bound. Every iterate
+/// is a valid bound, so stopping early loses only tightness. The sweeps
+/// converge geometrically; [`BOUND_SWEEPS`] only guards against a
+/// precision that rounding never lets them reach.
+pub(crate) fn run_within(solver: &mut dyn Solver, budget: &Budget) -> Result<()> {
+    for _ in 0..BOUND_SWEEPS {
+        if budget.exhausted() || solver.step(budget)? == StepOutcome::Converged {
             break;
         }
     }
     Ok(())
 }
+
+/// Most sweeps of a starting bound.
+pub(crate) const BOUND_SWEEPS: usize = 100_000;

@@ -37,7 +37,7 @@
 
 use pomdp_core::Pomdp;
 
-use crate::bounds::{Fib, check_at_least_one, check_precision, run_to_convergence};
+use crate::bounds::{Fib, check_at_least_one, check_precision, run_within};
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::point_based::initial_lower_bound;
@@ -110,12 +110,12 @@ impl<'m> Hsvi<'m> {
             });
         }
         let mut fib = Fib::new(model, model.start_belief(), horizon, config.precision)?;
-        run_to_convergence(&mut fib, 100_000)?;
+        run_within(&mut fib, &Budget::unlimited())?;
         let q = fib.q_vectors();
         let corners = (0..model.num_states())
             .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
             .collect();
-        let lower = initial_lower_bound(model, horizon, config.precision)?;
+        let lower = initial_lower_bound(model, horizon, config.precision, &Budget::unlimited())?;
         let classes = if config.detect_structure {
             StateClasses::detect(model)
         } else {
@@ -228,7 +228,8 @@ impl Solver for Hsvi<'_> {
             lower: Some(root.lower),
             upper: Some(root.upper),
             alpha_vectors: self.tree.num_vectors(),
-            beliefs: self.tree.num_points(),
+            belief_points: 0,
+            upper_points: self.tree.num_points(),
         }
     }
 

@@ -17,11 +17,11 @@
 //!
 //! ```
 //! use pomdp_classic::tiger::TigerParams;
-//! use pomdp_solvers::{SolverKind, SolverOptions, Termination, build_solver, solve};
+//! use pomdp_solvers::{Check, SolverKind, SolverOptions, Termination, build_solver, solve};
 //!
 //! let model = TigerParams::default().build()?;
 //! let mut solver = build_solver(SolverKind::Pbvi, &model, &SolverOptions::default())?;
-//! let termination = Termination { max_iterations: Some(200), target_gap: Some(1e-3), ..Default::default() };
+//! let termination = Termination { max_iterations: Some(200), target_gap: Some(1e-3), ..Default::default() }.check()?;
 //! let solution = solve(solver.as_mut(), &termination, &mut [])?;
 //! let lower = solution.report.lower_bound.unwrap();
 //! // The optimal value of Tiger at the uniform belief is 19.3714.
@@ -55,6 +55,8 @@ pub use pbvi::{Pbvi, PbviConfig, PbviParams, sweep};
 pub use perseus::{Perseus, PerseusConfig, PerseusParams};
 pub use policy::{AlphaVectorPolicy, BoundKind, LookaheadPolicy};
 pub use policy_file::{PolicyFormat, read_policy, write_policy};
+pub use pomdp_core::Check;
 pub use run::{
-    Budget, Observer, Progress, Solution, SolveReport, Solver, Status, StepOutcome, StopReason, Termination, solve,
+    Budget, Metrics, Observer, Progress, Solution, SolveReport, Solver, Status, StepOutcome, StopReason, Termination,
+    TerminationRule, solve,
 };

@@ -21,7 +21,10 @@ use crate::backup::{Backed, PointBackup};
 use crate::bounds::{check_at_least_one, check_precision};
 use crate::error::Result;
 use crate::horizon::Horizon;
-use crate::point_based::{initial_lower_bound, l1_distance, reference_upper_bound, sample_successor, stream};
+use crate::point_based::{
+    SETUP_SHARE, initial_lower_bound, l1_distance, optimistic_value, pessimistic_start, reference_upper_bound,
+    sample_successor, stream,
+};
 use crate::point_based::{max_improvement, stall_factor};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
@@ -118,11 +121,12 @@ pub fn sweep(
 }
 
 impl<'m> Pbvi<'m> {
+    /// The solver, with its starting bounds still to compute in
+    /// [`Solver::init`].
     pub fn new(model: &'m Pomdp, config: PbviConfig, horizon: Horizon) -> Result<Self> {
         let config = config.0;
-        let alphas = initial_lower_bound(model, horizon, config.precision)?;
-        let upper = reference_upper_bound(model, horizon, config.precision)?;
         let start = model.start_belief();
+        let alphas = pessimistic_start(model, horizon);
         let values = vec![alphas.value(&start)];
         Ok(Self {
             backup: PointBackup::new(model),
@@ -132,7 +136,7 @@ impl<'m> Pbvi<'m> {
             start,
             values,
             alphas,
-            upper,
+            upper: optimistic_value(model, horizon),
             sweeps: 0,
             expansions: 0,
         })
@@ -201,6 +205,17 @@ impl Solver for Pbvi<'_> {
         "pbvi"
     }
 
+    /// The blind-policy lower bound and the FIB upper bound, each within a
+    /// share of the time left.
+    fn init(&mut self, budget: &Budget) -> Result<()> {
+        let model = self.backup.model();
+        let precision = self.config.precision;
+        self.alphas = initial_lower_bound(model, self.horizon, precision, &budget.share(SETUP_SHARE))?;
+        self.upper = reference_upper_bound(model, self.horizon, precision, &budget.share(SETUP_SHARE))?;
+        self.values = vec![self.alphas.value(&self.start)];
+        Ok(())
+    }
+
     fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
         let keep_old = self.horizon == Horizon::Infinite;
         let (alphas, values) = sweep(&self.backup, &self.beliefs, &self.alphas, keep_old, budget);
@@ -231,7 +246,8 @@ impl Solver for Pbvi<'_> {
             lower: Some(self.alphas.value(&self.start)),
             upper: Some(self.upper),
             alpha_vectors: self.alphas.len(),
-            beliefs: self.beliefs.len(),
+            belief_points: self.beliefs.len(),
+            upper_points: 0,
         }
     }
 

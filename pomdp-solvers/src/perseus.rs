@@ -30,29 +30,14 @@ use crate::bounds::{check_at_least_one, check_precision};
 use crate::error::Result;
 use crate::horizon::Horizon;
 use crate::pbvi::sweep;
-use crate::point_based::{l1_distance, reference_upper_bound, sample_successor, stream};
+use crate::point_based::{
+    SETUP_SHARE, l1_distance, optimistic_value, pessimistic_start, reference_upper_bound, sample_successor, stream,
+};
 use crate::point_based::{max_improvement, stall_factor};
 
 /// Consecutive stalled stages before Perseus declares convergence.
 pub const STALL_STAGES: usize = 3;
 
-/// The paper's start: one vector `min R / (1 - gamma)` (zero for a finite
-/// horizon).
-fn pessimistic_start(model: &Pomdp, horizon: Horizon) -> AlphaSet {
-    let ns = model.num_states();
-    let value = match horizon {
-        Horizon::Finite(_) => 0.0,
-        Horizon::Infinite => {
-            let rmin = (0..model.num_actions())
-                .flat_map(|a| model.reward_column(a).iter().copied())
-                .fold(f64::INFINITY, f64::min);
-            rmin / (1.0 - model.discount())
-        }
-    };
-    let mut set = AlphaSet::new(ns);
-    set.push(0, &vec![value; ns]);
-    set
-}
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
 
@@ -109,7 +94,7 @@ pub struct Perseus<'m> {
 /// Random walks from `b0` with uniformly random actions. Exact repeats of a
 /// belief already in the set are skipped (so a set may come out smaller when
 /// the reachable set is small).
-fn sample_beliefs(model: &Pomdp, config: &PerseusParams) -> Result<Vec<Belief>> {
+fn sample_beliefs(model: &Pomdp, config: &PerseusParams, budget: &Budget) -> Result<Vec<Belief>> {
     let start = model.start_belief();
     let mut updater = BeliefUpdater::new(model);
     let mut rng = stream(config.seed, u64::MAX);
@@ -119,7 +104,7 @@ fn sample_beliefs(model: &Pomdp, config: &PerseusParams) -> Result<Vec<Belief>> 
     // Bounded so that a model with few reachable beliefs terminates.
     let attempts = config.beliefs.saturating_mul(20);
     for _ in 0..attempts {
-        if set.len() >= config.beliefs {
+        if set.len() >= config.beliefs || budget.exhausted() {
             break;
         }
         if t == config.walk_length {
@@ -138,25 +123,22 @@ fn sample_beliefs(model: &Pomdp, config: &PerseusParams) -> Result<Vec<Belief>> 
 }
 
 impl<'m> Perseus<'m> {
+    /// The solver, with its belief set and upper bound still to build in
+    /// [`Solver::init`].
     pub fn new(model: &'m Pomdp, config: PerseusConfig, horizon: Horizon) -> Result<Self> {
         let config = config.0;
+        let start = model.start_belief();
         let alphas = pessimistic_start(model, horizon);
-        let upper = reference_upper_bound(model, horizon, config.precision)?;
-        let beliefs = sample_beliefs(model, &config)?;
-        let values = alphas
-            .best_at_many(&beliefs)
-            .into_iter()
-            .map(|b| b.map_or(f64::NEG_INFINITY, |x| x.1))
-            .collect();
+        let values = vec![alphas.value(&start)];
         Ok(Self {
             backup: PointBackup::new(model),
             config,
             horizon,
-            start: model.start_belief(),
-            beliefs,
+            beliefs: vec![start.clone()],
+            start,
             values,
             alphas,
-            upper,
+            upper: optimistic_value(model, horizon),
             stages: 0,
             stalled: 0,
         })
@@ -226,6 +208,21 @@ impl Solver for Perseus<'_> {
         "perseus"
     }
 
+    /// The FIB upper bound within a share of the time left, then the belief
+    /// set, sampled until it is full or the budget runs out.
+    fn init(&mut self, budget: &Budget) -> Result<()> {
+        let model = self.backup.model();
+        self.upper = reference_upper_bound(model, self.horizon, self.config.precision, &budget.share(SETUP_SHARE))?;
+        self.beliefs = sample_beliefs(model, &self.config, budget)?;
+        self.values = self
+            .alphas
+            .best_at_many(&self.beliefs)
+            .into_iter()
+            .map(|b| b.map_or(f64::NEG_INFINITY, |x| x.1))
+            .collect();
+        Ok(())
+    }
+
     fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
         let (alphas, values) = match self.horizon {
             Horizon::Infinite => self.stage(budget),
@@ -253,7 +250,8 @@ impl Solver for Perseus<'_> {
             lower: Some(self.alphas.value(&self.start)),
             upper: Some(self.upper),
             alpha_vectors: self.alphas.len(),
-            beliefs: self.beliefs.len(),
+            belief_points: self.beliefs.len(),
+            upper_points: 0,
         }
     }
 

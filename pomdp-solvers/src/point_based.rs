@@ -1,23 +1,63 @@
-//! Pieces that PBVI and Perseus share: the initial lower bound, the
-//! reference upper bound, sampling successor beliefs, and belief distances.
+//! Pieces that PBVI and Perseus share: the starting bounds, the reference
+//! upper bound, sampling successor beliefs, and belief distances.
 
 use pomdp_core::{Belief, BeliefUpdater, Pomdp, Simulator};
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::alpha::AlphaSet;
-use crate::bounds::{Blind, Fib, Qmdp, run_to_convergence};
+use crate::bounds::{Blind, Fib, run_within};
 use crate::error::Result;
 use crate::horizon::Horizon;
-use crate::run::Solver;
+use crate::run::{Budget, Solver};
 
-/// Iteration cap for the bounds computed at start-up; they converge
-/// geometrically long before it for the discounts in use.
-const BOUND_ITERATIONS: usize = 100_000;
+/// Perseus's start (Spaan and Vlassis): one vector `min R / (1 - gamma)`
+/// (zero for a finite horizon), a lower bound that any backup improves.
+pub(crate) fn pessimistic_start(model: &Pomdp, horizon: Horizon) -> AlphaSet {
+    let ns = model.num_states();
+    let value = match horizon {
+        Horizon::Finite(_) => 0.0,
+        Horizon::Infinite => {
+            let rmin = (0..model.num_actions())
+                .flat_map(|a| model.reward_column(a).iter().copied())
+                .fold(f64::INFINITY, f64::min);
+            rmin / (1.0 - model.discount())
+        }
+    };
+    let mut set = AlphaSet::new(ns);
+    set.push(0, &vec![value; ns]);
+    set
+}
+
+/// `max R / (1 - gamma)` (infinite for a finite horizon): the upper bound a
+/// solver reports before its set-up has computed a better one.
+pub(crate) fn optimistic_value(model: &Pomdp, horizon: Horizon) -> f64 {
+    match horizon {
+        Horizon::Finite(_) => f64::INFINITY,
+        Horizon::Infinite => {
+            let rmax = (0..model.num_actions())
+                .flat_map(|a| model.reward_column(a).iter().copied())
+                .fold(f64::NEG_INFINITY, f64::max);
+            rmax / (1.0 - model.discount())
+        }
+    }
+}
+
+/// The share of the time left that a point-based solver's set-up gives
+/// each of its starting bounds, so that a dear bound (FIB over many dense
+/// observations) leaves time for the iterations: it stops early with a
+/// valid, looser bound.
+pub(crate) const SETUP_SHARE: f64 = 0.25;
 
 /// The starting value function: blind-policy vectors for the infinite
-/// horizon (a lower bound), the zero vector for a finite one.
-pub(crate) fn initial_lower_bound(model: &Pomdp, horizon: Horizon, precision: f64) -> Result<AlphaSet> {
+/// horizon (a lower bound at every iterate, so a set-up cut short keeps a
+/// valid one), the zero vector for a finite one.
+pub(crate) fn initial_lower_bound(
+    model: &Pomdp,
+    horizon: Horizon,
+    precision: f64,
+    budget: &Budget,
+) -> Result<AlphaSet> {
     match horizon {
         Horizon::Finite(_) => {
             let mut set = AlphaSet::new(model.num_states());
@@ -26,30 +66,18 @@ pub(crate) fn initial_lower_bound(model: &Pomdp, horizon: Horizon, precision: f6
         }
         Horizon::Infinite => {
             let mut blind = Blind::new(model, model.start_belief(), horizon, precision)?;
-            run_to_convergence(&mut blind, BOUND_ITERATIONS)?;
+            run_within(&mut blind, budget)?;
             Ok(blind.alpha_set())
         }
     }
 }
 
-/// FIB sweeps dearer than this many inner-loop updates (about a tenth of a
-/// second each) give way to QMDP for the reported upper bound.
-const FIB_SWEEP_LIMIT: u64 = 50_000_000;
-
 /// The fast informed bound at the start belief, reported beside the lower
-/// bound so that the point-based solvers show a gap. On models where one
-/// FIB sweep is dear (dense observations over many states and actions,
-/// such as the grasp model with contact pads: 28,800 observations) the
-/// looser but cheaper QMDP bound is reported, so that setting up a solver
-/// never outlasts its time limit.
-pub(crate) fn reference_upper_bound(model: &Pomdp, horizon: Horizon, precision: f64) -> Result<f64> {
+/// bound so that the point-based solvers show a gap. Every FIB iterate is
+/// an upper bound, so one that `budget` cuts short is still valid.
+pub(crate) fn reference_upper_bound(model: &Pomdp, horizon: Horizon, precision: f64, budget: &Budget) -> Result<f64> {
     let mut fib = Fib::new(model, model.start_belief(), horizon, precision)?;
-    if fib.sweep_cost() > FIB_SWEEP_LIMIT {
-        let mut qmdp = Qmdp::new(model, model.start_belief(), horizon, precision)?;
-        run_to_convergence(&mut qmdp, BOUND_ITERATIONS)?;
-        return Ok(qmdp.status().upper.unwrap_or(f64::INFINITY));
-    }
-    run_to_convergence(&mut fib, BOUND_ITERATIONS)?;
+    run_within(&mut fib, budget)?;
     Ok(fib.status().upper.unwrap_or(f64::INFINITY))
 }
 

@@ -1,20 +1,30 @@
 //! The loop that runs a solver, separate from the solvers themselves (as in
-//! the argmin crate): it owns the time limit, the iteration limit, the
-//! target gap and the stop flag, and reports progress to observers.
+//! the argmin crate's `Executor`): it owns the time limit, the iteration
+//! limit, the target gap and the stop flag, and reports to observers.
+//!
+//! A run has two phases. [`Solver::init`] does the set-up (the bounds a
+//! solver starts from, its belief set) under the run's budget; then
+//! [`Solver::step`] runs one iteration at a time. Observers hear of both
+//! phases and of the end ([`Observer::observe_init`],
+//! [`Observer::observe_iter`], [`Observer::observe_final`]). Departing from
+//! argmin, the budget is also checked inside iterations: a solver whose
+//! iteration is long asks [`Budget::exhausted`] between units of work and
+//! keeps a valid result.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use pomdp_core::{Check, checked};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::policy::AlphaVectorPolicy;
 
-/// When to stop.
+/// When to stop, before checking.
 #[derive(Debug, Clone, Default)]
 pub struct Termination {
-    /// Wall-clock budget.
+    /// Wall-clock budget, set-up included.
     pub time_limit: Option<Duration>,
     /// Number of solver iterations.
     pub max_iterations: Option<usize>,
@@ -24,9 +34,17 @@ pub struct Termination {
     pub stop: Option<Arc<AtomicBool>>,
 }
 
-impl Termination {
-    /// Checks the limits.
-    pub fn check(self) -> Result<Self> {
+checked! {
+    /// A checked [`Termination`], the only form [`solve`] takes.
+    #[derive(Debug, Clone)]
+    pub struct TerminationRule(Termination);
+}
+
+impl Check for Termination {
+    type Checked = TerminationRule;
+    type Error = Error;
+
+    fn check(self) -> Result<TerminationRule> {
         if let Some(g) = self.target_gap
             && !(g >= 0.0 && g.is_finite())
         {
@@ -35,11 +53,18 @@ impl Termination {
                 message: format!("{g} is not a non-negative number"),
             });
         }
-        Ok(self)
+        if self.time_limit.is_some_and(|t| t.is_zero()) {
+            return Err(Error::InvalidParameter {
+                name: "time_limit",
+                message: "must be positive".into(),
+            });
+        }
+        Ok(TerminationRule::from_checked(self))
     }
 }
 
-/// What a solver may consult inside an iteration to stop early.
+/// What a solver may consult inside its set-up and its iterations to stop
+/// early.
 #[derive(Debug, Clone)]
 pub struct Budget {
     deadline: Option<Instant>,
@@ -55,26 +80,67 @@ impl Budget {
         }
     }
 
+    /// A budget of `limit` from now (none for `None`), stopped early by
+    /// `stop`. A limit too far away to be an instant is no limit.
+    pub fn new(limit: Option<Duration>, stop: Option<Arc<AtomicBool>>) -> Self {
+        Self {
+            deadline: limit.and_then(|t| Instant::now().checked_add(t)),
+            stop,
+        }
+    }
+
     /// True once the deadline has passed or the stop flag is set. Solvers
     /// with long iterations call this between units of work and keep what
     /// they have.
     pub fn exhausted(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d) || self.interrupted()
+    }
+
+    /// True once the stop flag is set.
+    pub fn interrupted(&self) -> bool {
+        self.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
+    }
+
+    /// True once the deadline has passed.
+    pub fn timed_out(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
-            || self.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
+    }
+
+    /// The budget for one part of the work: `share` of the time left (all
+    /// of it at 1), with the same stop flag. A set-up uses it so that a
+    /// dear starting bound leaves time for the iterations.
+    pub fn share(&self, share: f64) -> Budget {
+        let deadline = self.deadline.map(|d| {
+            let now = Instant::now();
+            let left = d.saturating_duration_since(now);
+            now + left.mul_f64(share.clamp(0.0, 1.0))
+        });
+        Budget {
+            deadline,
+            stop: self.stop.clone(),
+        }
     }
 }
 
-/// The state of a solver after an iteration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// The state of a solver after its set-up or an iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Status {
     /// Lower bound on the optimal value at the start belief, if the solver
     /// has one.
     pub lower: Option<f64>,
     /// Upper bound at the start belief, if the solver has one.
     pub upper: Option<f64>,
+    /// Vectors of the lower bound or the policy.
     pub alpha_vectors: usize,
-    pub beliefs: usize,
+    /// Beliefs the solver backs up at (PBVI's and Perseus's belief sets).
+    pub belief_points: usize,
+    /// Points of a point-set upper bound (HSVI's sawtooth points).
+    pub upper_points: usize,
 }
+
+/// A solver's own figures, reported beside its [`Status`] (argmin's `KV`):
+/// name and value.
+pub type Metrics = Vec<(&'static str, f64)>;
 
 /// The outcome of one iteration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,9 +152,19 @@ pub enum StepOutcome {
 }
 
 /// A solver that improves its result one iteration at a time.
+///
+/// A solver is built cheaply; [`Solver::init`] does its set-up, under the
+/// run's budget, before the first [`Solver::step`]. Its status and policy
+/// are valid after `init`, also when the budget cut the set-up short.
 pub trait Solver {
     /// The algorithm's short name (`qmdp`, `pbvi`, ...).
     fn name(&self) -> &'static str;
+
+    /// The set-up before the first iteration. `budget` covers it: a set-up
+    /// that runs out keeps valid (looser) starting bounds.
+    fn init(&mut self, _budget: &Budget) -> Result<()> {
+        Ok(())
+    }
 
     /// Runs one iteration. `budget` lets a long iteration stop early; the
     /// solver then keeps a valid result.
@@ -97,17 +173,23 @@ pub trait Solver {
     /// Bounds and sizes now.
     fn status(&self) -> Status;
 
+    /// The solver's own figures now (none by default).
+    fn metrics(&self) -> Metrics {
+        Metrics::new()
+    }
+
     /// The best policy so far.
     fn policy(&self) -> AlphaVectorPolicy;
 }
 
-/// One row of progress.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// One row of progress: after the set-up (iteration 0) or an iteration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Progress {
     pub iteration: usize,
     pub seconds: f64,
     #[serde(flatten)]
     pub status: Status,
+    pub metrics: Metrics,
 }
 
 impl Progress {
@@ -117,9 +199,14 @@ impl Progress {
     }
 }
 
-/// Receives progress after every iteration.
+/// Hears of a run's phases. Every hook does nothing by default.
 pub trait Observer {
-    fn observe(&mut self, progress: &Progress);
+    /// After the set-up, with iteration 0.
+    fn observe_init(&mut self, _progress: &Progress) {}
+    /// After every iteration.
+    fn observe_iter(&mut self, _progress: &Progress) {}
+    /// At the end, with the run's report.
+    fn observe_final(&mut self, _report: &SolveReport) {}
 }
 
 /// Why the run ended.
@@ -139,12 +226,18 @@ pub struct SolveReport {
     pub solver: String,
     pub stop_reason: StopReason,
     pub iterations: usize,
+    /// The whole run, set-up included.
     pub seconds: f64,
+    /// The set-up phase ([`Solver::init`]).
+    pub init_seconds: f64,
     pub lower_bound: Option<f64>,
     pub upper_bound: Option<f64>,
     pub alpha_vectors: usize,
-    pub beliefs: usize,
-    /// Progress after every iteration.
+    pub belief_points: usize,
+    pub upper_points: usize,
+    /// The solver's own figures at the end.
+    pub metrics: Metrics,
+    /// Progress after the set-up and after every iteration.
     pub history: Vec<Progress>,
 }
 
@@ -155,27 +248,35 @@ pub struct Solution {
     pub report: SolveReport,
 }
 
-/// Runs `solver` until a termination rule fires, reporting to `observers`
-/// after every iteration. When time runs out or the stop flag is set, the
-/// best policy so far is returned.
+/// Runs `solver`'s set-up, then its iterations until a termination rule
+/// fires, reporting to `observers`. When time runs out or the stop flag is
+/// set, the best policy so far is returned.
 pub fn solve(
     solver: &mut dyn Solver,
-    termination: &Termination,
+    termination: &TerminationRule,
     observers: &mut [&mut dyn Observer],
 ) -> Result<Solution> {
     let start = Instant::now();
-    let budget = Budget {
-        deadline: termination.time_limit.map(|t| start + t),
-        stop: termination.stop.clone(),
+    let budget = Budget::new(termination.time_limit, termination.stop.clone());
+    let snapshot = |solver: &dyn Solver, iteration: usize| Progress {
+        iteration,
+        seconds: start.elapsed().as_secs_f64(),
+        status: solver.status(),
+        metrics: solver.metrics(),
     };
-    let interrupted = || termination.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed));
-    let mut history = Vec::new();
+    solver.init(&budget)?;
+    let init = snapshot(solver, 0);
+    let init_seconds = init.seconds;
+    for o in observers.iter_mut() {
+        o.observe_init(&init);
+    }
+    let mut history = vec![init];
     let mut iteration = 0;
     let reason = loop {
-        if interrupted() {
+        if budget.interrupted() {
             break StopReason::Interrupted;
         }
-        if budget.deadline.is_some_and(|d| Instant::now() >= d) {
+        if budget.timed_out() {
             break StopReason::TimeLimit;
         }
         if termination.max_iterations.is_some_and(|m| iteration >= m) {
@@ -183,37 +284,234 @@ pub fn solve(
         }
         let outcome = solver.step(&budget)?;
         iteration += 1;
-        let progress = Progress {
-            iteration,
-            seconds: start.elapsed().as_secs_f64(),
-            status: solver.status(),
-        };
+        let progress = snapshot(solver, iteration);
         for o in observers.iter_mut() {
-            o.observe(&progress);
+            o.observe_iter(&progress);
         }
+        let gap = progress.gap();
         history.push(progress);
         if outcome == StepOutcome::Converged {
             break StopReason::Converged;
         }
-        if let (Some(target), Some(gap)) = (termination.target_gap, progress.gap())
+        if let (Some(target), Some(gap)) = (termination.target_gap, gap)
             && gap <= target
         {
             break StopReason::TargetGap;
         }
     };
     let status = solver.status();
+    let report = SolveReport {
+        solver: solver.name().to_string(),
+        stop_reason: reason,
+        iterations: iteration,
+        seconds: start.elapsed().as_secs_f64(),
+        init_seconds,
+        lower_bound: status.lower,
+        upper_bound: status.upper,
+        alpha_vectors: status.alpha_vectors,
+        belief_points: status.belief_points,
+        upper_points: status.upper_points,
+        metrics: solver.metrics(),
+        history,
+    };
+    for o in observers.iter_mut() {
+        o.observe_final(&report);
+    }
     Ok(Solution {
         policy: solver.policy(),
-        report: SolveReport {
-            solver: solver.name().to_string(),
-            stop_reason: reason,
-            iterations: iteration,
-            seconds: start.elapsed().as_secs_f64(),
-            lower_bound: status.lower,
-            upper_bound: status.upper,
-            alpha_vectors: status.alpha_vectors,
-            beliefs: status.beliefs,
-            history,
-        },
+        report,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::alpha::AlphaSet;
+    use crate::policy::BoundKind;
+
+    /// A solver whose bounds close by halves: lower `-gap`, upper `+gap`
+    /// with the gap halving every iteration, converging at `converge_at`
+    /// and setting the stop flag at `interrupt_at`.
+    struct Halving {
+        gap: f64,
+        iterations: usize,
+        converge_at: usize,
+        interrupt_at: Option<(usize, Arc<AtomicBool>)>,
+        init_runs: usize,
+        sleep: Duration,
+    }
+
+    impl Halving {
+        fn new(converge_at: usize) -> Self {
+            Self {
+                gap: 1.0,
+                iterations: 0,
+                converge_at,
+                interrupt_at: None,
+                init_runs: 0,
+                sleep: Duration::ZERO,
+            }
+        }
+    }
+
+    impl Solver for Halving {
+        fn name(&self) -> &'static str {
+            "halving"
+        }
+
+        fn init(&mut self, _budget: &Budget) -> Result<()> {
+            self.init_runs += 1;
+            self.gap = 2.0;
+            Ok(())
+        }
+
+        fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
+            std::thread::sleep(self.sleep);
+            self.iterations += 1;
+            self.gap /= 2.0;
+            if let Some((at, flag)) = &self.interrupt_at
+                && self.iterations == *at
+            {
+                flag.store(true, Ordering::Relaxed);
+            }
+            Ok(if self.iterations >= self.converge_at {
+                StepOutcome::Converged
+            } else {
+                StepOutcome::Continue
+            })
+        }
+
+        fn status(&self) -> Status {
+            Status {
+                lower: Some(-self.gap / 2.0),
+                upper: Some(self.gap / 2.0),
+                alpha_vectors: 1,
+                ..Status::default()
+            }
+        }
+
+        fn metrics(&self) -> Metrics {
+            vec![("init_runs", self.init_runs as f64)]
+        }
+
+        fn policy(&self) -> AlphaVectorPolicy {
+            let mut set = AlphaSet::new(1);
+            set.push(0, &[0.0]);
+            AlphaVectorPolicy::new("halving", BoundKind::Lower, set)
+        }
+    }
+
+    /// Records which hooks ran, in order.
+    #[derive(Default)]
+    struct Log(Vec<String>);
+
+    impl Observer for Log {
+        fn observe_init(&mut self, p: &Progress) {
+            self.0.push(format!("init {}", p.iteration));
+        }
+        fn observe_iter(&mut self, p: &Progress) {
+            self.0.push(format!("iter {}", p.iteration));
+        }
+        fn observe_final(&mut self, r: &SolveReport) {
+            self.0.push(format!("final {:?}", r.stop_reason));
+        }
+    }
+
+    fn run(solver: &mut Halving, termination: Termination) -> (SolveReport, Vec<String>) {
+        let mut log = Log::default();
+        let rule = termination.check().unwrap();
+        let report = solve(solver, &rule, &mut [&mut log]).unwrap().report;
+        (report, log.0)
+    }
+
+    #[test]
+    fn convergence_ends_the_run_after_the_set_up_and_every_hook() {
+        let mut s = Halving::new(3);
+        let (r, log) = run(&mut s, Termination::default());
+        assert_eq!(r.stop_reason, StopReason::Converged);
+        assert_eq!(r.iterations, 3);
+        assert_eq!(log, ["init 0", "iter 1", "iter 2", "iter 3", "final Converged"]);
+        // The set-up ran once, before the first iteration: the gap starts
+        // at init's 2 and halves three times.
+        assert_eq!(r.metrics, vec![("init_runs", 1.0)]);
+        assert_eq!(r.history.len(), 4);
+        assert_eq!(r.history[0].gap(), Some(2.0));
+        assert_eq!(r.history[3].gap(), Some(0.25));
+        assert!(r.init_seconds <= r.seconds);
+    }
+
+    #[test]
+    fn the_target_gap_and_the_iteration_limit_stop_the_run() {
+        // Gaps 1, 0.5, 0.25, ...: at most 0.3 after two iterations.
+        let (r, _) = run(
+            &mut Halving::new(100),
+            Termination {
+                target_gap: Some(0.3),
+                ..Termination::default()
+            },
+        );
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::TargetGap, 3));
+        let (r, _) = run(
+            &mut Halving::new(100),
+            Termination {
+                max_iterations: Some(5),
+                ..Termination::default()
+            },
+        );
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::IterationLimit, 5));
+    }
+
+    #[test]
+    fn the_stop_flag_interrupts_after_the_iteration_that_set_it() {
+        let flag = Arc::new(AtomicBool::new(false));
+        let mut s = Halving::new(100);
+        s.interrupt_at = Some((4, flag.clone()));
+        let (r, log) = run(
+            &mut s,
+            Termination {
+                stop: Some(flag),
+                ..Termination::default()
+            },
+        );
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::Interrupted, 4));
+        assert_eq!(log.last().map(String::as_str), Some("final Interrupted"));
+    }
+
+    #[test]
+    fn the_time_limit_stops_the_run() {
+        // Each iteration sleeps 20 ms against a 1-ms budget: the first
+        // check after it finds the time gone, whatever the machine's speed.
+        let mut s = Halving::new(100);
+        s.sleep = Duration::from_millis(20);
+        let (r, _) = run(
+            &mut s,
+            Termination {
+                time_limit: Some(Duration::from_millis(1)),
+                ..Termination::default()
+            },
+        );
+        assert_eq!(r.stop_reason, StopReason::TimeLimit);
+        assert!(r.iterations <= 1, "{}", r.iterations);
+    }
+
+    #[test]
+    fn bad_rules_are_errors_and_huge_limits_are_no_limit() {
+        let bad = |t: Termination| t.check().is_err();
+        assert!(bad(Termination {
+            target_gap: Some(f64::NAN),
+            ..Termination::default()
+        }));
+        assert!(bad(Termination {
+            target_gap: Some(-1.0),
+            ..Termination::default()
+        }));
+        assert!(bad(Termination {
+            time_limit: Some(Duration::ZERO),
+            ..Termination::default()
+        }));
+        // A limit past any instant is accepted and never runs out.
+        let budget = Budget::new(Some(Duration::MAX), None);
+        assert!(!budget.exhausted());
+        assert!(!budget.share(0.5).exhausted());
+    }
 }

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
-use pomdp_solvers::{SolverKind, SolverOptions, Termination, build_solver, solve};
+use pomdp_solvers::{Check, SolverKind, SolverOptions, Termination, build_solver, solve};
 
 #[test]
 fn bounds_respect_the_reference_bounds() {
@@ -29,7 +29,9 @@ fn bounds_respect_the_reference_bounds() {
                     100_000
                 }),
                 ..Default::default()
-            };
+            }
+            .check()
+            .unwrap();
             let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
             if let Some(lower) = s.report.lower_bound
                 && lower > r.upper + slack

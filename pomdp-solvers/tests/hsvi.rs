@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use pomdp_core::{EvaluationParams, Pomdp, evaluate};
-use pomdp_solvers::{Solution, SolverKind, SolverOptions, StopReason, Termination, build_solver, solve};
+use pomdp_solvers::{Check, Solution, SolverKind, SolverOptions, StopReason, Termination, build_solver, solve};
 
 fn run(model: &Pomdp, seconds: u64) -> Solution {
     let mut solver = build_solver(SolverKind::Hsvi, model, &SolverOptions::default()).unwrap();
@@ -12,7 +12,9 @@ fn run(model: &Pomdp, seconds: u64) -> Solution {
         time_limit: Some(Duration::from_secs(seconds)),
         target_gap: Some(1e-3),
         ..Default::default()
-    };
+    }
+    .check()
+    .unwrap();
     solve(solver.as_mut(), &termination, &mut []).unwrap()
 }
 
@@ -112,7 +114,9 @@ fn per_class_bounds_converge_to_the_flat_value() {
         time_limit: Some(Duration::from_secs(30)),
         target_gap: Some(1e-3),
         ..Default::default()
-    };
+    }
+    .check()
+    .unwrap();
     let mut values = Vec::new();
     for detect_structure in [true, false] {
         let params = HsviParams {
@@ -144,14 +148,16 @@ fn results_do_not_depend_on_the_thread_count() {
             let termination = Termination {
                 max_iterations: Some(150),
                 ..Default::default()
-            };
+            }
+            .check()
+            .unwrap();
             let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
             let last = s.report.history.last().unwrap().status;
             (
                 last.lower.unwrap().to_bits(),
                 last.upper.unwrap().to_bits(),
                 last.alpha_vectors,
-                last.beliefs,
+                last.upper_points,
             )
         })
     };
@@ -170,7 +176,9 @@ fn a_full_tree_stops_growing_and_the_bounds_stay_valid() {
     let termination = Termination {
         max_iterations: Some(400),
         ..Default::default()
-    };
+    }
+    .check()
+    .unwrap();
     let s = solve(&mut solver as &mut dyn Solver, &termination, &mut []).unwrap();
     assert_monotone(&s);
     // One expansion past the limit at most: Tag's 5 x 30 children of at

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
-use pomdp_solvers::{SolverKind, SolverOptions, Termination, build_solver, solve};
+use pomdp_solvers::{Check, SolverKind, SolverOptions, Termination, build_solver, solve};
 
 /// Within 30 s, Perseus reaches 85% of the reference's 60-s lower bound
 /// (for a negative bound: at most 15% of its magnitude below it).
@@ -22,7 +22,9 @@ fn reaches_85_percent(file: &str) {
     let termination = Termination {
         time_limit: Some(Duration::from_secs(30)),
         ..Default::default()
-    };
+    }
+    .check()
+    .unwrap();
     let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
     let lower = s.report.lower_bound.unwrap();
     println!(

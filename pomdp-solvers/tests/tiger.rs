@@ -4,7 +4,9 @@
 
 use pomdp_classic::tiger::TigerParams;
 use pomdp_core::{Belief, EvaluationParams, Pomdp, evaluate, load_model};
-use pomdp_solvers::{Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverOptions, Termination, build_solver, solve};
+use pomdp_solvers::{
+    Check, Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverOptions, Termination, build_solver, solve,
+};
 
 const TIGER_OPTIMUM: f64 = 19.3714;
 
@@ -23,7 +25,9 @@ fn run(kind: SolverKind, model: &Pomdp, options: &SolverOptions, iterations: usi
         max_iterations: Some(iterations),
         target_gap: Some(1e-4),
         ..Default::default()
-    };
+    }
+    .check()
+    .unwrap();
     solve(solver.as_mut(), &termination, &mut []).unwrap()
 }
 
@@ -200,7 +204,7 @@ fn same_seed_same_policy_on_one_and_two_threads() {
         let (a, b) = (solve_on(1), solve_on(2));
         assert_eq!(a.policy, b.policy, "{kind}");
         assert_eq!(a.report.lower_bound, b.report.lower_bound, "{kind}");
-        assert_eq!(a.report.beliefs, b.report.beliefs, "{kind}");
+        assert_eq!(a.report.belief_points, b.report.belief_points, "{kind}");
     }
 }
 
@@ -212,7 +216,9 @@ fn time_limit_returns_the_best_policy_so_far() {
     let termination = Termination {
         stop: Some(stop),
         ..Default::default()
-    };
+    }
+    .check()
+    .unwrap();
     let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
     assert_eq!(s.report.stop_reason, pomdp_solvers::StopReason::Interrupted);
     assert_eq!(s.report.iterations, 0);

@@ -9,7 +9,7 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use pomdp_core::{EvaluationParams, Pomdp, evaluate};
-use pomdp_solvers::{Progress, SolverKind, SolverOptions, Termination, build_solver, solve};
+use pomdp_solvers::{Check, Progress, SolverKind, SolverOptions, Termination, build_solver, solve};
 use serde::Serialize;
 
 use crate::model_source::load;

@@ -10,7 +10,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pomdp_solvers::{Observer, Progress, SolverKind, SolverOptions, Termination, build_solver, solve, write_policy};
+use pomdp_solvers::{
+    Check, Observer, Progress, SolveReport, SolverKind, SolverOptions, Termination, build_solver, solve, write_policy,
+};
 
 use crate::model_source::{load, print_warnings};
 
@@ -67,12 +69,14 @@ fn row(p: &Progress) -> String {
         fmt_bound(p.status.upper),
         fmt_bound(p.gap()),
         p.status.alpha_vectors,
-        p.status.beliefs,
+        p.status.belief_points + p.status.upper_points,
         p.iteration
     )
 }
 
-const HEADER: &str = "  seconds          lower          upper          gap   alphas  beliefs    iter";
+/// `points` counts PBVI's and Perseus's beliefs, or HSVI's upper-bound
+/// points.
+const HEADER: &str = "  seconds          lower          upper          gap   alphas   points    iter";
 
 impl ProgressTable {
     fn new() -> Self {
@@ -99,8 +103,15 @@ impl ProgressTable {
             None => eprintln!("{line}"),
         }
     }
+}
 
-    fn finish(&mut self) {
+impl Observer for ProgressTable {
+    fn observe_init(&mut self, p: &Progress) {
+        self.print(row(p));
+        self.last_print = Some(Instant::now());
+    }
+
+    fn observe_final(&mut self, _: &SolveReport) {
         if let Some(p) = self.pending.take() {
             self.print(row(&p));
         }
@@ -108,10 +119,8 @@ impl ProgressTable {
             bar.finish_and_clear();
         }
     }
-}
 
-impl Observer for ProgressTable {
-    fn observe(&mut self, p: &Progress) {
+    fn observe_iter(&mut self, p: &Progress) {
         if let Some(bar) = &self.bar {
             bar.set_message(format!(
                 "lower {} upper {} iteration {}",
@@ -128,7 +137,7 @@ impl Observer for ProgressTable {
             self.last_print = Some(Instant::now());
             self.pending = None;
         } else {
-            self.pending = Some(*p);
+            self.pending = Some(p.clone());
         }
     }
 }
@@ -174,13 +183,10 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         stop: Some(interrupt_flag()),
     }
     .check()?;
-    let setup = Instant::now();
     let mut solver =
         build_solver(kind, model, &options).with_context(|| format!("cannot start {kind} on {}", loaded.label))?;
-    let setup_seconds = setup.elapsed().as_secs_f64();
     let mut table = ProgressTable::new();
     let solution = solve(solver.as_mut(), &termination, &mut [&mut table])?;
-    table.finish();
     let r = &solution.report;
     if let Some(out) = &args.out {
         write_policy(&solution.policy, out).with_context(|| format!("cannot write the policy to {}", out.display()))?;
@@ -193,11 +199,13 @@ pub fn run(args: &SolveArgs) -> Result<()> {
             "lower_bound": r.lower_bound,
             "upper_bound": r.upper_bound,
             "seconds": r.seconds,
-            // Building the solver (initial bounds, belief sampling), before `seconds` starts.
-            "setup_seconds": setup_seconds,
+            // The set-up (starting bounds, belief sampling), part of `seconds`.
+            "init_seconds": r.init_seconds,
             "iterations": r.iterations,
             "alpha_vectors": r.alpha_vectors,
-            "beliefs": r.beliefs,
+            "belief_points": r.belief_points,
+            "upper_points": r.upper_points,
+            "metrics": r.metrics.iter().map(|(k, v)| ((*k).to_string(), *v)).collect::<std::collections::BTreeMap<String, f64>>(),
             "stop_reason": r.stop_reason,
             "policy_file": args.out.as_ref().map(|p| p.display().to_string()),
             // [seconds, lower, upper] after every iteration.

@@ -28,7 +28,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use pomdp_core::{EvaluationParams, Pomdp, evaluate};
+use pomdp_core::{Check, EvaluationParams, Pomdp, evaluate};
 use pomdp_solvers::{
     AlphaVectorPolicy, Horizon, Hsvi, HsviParams, SolveReport, SolverKind, SolverOptions, Termination, build_solver,
     solve,
