@@ -15,7 +15,9 @@ use pomdp_classic::tag::TagParams;
 use pomdp_core::corpus::corpus_file;
 use pomdp_core::{Pomdp, load_model};
 use pomdp_solvers::backup::PointBackup;
-use pomdp_solvers::{Budget, Fib, Horizon, Hsvi, HsviParams, Perseus, PerseusParams, Qmdp, Solver, StepOutcome, sweep};
+use pomdp_solvers::{
+    Budget, Check, Fib, Horizon, Hsvi, HsviParams, Perseus, PerseusParams, Qmdp, Solver, StepOutcome, sweep,
+};
 
 fn corpus_model(name: &str) -> Option<Pomdp> {
     let path = corpus_file(name)?;
@@ -34,6 +36,7 @@ fn backup_sweeps(c: &mut Criterion) {
         // 1000 sampled beliefs.
         let config = PerseusParams::default().check().expect("valid parameters");
         let mut perseus = Perseus::new(&model, config, Horizon::Infinite).expect("Perseus starts");
+        perseus.init(&Budget::unlimited()).expect("Perseus samples its beliefs");
         for _ in 0..30 {
             if perseus.step(&Budget::unlimited()).expect("stage runs") == StepOutcome::Converged {
                 break;

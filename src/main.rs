@@ -1,5 +1,6 @@
 //! `pomdp`: the command-line tool of the POMDP planning toolkit.
 
+mod cli;
 mod commands;
 mod model_source;
 mod plots;

@@ -431,14 +431,15 @@ fn grasp_run_writes_every_output_and_agrees_with_the_library() {
     );
     // The library, on the same configuration, gives the same rows for
     // everything that does not depend on a solver's wall clock.
+    use pomdp_core::Check;
     use pomdp_gripper::pipeline::{NoProgress, PipelineOptions, prepare, run_suite};
     let config = pomdp_gripper::GripperParams::from_ron(&small_grasp_config(40), "small.ron")
         .unwrap()
         .check()
         .unwrap();
     let options = PipelineOptions {
-        solvers: vec![pomdp_solvers::SolverKind::Qmdp],
-        ..PipelineOptions::default()
+        solvers: vec![pomdp_solvers::SolverSettings::new(pomdp_solvers::SolverKind::Qmdp)],
+        ..PipelineOptions::from_config(&config).unwrap()
     }
     .check()
     .unwrap();
@@ -577,7 +578,7 @@ fn grasp_run_rejects_bad_configurations_and_options_clearly() {
             &["--observations", "guessed"][..],
             "expected analytic, empirical or mixed",
         ),
-        (&["--time-limit", "0"][..], "`time_limit`"),
+        (&["--time-limit", "0"][..], "`solve.time_limit`"),
         (&["--model", "paper", "--observations", "empirical"][..], "analytic"),
     ] {
         let mut all = vec!["grasp", "run", "--out", &out];

@@ -8,7 +8,7 @@
 //! simulator that evaluates policies by Monte Carlo.
 //!
 //! ```
-//! use pomdp_core::{BeliefUpdater, EvaluationParams, FixedActionPolicy, evaluate, parse_pomdp};
+//! use pomdp_core::{BeliefUpdater, Check, EvaluationParams, FixedActionPolicy, evaluate, parse_pomdp};
 //!
 //! let text = "
 //!     discount: 0.95
@@ -43,7 +43,8 @@
 //!
 //! // Always listening earns -1 per step.
 //! let policy = FixedActionPolicy::new(&model, "listen")?;
-//! let report = evaluate(&model, &policy, &EvaluationParams::new(100, 20, 7)?)?;
+//! let params = EvaluationParams { episodes: 100, horizon: 20, seed: 7 }.check()?;
+//! let report = evaluate(&model, &policy, &params)?;
 //! assert!((report.mean + (1.0 - 0.95f64.powi(20)) / 0.05).abs() < 1e-9);
 //! # Ok::<(), pomdp_core::Error>(())
 //! ```
@@ -67,6 +68,7 @@ pub use format::{
 };
 pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
 pub use simulate::{
-    EvaluationParams, EvaluationReport, FixedActionPolicy, Policy, RandomPolicy, Simulator, Step, evaluate,
+    EvaluationConfig, EvaluationParams, EvaluationReport, FixedActionPolicy, Policy, RandomPolicy, Simulator, Step,
+    evaluate,
 };
 pub use sparse::SparseMatrix;

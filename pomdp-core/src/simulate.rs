@@ -9,6 +9,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::belief::{Belief, BeliefUpdater};
+use crate::check::Check;
+use crate::checked;
 use crate::error::{Error, Result};
 use crate::model::Pomdp;
 
@@ -139,36 +141,47 @@ impl<'m> Simulator<'m> {
     }
 }
 
-/// Parameters of a Monte Carlo evaluation, checked on construction.
+/// Parameters of a Monte Carlo evaluation, before checking.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EvaluationParams {
-    episodes: usize,
-    horizon: usize,
-    seed: u64,
+    /// Episodes to simulate: at least 2, for a standard error.
+    pub episodes: usize,
+    /// Steps per episode: at least 1.
+    pub horizon: usize,
+    pub seed: u64,
 }
 
-impl EvaluationParams {
-    /// At least 2 episodes (for a standard error) and a horizon of at least 1.
-    pub fn new(episodes: usize, horizon: usize, seed: u64) -> Result<Self> {
-        if episodes < 2 {
+checked! {
+    /// Checked [`EvaluationParams`], the form [`evaluate`] takes.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub struct EvaluationConfig(EvaluationParams);
+}
+
+impl Check for EvaluationParams {
+    type Checked = EvaluationConfig;
+    type Error = Error;
+
+    fn check(self) -> Result<EvaluationConfig> {
+        if self.episodes < 2 {
             return Err(Error::InvalidParameter {
                 name: "episodes",
-                message: format!("{episodes} is too few; at least 2 are needed for a standard error"),
+                message: format!(
+                    "{} is too few; at least 2 are needed for a standard error",
+                    self.episodes
+                ),
             });
         }
-        if horizon == 0 {
+        if self.horizon == 0 {
             return Err(Error::InvalidParameter {
                 name: "horizon",
                 message: "must be at least 1".into(),
             });
         }
-        Ok(Self {
-            episodes,
-            horizon,
-            seed,
-        })
+        Ok(EvaluationConfig::from_checked(self))
     }
+}
 
+impl EvaluationParams {
     /// The horizon beyond which rewards of a discounted model change the
     /// discounted return by less than `tolerance`:
     /// `gamma^H * max|R| / (1 - gamma) < tolerance`, capped at 10 000.
@@ -182,18 +195,6 @@ impl EvaluationParams {
         let g = model.discount();
         let h = ((tolerance * (1.0 - g) / rmax).ln() / g.ln()).ceil();
         Some(h.clamp(1.0, 10_000.0) as usize)
-    }
-
-    pub fn episodes(&self) -> usize {
-        self.episodes
-    }
-
-    pub fn horizon(&self) -> usize {
-        self.horizon
-    }
-
-    pub fn seed(&self) -> u64 {
-        self.seed
     }
 }
 
@@ -255,7 +256,7 @@ pub fn run_episode(
 }
 
 /// Evaluates a policy by simulation, in parallel over episodes.
-pub fn evaluate(model: &Pomdp, policy: &dyn Policy, params: &EvaluationParams) -> Result<EvaluationReport> {
+pub fn evaluate(model: &Pomdp, policy: &dyn Policy, params: &EvaluationConfig) -> Result<EvaluationReport> {
     let returns: Vec<f64> = (0..params.episodes as u64)
         .into_par_iter()
         .map_init(
@@ -292,7 +293,18 @@ mod tests {
     fn always_listening_in_tiger_returns_minus_one_per_step() {
         let m = tiger();
         let p = FixedActionPolicy::new(&m, "listen").unwrap();
-        let r = evaluate(&m, &p, &EvaluationParams::new(20, 10, 1).unwrap()).unwrap();
+        let r = evaluate(
+            &m,
+            &p,
+            &EvaluationParams {
+                episodes: 20,
+                horizon: 10,
+                seed: 1,
+            }
+            .check()
+            .unwrap(),
+        )
+        .unwrap();
         let expected = -(1.0 - 0.95f64.powi(10)) / (1.0 - 0.95);
         assert!((r.mean - expected).abs() < 1e-9, "{}", r.mean);
         assert!(r.stderr < 1e-9);
@@ -303,7 +315,18 @@ mod tests {
         // One step: R = 0.5 * (-100) + 0.5 * 10 = -45 in expectation.
         let m = tiger();
         let p = FixedActionPolicy::new(&m, "open-left").unwrap();
-        let r = evaluate(&m, &p, &EvaluationParams::new(20_000, 1, 7).unwrap()).unwrap();
+        let r = evaluate(
+            &m,
+            &p,
+            &EvaluationParams {
+                episodes: 20_000,
+                horizon: 1,
+                seed: 7,
+            }
+            .check()
+            .unwrap(),
+        )
+        .unwrap();
         assert!(r.ci95.0 - 0.5 < -45.0 && -45.0 < r.ci95.1 + 0.5, "{r:?}");
         assert!((r.mean + 45.0).abs() < 4.0 * r.stderr + 1e-9, "{r:?}");
     }
@@ -312,7 +335,13 @@ mod tests {
     fn same_seed_same_figures_on_one_and_two_threads() {
         let m = tiger();
         let p = RandomPolicy::new(&m);
-        let params = EvaluationParams::new(200, 30, 42).unwrap();
+        let params = EvaluationParams {
+            episodes: 200,
+            horizon: 30,
+            seed: 42,
+        }
+        .check()
+        .unwrap();
         let run = |threads| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -321,7 +350,18 @@ mod tests {
                 .install(|| evaluate(&m, &p, &params).unwrap())
         };
         assert_eq!(run(1), run(2));
-        let other = evaluate(&m, &p, &EvaluationParams::new(200, 30, 43).unwrap()).unwrap();
+        let other = evaluate(
+            &m,
+            &p,
+            &EvaluationParams {
+                episodes: 200,
+                horizon: 30,
+                seed: 43,
+            }
+            .check()
+            .unwrap(),
+        )
+        .unwrap();
         assert_ne!(run(1).mean, other.mean);
     }
 
@@ -339,8 +379,24 @@ mod tests {
 
     #[test]
     fn parameters_are_checked() {
-        assert!(EvaluationParams::new(1, 10, 0).is_err());
-        assert!(EvaluationParams::new(10, 0, 0).is_err());
+        assert!(
+            EvaluationParams {
+                episodes: 1,
+                horizon: 10,
+                seed: 0
+            }
+            .check()
+            .is_err()
+        );
+        assert!(
+            EvaluationParams {
+                episodes: 10,
+                horizon: 0,
+                seed: 0
+            }
+            .check()
+            .is_err()
+        );
         let m = tiger();
         // 0.95^H * 100 / 0.05 < 1e-3  =>  H = ceil(ln(5e-7) / ln(0.95)) = 283.
         assert_eq!(EvaluationParams::horizon_for(&m, 1e-3), Some(283));

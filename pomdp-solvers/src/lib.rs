@@ -17,10 +17,10 @@
 //!
 //! ```
 //! use pomdp_classic::tiger::TigerParams;
-//! use pomdp_solvers::{Check, SolverKind, SolverOptions, Termination, build_solver, solve};
+//! use pomdp_solvers::{Check, SolverConfig, SolverKind, Termination, solve};
 //!
 //! let model = TigerParams::default().build()?;
-//! let mut solver = build_solver(SolverKind::Pbvi, &model, &SolverOptions::default())?;
+//! let mut solver = SolverConfig::default_for(SolverKind::Pbvi)?.build(&model, None)?;
 //! let termination = Termination { max_iterations: Some(200), target_gap: Some(1e-3), ..Default::default() }.check()?;
 //! let solution = solve(solver.as_mut(), &termination, &mut [])?;
 //! let lower = solution.report.lower_bound.unwrap();
@@ -47,7 +47,7 @@ pub mod structure;
 
 pub use alpha::AlphaSet;
 pub use bounds::{Blind, Fib, Greedy, Qmdp};
-pub use catalog::{SolverKind, SolverOptions, build_solver};
+pub use catalog::{BoundConfig, BoundParams, Settable, SolverConfig, SolverKind, SolverSettings, configure};
 pub use error::{Error, Result};
 pub use horizon::Horizon;
 pub use hsvi::{Hsvi, HsviConfig, HsviParams};

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use crate::alpha::AlphaSet;
 use crate::backup::{Backed, PointBackup};
 use crate::bounds::{check_at_least_one, check_precision};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::point_based::{
     SETUP_SHARE, initial_lower_bound, l1_distance, optimistic_value, pessimistic_start, reference_upper_bound,
@@ -28,6 +28,7 @@ use crate::point_based::{
 use crate::point_based::{max_improvement, stall_factor};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
+use pomdp_core::{Check, checked};
 
 /// PBVI parameters before checking.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,16 +57,21 @@ impl Default for PbviParams {
     }
 }
 
-/// Checked PBVI parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PbviConfig(PbviParams);
+checked! {
+    /// Checked [`PbviParams`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct PbviConfig(PbviParams);
+}
 
-impl PbviParams {
-    pub fn check(self) -> Result<PbviConfig> {
+impl Check for PbviParams {
+    type Checked = PbviConfig;
+    type Error = Error;
+
+    fn check(self) -> Result<PbviConfig> {
         check_at_least_one("sweeps_per_expansion", self.sweeps_per_expansion)?;
         check_at_least_one("max_beliefs", self.max_beliefs)?;
         check_precision(self.precision)?;
-        Ok(PbviConfig(self))
+        Ok(PbviConfig::from_checked(self))
     }
 }
 
@@ -124,7 +130,7 @@ impl<'m> Pbvi<'m> {
     /// The solver, with its starting bounds still to compute in
     /// [`Solver::init`].
     pub fn new(model: &'m Pomdp, config: PbviConfig, horizon: Horizon) -> Result<Self> {
-        let config = config.0;
+        let config = config.into_params();
         let start = model.start_belief();
         let alphas = pessimistic_start(model, horizon);
         let values = vec![alphas.value(&start)];

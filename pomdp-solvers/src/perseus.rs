@@ -27,13 +27,14 @@ use rayon::prelude::*;
 use crate::alpha::AlphaSet;
 use crate::backup::PointBackup;
 use crate::bounds::{check_at_least_one, check_precision};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::pbvi::sweep;
 use crate::point_based::{
     SETUP_SHARE, l1_distance, optimistic_value, pessimistic_start, reference_upper_bound, sample_successor, stream,
 };
 use crate::point_based::{max_improvement, stall_factor};
+use pomdp_core::{Check, checked};
 
 /// Consecutive stalled stages before Perseus declares convergence.
 pub const STALL_STAGES: usize = 3;
@@ -64,16 +65,21 @@ impl Default for PerseusParams {
     }
 }
 
-/// Checked Perseus parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PerseusConfig(PerseusParams);
+checked! {
+    /// Checked [`PerseusParams`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct PerseusConfig(PerseusParams);
+}
 
-impl PerseusParams {
-    pub fn check(self) -> Result<PerseusConfig> {
+impl Check for PerseusParams {
+    type Checked = PerseusConfig;
+    type Error = Error;
+
+    fn check(self) -> Result<PerseusConfig> {
         check_at_least_one("beliefs", self.beliefs)?;
         check_at_least_one("walk_length", self.walk_length)?;
         check_precision(self.precision)?;
-        Ok(PerseusConfig(self))
+        Ok(PerseusConfig::from_checked(self))
     }
 }
 
@@ -126,7 +132,7 @@ impl<'m> Perseus<'m> {
     /// The solver, with its belief set and upper bound still to build in
     /// [`Solver::init`].
     pub fn new(model: &'m Pomdp, config: PerseusConfig, horizon: Horizon) -> Result<Self> {
-        let config = config.0;
+        let config = config.into_params();
         let start = model.start_belief();
         let alphas = pessimistic_start(model, horizon);
         let values = vec![alphas.value(&start)];

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
-use pomdp_solvers::{Check, SolverKind, SolverOptions, Termination, build_solver, solve};
+use pomdp_solvers::{Check, SolverConfig, SolverKind, Termination, solve};
 
 #[test]
 fn bounds_respect_the_reference_bounds() {
@@ -20,7 +20,7 @@ fn bounds_respect_the_reference_bounds() {
         let model = load_model(&dir.join(&r.file)).unwrap().model;
         let slack = 1e-6 * (1.0 + r.upper.abs());
         for kind in SolverKind::ALL {
-            let mut solver = build_solver(kind, &model, &SolverOptions::default()).unwrap();
+            let mut solver = SolverConfig::default_for(kind).unwrap().build(&model, None).unwrap();
             let termination = Termination {
                 time_limit: Some(Duration::from_millis(300)),
                 max_iterations: Some(if matches!(kind, SolverKind::Pbvi | SolverKind::Perseus) {

@@ -4,10 +4,13 @@
 use std::time::Duration;
 
 use pomdp_core::{EvaluationParams, Pomdp, evaluate};
-use pomdp_solvers::{Check, Solution, SolverKind, SolverOptions, StopReason, Termination, build_solver, solve};
+use pomdp_solvers::{Check, Solution, SolverConfig, SolverKind, StopReason, Termination, solve};
 
 fn run(model: &Pomdp, seconds: u64) -> Solution {
-    let mut solver = build_solver(SolverKind::Hsvi, model, &SolverOptions::default()).unwrap();
+    let mut solver = SolverConfig::default_for(SolverKind::Hsvi)
+        .unwrap()
+        .build(model, None)
+        .unwrap();
     let termination = Termination {
         time_limit: Some(Duration::from_secs(seconds)),
         target_gap: Some(1e-3),
@@ -68,7 +71,18 @@ fn the_policy_earns_its_lower_bound() {
     let s = run(&m, 20);
     let bound = s.report.lower_bound.unwrap();
     let horizon = EvaluationParams::horizon_for(&m, 1e-3).unwrap();
-    let r = evaluate(&m, &s.policy, &EvaluationParams::new(4000, horizon, 7).unwrap()).unwrap();
+    let r = evaluate(
+        &m,
+        &s.policy,
+        &EvaluationParams {
+            episodes: 4000,
+            horizon,
+            seed: 7,
+        }
+        .check()
+        .unwrap(),
+    )
+    .unwrap();
     // A valid lower bound the policy carries out: the return is at least the
     // bound, up to sampling error (3 standard errors, 99.7 %).
     assert!(
@@ -144,7 +158,10 @@ fn results_do_not_depend_on_the_thread_count() {
     let run_on = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let mut solver = build_solver(SolverKind::Hsvi, &m, &SolverOptions::default()).unwrap();
+            let mut solver = SolverConfig::default_for(SolverKind::Hsvi)
+                .unwrap()
+                .build(&m, None)
+                .unwrap();
             let termination = Termination {
                 max_iterations: Some(150),
                 ..Default::default()

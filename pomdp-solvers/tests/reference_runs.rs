@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
-use pomdp_solvers::{Check, SolverKind, SolverOptions, Termination, build_solver, solve};
+use pomdp_solvers::{Check, SolverConfig, SolverKind, Termination, solve};
 
 /// Within 30 s, Perseus reaches 85% of the reference's 60-s lower bound
 /// (for a negative bound: at most 15% of its magnitude below it).
@@ -18,7 +18,10 @@ fn reaches_85_percent(file: &str) {
     let reference = rows.iter().find(|r| r.file == file).expect("a reference row").lower;
     let target = reference - 0.15 * reference.abs();
     let model = load_model(&dir.join(file)).unwrap().model;
-    let mut solver = build_solver(SolverKind::Perseus, &model, &SolverOptions::default()).unwrap();
+    let mut solver = SolverConfig::default_for(SolverKind::Perseus)
+        .unwrap()
+        .build(&model, None)
+        .unwrap();
     let termination = Termination {
         time_limit: Some(Duration::from_secs(30)),
         ..Default::default()

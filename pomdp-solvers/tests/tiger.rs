@@ -4,9 +4,27 @@
 
 use pomdp_classic::tiger::TigerParams;
 use pomdp_core::{Belief, EvaluationParams, Pomdp, evaluate, load_model};
-use pomdp_solvers::{
-    Check, Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverOptions, Termination, build_solver, solve,
-};
+use pomdp_solvers::{Check, Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverSettings, Termination, solve};
+
+/// What the tests vary: the horizon (`None`: discounted), the precision and
+/// the seed.
+#[derive(Clone, Copy, Default)]
+struct Options {
+    horizon: Option<usize>,
+    precision: Option<f64>,
+    seed: Option<u64>,
+}
+
+fn build<'m>(kind: SolverKind, model: &'m Pomdp, o: &Options) -> Result<Box<dyn Solver + 'm>, Error> {
+    let mut settings = SolverSettings::new(kind);
+    if let Some(p) = o.precision {
+        settings.set_precision(p);
+    }
+    if let Some(seed) = o.seed {
+        settings.set_seed(seed);
+    }
+    settings.check()?.build(model, o.horizon)
+}
 
 const TIGER_OPTIMUM: f64 = 19.3714;
 
@@ -19,8 +37,8 @@ fn models() -> Vec<(String, Pomdp)> {
     v
 }
 
-fn run(kind: SolverKind, model: &Pomdp, options: &SolverOptions, iterations: usize) -> pomdp_solvers::Solution {
-    let mut solver = build_solver(kind, model, options).unwrap();
+fn run(kind: SolverKind, model: &Pomdp, options: &Options, iterations: usize) -> pomdp_solvers::Solution {
+    let mut solver = build(kind, model, options).unwrap();
     let termination = Termination {
         max_iterations: Some(iterations),
         target_gap: Some(1e-4),
@@ -37,9 +55,9 @@ fn point_based_lower_bounds_reach_the_optimum() {
         for kind in [SolverKind::Pbvi, SolverKind::Perseus] {
             // At the default precision of 1e-3 Perseus stops 1.03e-3 short on
             // its 14 sampled beliefs; a tighter stall rule closes that.
-            let options = SolverOptions {
-                precision: 1e-5,
-                ..SolverOptions::default()
+            let options = Options {
+                precision: Some(1e-5),
+                ..Options::default()
             };
             let s = run(kind, &m, &options, 2000);
             let lower = s.report.lower_bound.unwrap();
@@ -66,8 +84,8 @@ fn point_based_lower_bounds_reach_the_optimum() {
 #[test]
 fn upper_bounds_are_above_the_optimum_and_fib_below_qmdp() {
     for (name, m) in models() {
-        let q = run(SolverKind::Qmdp, &m, &SolverOptions::default(), 10_000);
-        let f = run(SolverKind::Fib, &m, &SolverOptions::default(), 10_000);
+        let q = run(SolverKind::Qmdp, &m, &Options::default(), 10_000);
+        let f = run(SolverKind::Fib, &m, &Options::default(), 10_000);
         let (qu, fu) = (q.report.upper_bound.unwrap(), f.report.upper_bound.unwrap());
         assert!(qu >= TIGER_OPTIMUM && fu >= TIGER_OPTIMUM, "{name}: {qu} {fu}");
         assert!(fu <= qu + 1e-9, "{name}: FIB {fu} above QMDP {qu}");
@@ -88,12 +106,12 @@ fn upper_bounds_are_above_the_optimum_and_fib_below_qmdp() {
 #[test]
 fn blind_and_greedy_by_hand() {
     let m = TigerParams::default().build().unwrap();
-    let s = run(SolverKind::Blind, &m, &SolverOptions::default(), 100_000);
+    let s = run(SolverKind::Blind, &m, &Options::default(), 100_000);
     // Listening forever: -1 / (1 - 0.95) = -20; opening a door forever:
     // -45 / (1 - 0.95) = -900. The bound is the larger, within precision.
     let lower = s.report.lower_bound.unwrap();
     assert!((lower + 20.0).abs() < 1e-3, "{lower}");
-    let g = run(SolverKind::Greedy, &m, &SolverOptions::default(), 1);
+    let g = run(SolverKind::Greedy, &m, &Options::default(), 1);
     assert_eq!(g.report.lower_bound, None);
     // Uniform belief: listen (-1) beats opening (-45).
     assert_eq!(g.policy.best_action(&m.start_belief()), 0);
@@ -104,9 +122,9 @@ fn blind_and_greedy_by_hand() {
 #[test]
 fn finite_horizons_by_hand() {
     let m = TigerParams::default().build().unwrap();
-    let options = |h| SolverOptions {
+    let options = |h| Options {
         horizon: Some(h),
-        ..SolverOptions::default()
+        ..Options::default()
     };
     // One step: the best immediate reward, listening: -1.
     // Two steps: listening twice, -1 - 0.95 = -1.95 (opening after one
@@ -136,17 +154,15 @@ fn undiscounted_models_need_a_horizon() {
         if kind == SolverKind::Greedy {
             continue;
         }
-        let e = build_solver(kind, &m, &SolverOptions::default())
-            .err()
-            .expect("an error");
+        let e = build(kind, &m, &Options::default()).err().expect("an error");
         assert!(matches!(e, Error::NeedsHorizon), "{kind}: {e}");
-        let options = SolverOptions {
+        let options = Options {
             horizon: Some(3),
-            ..SolverOptions::default()
+            ..Options::default()
         };
         if kind == SolverKind::Hsvi {
             // Heuristic search needs discounting; a horizon is refused clearly.
-            let e = build_solver(kind, &m, &options).err().expect("an error");
+            let e = build(kind, &m, &options).err().expect("an error");
             assert!(matches!(e, Error::InvalidParameter { name: "horizon", .. }), "{e}");
             continue;
         }
@@ -157,9 +173,9 @@ fn undiscounted_models_need_a_horizon() {
     let s = run(
         SolverKind::Blind,
         &m,
-        &SolverOptions {
+        &Options {
             horizon: Some(3),
-            ..SolverOptions::default()
+            ..Options::default()
         },
         10,
     );
@@ -169,9 +185,15 @@ fn undiscounted_models_need_a_horizon() {
 #[test]
 fn evaluation_agrees_with_the_lower_bound() {
     let m = TigerParams::default().build().unwrap();
-    let s = run(SolverKind::Perseus, &m, &SolverOptions::default(), 500);
+    let s = run(SolverKind::Perseus, &m, &Options::default(), 500);
     let lower = s.report.lower_bound.unwrap();
-    let params = EvaluationParams::new(4000, 200, 11).unwrap();
+    let params = EvaluationParams {
+        episodes: 4000,
+        horizon: 200,
+        seed: 11,
+    }
+    .check()
+    .unwrap();
     let r = evaluate(&m, &s.policy, &params).unwrap();
     // 99% interval: mean + 2.576 stderr must reach the lower bound.
     assert!(r.mean + 2.576 * r.stderr >= lower, "{r:?} vs {lower}");
@@ -194,9 +216,9 @@ fn same_seed_same_policy_on_one_and_two_threads() {
                 .build()
                 .unwrap()
                 .install(|| {
-                    let options = SolverOptions {
-                        seed: 5,
-                        ..SolverOptions::default()
+                    let options = Options {
+                        seed: Some(5),
+                        ..Options::default()
                     };
                     run(kind, &m, &options, 40)
                 })
@@ -211,7 +233,7 @@ fn same_seed_same_policy_on_one_and_two_threads() {
 #[test]
 fn time_limit_returns_the_best_policy_so_far() {
     let m = TigerParams::default().build().unwrap();
-    let mut solver = build_solver(SolverKind::Pbvi, &m, &SolverOptions::default()).unwrap();
+    let mut solver = build(SolverKind::Pbvi, &m, &Options::default()).unwrap();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
     let termination = Termination {
         stop: Some(stop),
@@ -222,9 +244,11 @@ fn time_limit_returns_the_best_policy_so_far() {
     let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
     assert_eq!(s.report.stop_reason, pomdp_solvers::StopReason::Interrupted);
     assert_eq!(s.report.iterations, 0);
-    // The initial (blind) bound is a valid policy already.
+    // The stop also cut the set-up short: no blind sweep ran, and the bound
+    // is the blind bound's start, the best action's worst reward forever,
+    // listening: -1 / (1 - 0.95). It is a valid policy already.
     assert!(!s.policy.alphas.is_empty());
-    assert!((s.report.lower_bound.unwrap() + 20.0).abs() < 1e-2);
+    assert!((s.report.lower_bound.unwrap() + 20.0).abs() < 1e-9);
 }
 
 #[test]

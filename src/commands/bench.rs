@@ -4,14 +4,14 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use pomdp_core::{EvaluationParams, Pomdp, evaluate};
-use pomdp_solvers::{Check, Progress, SolverKind, SolverOptions, Termination, build_solver, solve};
+use pomdp_solvers::{Check, Progress, SolverConfig, SolverKind, Termination, solve};
 use serde::Serialize;
 
+use crate::cli::{SetArgs, fmt_opt, interrupt_flag, load_grasp_params, seed_grasp_params, time_limit};
 use crate::model_source::load;
 use crate::plots::{BoundSeries, bounds_against_time};
 
@@ -27,8 +27,10 @@ pub struct BenchArgs {
     #[arg(long)]
     pub problems: Option<String>,
     /// Comma-separated solvers [default: every solver].
-    #[arg(long)]
-    pub solvers: Option<String>,
+    #[arg(long, value_delimiter = ',')]
+    pub solvers: Option<Vec<SolverKind>>,
+    #[command(flatten)]
+    pub set: SetArgs,
     /// Wall-clock budget per solver and problem, in seconds [default: 20;
     /// 2 with --quick].
     #[arg(long)]
@@ -94,13 +96,11 @@ fn load_problem(name: &str, seed: u64) -> Result<Pomdp> {
 /// angles, analytic observations), from a fresh exploring-start estimate.
 fn grasp_model(seed: u64) -> Result<Pomdp> {
     use pomdp_gripper::pipeline::{NoProgress, PipelineOptions, build_models, prepare};
-    let mut params = super::grasp::load_params(None)?;
-    params.exploration.seed = seed;
-    params.estimation.seed = seed;
-    params.trials.seed = seed.wrapping_add(1);
+    let mut params = load_grasp_params(None)?;
+    seed_grasp_params(&mut params, seed);
     let config = params.check()?;
     eprintln!("estimating the grasp POMDP (exploring starts over the position grid)");
-    let options = PipelineOptions::default().check()?;
+    let options = PipelineOptions::from_config(&config)?.check()?;
     let prepared = prepare(&config, &options, &NoProgress)?;
     let classes =
         pomdp_gripper::finger_readings::ReadingClasses::new(&prepared.joints, pomdp_gripper::SensorSuite::JointAngles);
@@ -108,12 +108,9 @@ fn grasp_model(seed: u64) -> Result<Pomdp> {
     Ok(models.swap_remove(0).pomdp)
 }
 
+/// A CSV field: the full figure, or empty.
 fn fmt(x: Option<f64>) -> String {
     x.map_or_else(String::new, |v| format!("{v}"))
-}
-
-fn fmt_md(x: Option<f64>, digits: usize) -> String {
-    x.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
 }
 
 pub fn run(args: &BenchArgs) -> Result<()> {
@@ -121,38 +118,43 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .problems
         .clone()
         .unwrap_or_else(|| if args.quick { QUICK_PROBLEMS } else { DEFAULT_PROBLEMS }.to_string());
-    let solvers: Vec<SolverKind> = match &args.solvers {
-        Some(list) => list
-            .split(',')
-            .map(|s| s.trim().parse::<SolverKind>())
-            .collect::<Result<_, _>>()?,
-        None => SolverKind::ALL.to_vec(),
-    };
-    let time_limit = args.time_limit.unwrap_or(if args.quick { 2.0 } else { 20.0 });
-    if !(time_limit > 0.0 && time_limit.is_finite()) {
-        bail!("--time-limit {time_limit}: give a positive number of seconds");
+    let kinds = args.solvers.clone().unwrap_or_else(|| SolverKind::ALL.to_vec());
+    let mut solvers = args.set.settings(&kinds)?;
+    for s in &mut solvers {
+        s.set_seed(args.seed);
     }
+    let solvers = solvers
+        .into_iter()
+        .map(Check::check)
+        .collect::<Result<Vec<SolverConfig>, _>>()?;
+    let time_limit = time_limit(Some(args.time_limit.unwrap_or(if args.quick { 2.0 } else { 20.0 })))?;
     let episodes = args.episodes.unwrap_or(if args.quick { 100 } else { 500 });
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let stop = super::solve::interrupt_flag();
+    let stop = interrupt_flag();
     let mut rows = Vec::new();
     let mut series = Vec::new();
     for name in problems.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let model = load_problem(name, args.seed).with_context(|| format!("problem `{name}`"))?;
         let horizon = EvaluationParams::horizon_for(&model, 1e-2)
             .with_context(|| format!("{name} is undiscounted; the benchmark needs discounted problems"))?;
-        let mc = EvaluationParams::new(episodes, horizon, args.seed)?;
+        let mc = EvaluationParams {
+            episodes,
+            horizon,
+            seed: args.seed,
+        }
+        .check()?;
         let mut curves = Vec::new();
-        for &kind in &solvers {
-            eprintln!("{name} ({} states): {kind}, up to {time_limit} s", model.num_states());
-            let options = SolverOptions {
-                seed: args.seed,
-                ..SolverOptions::default()
-            };
+        for config in &solvers {
+            let kind = config.kind();
+            eprintln!(
+                "{name} ({} states): {kind}, up to {} s",
+                model.num_states(),
+                time_limit.map_or(0.0, |t| t.as_secs_f64())
+            );
             reset_peak_memory();
-            let mut solver = build_solver(kind, &model, &options)?;
+            let mut solver = config.build(&model, None)?;
             let termination = Termination {
-                time_limit: Some(Duration::from_secs_f64(time_limit)),
+                time_limit,
                 stop: Some(stop.clone()),
                 ..Termination::default()
             }
@@ -210,14 +212,14 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             "| {} | {} | {} | {} | {:.2} | {} [{}, {}] | {} | {} |",
             r.problem,
             r.solver,
-            fmt_md(r.lower_bound, 4),
-            fmt_md(r.upper_bound, 4),
+            fmt_opt(r.lower_bound, 4),
+            fmt_opt(r.upper_bound, 4),
             r.seconds,
-            fmt_md(r.return_mean, 3),
-            fmt_md(r.return_ci_low, 3),
-            fmt_md(r.return_ci_high, 3),
+            fmt_opt(r.return_mean, 3),
+            fmt_opt(r.return_ci_low, 3),
+            fmt_opt(r.return_ci_high, 3),
             r.alpha_vectors.map_or_else(|| "-".to_string(), |n| n.to_string()),
-            fmt_md(r.peak_memory_mb, 0)
+            fmt_opt(r.peak_memory_mb, 0)
         );
     }
     let csv_path = args.out.join("results.csv");

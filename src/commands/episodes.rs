@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use pomdp_core::{EvaluationParams, Pomdp};
+use pomdp_core::{Check, EvaluationConfig, EvaluationParams, Pomdp};
 
 #[derive(Args)]
 pub struct EpisodeArgs {
@@ -21,12 +21,17 @@ pub struct EpisodeArgs {
 
 impl EpisodeArgs {
     /// Checked evaluation parameters for `model`.
-    pub fn params(&self, model: &Pomdp) -> Result<EvaluationParams> {
+    pub fn params(&self, model: &Pomdp) -> Result<EvaluationConfig> {
         let horizon = match self.horizon {
             Some(h) => h,
             None => EvaluationParams::horizon_for(model, 1e-3)
                 .context("the model is undiscounted (discount 1): give a finite --horizon H")?,
         };
-        Ok(EvaluationParams::new(self.episodes, horizon, self.seed)?)
+        Ok(EvaluationParams {
+            episodes: self.episodes,
+            horizon,
+            seed: self.seed,
+        }
+        .check()?)
     }
 }

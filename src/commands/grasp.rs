@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use pomdp_gripper::{
-    DEFAULT_CONFIG, GripperConfig, GripperParams, ObservationModel, PadNoise, SensorSuite, SuiteObservations,
-};
+use pomdp_gripper::{GripperConfig, ObservationModel, PadNoise, SuiteKind, SuiteObservations};
+
+use crate::cli::{load_grasp_params, seed_grasp_params};
 
 #[derive(Args)]
 pub struct GraspArgs {
@@ -66,7 +66,7 @@ pub struct DistinguishabilityArgs {
     pub config: Option<PathBuf>,
     /// Sensor suite: joints, joints+pads or pads.
     #[arg(long, default_value = "joints")]
-    pub suite: String,
+    pub suite: SuiteKind,
     /// Contact-pad false-positive rate.
     #[arg(long, default_value_t = 0.05)]
     pub false_positive: f64,
@@ -98,19 +98,8 @@ pub struct ObservationModelArgs {
 }
 
 /// Reads and checks a gripper configuration, printing its warnings.
-/// The parameters of a configuration file, or the embedded default.
-pub fn load_params(path: Option<&PathBuf>) -> Result<GripperParams> {
-    Ok(match path {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
-            GripperParams::from_ron(&text, &p.display().to_string())?
-        }
-        None => GripperParams::from_ron(DEFAULT_CONFIG, "<embedded default.ron>")?,
-    })
-}
-
 pub fn load_config(path: Option<&PathBuf>) -> Result<GripperConfig> {
-    let config = load_params(path)?.check()?;
+    let config = load_grasp_params(path)?.check()?;
     for w in &config.warnings {
         eprintln!("warning: {w}");
     }
@@ -129,7 +118,7 @@ pub fn run(args: &GraspArgs) -> Result<()> {
 }
 
 fn estimate(args: &EstimateArgs) -> Result<()> {
-    let mut params = load_params(args.config.as_ref())?;
+    let mut params = load_grasp_params(args.config.as_ref())?;
     if let Some(n) = args.scenes {
         params.estimation.scenes = n;
     }
@@ -137,11 +126,7 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
         params.estimation.episode_length = n;
     }
     if let Some(s) = args.seed {
-        params.estimation.seed = s;
-        // Keep the trials' scenes apart from the estimate's.
-        if params.trials.seed == s {
-            params.trials.seed = s.wrapping_add(1);
-        }
+        seed_grasp_params(&mut params, s);
     }
     let config = params.check()?;
     for w in &config.warnings {
@@ -203,7 +188,7 @@ fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
         false_positive: args.false_positive,
         false_negative: args.false_negative,
     };
-    let suite = SensorSuite::from_name(&args.suite, noise)?;
+    let suite = args.suite.with_noise(noise)?;
     let joints = ObservationModel::build(&config);
     let observations = SuiteObservations::new(&joints, suite);
     let table = observations.distinguishability();

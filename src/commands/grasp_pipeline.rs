@@ -4,31 +4,30 @@
 //! writes the files and the report, and prints.
 
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use pomdp_core::save_model;
+use pomdp_core::{Check, save_model};
 use pomdp_gripper::pipeline::{
-    CheckedOptions, Estimate, ModelKind, PipelineOptions, PipelineProgress, PolicyRow, Prepared, SuiteRun, prepare,
+    Estimate, ModelKind, PipelineConfig, PipelineOptions, PipelineProgress, PolicyRow, Prepared, SuiteRun, prepare,
     run_suite,
 };
 use pomdp_gripper::position_model::ObservationSource;
-use pomdp_gripper::{GripperConfig, GripperParams, SensorSuite};
+use pomdp_gripper::{GripperConfig, GripperParams, SensorSuite, SuiteKind};
 use pomdp_solvers::{SolverKind, write_policy};
 use serde::{Deserialize, Serialize};
 
+use crate::cli::{
+    Bars, GraspConfigArg, JsonArg, SetArgs, fmt_opt, interrupt_flag, load_grasp_params, seed_grasp_params,
+};
 use crate::plots::{Bar, grouped_rates};
 
 /// Options shared by `grasp run` and `grasp compare-sensors`.
 #[derive(Args, Clone)]
 pub struct PipelineArgs {
-    /// Gripper configuration (RON); the embedded default when absent.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub config: GraspConfigArg,
     /// Directory for the model, the estimate, the policies and the report.
     #[arg(long, default_value = "grasp-run")]
     pub out: PathBuf,
@@ -36,18 +35,21 @@ pub struct PipelineArgs {
     /// both fingers sensed) or `paper` (the paper's 14 contact states of the
     /// right finger).
     #[arg(long, default_value = "position")]
-    pub model: String,
+    pub model: ModelKind,
     /// Where the position model's P(o|s) comes from: analytic (the paper's
     /// statics), empirical (simulated readings) or mixed.
     #[arg(long, default_value = "analytic")]
-    pub observations: String,
-    /// Offline solvers, comma-separated: greedy, qmdp, pbvi, perseus, hsvi.
-    #[arg(long, default_value = "greedy,qmdp,hsvi")]
-    pub solver: String,
+    pub observations: ObservationSource,
+    /// Offline solvers, comma-separated: greedy, qmdp, pbvi, perseus, hsvi
+    /// [default: the configuration's `solve.solvers`, greedy,qmdp,hsvi].
+    #[arg(long, value_delimiter = ',')]
+    pub solver: Option<Vec<SolverKind>>,
+    #[command(flatten)]
+    pub set: SetArgs,
     /// Trial episodes per policy [default: the configuration's, 300].
     #[arg(long)]
     pub episodes: Option<usize>,
-    /// Seed of the estimate; the trials use the next one [default: the
+    /// Seed of the estimates; the trials use the next one [default: the
     /// configuration's].
     #[arg(long)]
     pub seed: Option<u64>,
@@ -56,12 +58,12 @@ pub struct PipelineArgs {
     #[arg(long)]
     pub scenes: Option<usize>,
     /// Wall-clock budget of each offline solve, in seconds; Ctrl-C also
-    /// stops it and keeps its best policy.
-    #[arg(long, default_value_t = 30.0)]
-    pub time_limit: f64,
-    /// Print one JSON object on standard output at the end.
+    /// stops it and keeps its best policy [default: the configuration's
+    /// `solve.time_limit`, 30].
     #[arg(long)]
-    pub json: bool,
+    pub time_limit: Option<f64>,
+    #[command(flatten)]
+    pub json: JsonArg,
 }
 
 #[derive(Args)]
@@ -70,7 +72,7 @@ pub struct RunArgs {
     pub pipeline: PipelineArgs,
     /// Sensor suite: joints, joints+pads or pads.
     #[arg(long, default_value = "joints")]
-    pub suite: String,
+    pub suite: SuiteKind,
 }
 
 #[derive(Args)]
@@ -101,7 +103,7 @@ struct Manifest {
 
 /// The configuration with the command line's overrides, checked.
 fn configure(args: &PipelineArgs) -> Result<GripperConfig> {
-    let mut params = super::grasp::load_params(args.config.as_ref())?;
+    let mut params = load_grasp_params(args.config.config.as_ref())?;
     if let Some(n) = args.episodes {
         params.trials.episodes = n;
     }
@@ -109,9 +111,14 @@ fn configure(args: &PipelineArgs) -> Result<GripperConfig> {
         params.estimation.scenes = n;
     }
     if let Some(s) = args.seed {
-        params.estimation.seed = s;
-        params.exploration.seed = s;
-        params.trials.seed = s.wrapping_add(1);
+        seed_grasp_params(&mut params, s);
+    }
+    if let Some(kinds) = &args.solver {
+        params.solve.solvers = kinds.iter().map(|k| k.name().to_string()).collect();
+    }
+    params.solve.set.extend(args.set.set.iter().cloned());
+    if let Some(t) = args.time_limit {
+        params.solve.time_limit = t;
     }
     let config = params.check()?;
     for w in &config.warnings {
@@ -125,79 +132,14 @@ fn configure(args: &PipelineArgs) -> Result<GripperConfig> {
     Ok(config)
 }
 
-fn options(args: &PipelineArgs) -> Result<CheckedOptions> {
-    let solvers = args
-        .solver
-        .split(',')
-        .map(|s| s.trim().parse::<SolverKind>())
-        .collect::<Result<Vec<_>, _>>()?;
+fn options(args: &PipelineArgs, config: &GripperConfig) -> Result<PipelineConfig> {
     Ok(PipelineOptions {
-        model: ModelKind::from_name(&args.model)?,
-        observations: ObservationSource::from_name(&args.observations)?,
-        solvers,
-        time_limit: args.time_limit,
-        stop: Some(super::solve::interrupt_flag()),
+        model: args.model,
+        observations: args.observations,
+        stop: Some(interrupt_flag()),
+        ..PipelineOptions::from_config(config)?
     }
     .check()?)
-}
-
-/// Progress bars on a terminal, notes on standard error.
-struct Bars {
-    bar: Mutex<Option<ProgressBar>>,
-}
-
-impl Bars {
-    fn new() -> Self {
-        Self { bar: Mutex::new(None) }
-    }
-
-    fn clear(&self) {
-        if let Ok(mut b) = self.bar.lock()
-            && let Some(bar) = b.take()
-        {
-            bar.finish_and_clear();
-        }
-    }
-}
-
-impl PipelineProgress for Bars {
-    fn stage(&self, name: &str, total: u64) {
-        self.clear();
-        if !std::io::stderr().is_terminal() {
-            return;
-        }
-        let bar = if total > 0 {
-            ProgressBar::new(total)
-        } else {
-            ProgressBar::new_spinner()
-        };
-        let template = if total > 0 {
-            format!("{{bar:40}} {{pos}}/{{len}} {name} {{elapsed_precise}} (eta {{eta}})")
-        } else {
-            format!("{{spinner}} {{pos}} {name} {{elapsed_precise}}")
-        };
-        bar.set_style(ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar()));
-        if let Ok(mut b) = self.bar.lock() {
-            *b = Some(bar);
-        }
-    }
-
-    fn advance(&self, done: u64) {
-        if let Ok(b) = self.bar.lock()
-            && let Some(bar) = b.as_ref()
-        {
-            bar.set_position(done);
-        }
-    }
-
-    fn note(&self, message: &str) {
-        self.clear();
-        eprintln!("{message}");
-    }
-}
-
-fn fmt_opt(x: Option<f64>, digits: usize) -> String {
-    x.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
 }
 
 /// The results table, as Markdown.
@@ -304,7 +246,7 @@ fn write_estimate(prepared: &Prepared, dir: &Path) -> Result<PathBuf> {
 
 /// Writes a suite's models and policies, and the manifest `grasp replay`
 /// reads. Returns the files written.
-fn write_suite(run: &SuiteRun, options: &CheckedOptions, dir: &Path, formats: &[&str]) -> Result<Vec<String>> {
+fn write_suite(run: &SuiteRun, options: &PipelineConfig, dir: &Path, formats: &[&str]) -> Result<Vec<String>> {
     let mut files = Vec::new();
     let mut model_files = Vec::new();
     for m in &run.models {
@@ -419,8 +361,8 @@ fn replay_figure(run: &SuiteRun, row: usize, episode: u64, path: &Path) -> Resul
 pub fn run(args: &RunArgs) -> Result<()> {
     let p = &args.pipeline;
     let config = configure(p)?;
-    let options = options(p)?;
-    let suite = SensorSuite::from_name(&args.suite, config.params.pads)?;
+    let options = options(p, &config)?;
+    let suite = args.suite.with_noise(config.params.pads)?;
     std::fs::create_dir_all(&p.out).with_context(|| format!("cannot create {}", p.out.display()))?;
     let started = std::time::Instant::now();
     let progress = Bars::new();
@@ -457,6 +399,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         report,
         "Configuration: {}. Model: {} ({} states, {} actions, {} observations, discount {}); observation model: {}. Sensor suite: {}.\n",
         p.config
+            .config
             .as_ref()
             .map_or_else(|| "the embedded default".to_string(), |c| c.display().to_string()),
         options.model.name(),
@@ -526,7 +469,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     });
     std::fs::write(&results, serde_json::to_string_pretty(&value)?)
         .with_context(|| format!("cannot write {}", results.display()))?;
-    if p.json {
+    if p.json.json {
         println!("{}", serde_json::to_string(&value)?);
     } else {
         print!("{}", table(&run.rows));
@@ -544,16 +487,16 @@ pub fn run(args: &RunArgs) -> Result<()> {
 /// `pomdp grasp compare-sensors`.
 pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
     let config = configure(args)?;
-    let options = options(args)?;
+    let options = options(args, &config)?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let progress = Bars::new();
     let prepared = prepare(&config, &options, &progress)?;
     progress.note(&format!("estimate: {}", estimate_summary(&prepared)));
     write_estimate(&prepared, &args.out)?;
     let mut runs = Vec::new();
-    for name in ["joints", "joints+pads", "pads"] {
-        let suite = SensorSuite::from_name(name, config.params.pads)?;
-        let dir = args.out.join(name.replace('+', "-"));
+    for kind in SuiteKind::ALL {
+        let suite = kind.with_noise(config.params.pads)?;
+        let dir = args.out.join(kind.name().replace('+', "-"));
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let run = run_suite(&prepared, suite, &options, &progress)?;
         progress.clear();
@@ -614,7 +557,7 @@ pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
     report.push_str("![success per suite](sensors.svg)\n");
     let report_path = args.out.join("report.md");
     std::fs::write(&report_path, &report).with_context(|| format!("cannot write {}", report_path.display()))?;
-    if args.json {
+    if args.json.json {
         let suites: Vec<serde_json::Value> = runs
             .iter()
             .map(|r| serde_json::json!({"suite": r.suite.name(), "policies": r.rows}))

@@ -3,17 +3,16 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pomdp_solvers::{
-    Check, Observer, Progress, SolveReport, SolverKind, SolverOptions, Termination, build_solver, solve, write_policy,
+    Check, Observer, Progress, SolveReport, SolverKind, SolverSettings, Termination, solve, write_policy,
 };
 
+use crate::cli::{JsonArg, SetArgs, fmt_opt, interrupt_flag, time_limit};
 use crate::model_source::{load, print_warnings};
 
 #[derive(Args)]
@@ -22,7 +21,9 @@ pub struct SolveArgs {
     pub model: String,
     /// greedy, qmdp, fib, blind, pbvi, perseus or hsvi.
     #[arg(long, default_value = "perseus")]
-    pub solver: String,
+    pub solver: SolverKind,
+    #[command(flatten)]
+    pub set: SetArgs,
     /// Wall-clock budget in seconds; the best policy so far is kept.
     #[arg(long)]
     pub time_limit: Option<f64>,
@@ -44,9 +45,8 @@ pub struct SolveArgs {
     /// Write the policy here: `.policy` (SARSOP XML), `.alpha` (pomdp-solve) or `.ron`.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Print one JSON object on standard output at the end.
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub json: JsonArg,
 }
 
 /// Prints progress rows, at most a few per second, on standard error; on a
@@ -58,7 +58,7 @@ struct ProgressTable {
 }
 
 fn fmt_bound(x: Option<f64>) -> String {
-    x.map_or_else(|| "-".to_string(), |v| format!("{v:.6}"))
+    fmt_opt(x, 6)
 }
 
 fn row(p: &Progress) -> String {
@@ -142,49 +142,34 @@ impl Observer for ProgressTable {
     }
 }
 
-/// A stop flag set by Ctrl-C; a second Ctrl-C exits at once.
-pub fn interrupt_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let handler_flag = flag.clone();
-    let installed = ctrlc::set_handler(move || {
-        if handler_flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\ninterrupted: finishing the current iteration and keeping the best policy (Ctrl-C again to quit)");
-    });
-    if installed.is_err() {
-        eprintln!("note: cannot install a Ctrl-C handler; Ctrl-C will not keep the policy");
-    }
-    flag
-}
-
 pub fn run(args: &SolveArgs) -> Result<()> {
-    let kind: SolverKind = args.solver.parse()?;
+    let kind = args.solver;
     if let Some(out) = &args.out {
         pomdp_solvers::PolicyFormat::from_path(out)?;
     }
     let loaded = load(&args.model)?;
     print_warnings(&loaded.warnings);
     let model = &loaded.model;
-    let options = SolverOptions {
-        horizon: args.horizon,
-        precision: args.precision,
-        seed: args.seed,
-    };
-    let time_limit = match args.time_limit {
-        Some(t) if !(t > 0.0 && t.is_finite()) => anyhow::bail!("--time-limit must be a positive number of seconds"),
-        Some(t) => Some(Duration::from_secs_f64(t)),
-        None => None,
-    };
+    let mut settings = SolverSettings::new(kind);
+    settings.set_precision(args.precision);
+    settings.set_seed(args.seed);
+    settings.apply(
+        args.set
+            .set
+            .iter()
+            .map(|a| a.strip_prefix(&format!("{kind}.")).unwrap_or(a)),
+    )?;
+    let config = settings.check()?;
     let termination = Termination {
-        time_limit,
+        time_limit: time_limit(args.time_limit)?,
         max_iterations: args.max_iterations,
         target_gap: args.target_gap,
         stop: Some(interrupt_flag()),
     }
     .check()?;
-    let mut solver =
-        build_solver(kind, model, &options).with_context(|| format!("cannot start {kind} on {}", loaded.label))?;
+    let mut solver = config
+        .build(model, args.horizon)
+        .with_context(|| format!("cannot start {kind} on {}", loaded.label))?;
     let mut table = ProgressTable::new();
     let solution = solve(solver.as_mut(), &termination, &mut [&mut table])?;
     let r = &solution.report;
@@ -192,7 +177,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         write_policy(&solution.policy, out).with_context(|| format!("cannot write the policy to {}", out.display()))?;
         eprintln!("wrote {} ({} vectors)", out.display(), solution.policy.alphas.len());
     }
-    if args.json {
+    if args.json.json {
         let value = serde_json::json!({
             "model": loaded.label,
             "solver": r.solver,

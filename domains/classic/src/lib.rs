@@ -25,6 +25,30 @@ pub mod rocksample;
 pub mod tag;
 pub mod tiger;
 
+/// Checks a discount: in (0, 1].
+pub(crate) fn check_discount(discount: f64) -> Result<(), Error> {
+    if discount > 0.0 && discount <= 1.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: "discount",
+            message: format!("{discount} is outside (0, 1]"),
+        })
+    }
+}
+
+/// Checks that a reward is finite.
+pub(crate) fn check_finite(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            message: format!("{value} is not finite"),
+        })
+    }
+}
+
 /// Errors of the generators.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -13,7 +13,9 @@ use rand::seq::index::sample;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::Error;
+use pomdp_core::{Check, checked};
+
+use crate::{Error, check_discount};
 
 /// Parameters of a random model.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,8 +52,30 @@ fn simplex(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
     draws.iter().map(|d| d / total).collect()
 }
 
+checked! {
+    /// Checked [`RandomParams`], ready to build.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct RandomModel(RandomParams);
+}
+
+impl Check for RandomParams {
+    type Checked = RandomModel;
+    type Error = Error;
+
+    fn check(self) -> Result<RandomModel, Error> {
+        self.validate()?;
+        check_discount(self.discount)?;
+        Ok(RandomModel::from_checked(self))
+    }
+}
+
 impl RandomParams {
-    fn check(&self) -> Result<(), Error> {
+    /// Checks the parameters and builds the model: `check()?.build()`.
+    pub fn build(&self) -> Result<Pomdp, Error> {
+        self.clone().check()?.build()
+    }
+
+    fn validate(&self) -> Result<(), Error> {
         let bad = |name: &'static str, message: String| Err(Error::InvalidParameter { name, message });
         for (name, v) in [
             ("states", self.states),
@@ -87,10 +111,11 @@ impl RandomParams {
         }
         Ok(())
     }
+}
 
+impl RandomModel {
     /// Builds the model.
     pub fn build(&self) -> Result<Pomdp, Error> {
-        self.check()?;
         let (ns, na, no) = (self.states, self.actions, self.observations);
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let mut transitions = Vec::with_capacity(na);

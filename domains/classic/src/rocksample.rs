@@ -36,7 +36,9 @@ use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::Error;
+use pomdp_core::{Check, checked};
+
+use crate::{Error, check_discount};
 
 /// A grid cell `(x, y)`.
 type Cell = (usize, usize);
@@ -90,25 +92,12 @@ impl RockSampleParams {
         }
     }
 
-    /// The rock positions: the standard layout for [4,4], [5,5], [5,7] and
-    /// [7,8], else `k` distinct cells drawn with `seed`.
-    pub fn layout(&self) -> Result<Vec<(usize, usize)>, Error> {
-        self.check()?;
-        if let Some((_, _, rocks)) = STANDARD_LAYOUTS.iter().find(|(n, k, _)| *n == self.n && *k == self.k) {
-            return Ok(rocks.to_vec());
-        }
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let mut rocks: Vec<(usize, usize)> = Vec::with_capacity(self.k);
-        while rocks.len() < self.k {
-            let cell = (rng.random_range(0..self.n), rng.random_range(0..self.n));
-            if !rocks.contains(&cell) {
-                rocks.push(cell);
-            }
-        }
-        Ok(rocks)
+    /// Checks the parameters and builds the model: `check()?.build()`.
+    pub fn build(&self) -> Result<Pomdp, Error> {
+        self.clone().check()?.build()
     }
 
-    fn check(&self) -> Result<(), Error> {
+    fn validate(&self) -> Result<(), Error> {
         let bad = |name: &'static str, message: String| Err(Error::InvalidParameter { name, message });
         if self.n == 0 || self.n > 64 {
             return bad("n", format!("{} is outside 1..=64", self.n));
@@ -135,10 +124,46 @@ impl RockSampleParams {
         }
         Ok(())
     }
+}
+
+checked! {
+    /// Checked [`RockSampleParams`], ready to build.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct RockSample(RockSampleParams);
+}
+
+impl Check for RockSampleParams {
+    type Checked = RockSample;
+    type Error = Error;
+
+    fn check(self) -> Result<RockSample, Error> {
+        self.validate()?;
+        check_discount(self.discount)?;
+        Ok(RockSample::from_checked(self))
+    }
+}
+
+impl RockSample {
+    /// The rock positions: the standard layout for [4,4], [5,5], [5,7] and
+    /// [7,8], else `k` distinct cells drawn with `seed`.
+    pub fn layout(&self) -> Vec<(usize, usize)> {
+        if let Some((_, _, rocks)) = STANDARD_LAYOUTS.iter().find(|(n, k, _)| *n == self.n && *k == self.k) {
+            return rocks.to_vec();
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut rocks: Vec<(usize, usize)> = Vec::with_capacity(self.k);
+        while rocks.len() < self.k {
+            let cell = (rng.random_range(0..self.n), rng.random_range(0..self.n));
+            if !rocks.contains(&cell) {
+                rocks.push(cell);
+            }
+        }
+        rocks
+    }
 
     /// Builds the model.
     pub fn build(&self) -> Result<Pomdp, Error> {
-        let rocks = self.layout()?;
+        let rocks = self.layout();
         let (n, k) = (self.n, self.k);
         let masks = 1usize << k;
         let terminal = n * n * masks;
@@ -346,8 +371,9 @@ mod tests {
             seed: 3,
             ..RockSampleParams::new(6, 3)
         };
-        assert_eq!(a.layout().unwrap(), a.layout().unwrap());
-        let l = a.layout().unwrap();
+        let a = a.check().unwrap();
+        assert_eq!(a.layout(), a.layout());
+        let l = a.layout();
         assert_eq!(l.len(), 3);
         assert!(l.iter().all(|&(x, y)| x < 6 && y < 6));
         assert_eq!(a.build().unwrap().num_states(), 36 * 8 + 1);

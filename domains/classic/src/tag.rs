@@ -26,7 +26,9 @@
 
 use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
 
-use crate::Error;
+use pomdp_core::{Check, checked};
+
+use crate::{Error, check_discount};
 
 /// The cells' `(x, y)`, in index order.
 pub fn cells() -> Vec<(i32, i32)> {
@@ -55,7 +57,30 @@ impl Default for TagParams {
     }
 }
 
+checked! {
+    /// Checked [`TagParams`], ready to build.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct Tag(TagParams);
+}
+
+impl Check for TagParams {
+    type Checked = Tag;
+    type Error = Error;
+
+    fn check(self) -> Result<Tag, Error> {
+        check_discount(self.discount)?;
+        Ok(Tag::from_checked(self))
+    }
+}
+
 impl TagParams {
+    /// Checks the parameters and builds the model: `check()?.build()`.
+    pub fn build(&self) -> Result<Pomdp, Error> {
+        self.clone().check()?.build()
+    }
+}
+
+impl Tag {
     /// Builds the model.
     pub fn build(&self) -> Result<Pomdp, Error> {
         let cells = cells();

@@ -9,7 +9,9 @@
 
 use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
 
-use crate::Error;
+use pomdp_core::{Check, checked};
+
+use crate::{Error, check_discount, check_finite};
 
 /// Parameters of the Tiger problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,9 +40,17 @@ impl Default for TigerParams {
     }
 }
 
-impl TigerParams {
-    /// Builds the model.
-    pub fn build(&self) -> Result<Pomdp, Error> {
+checked! {
+    /// Checked [`TigerParams`], ready to build.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct Tiger(TigerParams);
+}
+
+impl Check for TigerParams {
+    type Checked = Tiger;
+    type Error = Error;
+
+    fn check(self) -> Result<Tiger, Error> {
         let q = self.listen_accuracy;
         if !(0.5..=1.0).contains(&q) {
             return Err(Error::InvalidParameter {
@@ -48,6 +58,29 @@ impl TigerParams {
                 message: format!("{q} is outside [0.5, 1]"),
             });
         }
+        check_discount(self.discount)?;
+        for (name, r) in [
+            ("listen_reward", self.listen_reward),
+            ("treasure_reward", self.treasure_reward),
+            ("tiger_reward", self.tiger_reward),
+        ] {
+            check_finite(name, r)?;
+        }
+        Ok(Tiger::from_checked(self))
+    }
+}
+
+impl TigerParams {
+    /// Checks the parameters and builds the model: `check()?.build()`.
+    pub fn build(&self) -> Result<Pomdp, Error> {
+        self.clone().check()?.build()
+    }
+}
+
+impl Tiger {
+    /// Builds the model.
+    pub fn build(&self) -> Result<Pomdp, Error> {
+        let q = self.listen_accuracy;
         let reset = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2])?;
         let hear = ObservationMatrix::from_rows(&[vec![q, 1.0 - q], vec![1.0 - q, q]])?;
         let noise = ObservationMatrix::from_rows(&[vec![0.5, 0.5], vec![0.5, 0.5]])?;
@@ -97,6 +130,9 @@ mod tests {
             discount: 0.0,
             ..TigerParams::default()
         };
-        assert!(matches!(p.build(), Err(Error::Model(_))));
+        assert!(matches!(
+            p.build(),
+            Err(Error::InvalidParameter { name: "discount", .. })
+        ));
     }
 }

@@ -65,5 +65,5 @@ pub use error::{Error, Result};
 pub use feasibility::{Feasibility, Interval};
 pub use kinematics::{ContactPoint, Finger, FingerPose};
 pub use observation::ObservationModel;
-pub use sensors::{PADS, PadNoise, SensorSuite, SuiteObservations};
+pub use sensors::{PADS, PadNoise, SensorSuite, SuiteKind, SuiteObservations};
 pub use states::{ContactState, GraspAction, GraspState};

@@ -4,11 +4,12 @@
 //! same fresh scenes (see `docs/grasp-domain.md`, "The pipeline").
 //!
 //! ```no_run
+//! use pomdp_core::Check;
 //! use pomdp_gripper::pipeline::{PipelineOptions, prepare, run_suite, NoProgress};
 //! use pomdp_gripper::{GripperConfig, SensorSuite};
 //!
 //! let config = GripperConfig::default_config()?;
-//! let options = PipelineOptions::default().check()?;
+//! let options = PipelineOptions::from_config(&config)?.check()?;
 //! let prepared = prepare(&config, &options, &NoProgress)?;
 //! let run = run_suite(&prepared, SensorSuite::JointAngles, &options, &NoProgress)?;
 //! let best = run.best_policy_row().expect("the default run solves POMDPs");
@@ -28,10 +29,9 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use pomdp_core::{Check, EvaluationParams, Pomdp, evaluate};
+use pomdp_core::{Check, EvaluationParams, Pomdp, checked, evaluate};
 use pomdp_solvers::{
-    AlphaVectorPolicy, Horizon, Hsvi, HsviParams, SolveReport, SolverKind, SolverOptions, Termination, build_solver,
-    solve,
+    AlphaVectorPolicy, SolveReport, SolverConfig, SolverKind, SolverSettings, Termination, configure, solve,
 };
 use serde::Serialize;
 
@@ -82,6 +82,14 @@ impl ModelKind {
     }
 }
 
+impl std::str::FromStr for ModelKind {
+    type Err = Error;
+
+    fn from_str(name: &str) -> Result<Self> {
+        Self::from_name(name)
+    }
+}
+
 /// Episodes of the Monte Carlo evaluation of a policy inside its own POMDP.
 pub const MODEL_EPISODES: usize = 4000;
 
@@ -90,8 +98,9 @@ pub const MODEL_EPISODES: usize = 4000;
 pub struct PipelineOptions {
     pub model: ModelKind,
     pub observations: ObservationSource,
-    /// The offline solvers, each giving one policy row.
-    pub solvers: Vec<SolverKind>,
+    /// The offline solvers with their parameters, each giving one policy
+    /// row.
+    pub solvers: Vec<SolverSettings>,
     /// Wall-clock budget of each solve, in seconds.
     pub time_limit: f64,
     /// Set from elsewhere (a Ctrl-C handler) to stop the solves; each keeps
@@ -99,24 +108,47 @@ pub struct PipelineOptions {
     pub stop: Option<Arc<AtomicBool>>,
 }
 
-impl Default for PipelineOptions {
-    fn default() -> Self {
-        Self {
+impl PipelineOptions {
+    /// The options of a configuration's `solve` section, on the position
+    /// model with the analytic observations.
+    pub fn from_config(config: &GripperConfig) -> Result<Self> {
+        let solve = &config.params.solve;
+        let kinds = solve
+            .solvers
+            .iter()
+            .map(|s| s.parse::<SolverKind>())
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        Ok(Self {
             model: ModelKind::Position,
             observations: ObservationSource::Analytic,
-            solvers: vec![SolverKind::Greedy, SolverKind::Qmdp, SolverKind::Hsvi],
-            time_limit: 30.0,
+            solvers: configure(&kinds, solve.set.iter().map(String::as_str))?,
+            time_limit: solve.time_limit,
             stop: None,
-        }
+        })
     }
 }
 
-/// Checked pipeline options.
-#[derive(Debug, Clone)]
-pub struct CheckedOptions(PipelineOptions);
+checked! {
+    /// Checked [`PipelineOptions`]: each solver's parameters checked too.
+    #[derive(Debug, Clone)]
+    pub struct PipelineConfig(CheckedPipelineParts);
+}
 
-impl PipelineOptions {
-    pub fn check(self) -> Result<CheckedOptions> {
+/// The parts of [`PipelineConfig`].
+#[derive(Debug, Clone)]
+pub struct CheckedPipelineParts {
+    pub model: ModelKind,
+    pub observations: ObservationSource,
+    pub solvers: Vec<SolverConfig>,
+    pub time_limit: f64,
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+impl Check for PipelineOptions {
+    type Checked = PipelineConfig;
+    type Error = Error;
+
+    fn check(self) -> Result<PipelineConfig> {
         let invalid = |field: &'static str, message: String| Error::InvalidConfig { field, message };
         if !(self.time_limit > 0.0 && self.time_limit <= 86_400.0) {
             return Err(invalid(
@@ -130,7 +162,8 @@ impl PipelineOptions {
         if let Some(k) = self
             .solvers
             .iter()
-            .find(|k| matches!(k, SolverKind::Fib | SolverKind::Blind))
+            .map(SolverSettings::kind)
+            .find(|k| !k.gives_policy())
         {
             return Err(invalid(
                 "solvers",
@@ -143,14 +176,18 @@ impl PipelineOptions {
                 "the paper's model uses the analytic P(o|s); empirical and mixed are for the position model".into(),
             ));
         }
-        Ok(CheckedOptions(self))
-    }
-}
-
-impl std::ops::Deref for CheckedOptions {
-    type Target = PipelineOptions;
-    fn deref(&self) -> &PipelineOptions {
-        &self.0
+        let solvers = self
+            .solvers
+            .into_iter()
+            .map(Check::check)
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        Ok(PipelineConfig::from_checked(CheckedPipelineParts {
+            model: self.model,
+            observations: self.observations,
+            solvers,
+            time_limit: self.time_limit,
+            stop: self.stop,
+        }))
     }
 }
 
@@ -192,7 +229,7 @@ pub struct Prepared {
 }
 
 /// Builds the observation model and runs the estimate.
-pub fn prepare(config: &GripperConfig, options: &CheckedOptions, progress: &dyn PipelineProgress) -> Result<Prepared> {
+pub fn prepare(config: &GripperConfig, options: &PipelineConfig, progress: &dyn PipelineProgress) -> Result<Prepared> {
     let started = Instant::now();
     let joints = ObservationModel::build(config);
     progress.note(&format!(
@@ -391,21 +428,12 @@ fn controllers<'a>(
 /// Rows before the POMDP policies: the oracle and the three rules.
 pub const RULE_ROWS: usize = 4;
 
-/// The memory HSVI's belief tree may use in the pipeline, in MiB. Past it,
-/// trials stop at the tree's leaves and backups go on, so a long solve of
-/// the position model stays within about 1.5 GB (`docs/grasp-domain.md`).
-pub const HSVI_TREE_MIB: usize = 1024;
-
-fn solve_one(model: &Pomdp, kind: SolverKind, options: &CheckedOptions) -> Result<(AlphaVectorPolicy, SolveReport)> {
-    let mut solver: Box<dyn pomdp_solvers::Solver + '_> = if kind == SolverKind::Hsvi {
-        let params = HsviParams {
-            tree_memory_mib: HSVI_TREE_MIB,
-            ..HsviParams::default()
-        };
-        Box::new(Hsvi::new(model, params.check()?, Horizon::for_model(model, None)?)?)
-    } else {
-        build_solver(kind, model, &SolverOptions::default())?
-    };
+fn solve_one(
+    model: &Pomdp,
+    solver: &SolverConfig,
+    options: &PipelineConfig,
+) -> Result<(AlphaVectorPolicy, SolveReport)> {
+    let mut solver = solver.build(model, None)?;
     let termination = Termination {
         time_limit: Some(Duration::from_secs_f64(options.time_limit)),
         stop: options.stop.clone(),
@@ -485,7 +513,7 @@ pub fn build_models(
 pub fn run_suite(
     prepared: &Prepared,
     suite: SensorSuite,
-    options: &CheckedOptions,
+    options: &PipelineConfig,
     progress: &dyn PipelineProgress,
 ) -> Result<SuiteRun> {
     let config = &prepared.config;
@@ -493,22 +521,26 @@ pub fn run_suite(
     let (models, position) = build_models(prepared, &classes, options.observations)?;
     // Every solver on the first model; on the paper's, the split model
     // with the last solver too.
-    let mut jobs: Vec<(usize, SolverKind, String)> =
-        options.solvers.iter().map(|&k| (0, k, k.name().to_string())).collect();
+    let mut jobs: Vec<(usize, &SolverConfig, String)> = options
+        .solvers
+        .iter()
+        .map(|s| (0, s, s.kind().name().to_string()))
+        .collect();
     if models.len() > 1
-        && let Some(&last) = options.solvers.last()
+        && let Some(last) = options.solvers.last()
     {
-        jobs.push((1, last, format!("{last}-split")));
+        jobs.push((1, last, format!("{}-split", last.kind())));
     }
     let mut policies = Vec::new();
-    for (m, kind, name) in jobs {
+    for (m, solver, name) in jobs {
         progress.note(&format!(
-            "solving the {} POMDP ({} states, {} observations) with {kind}",
+            "solving the {} POMDP ({} states, {} observations) with {}",
             models[m].name,
             models[m].pomdp.num_states(),
-            models[m].pomdp.num_observations()
+            models[m].pomdp.num_observations(),
+            solver.kind()
         ));
-        let (policy, report) = solve_one(&models[m].pomdp, kind, options)?;
+        let (policy, report) = solve_one(&models[m].pomdp, solver, options)?;
         policies.push(SolvedPolicy {
             name,
             model: m,
@@ -542,7 +574,12 @@ pub fn run_suite(
             let solved = k.checked_sub(RULE_ROWS).map(|p| &run.policies[p]);
             let model_return = match solved {
                 Some(p) => {
-                    let params = EvaluationParams::new(MODEL_EPISODES, max_steps, config.params.trials.seed)?;
+                    let params = EvaluationParams {
+                        episodes: MODEL_EPISODES,
+                        horizon: max_steps,
+                        seed: config.params.trials.seed,
+                    }
+                    .check()?;
                     let r = evaluate(&run.models[p.model].pomdp, &p.policy, &params)?;
                     Some((r.mean, r.ci95))
                 }

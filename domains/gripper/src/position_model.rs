@@ -71,6 +71,14 @@ impl ObservationSource {
     }
 }
 
+impl std::str::FromStr for ObservationSource {
+    type Err = Error;
+
+    fn from_str(name: &str) -> Result<Self> {
+        Self::from_name(name)
+    }
+}
+
 /// Smallest `P(stopped | a, s')` and `P(not stopped | a, s')`: a stop the
 /// estimate never saw in a cell is unlikely, not impossible.
 pub const STOP_FLOOR: f64 = 1e-3;

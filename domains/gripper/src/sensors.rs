@@ -32,18 +32,54 @@ pub enum SensorSuite {
     PadsOnly(PadNoise),
 }
 
+/// Which sensors a suite holds, without the pads' noise: what `--suite`
+/// names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SuiteKind {
+    Joints,
+    JointsAndPads,
+    Pads,
+}
+
+impl SuiteKind {
+    pub const ALL: [SuiteKind; 3] = [Self::Joints, Self::JointsAndPads, Self::Pads];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Joints => "joints",
+            Self::JointsAndPads => "joints+pads",
+            Self::Pads => "pads",
+        }
+    }
+
+    /// The suite with the pads' error rates.
+    pub fn with_noise(self, noise: PadNoise) -> Result<SensorSuite> {
+        Ok(match self {
+            Self::Joints => SensorSuite::JointAngles,
+            Self::JointsAndPads => SensorSuite::JointAnglesAndPads(noise.check()?),
+            Self::Pads => SensorSuite::PadsOnly(noise.check()?),
+        })
+    }
+}
+
+impl std::str::FromStr for SuiteKind {
+    type Err = Error;
+
+    fn from_str(name: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == name)
+            .ok_or_else(|| Error::InvalidConfig {
+                field: "suite",
+                message: format!("unknown sensor suite `{name}`; expected joints, joints+pads or pads"),
+            })
+    }
+}
+
 impl SensorSuite {
     /// A suite by name: `joints`, `joints+pads` or `pads`.
     pub fn from_name(name: &str, noise: PadNoise) -> Result<Self> {
-        match name {
-            "joints" => Ok(Self::JointAngles),
-            "joints+pads" => Ok(Self::JointAnglesAndPads(noise.check()?)),
-            "pads" => Ok(Self::PadsOnly(noise.check()?)),
-            _ => Err(Error::InvalidConfig {
-                field: "suite",
-                message: format!("unknown sensor suite `{name}`; expected joints, joints+pads or pads"),
-            }),
-        }
+        name.parse::<SuiteKind>()?.with_noise(noise)
     }
 
     pub fn name(&self) -> &'static str {

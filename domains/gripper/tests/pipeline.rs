@@ -2,9 +2,10 @@
 //! model's POMDP policy grasps far more often than the scripted descent on
 //! the same seeded scenes, which the paper's model never did.
 
+use pomdp_core::Check;
 use pomdp_gripper::pipeline::{NoProgress, PipelineOptions, prepare, run_suite};
 use pomdp_gripper::{DEFAULT_CONFIG, GripperConfig, GripperParams, SensorSuite};
-use pomdp_solvers::SolverKind;
+use pomdp_solvers::{SolverKind, SolverSettings};
 
 /// The default configuration with objects at most 20 mm off-centre, a grid
 /// to match, three samples per row and 60 trial scenes.
@@ -29,8 +30,8 @@ fn small_config() -> GripperConfig {
 fn the_position_policy_beats_the_scripted_descent_by_a_significant_margin() {
     let config = small_config();
     let options = PipelineOptions {
-        solvers: vec![SolverKind::Qmdp],
-        ..PipelineOptions::default()
+        solvers: vec![SolverSettings::new(SolverKind::Qmdp)],
+        ..PipelineOptions::from_config(&config).unwrap()
     }
     .check()
     .unwrap();

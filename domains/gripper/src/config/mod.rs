@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 pub mod sections;
 
 pub use sections::{
-    ActionParams, EstimationParams, ExplorationParams, PadNoise, PositionGridParams, SceneParams, TrialParams,
+    ActionParams, EstimationParams, ExplorationParams, PadNoise, PositionGridParams, SceneParams, SolveParams,
+    TrialParams,
 };
 
 use crate::error::{Error, Result, in_section};
@@ -79,6 +80,9 @@ pub struct GripperParams {
     /// The exploring-start estimate of the position model.
     #[serde(default)]
     pub exploration: ExplorationParams,
+    /// The pipeline's offline solves.
+    #[serde(default)]
+    pub solve: SolveParams,
     /// Contact-pad error rates (for the sensor suites with pads).
     #[serde(default)]
     pub pads: PadNoise,
@@ -159,6 +163,7 @@ impl GripperParams {
             .check()
             .map_err(in_section("exploration"))?;
         self.position.cells(self.actions.step).map_err(in_section("position"))?;
+        self.solve.validate().map_err(in_section("solve"))?;
         self.pads = self.pads.check().map_err(in_section("pads"))?;
         if !(self.discount > 0.0 && self.discount < 1.0) {
             return Err(invalid("discount", format!("{} is outside (0, 1)", self.discount)));

@@ -429,3 +429,57 @@ impl TrialParams {
         Ok(self)
     }
 }
+
+/// The grasp pipeline's offline solves, as written in RON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SolveParams {
+    /// Solver names, each giving one policy row.
+    pub solvers: Vec<String>,
+    /// Solver parameters, `[solver.]key=value` (as `--set` takes them).
+    pub set: Vec<String>,
+    /// Wall-clock budget of each solve, in seconds.
+    pub time_limit: f64,
+}
+
+impl Default for SolveParams {
+    fn default() -> Self {
+        Self {
+            solvers: vec!["greedy".into(), "qmdp".into(), "hsvi".into()],
+            set: vec!["hsvi.tree_memory_mib=1024".into()],
+            time_limit: 30.0,
+        }
+    }
+}
+
+impl SolveParams {
+    /// Checks the names, the assignments and the budget.
+    pub fn validate(&self) -> Result<()> {
+        let kinds = self
+            .solvers
+            .iter()
+            .map(|s| s.parse::<pomdp_solvers::SolverKind>())
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .map_err(|e| Error::InvalidConfig {
+                field: "solvers",
+                message: e.to_string(),
+            })?;
+        if kinds.is_empty() {
+            return Err(Error::InvalidConfig {
+                field: "solvers",
+                message: "give at least one solver".into(),
+            });
+        }
+        pomdp_solvers::configure(&kinds, self.set.iter().map(String::as_str)).map_err(|e| Error::InvalidConfig {
+            field: "set",
+            message: e.to_string(),
+        })?;
+        if !(self.time_limit > 0.0 && self.time_limit <= 86_400.0) {
+            return Err(Error::InvalidConfig {
+                field: "time_limit",
+                message: format!("{} s is not in (0, 86400]", self.time_limit),
+            });
+        }
+        Ok(())
+    }
+}
