@@ -25,6 +25,7 @@ use pomdp_core::capabilities::{Observations, Rewards, Transitions};
 use rayon::prelude::*;
 
 use crate::alpha::AlphaSet;
+use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::policy::{AlphaVectorPolicy, BoundKind};
@@ -96,7 +97,7 @@ impl Greedy {
 
 impl Solver for Greedy {
     fn name(&self) -> &'static str {
-        "greedy"
+        SolverKind::Greedy.name()
     }
 
     fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
@@ -113,7 +114,7 @@ impl Solver for Greedy {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new("greedy", BoundKind::None, self.alphas.clone())
+        AlphaVectorPolicy::new(self.name(), BoundKind::None, self.alphas.clone())
     }
 }
 
@@ -235,7 +236,15 @@ pub struct Qmdp<'m, M> {
 impl<'m, M: Rewards + Transitions> Qmdp<'m, M> {
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let top = reward_max(model) / (1.0 - model.discount());
-        let state = VectorIteration::new("qmdp", BoundKind::Upper, model, start, horizon, precision, |_| top)?;
+        let state = VectorIteration::new(
+            SolverKind::Qmdp.name(),
+            BoundKind::Upper,
+            model,
+            start,
+            horizon,
+            precision,
+            |_| top,
+        )?;
         Ok(Self { model, state })
     }
 
@@ -278,7 +287,15 @@ pub struct Fib<'m, M> {
 impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let top = reward_max(model) / (1.0 - model.discount());
-        let state = VectorIteration::new("fib", BoundKind::Upper, model, start, horizon, precision, |_| top)?;
+        let state = VectorIteration::new(
+            SolverKind::Fib.name(),
+            BoundKind::Upper,
+            model,
+            start,
+            horizon,
+            precision,
+            |_| top,
+        )?;
         Ok(Self {
             model,
             support: ObservationSupport::new(model),
@@ -387,9 +404,15 @@ pub struct Blind<'m, M> {
 impl<'m, M: Rewards + Transitions> Blind<'m, M> {
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let gamma = model.discount();
-        let state = VectorIteration::new("blind", BoundKind::Lower, model, start, horizon, precision, |a| {
-            model.reward_column(a).iter().copied().fold(f64::INFINITY, f64::min) / (1.0 - gamma)
-        })?;
+        let state = VectorIteration::new(
+            SolverKind::Blind.name(),
+            BoundKind::Lower,
+            model,
+            start,
+            horizon,
+            precision,
+            |a| model.reward_column(a).iter().copied().fold(f64::INFINITY, f64::min) / (1.0 - gamma),
+        )?;
         Ok(Self { model, state })
     }
 

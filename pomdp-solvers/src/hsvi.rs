@@ -38,6 +38,7 @@
 use pomdp_core::Pomdp;
 
 use crate::bounds::{Fib, check_at_least_one, check_precision, run_within};
+use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::point_based::initial_lower_bound;
@@ -201,7 +202,7 @@ impl<'m> Hsvi<'m> {
 
 impl Solver for Hsvi<'_> {
     fn name(&self) -> &'static str {
-        "hsvi"
+        SolverKind::Hsvi.name()
     }
 
     fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
@@ -234,6 +235,6 @@ impl Solver for Hsvi<'_> {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new("hsvi", BoundKind::Lower, self.tree.alpha_set())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.tree.alpha_set())
     }
 }

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use crate::alpha::AlphaSet;
 use crate::backup::{Backed, PointBackup};
 use crate::bounds::{check_at_least_one, check_precision};
+use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::point_based::{
@@ -208,7 +209,7 @@ impl<'m> Pbvi<'m> {
 
 impl Solver for Pbvi<'_> {
     fn name(&self) -> &'static str {
-        "pbvi"
+        SolverKind::Pbvi.name()
     }
 
     /// The blind-policy lower bound and the FIB upper bound, each within a
@@ -258,6 +259,6 @@ impl Solver for Pbvi<'_> {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new("pbvi", BoundKind::Lower, self.alphas.clone())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.alphas.clone())
     }
 }

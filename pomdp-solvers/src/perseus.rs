@@ -27,6 +27,7 @@ use rayon::prelude::*;
 use crate::alpha::AlphaSet;
 use crate::backup::PointBackup;
 use crate::bounds::{check_at_least_one, check_precision};
+use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
 use crate::pbvi::sweep;
@@ -211,7 +212,7 @@ impl<'m> Perseus<'m> {
 
 impl Solver for Perseus<'_> {
     fn name(&self) -> &'static str {
-        "perseus"
+        SolverKind::Perseus.name()
     }
 
     /// The FIB upper bound within a share of the time left, then the belief
@@ -262,6 +263,6 @@ impl Solver for Perseus<'_> {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new("perseus", BoundKind::Lower, self.alphas.clone())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.alphas.clone())
     }
 }
