@@ -22,113 +22,27 @@ pub struct GenerateArgs {
     pub out: Option<PathBuf>,
 }
 
+/// The generators, each with its own parameters as options.
 #[derive(Subcommand)]
 pub enum GeneratedModel {
     /// Tiger (Kaelbling, Littman, Cassandra 1998).
-    Tiger {
-        /// Probability that listening hears the tiger's side.
-        #[arg(long, default_value_t = 0.85)]
-        listen_accuracy: f64,
-        /// Reward of listening.
-        #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
-        listen_reward: f64,
-        /// Reward of opening the door without the tiger.
-        #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
-        treasure_reward: f64,
-        /// Reward of opening the door with the tiger.
-        #[arg(long, default_value_t = -100.0, allow_negative_numbers = true)]
-        tiger_reward: f64,
-        #[arg(long, default_value_t = 0.95)]
-        discount: f64,
-    },
+    Tiger(TigerParams),
     /// Tag (Pineau, Gordon, Thrun 2003): 870 states, 5 actions, 30
     /// observations.
-    Tag {
-        #[arg(long, default_value_t = 0.95)]
-        discount: f64,
-    },
+    Tag(TagParams),
     /// RockSample[n, k] (Smith, Simmons 2004): standard rock layouts for
     /// [4,4], [5,5], [5,7] and [7,8], a seeded one otherwise.
-    Rocksample {
-        #[arg(long)]
-        n: usize,
-        #[arg(long)]
-        k: usize,
-        /// Seed of the rock layout where there is no standard one.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// The sensor's half-efficiency distance d0: checks are right with
-        /// probability (1 + 2^(-d/d0))/2. Without it, (1 + e^-d)/2.
-        #[arg(long)]
-        half_efficiency: Option<f64>,
-    },
+    Rocksample(RockSampleParams),
     /// A seeded random model for scaling studies.
-    Random {
-        #[arg(long)]
-        states: usize,
-        #[arg(long)]
-        actions: usize,
-        #[arg(long)]
-        observations: usize,
-        /// End states per (state, action).
-        #[arg(long, default_value_t = 5)]
-        successors: usize,
-        /// Possible observations per (action, end state).
-        #[arg(long, default_value_t = 3)]
-        observations_per_state: usize,
-        #[arg(long, default_value_t = 0.95)]
-        discount: f64,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-    },
+    Random(RandomParams),
 }
 
 fn build(model: &GeneratedModel) -> Result<Pomdp> {
-    Ok(match *model {
-        GeneratedModel::Tiger {
-            listen_accuracy,
-            listen_reward,
-            treasure_reward,
-            tiger_reward,
-            discount,
-        } => TigerParams {
-            listen_accuracy,
-            listen_reward,
-            treasure_reward,
-            tiger_reward,
-            discount,
-        }
-        .build()?,
-        GeneratedModel::Tag { discount } => TagParams { discount }.build()?,
-        GeneratedModel::Rocksample {
-            n,
-            k,
-            seed,
-            half_efficiency,
-        } => RockSampleParams {
-            seed,
-            half_efficiency_distance: half_efficiency,
-            ..RockSampleParams::new(n, k)
-        }
-        .build()?,
-        GeneratedModel::Random {
-            states,
-            actions,
-            observations,
-            successors,
-            observations_per_state,
-            discount,
-            seed,
-        } => RandomParams {
-            states,
-            actions,
-            observations,
-            successors,
-            observations_per_state,
-            discount,
-            seed,
-        }
-        .build()?,
+    Ok(match model {
+        GeneratedModel::Tiger(p) => p.build()?,
+        GeneratedModel::Tag(p) => p.build()?,
+        GeneratedModel::Rocksample(p) => p.build()?,
+        GeneratedModel::Random(p) => p.build()?,
     })
 }
 

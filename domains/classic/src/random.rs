@@ -19,15 +19,28 @@ use crate::{Error, check_discount};
 
 /// Parameters of a random model.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct RandomParams {
+    /// States.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().states))]
     pub states: usize,
+    /// Actions.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().actions))]
     pub actions: usize,
+    /// Observations.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().observations))]
     pub observations: usize,
     /// End states per `(s, a)`; at most `states`.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().successors))]
     pub successors: usize,
     /// Observations possible per `(a, s')`; at most `observations`.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().observations_per_state))]
     pub observations_per_state: usize,
+    /// Discount, in (0, 1].
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().discount))]
     pub discount: f64,
+    /// Seed of the random draws.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().seed))]
     pub seed: u64,
 }
 

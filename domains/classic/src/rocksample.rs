@@ -53,15 +53,24 @@ const STANDARD_LAYOUTS: [(usize, usize, &[Cell]); 4] = [
 
 /// Parameters of RockSample.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct RockSampleParams {
+    /// Grid side.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().n))]
     pub n: usize,
+    /// Rocks.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().k))]
     pub k: usize,
     /// Seed of the rock layout for sizes without a standard one.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().seed))]
     pub seed: u64,
+    /// Discount, in (0, 1].
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().discount))]
     pub discount: f64,
     /// The sensor's half-efficiency distance `d0`: a check at distance `d`
     /// is right with probability `(1 + 2^(-d / d0)) / 2`. `None` is the
     /// benchmark form `(1 + e^-d) / 2`.
+    #[cfg_attr(feature = "cli", arg(long = "half-efficiency"))]
     pub half_efficiency_distance: Option<f64>,
 }
 

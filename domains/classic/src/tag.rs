@@ -47,7 +47,10 @@ const CATCH: usize = 4;
 
 /// Parameters of Tag.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct TagParams {
+    /// Discount, in (0, 1].
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = TagParams::default().discount))]
     pub discount: f64,
 }
 

@@ -15,16 +15,22 @@ use crate::{Error, check_discount, check_finite};
 
 /// Parameters of the Tiger problem.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct TigerParams {
     /// Probability that listening hears the tiger's true side, in [0.5, 1].
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().listen_accuracy))]
     pub listen_accuracy: f64,
     /// Reward of listening (a cost, so normally negative).
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().listen_reward, allow_negative_numbers = true))]
     pub listen_reward: f64,
     /// Reward of opening the door without the tiger.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().treasure_reward, allow_negative_numbers = true))]
     pub treasure_reward: f64,
     /// Reward of opening the door with the tiger.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().tiger_reward, allow_negative_numbers = true))]
     pub tiger_reward: f64,
     /// Discount, in (0, 1].
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().discount))]
     pub discount: f64,
 }
 
