@@ -1,4 +1,4 @@
-//! Pieces that PBVI and Perseus share: the starting bounds, the reference
+//! Pieces that PBVI and Perseus share: the starting bounds, the reported
 //! upper bound, sampling successor beliefs, and belief distances.
 
 use pomdp_core::{Belief, BeliefUpdater, Pomdp, Simulator};

@@ -15,7 +15,7 @@ use crate::cli::{SetArgs, fmt_opt, interrupt_flag, load_grasp_params, seed_grasp
 use crate::model_source::load;
 use crate::plots::{BoundSeries, bounds_against_time};
 
-/// The default problems: the set, the grasp POMDP last.
+/// The default problems: the classic benchmarks, the grasp POMDP last.
 const DEFAULT_PROBLEMS: &str = "tiger,rocksample-4-4,rocksample-5-5,rocksample-7-8,tag,grasp";
 const QUICK_PROBLEMS: &str = "tiger,rocksample-4-4";
 

@@ -8,7 +8,7 @@
 //! motion is most often stopped by force, so this study runs them on
 //! purpose:
 //!
-//! - palm width 0.190 m (the reference's value) and objects offset up to
+//! - palm width 0.190 m (the default) and objects offset up to
 //!   60 mm from the centreline, so that the fingers meet objects on both
 //!   faces and at the tips;
 //! - for each seeded scene (`scene::draw_scene`), up to 40 actions: without

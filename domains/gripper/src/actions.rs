@@ -1,5 +1,5 @@
-//! The seven actions in the simulator, with their rewards (sections 6 and 7
-//! of the reference).
+//! The seven actions in the simulator, with their rewards
+//! (`docs/grasp-domain.md`, "The simulator").
 
 use nalgebra::Vector2;
 

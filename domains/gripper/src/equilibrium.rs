@@ -1,5 +1,5 @@
 //! Quasi-static equilibrium of one compliant finger against a rigid object,
-//! with penalty contacts (section 7 of the reference).
+//! with penalty contacts (`docs/grasp-domain.md`, "The simulator").
 //!
 //! Each link is a segment; its contact is the point of the segment deepest
 //! inside the object, found in closed form

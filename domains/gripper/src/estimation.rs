@@ -1,5 +1,6 @@
 //! Monte Carlo estimation of the grasp POMDP's transitions `Q(a)` and
-//! rewards `R(s, a)` from simulated episodes (section 7 of the reference).
+//! rewards `R(s, a)` from simulated episodes (`docs/grasp-domain.md`, "The
+//! paper model's estimate").
 //!
 //! Data-collection policy: every episode starts in a fresh scene with the
 //! hand at rest and no contact, moves down a random number of times (0 to

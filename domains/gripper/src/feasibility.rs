@@ -1,5 +1,6 @@
 //! Feasibility of each contact state at an observation `(theta1, theta2)`
-//! (section 3 of the reference), as exact intervals of the unknowns.
+//! (`docs/grasp-domain.md`, "The model in words"), as exact intervals of
+//! the unknowns.
 //!
 //! - Link 2 (states 3-5 and 9-11): the set of contact lengths `s` is an
 //!   intersection of intervals: the link itself, the friction ratio `r(s)`
@@ -13,7 +14,8 @@
 //!   `(nu, r)` square, sampled at the midpoints of a
 //!   [`CORNER_SAMPLES`] x [`CORNER_SAMPLES`] grid.
 //!
-//! State 9 follows the reference's correction of the paper: an outside
+//! State 9 follows the correction of the paper that `docs/grasp-domain.md`
+//! gives ("The correction to state 9"): an outside
 //! contact (`Fn >= 0`) with `Ft / Fn` in `[-mu_max, -mu_min]`.
 
 use nalgebra::Vector2;

@@ -1,6 +1,6 @@
 //! Both fingers and the palm against one object: base motions that stop at
-//! `Fmax`, and the Grasp closure with its success test (sections 6 and 7 of
-//! the reference).
+//! `Fmax`, and the Grasp closure with its success test
+//! (`docs/grasp-domain.md`, "The simulator").
 //!
 //! The left finger is simulated as a right finger in the mirror image of the
 //! scene (mirrored in the hand's starting centreline), so one equilibrium

@@ -1,4 +1,5 @@
-//! Kinematics and statics of one finger (section 1 and 2 of the reference).
+//! Kinematics and statics of one finger (`docs/grasp-domain.md`, "The model
+//! in words").
 //!
 //! Palm frame: origin at the right finger's J1, `x` away from the hand's
 //! centreline, `y` up; a finger at zero angles points along `-y`. Angles are

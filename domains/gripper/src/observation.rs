@@ -1,4 +1,5 @@
-//! The discrete observation model `P(o | s)` (section 4 of the reference).
+//! The discrete observation model `P(o | s)` (`docs/grasp-domain.md`, "The
+//! model in words").
 //!
 //! 1. Each state's noiseless density over `(theta1, theta2)` is evaluated on
 //!    a fine grid, [`SUPERSAMPLE`] points per cell and axis, over the grid

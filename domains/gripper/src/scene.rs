@@ -1,9 +1,9 @@
 //! Scenes for the grasp simulator: a seeded distribution of objects and the
 //! geometry of the whole hand (palm and both fingers) against them.
 //!
-//! The distribution (section 7 of the reference): a circle or a regular
-//! convex polygon, of size (diameter, or circumdiameter) uniform in a range
-//! (the reference's "size 10-30 mm"),
+//! The distribution (`docs/grasp-domain.md`, "The task"): a circle or a
+//! regular convex polygon, of size (diameter, or circumdiameter) uniform in
+//! a range (10 to 30 mm by default),
 //! placed below and beside the hand, at a uniform orientation, with a
 //! friction coefficient uniform in `[mu_min, mu_max]`. A scene is rejected
 //! and redrawn while the resting hand would touch the object, so every

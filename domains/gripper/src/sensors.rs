@@ -1,4 +1,4 @@
-//! Sensor suites (section 8 of the reference): the joint angles alone (the
+//! Sensor suites (`docs/grasp-domain.md`, "Sensor suites"): the joint angles alone (the
 //! paper's baseline), joint angles plus binary contact pads, or the pads
 //! alone.
 //!

@@ -1,6 +1,6 @@
 //! The quasi-static simulation of the right finger against a fixed object,
 //! and the classifier that labels each configuration with one of the 14
-//! contact states (section 7 of the reference).
+//! contact states (`docs/grasp-domain.md`, "The simulator").
 //!
 //! The base moves in increments of at most [`MAX_INCREMENT`]; after each,
 //! the finger settles into equilibrium with stick/slip friction, its joints

@@ -11,7 +11,8 @@ pub use sections::{
 
 use crate::error::{Error, Result, in_section};
 
-/// The default configuration (section 5 of the reference), embedded.
+/// The default configuration (`docs/grasp-domain.md`, "Configuration"),
+/// embedded.
 pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.ron");
 
 /// The joint-angle observation grid, in degrees.
