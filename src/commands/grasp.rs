@@ -45,7 +45,7 @@ pub struct EstimateArgs {
     #[arg(long)]
     pub scenes: Option<usize>,
     /// Steps per scene under the data-collection policy [default: the
-    /// configuration's, 16].
+    /// configuration's, 20].
     #[arg(long)]
     pub episode_length: Option<usize>,
     /// Seed of the scenes and the data policy [default: the configuration's].
@@ -98,7 +98,7 @@ pub struct ObservationModelArgs {
 }
 
 /// Reads and checks a gripper configuration, printing its warnings.
-pub fn load_config(path: Option<&PathBuf>) -> Result<GripperConfig> {
+fn load_config(path: Option<&PathBuf>) -> Result<GripperConfig> {
     let config = load_grasp_params(path)?.check()?;
     for w in &config.warnings {
         eprintln!("warning: {w}");
