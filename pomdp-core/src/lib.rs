@@ -59,6 +59,8 @@ pub mod model;
 pub mod seeded;
 pub mod simulate;
 pub mod sparse;
+#[cfg(feature = "proptest")]
+pub mod strategies;
 
 pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
 pub use check::Check;

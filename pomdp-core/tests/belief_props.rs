@@ -1,65 +1,12 @@
 //! Property tests of the belief update against a dense reference, on random
 //! models generated in code.
 
-use pomdp_core::{Belief, BeliefUpdater, ModelParts, ObservationMatrix, Pomdp, SparseMatrix, parse_ron, write_ron};
+use pomdp_core::strategies::{self, ModelSizes, sparse_distribution};
+use pomdp_core::{Belief, BeliefUpdater, Pomdp, parse_ron, write_ron};
 use proptest::prelude::*;
 
-/// A distribution from raw weights; weights under 0.3 become zeros, so rows
-/// and beliefs are sparse, but at least one entry stays positive.
-fn normalise(raw: &[f64]) -> Vec<f64> {
-    let mut w: Vec<f64> = raw.iter().map(|&x| if x < 0.3 { 0.0 } else { x }).collect();
-    if w.iter().all(|&x| x == 0.0) {
-        w[0] = 1.0;
-    }
-    let s: f64 = w.iter().sum();
-    w.iter().map(|x| x / s).collect()
-}
-
 fn random_model() -> impl Strategy<Value = Pomdp> {
-    (1usize..7, 1usize..4, 1usize..5)
-        .prop_flat_map(|(ns, na, no)| {
-            (
-                prop::collection::vec(prop::collection::vec(0.0f64..1.0, ns), na * ns),
-                prop::collection::vec(prop::collection::vec(0.0f64..1.0, no), na * ns),
-                prop::collection::vec(-10.0f64..10.0, na * ns),
-                prop::collection::vec(0.0f64..1.0, ns),
-                Just((ns, na, no)),
-            )
-        })
-        .prop_map(|(t, o, r, start, (ns, na, no))| {
-            let transitions = (0..na)
-                .map(|a| {
-                    SparseMatrix::from_rows(
-                        ns,
-                        (0..ns).map(|s| {
-                            normalise(&t[a * ns + s])
-                                .into_iter()
-                                .enumerate()
-                                .map(|(j, p)| (j as u32, p))
-                                .collect::<Vec<_>>()
-                        }),
-                    )
-                    .unwrap()
-                })
-                .collect();
-            let observation_probs = (0..na)
-                .map(|a| {
-                    let rows: Vec<Vec<f64>> = (0..ns).map(|s| normalise(&o[a * ns + s])).collect();
-                    ObservationMatrix::from_rows(&rows).unwrap()
-                })
-                .collect();
-            Pomdp::new(ModelParts {
-                states: (0..ns).map(|i| format!("s{i}")).collect(),
-                actions: (0..na).map(|i| format!("a{i}")).collect(),
-                observations: (0..no).map(|i| format!("o{i}")).collect(),
-                discount: 0.9,
-                start: normalise(&start),
-                transitions,
-                observation_probs,
-                rewards: (0..na).map(|a| r[a * ns..(a + 1) * ns].to_vec()).collect(),
-            })
-            .unwrap()
-        })
+    strategies::random_model(ModelSizes::default())
 }
 
 /// `p Q(a) B(a, o)` computed densely.
@@ -74,7 +21,7 @@ proptest! {
     #[test]
     fn update_agrees_with_dense_reference(m in random_model(), raw in prop::collection::vec(0.0f64..1.0, 6)) {
         let n = m.num_states();
-        let b = Belief::from_dense(&normalise(&raw[..n])).unwrap();
+        let b = Belief::from_dense(&sparse_distribution(&raw[..n])).unwrap();
         let dense = b.to_dense();
         let mut u = BeliefUpdater::new(&m);
         for a in 0..m.num_actions() {
