@@ -1,6 +1,55 @@
-//! The one error type of `pomdp-core`.
+//! The one error type of `pomdp-core`, and the part of an error that every
+//! crate of the toolkit shares: where in a file a reader stopped
+//! ([`SourcePos`]). Sharing it keeps every reader's messages in one form,
+//! `FILE:LINE:COLUMN: message`.
 
+use std::fmt;
 use std::path::PathBuf;
+
+/// A place in a text file: the file's name as given to the reader, and the
+/// 1-based line and column. Columns count characters, not bytes, so that an
+/// accented name earlier on the line does not shift them.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize)]
+pub struct SourcePos {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+}
+
+impl SourcePos {
+    pub fn new(file: impl Into<String>, line: usize, column: usize) -> Self {
+        Self {
+            file: file.into(),
+            line,
+            column,
+        }
+    }
+
+    /// The position of byte `offset` of `text`. Readers such as XML parsers
+    /// report byte offsets that may fall inside a multi-byte character or
+    /// past the end; those count as the character's start and as the end.
+    pub fn at_offset(file: impl Into<String>, text: &str, offset: usize) -> Self {
+        let mut end = offset.min(text.len());
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        let prefix = &text[..end];
+        let line = prefix.matches('\n').count() + 1;
+        let column = prefix.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        Self::new(file, line, column)
+    }
+
+    /// Where a RON syntax or shape error starts.
+    pub fn of_ron(file: impl Into<String>, error: &ron::error::SpannedError) -> Self {
+        Self::new(file, error.span.start.line, error.span.start.col)
+    }
+}
+
+impl fmt::Display for SourcePos {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
 
 /// Everything that can go wrong in `pomdp-core`.
 ///
@@ -9,13 +58,8 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A model file could not be read as text of the expected grammar.
-    #[error("{file}:{line}:{column}: {message}")]
-    Parse {
-        file: String,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error("{pos}: {message}")]
+    Parse { pos: SourcePos, message: String },
 
     /// A row of a stochastic matrix does not sum to one within tolerance.
     #[error("{matrix} for action `{action}`, {row_kind} `{row}` sums to {sum}, expected 1 (within {tolerance:e})")]
@@ -90,5 +134,45 @@ pub enum Error {
     RonWrite(String),
 }
 
+impl Error {
+    /// A parse error at `pos`.
+    pub fn parse(pos: SourcePos, message: impl Into<String>) -> Self {
+        Self::Parse {
+            pos,
+            message: message.into(),
+        }
+    }
+}
+
 /// Result alias for `pomdp-core`.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_become_lines_and_character_columns() {
+        let text = "ab\ncdé\nx";
+        let at = |offset| {
+            let p = SourcePos::at_offset("f", text, offset);
+            (p.line, p.column)
+        };
+        assert_eq!(at(0), (1, 1));
+        assert_eq!(at(2), (1, 3));
+        assert_eq!(at(3), (2, 1));
+        // `é` takes bytes 5 and 6: inside it counts as its start, after it
+        // as one column further.
+        assert_eq!(at(6), (2, 3));
+        assert_eq!(at(7), (2, 4));
+        assert_eq!(at(8), (3, 1));
+        assert_eq!(at(100), (3, 2));
+    }
+
+    #[test]
+    fn positions_and_parse_errors_print_as_file_line_column() {
+        let pos = SourcePos::new("m.pomdp", 12, 7);
+        assert_eq!(pos.to_string(), "m.pomdp:12:7");
+        assert_eq!(Error::parse(pos, "bad").to_string(), "m.pomdp:12:7: bad");
+    }
+}

@@ -1,7 +1,7 @@
 //! Malformed model texts: each must give a parse error at the expected line
 //! whose message says what was found or what is wrong. None may panic.
 
-use pomdp_core::{Error, load_model, parse_pomdp};
+use pomdp_core::{Error, SourcePos, load_model, parse_pomdp};
 
 const PREAMBLE: &str = "discount: 0.95\nvalues: reward\nstates: a b\nactions: x y\nobservations: o1 o2\n";
 
@@ -288,7 +288,8 @@ fn each_malformed_text_gives_the_expected_error_and_line() {
         match parse_pomdp(&c.text, "bad.pomdp") {
             Ok(_) => failures.push(format!("{}: parsed without error", c.name)),
             Err(Error::Parse {
-                file, line, message, ..
+                pos: SourcePos { file, line, .. },
+                message,
             }) => {
                 if file != "bad.pomdp" || line != c.line || !message.contains(c.message) {
                     failures.push(format!(
@@ -320,7 +321,10 @@ fn binary_file_is_refused_with_its_position() {
     std::fs::write(&path, [b'd', b'i', b's', b'\n', 0xff, 0xfe, 0x00, 0x13]).unwrap();
     let e = load_model(&path).unwrap_err();
     let text = e.to_string();
-    assert!(matches!(e, Error::Parse { line: 2, column: 1, .. }), "{text}");
+    assert!(
+        matches!(&e, Error::Parse { pos, .. } if (pos.line, pos.column) == (2, 1)),
+        "{text}"
+    );
     assert!(text.contains("not text"), "{text}");
     let missing = load_model(&dir.join("missing.pomdp")).unwrap_err();
     assert!(matches!(missing, Error::Io { .. }), "{missing}");
@@ -332,7 +336,7 @@ fn binary_file_is_refused_with_its_position() {
 #[test]
 fn bad_ron_gives_position_and_validation_errors() {
     let e = pomdp_core::parse_ron("ModelData(states: [\"a\"", "m.ron").unwrap_err();
-    assert!(matches!(e, Error::Parse { line: 1, .. }), "{e}");
+    assert!(matches!(&e, Error::Parse { pos, .. } if pos.line == 1), "{e}");
     let text = r#"(states: ["a"], actions: ["x"], observations: ["o"], discount: 0.9, start: [1.0],
         transitions: [[[(0, 0.5)]]], observation_probs: [[[1.0]]], rewards: [[0.0]])"#;
     let e = pomdp_core::parse_ron(text, "m.ron").unwrap_err();

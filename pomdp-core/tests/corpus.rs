@@ -4,7 +4,7 @@
 //! these tests say so and pass.
 
 use pomdp_core::corpus::corpus_dir;
-use pomdp_core::{Error, Pomdp, load_model, parse_pomdp, write_pomdp};
+use pomdp_core::{Error, Pomdp, SourcePos, load_model, parse_pomdp, write_pomdp};
 
 /// Sizes and discounts as the files' headers state them (read off the files
 /// by eye, and for the discounted ones also listed in `REFERENCE.md`).
@@ -86,7 +86,10 @@ fn ejs7_is_refused_at_its_bad_observation_row() {
     let Some(dir) = corpus() else { return };
     let e = load_model(&dir.join("ejs7.POMDP")).unwrap_err();
     match &e {
-        Error::Parse { line, message, .. } => {
+        Error::Parse {
+            pos: SourcePos { line, .. },
+            message,
+        } => {
             assert_eq!(*line, 22, "{e}");
             assert!(message.contains("O row") && message.contains("1.1"), "{e}");
         }

@@ -10,7 +10,7 @@ use std::path::Path;
 pub use pomdp_file::{Parsed, Warning, parse_pomdp, write_pomdp};
 pub use ron_file::{parse_ron, write_ron};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, SourcePos};
 use crate::model::Pomdp;
 
 /// The model file formats.
@@ -47,17 +47,13 @@ fn read_text(path: &Path) -> Result<String> {
         source,
     })?;
     String::from_utf8(bytes).map_err(|e| {
-        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        // Safe: `valid` is the valid UTF-8 prefix.
-        let prefix = String::from_utf8_lossy(valid);
-        let line = prefix.matches('\n').count() + 1;
-        let column = prefix.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-        Error::Parse {
-            file: path.display().to_string(),
-            line,
-            column,
-            message: "the file is not text: invalid UTF-8 (is it a binary file?)".into(),
-        }
+        let valid_up_to = e.utf8_error().valid_up_to();
+        // Lossless: the bytes up to `valid_up_to` are valid UTF-8.
+        let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid_up_to]);
+        Error::parse(
+            SourcePos::at_offset(path.display().to_string(), &prefix, valid_up_to),
+            "the file is not text: invalid UTF-8 (is it a binary file?)",
+        )
     })
 }
 

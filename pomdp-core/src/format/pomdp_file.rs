@@ -21,26 +21,21 @@ use std::collections::HashMap;
 use std::fmt::{self, Write as _};
 
 use super::lexer::{LexError, Lexer, Token, TokenKind};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, SourcePos};
 use crate::model::{ModelParts, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
 use crate::sparse::SparseMatrix;
 
 /// A problem the reader tolerated.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Warning {
-    pub file: String,
-    pub line: usize,
-    pub column: usize,
+    #[serde(flatten)]
+    pub pos: SourcePos,
     pub message: String,
 }
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}:{}:{}: warning: {}",
-            self.file, self.line, self.column, self.message
-        )
+        write!(f, "{}: warning: {}", self.pos, self.message)
     }
 }
 
@@ -280,12 +275,7 @@ impl<'a> Parser<'a> {
     }
 
     fn err_at(&self, line: u32, column: u32, message: impl Into<String>) -> Error {
-        Error::Parse {
-            file: self.file.to_string(),
-            line: line as usize,
-            column: column as usize,
-            message: message.into(),
-        }
+        Error::parse(SourcePos::new(self.file, line as usize, column as usize), message)
     }
 
     fn err(&self, tok: &Token<'_>, message: impl Into<String>) -> Error {
@@ -294,9 +284,7 @@ impl<'a> Parser<'a> {
 
     fn warn(&mut self, line: u32, column: u32, message: impl Into<String>) {
         self.warnings.push(Warning {
-            file: self.file.to_string(),
-            line: line as usize,
-            column: column as usize,
+            pos: SourcePos::new(self.file, line as usize, column as usize),
             message: message.into(),
         });
     }

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, SourcePos};
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
 use crate::sparse::SparseMatrix;
 
@@ -116,18 +116,11 @@ impl<'de> Deserialize<'de> for Pomdp {
 
 /// Reads a model from RON text. `file` names the source in messages.
 pub fn parse_ron(text: &str, file: &str) -> Result<Pomdp> {
-    let data: ModelData = ron::from_str(text).map_err(|e| Error::Parse {
-        file: file.to_string(),
-        line: e.span.start.line,
-        column: e.span.start.col,
-        message: e.code.to_string(),
-    })?;
-    Pomdp::try_from(data).map_err(|e| Error::Parse {
-        file: file.to_string(),
-        line: 1,
-        column: 1,
-        message: format!("invalid model: {e}"),
-    })
+    let data: ModelData =
+        ron::from_str(text).map_err(|e| Error::parse(SourcePos::of_ron(file, &e), e.code.to_string()))?;
+    // A model that is well-formed RON but invalid has no one position; the
+    // message names the matrix and row.
+    Pomdp::try_from(data).map_err(|e| Error::parse(SourcePos::new(file, 1, 1), format!("invalid model: {e}")))
 }
 
 /// Writes a model as RON text.
