@@ -1,13 +1,15 @@
 //! Model files: Cassandra's `.POMDP` format and the native RON form, chosen
 //! by file extension.
 
-mod lexer;
-pub mod pomdp_file;
+pub mod pomdp;
 pub mod ron_file;
 
 use std::path::Path;
 
-pub use pomdp_file::{Parsed, Warning, parse_pomdp, write_pomdp};
+/// The `.POMDP` module's name before it was split by concern; kept so that
+/// paths into it still resolve.
+pub use self::pomdp as pomdp_file;
+pub use self::pomdp::{Parsed, Warning, parse_pomdp, write_pomdp};
 pub use ron_file::{parse_ron, write_ron};
 
 use crate::error::{Error, Result, SourcePos};

@@ -1,10 +1,24 @@
-//! Tokenizer for Cassandra's `.POMDP` format.
+//! Tokens of Cassandra's `.POMDP` format, and [`Tokens`], the cursor over
+//! them that the preamble and body parsers share: one token of look-ahead,
+//! errors and warnings at a token's position, and the numbers every
+//! statement reads.
 //!
 //! The grammar is free-form: line breaks are white space, so a value may
 //! stand on the line after its indices. `#` starts a comment that runs to
 //! the end of the line.
 
 use std::fmt;
+
+use super::Warning;
+use crate::error::{Error, Result, SourcePos};
+
+/// A 1-based line and column; the file's name is added only when a message
+/// is made, so that positions stay small in the per-row records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Pos {
+    pub line: u32,
+    pub column: u32,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum TokenKind<'a> {
@@ -26,6 +40,22 @@ pub(crate) struct Token<'a> {
     pub kind: TokenKind<'a>,
     pub line: u32,
     pub column: u32,
+}
+
+impl<'a> Token<'a> {
+    pub fn pos(&self) -> Pos {
+        Pos {
+            line: self.line,
+            column: self.column,
+        }
+    }
+
+    pub fn word(&self) -> Option<&'a str> {
+        match self.kind {
+            TokenKind::Word(w) => Some(w),
+            _ => None,
+        }
+    }
 }
 
 impl fmt::Display for TokenKind<'_> {
@@ -181,6 +211,115 @@ impl<'a> Lexer<'a> {
     }
 }
 
+/// The token stream of one file, with one token of look-ahead.
+///
+/// The per-token methods are `#[inline]`: the preamble and body parsers
+/// call them from other modules, which may be other codegen units, and
+/// without it they were not inlined there (TagAvoid parsed 5 % slower
+/// than when the parser was one module).
+pub(super) struct Tokens<'a> {
+    lexer: Lexer<'a>,
+    peeked: Option<Token<'a>>,
+    file: &'a str,
+    warnings: Vec<Warning>,
+}
+
+impl<'a> Tokens<'a> {
+    /// `file` names the source in messages.
+    pub fn new(text: &'a str, file: &'a str) -> Self {
+        Self {
+            lexer: Lexer::new(text),
+            peeked: None,
+            file,
+            warnings: Vec::new(),
+        }
+    }
+
+    #[inline]
+    pub fn next(&mut self) -> Result<Token<'a>> {
+        if let Some(t) = self.peeked.take() {
+            return Ok(t);
+        }
+        self.lexer.next_token().map_err(|e| {
+            self.error_at(
+                Pos {
+                    line: e.line,
+                    column: e.column,
+                },
+                e.message,
+            )
+        })
+    }
+
+    #[inline]
+    pub fn peek(&mut self) -> Result<Token<'a>> {
+        if let Some(t) = self.peeked {
+            return Ok(t);
+        }
+        let t = self.next()?;
+        self.peeked = Some(t);
+        Ok(t)
+    }
+
+    pub fn source_pos(&self, pos: Pos) -> SourcePos {
+        SourcePos::new(self.file, pos.line as usize, pos.column as usize)
+    }
+
+    pub fn error_at(&self, pos: Pos, message: impl Into<String>) -> Error {
+        Error::parse(self.source_pos(pos), message)
+    }
+
+    pub fn error(&self, tok: &Token<'_>, message: impl Into<String>) -> Error {
+        self.error_at(tok.pos(), message)
+    }
+
+    pub fn warn(&mut self, pos: Pos, message: impl Into<String>) {
+        let pos = self.source_pos(pos);
+        self.warnings.push(Warning {
+            pos,
+            message: message.into(),
+        });
+    }
+
+    pub fn into_warnings(self) -> Vec<Warning> {
+        self.warnings
+    }
+
+    #[inline]
+    pub fn expect_colon(&mut self, after: &str) -> Result<()> {
+        let t = self.next()?;
+        if t.kind == TokenKind::Colon {
+            Ok(())
+        } else {
+            Err(self.error(&t, format!("expected `:` after `{after}`, found {}", t.kind)))
+        }
+    }
+
+    /// A number in [0, 1]; `what` describes it for messages, and is only
+    /// formatted when there is one.
+    #[inline]
+    pub fn probability(&mut self, what: impl FnOnce() -> String) -> Result<f64> {
+        let t = self.next()?;
+        match t.kind {
+            TokenKind::Number { value, .. } if (0.0..=1.0).contains(&value) => Ok(value),
+            TokenKind::Number { text, .. } => {
+                Err(self.error(&t, format!("probability `{text}` is outside [0, 1] ({})", what())))
+            }
+            _ => Err(self.error(&t, format!("expected a probability for {}, found {}", what(), t.kind))),
+        }
+    }
+
+    /// Any number; `what` describes it for messages.
+    #[inline]
+    pub fn real(&mut self, what: impl FnOnce() -> String) -> Result<f64> {
+        let t = self.next()?;
+        match t.kind {
+            TokenKind::Number { value, .. } => Ok(value),
+            _ => Err(self.error(&t, format!("expected a number for {}, found {}", what(), t.kind))),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,5 +365,19 @@ mod tests {
         assert!(Lexer::new("12abc").next_token().is_err());
         assert!(Lexer::new("\u{1}").next_token().is_err());
         assert!(Lexer::new("1e999").next_token().is_err());
+    }
+
+    #[test]
+    fn peek_does_not_consume_and_errors_carry_the_file() {
+        let mut t = Tokens::new("x\n 0.5 2", "f.pomdp");
+        assert_eq!(t.peek().unwrap().kind, TokenKind::Word("x"));
+        assert_eq!(t.next().unwrap().kind, TokenKind::Word("x"));
+        assert_eq!(t.probability(|| "p".into()).unwrap(), 0.5);
+        let e = t.probability(|| "the second entry".into()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "f.pomdp:2:6: probability `2` is outside [0, 1] (the second entry)"
+        );
+        assert_eq!(t.next().unwrap().kind, TokenKind::Eof);
     }
 }
