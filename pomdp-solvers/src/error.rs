@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use pomdp_core::SourcePos;
+
 /// Everything that can go wrong in a solver or a policy file.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -14,13 +16,8 @@ pub enum Error {
     InvalidParameter { name: &'static str, message: String },
 
     /// A policy file that does not fit the expected grammar or the model.
-    #[error("{file}:{line}:{column}: {message}")]
-    PolicyFile {
-        file: String,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error("{pos}: {message}")]
+    PolicyFile { pos: SourcePos, message: String },
 
     /// A policy whose vectors do not fit the model.
     #[error("policy does not fit the model: {0}")]

@@ -15,6 +15,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use pomdp_core::SourcePos;
 use quick_xml::events::Event;
 
 use crate::alpha::AlphaSet;
@@ -52,25 +53,15 @@ impl PolicyFormat {
 
 fn file_error(file: &str, line: usize, column: usize, message: impl Into<String>) -> Error {
     Error::PolicyFile {
-        file: file.to_string(),
-        line,
-        column,
+        pos: SourcePos::new(file, line, column),
         message: message.into(),
     }
 }
 
-/// Line and column (1-based) of a byte offset.
+/// Line and column (1-based) of a byte offset of the reader.
 fn position(text: &str, offset: usize) -> (usize, usize) {
-    // Reader offsets count bytes; step back to a character boundary so that
-    // an offset inside a multi-byte character cannot panic.
-    let mut end = offset.min(text.len());
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    let prefix = &text[..end];
-    let line = prefix.matches('\n').count() + 1;
-    let column = prefix.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
+    let pos = SourcePos::at_offset("", text, offset);
+    (pos.line, pos.column)
 }
 
 /// Reads pomdp-solve `.alpha` text.
@@ -269,7 +260,10 @@ pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
 
 /// Reads a native `.ron` policy.
 pub fn parse_ron_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
-    ron::from_str(text).map_err(|e| file_error(file, e.span.start.line, e.span.start.col, e.code.to_string()))
+    ron::from_str(text).map_err(|e| Error::PolicyFile {
+        pos: SourcePos::of_ron(file, &e),
+        message: e.code.to_string(),
+    })
 }
 
 /// Writes a native `.ron` policy.
@@ -359,7 +353,10 @@ mod tests {
     #[test]
     fn malformed_files_give_positions() {
         let e = parse_alpha("0\n1.0 2.0\n\n1\n1.0 x\n", "p.alpha").unwrap_err();
-        assert!(matches!(e, Error::PolicyFile { line: 5, column: 5, .. }), "{e}");
+        assert!(
+            matches!(&e, Error::PolicyFile { pos, .. } if (pos.line, pos.column) == (5, 5)),
+            "{e}"
+        );
         let e = parse_alpha("0\n1.0 2.0\n1\n1.0\n", "p.alpha").unwrap_err();
         assert!(e.to_string().contains("earlier vectors have 2"), "{e}");
         let e = parse_alpha("0\n", "p.alpha").unwrap_err();
@@ -369,7 +366,7 @@ mod tests {
             "p.policy",
         )
         .unwrap_err();
-        assert!(matches!(e, Error::PolicyFile { line: 2, .. }), "{e}");
+        assert!(matches!(&e, Error::PolicyFile { pos, .. } if pos.line == 2), "{e}");
         let e = parse_sarsop_policy(
             "<Policy><AlphaVector vectorLength=\"2\">\n<Vector>1 2</Vector>",
             "p.policy",

@@ -1,5 +1,7 @@
 //! The one error type of `pomdp-gripper`.
 
+use pomdp_core::SourcePos;
+
 /// Everything that can go wrong in the gripper domain.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -17,13 +19,8 @@ pub enum Error {
     },
 
     /// A configuration file that is not valid RON of the expected shape.
-    #[error("{file}:{line}:{column}: {message}")]
-    Parse {
-        file: String,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error("{pos}: {message}")]
+    Parse { pos: SourcePos, message: String },
 
     /// The simulator could not find a configuration (never a NaN result).
     #[error("simulation failed: {0}")]
@@ -42,9 +39,7 @@ pub enum Error {
 /// syntax error.
 pub fn from_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T> {
     ron::from_str(text).map_err(|e| Error::Parse {
-        file: file.to_string(),
-        line: e.span.start.line,
-        column: e.span.start.col,
+        pos: SourcePos::of_ron(file, &e),
         message: e.code.to_string(),
     })
 }

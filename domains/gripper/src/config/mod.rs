@@ -387,6 +387,6 @@ mod tests {
     #[test]
     fn ron_errors_have_positions() {
         let e = GripperParams::from_ron("GripperParams(\n  l1: oops,\n)", "g.ron").unwrap_err();
-        assert!(matches!(e, Error::Parse { line: 2, .. }), "{e}");
+        assert!(matches!(&e, Error::Parse { pos, .. } if pos.line == 2), "{e}");
     }
 }
