@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use pomdp_gripper::{GripperConfig, ObservationModel};
@@ -16,16 +16,9 @@ enum FigureFormat {
 }
 
 fn figure_format(path: &Path) -> Result<FigureFormat> {
-    match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("svg") => Ok(FigureFormat::Svg),
-        Some("png") => Ok(FigureFormat::Png),
-        _ => bail!("{}: name the figure .svg or .png", path.display()),
-    }
+    let choices = [("svg", FigureFormat::Svg), ("png", FigureFormat::Png)];
+    pomdp_core::format::by_extension(path, &choices)
+        .map_err(|e| anyhow!("{}: name the figure {}", path.display(), e.expected()))
 }
 
 /// Writes an SVG document to `path`, as is or rendered to PNG.

@@ -1,7 +1,8 @@
-//! The one error type of `pomdp-core`, and the part of an error that every
-//! crate of the toolkit shares: where in a file a reader stopped
-//! ([`SourcePos`]). Sharing it keeps every reader's messages in one form,
-//! `FILE:LINE:COLUMN: message`.
+//! The one error type of `pomdp-core`, and the two parts of an error that
+//! every crate of the toolkit shares: where in a file a reader stopped
+//! ([`SourcePos`]) and which extensions a file name may have
+//! ([`UnsupportedExtension`]). Sharing them keeps every reader's messages in
+//! one form, `FILE:LINE:COLUMN: message`.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -48,6 +49,29 @@ impl SourcePos {
 impl fmt::Display for SourcePos {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+/// A file name whose extension names none of the formats accepted for it,
+/// as [`crate::format::by_extension`] finds it. Each crate wraps it in its
+/// own error, which says what kind of file was expected.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnsupportedExtension {
+    pub path: PathBuf,
+    /// The accepted extensions, without the dot, in the order given.
+    pub accepted: Vec<&'static str>,
+}
+
+impl UnsupportedExtension {
+    /// The accepted extensions for a message: `.svg or .png`,
+    /// `.alpha, .policy or .ron`.
+    pub fn expected(&self) -> String {
+        let dotted: Vec<String> = self.accepted.iter().map(|e| format!(".{e}")).collect();
+        match dotted.split_last() {
+            None => "no extension at all".to_string(),
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        }
     }
 }
 
@@ -118,8 +142,8 @@ pub enum Error {
     InvalidParameter { name: &'static str, message: String },
 
     /// A file name whose extension names no supported format.
-    #[error("{path}: unsupported extension; expected {expected}")]
-    UnsupportedExtension { path: PathBuf, expected: &'static str },
+    #[error("{}: unsupported extension; expected {}", .0.path.display(), .0.expected())]
+    UnsupportedExtension(UnsupportedExtension),
 
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
@@ -174,5 +198,27 @@ mod tests {
         let pos = SourcePos::new("m.pomdp", 12, 7);
         assert_eq!(pos.to_string(), "m.pomdp:12:7");
         assert_eq!(Error::parse(pos, "bad").to_string(), "m.pomdp:12:7: bad");
+    }
+
+    #[test]
+    fn accepted_extensions_are_listed_in_order() {
+        let listed = |accepted: Vec<&'static str>| {
+            UnsupportedExtension {
+                path: "x".into(),
+                accepted,
+            }
+            .expected()
+        };
+        assert_eq!(listed(vec!["svg"]), ".svg");
+        assert_eq!(listed(vec!["svg", "png"]), ".svg or .png");
+        assert_eq!(listed(vec!["alpha", "policy", "ron"]), ".alpha, .policy or .ron");
+        let e = Error::UnsupportedExtension(UnsupportedExtension {
+            path: "dir/model.txt".into(),
+            accepted: vec!["pomdp", "POMDP", "ron"],
+        });
+        assert_eq!(
+            e.to_string(),
+            "dir/model.txt: unsupported extension; expected .pomdp, .POMDP or .ron"
+        );
     }
 }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use pomdp_core::SourcePos;
+use pomdp_core::{SourcePos, UnsupportedExtension};
 
 /// Everything that can go wrong in a solver or a policy file.
 #[derive(Debug, thiserror::Error)]
@@ -24,8 +24,8 @@ pub enum Error {
     PolicyMismatch(String),
 
     /// A file name whose extension names no policy format.
-    #[error("{path}: unsupported policy extension; expected `.alpha`, `.policy` or `.ron`")]
-    UnsupportedExtension { path: PathBuf },
+    #[error("{}: unsupported policy extension; expected {}", .0.path.display(), .0.expected())]
+    UnsupportedExtension(UnsupportedExtension),
 
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]

@@ -16,6 +16,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use pomdp_core::SourcePos;
+use pomdp_core::format::by_extension;
 use quick_xml::events::Event;
 
 use crate::alpha::AlphaSet;
@@ -34,20 +35,10 @@ pub enum PolicyFormat {
 }
 
 impl PolicyFormat {
+    /// The format named by a path's extension (case-insensitive).
     pub fn from_path(path: &Path) -> Result<Self> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
-            Some("alpha") => Ok(Self::Alpha),
-            Some("policy") => Ok(Self::Sarsop),
-            Some("ron") => Ok(Self::Ron),
-            _ => Err(Error::UnsupportedExtension {
-                path: path.to_path_buf(),
-            }),
-        }
+        let choices = [("alpha", Self::Alpha), ("policy", Self::Sarsop), ("ron", Self::Ron)];
+        by_extension(path, &choices).map_err(Error::UnsupportedExtension)
     }
 }
 

@@ -1,5 +1,6 @@
 //! Model files: Cassandra's `.POMDP` format and the native RON form, chosen
-//! by file extension.
+//! by file extension; and [`by_extension`], which every crate of the toolkit
+//! uses to choose a file format from a name.
 
 pub mod pomdp;
 pub mod ron_file;
@@ -12,8 +13,32 @@ pub use self::pomdp as pomdp_file;
 pub use self::pomdp::{Parsed, Warning, parse_pomdp, write_pomdp};
 pub use ron_file::{parse_ron, write_ron};
 
-use crate::error::{Error, Result, SourcePos};
+use crate::error::{Error, Result, SourcePos, UnsupportedExtension};
 use crate::model::Pomdp;
+
+/// The value that `choices` gives for `path`'s extension, compared without
+/// regard to ASCII case (`.POMDP` and `.pomdp` are one format). Otherwise the
+/// path and every extension of `choices`, for the caller's error.
+///
+/// ```
+/// use std::path::Path;
+/// use pomdp_core::format::by_extension;
+///
+/// let choices = [("svg", 1), ("png", 2)];
+/// assert_eq!(by_extension(Path::new("plot.PNG"), &choices), Ok(2));
+/// let e = by_extension(Path::new("plot.pdf"), &choices).unwrap_err();
+/// assert_eq!(e.expected(), ".svg or .png");
+/// ```
+pub fn by_extension<T: Copy>(path: &Path, choices: &[(&'static str, T)]) -> Result<T, UnsupportedExtension> {
+    let extension = path.extension().and_then(|e| e.to_str());
+    extension
+        .and_then(|ext| choices.iter().find(|(name, _)| name.eq_ignore_ascii_case(ext)))
+        .map(|&(_, value)| value)
+        .ok_or_else(|| UnsupportedExtension {
+            path: path.to_path_buf(),
+            accepted: choices.iter().map(|&(name, _)| name).collect(),
+        })
+}
 
 /// The model file formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,19 +52,14 @@ pub enum ModelFormat {
 impl ModelFormat {
     /// The format named by a path's extension (case-insensitive).
     pub fn from_path(path: &Path) -> Result<Self> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
-            Some("pomdp") => Ok(Self::Cassandra),
-            Some("ron") => Ok(Self::Ron),
-            _ => Err(Error::UnsupportedExtension {
-                path: path.to_path_buf(),
-                expected: "`.pomdp`, `.POMDP` or `.ron`",
-            }),
-        }
+        // `POMDP` matches like `pomdp`; it is listed so that messages name
+        // the spelling the corpus uses.
+        let choices = [
+            ("pomdp", Self::Cassandra),
+            ("POMDP", Self::Cassandra),
+            ("ron", Self::Ron),
+        ];
+        by_extension(path, &choices).map_err(Error::UnsupportedExtension)
     }
 }
 
@@ -83,4 +103,25 @@ pub fn save_model(model: &Pomdp, path: &Path) -> Result<()> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn model_formats_by_extension_in_any_case() {
+        let format = |p: &str| ModelFormat::from_path(Path::new(p)).ok();
+        assert_eq!(format("a/tiger.95.POMDP"), Some(ModelFormat::Cassandra));
+        assert_eq!(format("tiger.Pomdp"), Some(ModelFormat::Cassandra));
+        assert_eq!(format("m.RON"), Some(ModelFormat::Ron));
+        // Only the last extension counts, and a name needs one.
+        assert_eq!(format("m.pomdp.txt"), None);
+        assert_eq!(format("pomdp"), None);
+        let e = by_extension(Path::new("m.txt"), &[("ron", ())]).unwrap_err();
+        assert_eq!(
+            (e.path.as_path(), e.accepted.as_slice()),
+            (Path::new("m.txt"), &["ron"][..])
+        );
+    }
 }
