@@ -29,6 +29,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+/// The examples of `docs/solvers.md`, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/solvers.md")]
+pub struct SolversGuide;
+
 pub mod alpha;
 pub mod backup;
 pub mod bounds;
