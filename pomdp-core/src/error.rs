@@ -138,8 +138,8 @@ pub enum Error {
     ZeroProbabilityObservation { action: String, observation: String },
 
     /// A parameter outside its allowed range.
-    #[error("invalid parameter `{name}`: {message}")]
-    InvalidParameter { name: &'static str, message: String },
+    #[error(transparent)]
+    InvalidParameter(#[from] InvalidParameter),
 
     /// A file name whose extension names no supported format.
     #[error("{}: unsupported extension; expected {}", .0.path.display(), .0.expected())]
@@ -163,6 +163,25 @@ impl Error {
     pub fn parse(pos: SourcePos, message: impl Into<String>) -> Self {
         Self::Parse {
             pos,
+            message: message.into(),
+        }
+    }
+}
+
+/// A parameter outside its allowed range: which one, and what is wrong.
+/// Every crate of the project reports bad parameters with it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("invalid parameter `{name}`: {message}")]
+pub struct InvalidParameter {
+    /// The parameter (a field or option name).
+    pub name: &'static str,
+    pub message: String,
+}
+
+impl InvalidParameter {
+    pub fn new(name: &'static str, message: impl Into<String>) -> Self {
+        Self {
+            name,
             message: message.into(),
         }
     }

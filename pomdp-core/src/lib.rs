@@ -64,7 +64,7 @@ pub mod strategies;
 
 pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
 pub use check::Check;
-pub use error::{Error, Result, SourcePos, UnsupportedExtension};
+pub use error::{Error, InvalidParameter, Result, SourcePos, UnsupportedExtension};
 pub use format::{
     ModelFormat, Parsed, Warning, load_model, parse_pomdp, parse_ron, save_model, write_pomdp, write_ron,
 };

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use crate::belief::{Belief, BeliefUpdater};
 use crate::check::Check;
 use crate::checked;
+use crate::error::InvalidParameter;
 use crate::error::{Error, Result};
 use crate::model::Pomdp;
 
@@ -163,19 +164,19 @@ impl Check for EvaluationParams {
 
     fn check(self) -> Result<EvaluationConfig> {
         if self.episodes < 2 {
-            return Err(Error::InvalidParameter {
+            return Err(Error::InvalidParameter(InvalidParameter {
                 name: "episodes",
                 message: format!(
                     "{} is too few; at least 2 are needed for a standard error",
                     self.episodes
                 ),
-            });
+            }));
         }
         if self.horizon == 0 {
-            return Err(Error::InvalidParameter {
+            return Err(Error::InvalidParameter(InvalidParameter {
                 name: "horizon",
                 message: "must be at least 1".into(),
-            });
+            }));
         }
         Ok(EvaluationConfig::from_checked(self))
     }
@@ -241,10 +242,10 @@ pub fn run_episode(
     for _ in 0..horizon {
         let a = policy.action(&belief, rng);
         if a >= model.num_actions() {
-            return Err(Error::InvalidParameter {
+            return Err(Error::InvalidParameter(InvalidParameter {
                 name: "policy",
                 message: format!("chose action {a}, but the model has {}", model.num_actions()),
-            });
+            }));
         }
         let step = sim.step(state, a, rng);
         total += weight * step.reward;

@@ -6,6 +6,7 @@
 
 use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
 
+use crate::error::InvalidParameter;
 use crate::error::{Error, Result};
 
 /// A real sparse matrix in CSR form with `u32` column indices, sorted within
@@ -61,9 +62,11 @@ impl SparseMatrix {
                 }
                 k = last + 1;
             }
-            let nnz = u32::try_from(col_idx.len()).map_err(|_| Error::InvalidParameter {
-                name: "sparse matrix",
-                message: "more than 2^32 nonzeros".into(),
+            let nnz = u32::try_from(col_idx.len()).map_err(|_| {
+                Error::InvalidParameter(InvalidParameter {
+                    name: "sparse matrix",
+                    message: "more than 2^32 nonzeros".into(),
+                })
             })?;
             row_ptr.push(nnz);
         }

@@ -31,26 +31,27 @@ use crate::horizon::Horizon;
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
 use crate::structure::ObservationSupport;
+use pomdp_core::InvalidParameter;
 
 /// Checks a convergence precision.
 pub(crate) fn check_precision(precision: f64) -> Result<f64> {
     if precision > 0.0 && precision.is_finite() {
         Ok(precision)
     } else {
-        Err(Error::InvalidParameter {
+        Err(Error::InvalidParameter(InvalidParameter {
             name: "precision",
             message: format!("{precision} is not a positive number"),
-        })
+        }))
     }
 }
 
 /// Checks that a count parameter is at least one.
 pub(crate) fn check_at_least_one(name: &'static str, value: usize) -> Result<()> {
     if value == 0 {
-        return Err(Error::InvalidParameter {
+        return Err(Error::InvalidParameter(InvalidParameter {
             name,
             message: "must be at least 1".into(),
-        });
+        }));
     }
     Ok(())
 }

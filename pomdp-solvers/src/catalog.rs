@@ -34,6 +34,7 @@ use crate::hsvi::{Hsvi, HsviConfig, HsviParams};
 use crate::pbvi::{Pbvi, PbviConfig, PbviParams};
 use crate::perseus::{Perseus, PerseusConfig, PerseusParams};
 use crate::run::Solver;
+use pomdp_core::InvalidParameter;
 
 /// The available solvers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -88,16 +89,15 @@ impl FromStr for SolverKind {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| Error::InvalidParameter {
+        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| {
+            Error::InvalidParameter(InvalidParameter {
                 name: "solver",
                 message: format!(
                     "unknown solver `{s}`; expected one of {}",
                     Self::ALL.map(SolverKind::name).join(", ")
                 ),
             })
+        })
     }
 }
 
@@ -140,9 +140,11 @@ pub trait Settable {
 }
 
 fn parse<T: FromStr>(key: &'static str, value: &str) -> Result<T> {
-    value.trim().parse().map_err(|_| Error::InvalidParameter {
-        name: key,
-        message: format!("cannot read `{value}` as a {}", std::any::type_name::<T>()),
+    value.trim().parse().map_err(|_| {
+        Error::InvalidParameter(InvalidParameter {
+            name: key,
+            message: format!("cannot read `{value}` as a {}", std::any::type_name::<T>()),
+        })
     })
 }
 
@@ -166,7 +168,7 @@ macro_rules! settable {
 }
 
 fn unknown_key(key: &str, keys: &[(&'static str, &'static str)]) -> Error {
-    Error::InvalidParameter {
+    Error::InvalidParameter(InvalidParameter {
         name: "set",
         message: format!(
             "unknown key `{key}`; this solver has {}",
@@ -176,7 +178,7 @@ fn unknown_key(key: &str, keys: &[(&'static str, &'static str)]) -> Error {
                 keys.iter().map(|k| k.0).collect::<Vec<_>>().join(", ")
             }
         ),
-    }
+    })
 }
 
 settable!(BoundParams {
@@ -265,9 +267,11 @@ impl SolverSettings {
     /// Applies `key=value` assignments in order.
     pub fn apply<'a>(&mut self, assignments: impl IntoIterator<Item = &'a str>) -> Result<()> {
         for a in assignments {
-            let (key, value) = a.split_once('=').ok_or_else(|| Error::InvalidParameter {
-                name: "set",
-                message: format!("`{a}` is not of the form key=value"),
+            let (key, value) = a.split_once('=').ok_or_else(|| {
+                Error::InvalidParameter(InvalidParameter {
+                    name: "set",
+                    message: format!("`{a}` is not of the form key=value"),
+                })
             })?;
             self.set(key.trim(), value)?;
         }
@@ -307,9 +311,11 @@ pub fn configure<'a>(
 ) -> Result<Vec<SolverSettings>> {
     let mut settings: Vec<SolverSettings> = kinds.iter().map(|&k| SolverSettings::new(k)).collect();
     for a in assignments {
-        let (key, value) = a.split_once('=').ok_or_else(|| Error::InvalidParameter {
-            name: "set",
-            message: format!("`{a}` is not of the form [solver.]key=value"),
+        let (key, value) = a.split_once('=').ok_or_else(|| {
+            Error::InvalidParameter(InvalidParameter {
+                name: "set",
+                message: format!("`{a}` is not of the form [solver.]key=value"),
+            })
         })?;
         let key = key.trim();
         match key.split_once('.') {
@@ -332,7 +338,7 @@ pub fn configure<'a>(
                         .iter()
                         .flat_map(|s| s.keys().iter().map(move |(k, _)| format!("{}.{k}", s.kind())))
                         .collect();
-                    return Err(Error::InvalidParameter {
+                    return Err(Error::InvalidParameter(InvalidParameter {
                         name: "set",
                         message: format!(
                             "no chosen solver has `{key}`; their keys are {}",
@@ -342,7 +348,7 @@ pub fn configure<'a>(
                                 known.join(", ")
                             }
                         ),
-                    });
+                    }));
                 }
             }
         }

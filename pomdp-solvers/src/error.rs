@@ -12,8 +12,8 @@ pub enum Error {
     NeedsHorizon,
 
     /// A solver parameter outside its range.
-    #[error("invalid parameter `{name}`: {message}")]
-    InvalidParameter { name: &'static str, message: String },
+    #[error(transparent)]
+    InvalidParameter(#[from] pomdp_core::InvalidParameter),
 
     /// A policy file that does not fit the expected grammar or the model.
     #[error("{pos}: {message}")]

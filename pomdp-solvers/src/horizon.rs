@@ -3,6 +3,7 @@
 use pomdp_core::capabilities::Sizes;
 
 use crate::error::{Error, Result};
+use pomdp_core::InvalidParameter;
 
 /// How far ahead a solver plans.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,10 +21,10 @@ impl Horizon {
     /// model without one is an error, never a divergent iteration.
     pub fn for_model(model: &impl Sizes, horizon: Option<usize>) -> Result<Self> {
         match horizon {
-            Some(0) => Err(Error::InvalidParameter {
+            Some(0) => Err(Error::InvalidParameter(InvalidParameter {
                 name: "horizon",
                 message: "must be at least 1".into(),
-            }),
+            })),
             Some(h) => Ok(Self::Finite(h)),
             None if model.discount() >= 1.0 => Err(Error::NeedsHorizon),
             None => Ok(Self::Infinite),

@@ -46,6 +46,7 @@ use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
 use crate::search_tree::{NodeId, SearchTree};
 use crate::structure::StateClasses;
+use pomdp_core::InvalidParameter;
 
 /// The share of the current gap at b0 that a trial aims to close.
 const TRIAL_FRACTION: f64 = 0.5;
@@ -105,10 +106,10 @@ impl<'m> Hsvi<'m> {
     pub fn new(model: &'m Pomdp, config: HsviConfig, horizon: Horizon) -> Result<Self> {
         let config = config.0;
         if !matches!(horizon, Horizon::Infinite) {
-            return Err(Error::InvalidParameter {
+            return Err(Error::InvalidParameter(InvalidParameter {
                 name: "horizon",
                 message: "HSVI needs a discounted model (no finite horizon)".into(),
-            });
+            }));
         }
         let mut fib = Fib::new(model, model.start_belief(), horizon, config.precision)?;
         run_within(&mut fib, &Budget::unlimited())?;

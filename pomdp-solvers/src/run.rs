@@ -20,6 +20,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::policy::AlphaVectorPolicy;
+use pomdp_core::InvalidParameter;
 
 /// When to stop, before checking.
 #[derive(Debug, Clone, Default)]
@@ -48,16 +49,16 @@ impl Check for Termination {
         if let Some(g) = self.target_gap
             && !(g >= 0.0 && g.is_finite())
         {
-            return Err(Error::InvalidParameter {
+            return Err(Error::InvalidParameter(InvalidParameter {
                 name: "target_gap",
                 message: format!("{g} is not a non-negative number"),
-            });
+            }));
         }
         if self.time_limit.is_some_and(|t| t.is_zero()) {
-            return Err(Error::InvalidParameter {
+            return Err(Error::InvalidParameter(InvalidParameter {
                 name: "time_limit",
                 message: "must be positive".into(),
-            });
+            }));
         }
         Ok(TerminationRule::from_checked(self))
     }

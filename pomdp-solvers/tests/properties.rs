@@ -65,8 +65,9 @@ proptest! {
         for r in &reports {
             assert_monotone(r)?;
         }
-        // FIB is never looser than QMDP (Hauskrecht 2000).
-        prop_assert!(reports[1].upper_bound.unwrap() <= reports[0].upper_bound.unwrap() + 1e-9);
+        // FIB is never looser than QMDP (Hauskrecht 2000); each stops within
+        // its precision (1e-3) of its fixed point, at a different sweep.
+        prop_assert!(reports[1].upper_bound.unwrap() <= reports[0].upper_bound.unwrap() + 2e-3);
     }
 
     #[test]

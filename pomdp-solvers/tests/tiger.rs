@@ -3,6 +3,7 @@
 //! worked by hand.
 
 use pomdp_classic::tiger::TigerParams;
+use pomdp_core::InvalidParameter;
 use pomdp_core::{Belief, EvaluationParams, Pomdp, evaluate, load_model};
 use pomdp_solvers::{Check, Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverSettings, Termination, solve};
 
@@ -163,7 +164,10 @@ fn undiscounted_models_need_a_horizon() {
         if kind == SolverKind::Hsvi {
             // Heuristic search needs discounting; a horizon is refused clearly.
             let e = build(kind, &m, &options).err().expect("an error");
-            assert!(matches!(e, Error::InvalidParameter { name: "horizon", .. }), "{e}");
+            assert!(
+                matches!(e, Error::InvalidParameter(InvalidParameter { name: "horizon", .. })),
+                "{e}"
+            );
             continue;
         }
         let s = run(kind, &m, &options, 10);

@@ -25,15 +25,17 @@ pub mod rocksample;
 pub mod tag;
 pub mod tiger;
 
+use pomdp_core::InvalidParameter;
+
 /// Checks a discount: in (0, 1].
 pub(crate) fn check_discount(discount: f64) -> Result<(), Error> {
     if discount > 0.0 && discount <= 1.0 {
         Ok(())
     } else {
-        Err(Error::InvalidParameter {
+        Err(Error::InvalidParameter(InvalidParameter {
             name: "discount",
             message: format!("{discount} is outside (0, 1]"),
-        })
+        }))
     }
 }
 
@@ -42,10 +44,10 @@ pub(crate) fn check_finite(name: &'static str, value: f64) -> Result<(), Error> 
     if value.is_finite() {
         Ok(())
     } else {
-        Err(Error::InvalidParameter {
+        Err(Error::InvalidParameter(InvalidParameter {
             name,
             message: format!("{value} is not finite"),
-        })
+        }))
     }
 }
 
@@ -53,8 +55,8 @@ pub(crate) fn check_finite(name: &'static str, value: f64) -> Result<(), Error> 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A generator parameter outside its range.
-    #[error("invalid parameter `{name}`: {message}")]
-    InvalidParameter { name: &'static str, message: String },
+    #[error(transparent)]
+    InvalidParameter(#[from] pomdp_core::InvalidParameter),
     /// The generated model failed validation (a bug in a generator).
     #[error(transparent)]
     Model(#[from] pomdp_core::Error),

@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use pomdp_core::{Check, checked};
 
 use crate::{Error, check_discount};
+use pomdp_core::InvalidParameter;
 
 /// Parameters of a random model.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,7 +90,8 @@ impl RandomParams {
     }
 
     fn validate(&self) -> Result<(), Error> {
-        let bad = |name: &'static str, message: String| Err(Error::InvalidParameter { name, message });
+        let bad =
+            |name: &'static str, message: String| Err(Error::InvalidParameter(InvalidParameter { name, message }));
         for (name, v) in [
             ("states", self.states),
             ("actions", self.actions),
@@ -208,7 +210,7 @@ mod tests {
         };
         assert!(matches!(
             p.build(),
-            Err(Error::InvalidParameter { name: "successors", .. })
+            Err(Error::InvalidParameter(InvalidParameter { name: "successors", .. }))
         ));
         let p = RandomParams {
             observations: 0,

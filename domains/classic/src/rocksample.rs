@@ -39,6 +39,7 @@ use rand_chacha::ChaCha8Rng;
 use pomdp_core::{Check, checked};
 
 use crate::{Error, check_discount};
+use pomdp_core::InvalidParameter;
 
 /// A grid cell `(x, y)`.
 type Cell = (usize, usize);
@@ -107,7 +108,8 @@ impl RockSampleParams {
     }
 
     fn validate(&self) -> Result<(), Error> {
-        let bad = |name: &'static str, message: String| Err(Error::InvalidParameter { name, message });
+        let bad =
+            |name: &'static str, message: String| Err(Error::InvalidParameter(InvalidParameter { name, message }));
         if self.n == 0 || self.n > 64 {
             return bad("n", format!("{} is outside 1..=64", self.n));
         }

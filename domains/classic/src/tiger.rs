@@ -12,6 +12,7 @@ use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
 use pomdp_core::{Check, checked};
 
 use crate::{Error, check_discount, check_finite};
+use pomdp_core::InvalidParameter;
 
 /// Parameters of the Tiger problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,10 +60,10 @@ impl Check for TigerParams {
     fn check(self) -> Result<Tiger, Error> {
         let q = self.listen_accuracy;
         if !(0.5..=1.0).contains(&q) {
-            return Err(Error::InvalidParameter {
+            return Err(Error::InvalidParameter(InvalidParameter {
                 name: "listen_accuracy",
                 message: format!("{q} is outside [0.5, 1]"),
-            });
+            }));
         }
         check_discount(self.discount)?;
         for (name, r) in [
@@ -131,14 +132,17 @@ mod tests {
             listen_accuracy: 0.4,
             ..TigerParams::default()
         };
-        assert!(matches!(p.build(), Err(Error::InvalidParameter { .. })));
+        assert!(matches!(
+            p.build(),
+            Err(Error::InvalidParameter(InvalidParameter { .. }))
+        ));
         let p = TigerParams {
             discount: 0.0,
             ..TigerParams::default()
         };
         assert!(matches!(
             p.build(),
-            Err(Error::InvalidParameter { name: "discount", .. })
+            Err(Error::InvalidParameter(InvalidParameter { name: "discount", .. }))
         ));
     }
 }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::sensors::SuiteObservations;
 use crate::states::{ContactState, GraspAction, GraspState};
+use pomdp_core::InvalidParameter;
 
 /// Transitions and rewards of the grasp POMDP, one entry per action in the
 /// order of [`GraspAction::ALL`].
@@ -35,19 +36,19 @@ pub fn build_pomdp(observations: &SuiteObservations, states: &[GraspState], dyna
     let na = GraspAction::ALL.len();
     let observations = &observations.for_states(states);
     if observations.probs.len() != ns {
-        return Err(Error::InvalidConfig {
-            field: "observations",
+        return Err(Error::InvalidConfig(InvalidParameter {
+            name: "observations",
             message: format!("{} observation rows for {ns} states", observations.probs.len()),
-        });
+        }));
     }
     let size = |field: &'static str, got: usize, want: usize| -> Result<()> {
         if got == want {
             Ok(())
         } else {
-            Err(Error::InvalidConfig {
-                field,
+            Err(Error::InvalidConfig(InvalidParameter {
+                name: field,
                 message: format!("{got} entries, expected {want}"),
-            })
+            }))
         }
     };
     size("transitions", dynamics.transitions.len(), na)?;

@@ -1,13 +1,13 @@
 //! The one error type of `pomdp-gripper`.
 
-use pomdp_core::SourcePos;
+use pomdp_core::{InvalidParameter, SourcePos};
 
 /// Everything that can go wrong in the gripper domain.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A configuration parameter outside its range.
-    #[error("invalid gripper configuration: `{field}`: {message}")]
-    InvalidConfig { field: &'static str, message: String },
+    #[error("invalid gripper configuration: `{}`: {}", .0.name, .0.message)]
+    InvalidConfig(pomdp_core::InvalidParameter),
 
     /// A parameter of one section of the configuration (scenes, actions,
     /// estimation, trials, pads) outside its range.
@@ -47,7 +47,7 @@ pub fn from_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Resul
 /// Names the configuration section of a field error.
 pub fn in_section(section: &'static str) -> impl Fn(Error) -> Error {
     move |e| match e {
-        Error::InvalidConfig { field, message } => Error::InvalidSection {
+        Error::InvalidConfig(InvalidParameter { name: field, message }) => Error::InvalidSection {
             section,
             field,
             message,

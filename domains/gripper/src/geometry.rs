@@ -5,6 +5,7 @@ use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use pomdp_core::InvalidParameter;
 
 /// A fixed rigid object in the palm frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,9 +41,11 @@ impl Shape {
     /// Checks the shape: a positive radius, or at least three vertices in
     /// counter-clockwise order forming a strictly convex polygon.
     pub fn check(self) -> Result<Self> {
-        let bad = |message: String| Error::InvalidConfig {
-            field: "object",
-            message,
+        let bad = |message: String| {
+            Error::InvalidConfig(InvalidParameter {
+                name: "object",
+                message,
+            })
         };
         match &self {
             Shape::Circle { radius, centre } => {

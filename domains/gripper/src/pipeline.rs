@@ -51,6 +51,7 @@ use crate::position_model::{ObservationSource, PositionModel, build_position_mod
 use crate::sensors::{SensorSuite, SuiteObservations};
 use crate::states::GraspState;
 use crate::trials::{EpisodeResult, TrialSetup, TrialSummary, summarise};
+use pomdp_core::InvalidParameter;
 
 /// Which abstraction the POMDP uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -74,10 +75,10 @@ impl ModelKind {
         match name {
             "position" => Ok(Self::Position),
             "paper" => Ok(Self::Paper),
-            _ => Err(Error::InvalidConfig {
-                field: "model",
+            _ => Err(Error::InvalidConfig(InvalidParameter {
+                name: "model",
                 message: format!("unknown model `{name}`; expected position or paper"),
-            }),
+            })),
         }
     }
 }
@@ -149,7 +150,8 @@ impl Check for PipelineOptions {
     type Error = Error;
 
     fn check(self) -> Result<PipelineConfig> {
-        let invalid = |field: &'static str, message: String| Error::InvalidConfig { field, message };
+        let invalid =
+            |field: &'static str, message: String| Error::InvalidConfig(InvalidParameter { name: field, message });
         if !(self.time_limit > 0.0 && self.time_limit <= 86_400.0) {
             return Err(invalid(
                 "time_limit",

@@ -39,6 +39,7 @@ use crate::position_grid::{HandFrame, PositionGrid};
 use crate::scene::{SceneParams, draw_scene};
 use crate::sensors::sample_observation;
 use crate::states::GraspAction;
+use pomdp_core::InvalidParameter;
 
 /// Where the model's `P(classes | s')` comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -61,13 +62,12 @@ impl ObservationSource {
     }
 
     pub fn from_name(name: &str) -> Result<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|s| s.name() == name)
-            .ok_or_else(|| Error::InvalidConfig {
-                field: "observations",
+        Self::ALL.into_iter().find(|s| s.name() == name).ok_or_else(|| {
+            Error::InvalidConfig(InvalidParameter {
+                name: "observations",
                 message: format!("unknown observation model `{name}`; expected analytic, empirical or mixed"),
             })
+        })
     }
 }
 
@@ -215,9 +215,11 @@ pub fn build_position_model(
     source: ObservationSource,
     start: &[f64],
 ) -> Result<PositionModel> {
-    let invalid = |message: String| Error::InvalidConfig {
-        field: "position model",
-        message,
+    let invalid = |message: String| {
+        Error::InvalidConfig(InvalidParameter {
+            name: "position model",
+            message,
+        })
     };
     if exploration.seen.len() != grid.len() || start.len() != grid.len() {
         return Err(invalid(format!(

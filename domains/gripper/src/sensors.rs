@@ -18,6 +18,7 @@ use crate::config::GripperConfig;
 use crate::error::{Error, Result};
 use crate::observation::ObservationModel;
 use crate::states::ContactState;
+use pomdp_core::InvalidParameter;
 
 pub use crate::config::sections::PadNoise;
 
@@ -66,13 +67,12 @@ impl std::str::FromStr for SuiteKind {
     type Err = Error;
 
     fn from_str(name: &str) -> Result<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == name)
-            .ok_or_else(|| Error::InvalidConfig {
-                field: "suite",
+        Self::ALL.into_iter().find(|k| k.name() == name).ok_or_else(|| {
+            Error::InvalidConfig(InvalidParameter {
+                name: "suite",
                 message: format!("unknown sensor suite `{name}`; expected joints, joints+pads or pads"),
             })
+        })
     }
 }
 

@@ -10,6 +10,7 @@ pub use sections::{
 };
 
 use crate::error::{Error, Result, in_section};
+use pomdp_core::InvalidParameter;
 
 /// The default configuration (`docs/grasp-domain.md`, "Configuration"),
 /// embedded.
@@ -118,10 +119,10 @@ pub struct GripperConfig {
 }
 
 fn invalid(field: &'static str, message: impl Into<String>) -> Error {
-    Error::InvalidConfig {
-        field,
+    Error::InvalidConfig(InvalidParameter {
+        name: field,
         message: message.into(),
-    }
+    })
 }
 
 fn positive(field: &'static str, v: f64) -> Result<()> {
@@ -363,7 +364,7 @@ mod tests {
     #[test]
     fn bad_configurations_are_clear_errors() {
         let field = |r: Result<GripperConfig>| match r {
-            Err(Error::InvalidConfig { field, .. }) => field,
+            Err(Error::InvalidConfig(InvalidParameter { name: field, .. })) => field,
             other => panic!("expected an invalid-config error, got {other:?}"),
         };
         assert_eq!(field(with(|p| p.l1 = -0.1)), "l1");

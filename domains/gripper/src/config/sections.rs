@@ -10,6 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use pomdp_core::InvalidParameter;
 
 /// Largest number of cells of the position grid (all size classes).
 pub const MAX_CELLS: usize = 20_000;
@@ -51,17 +52,17 @@ impl Default for SceneParams {
 impl SceneParams {
     pub fn check(self) -> Result<Self> {
         if !(0.0..=1.0).contains(&self.circle_probability) {
-            return Err(Error::InvalidConfig {
-                field: "circle_probability",
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "circle_probability",
                 message: format!("{} is not in [0, 1]", self.circle_probability),
-            });
+            }));
         }
         if self.circle_probability < 1.0 && (self.polygon_sides.is_empty() || self.polygon_sides.iter().any(|&n| n < 3))
         {
-            return Err(Error::InvalidConfig {
-                field: "polygon_sides",
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "polygon_sides",
                 message: "give side counts of at least 3".into(),
-            });
+            }));
         }
         range("size", self.size, true)?;
         range("offset_x", self.offset_x, false)?;
@@ -76,13 +77,13 @@ fn default_corner_radius() -> f64 {
 
 fn range(field: &'static str, (lo, hi): (f64, f64), positive: bool) -> Result<()> {
     if !(lo.is_finite() && hi.is_finite() && lo <= hi) || (positive && lo <= 0.0) {
-        return Err(Error::InvalidConfig {
-            field,
+        return Err(Error::InvalidConfig(InvalidParameter {
+            name: field,
             message: format!(
                 "[{lo}, {hi}] is not a valid range{}",
                 if positive { " of positive values" } else { "" }
             ),
-        });
+        }));
     }
     Ok(())
 }
@@ -131,10 +132,10 @@ impl ActionParams {
             ("rest_tolerance_deg", self.rest_tolerance_deg),
         ] {
             if !(v > 0.0 && v.is_finite()) {
-                return Err(Error::InvalidConfig {
-                    field,
+                return Err(Error::InvalidConfig(InvalidParameter {
+                    name: field,
                     message: format!("{v} must be a positive number"),
-                });
+                }));
             }
         }
         for (field, v) in [
@@ -144,17 +145,17 @@ impl ActionParams {
             ("grasp_failure_reward", self.grasp_failure_reward),
         ] {
             if !v.is_finite() {
-                return Err(Error::InvalidConfig {
-                    field,
+                return Err(Error::InvalidConfig(InvalidParameter {
+                    name: field,
                     message: format!("{v} is not a finite number"),
-                });
+                }));
             }
         }
         if self.min_trace > self.max_trace {
-            return Err(Error::InvalidConfig {
-                field: "min_trace",
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "min_trace",
                 message: "must not exceed max_trace".into(),
-            });
+            }));
         }
         Ok(self)
     }
@@ -204,9 +205,11 @@ impl Default for EstimationParams {
 
 impl EstimationParams {
     pub fn check(self) -> Result<Self> {
-        let bad = |field: &'static str, message: &str| Error::InvalidConfig {
-            field,
-            message: message.into(),
+        let bad = |field: &'static str, message: &str| {
+            Error::InvalidConfig(InvalidParameter {
+                name: field,
+                message: message.into(),
+            })
         };
         if self.scenes == 0 || self.episode_length == 0 {
             return Err(bad("scenes", "scenes and episode_length must be at least 1"));
@@ -275,17 +278,17 @@ impl ExplorationParams {
             ("max_approach", self.max_approach),
         ] {
             if v == 0 {
-                return Err(Error::InvalidConfig {
-                    field,
+                return Err(Error::InvalidConfig(InvalidParameter {
+                    name: field,
                     message: "must be at least 1".into(),
-                });
+                }));
             }
         }
         if self.min_samples > 100_000 || self.walk_length > 1000 || self.max_rounds > 1000 || self.max_approach > 1000 {
-            return Err(Error::InvalidConfig {
-                field: "min_samples",
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "min_samples",
                 message: "min_samples is at most 100000, walk_length, max_rounds and max_approach at most 1000".into(),
-            });
+            }));
         }
         Ok(self)
     }
@@ -320,7 +323,8 @@ impl PositionGridParams {
     /// which must hold a whole number of cells, and returns the columns and
     /// rows.
     pub fn cells(&self, cell: f64) -> Result<(usize, usize)> {
-        let invalid = |field: &'static str, message: String| Error::InvalidConfig { field, message };
+        let invalid =
+            |field: &'static str, message: String| Error::InvalidConfig(InvalidParameter { name: field, message });
         if !(cell > 0.0 && cell.is_finite()) {
             return Err(invalid("cell", format!("{cell} must be a positive length")));
         }
@@ -384,10 +388,10 @@ impl PadNoise {
             ("false_negative", self.false_negative),
         ] {
             if !(0.0..1.0).contains(&v) {
-                return Err(Error::InvalidConfig {
-                    field,
+                return Err(Error::InvalidConfig(InvalidParameter {
+                    name: field,
                     message: format!("{v} is outside [0, 1)"),
-                });
+                }));
             }
         }
         Ok(self)
@@ -421,10 +425,10 @@ impl Default for TrialParams {
 impl TrialParams {
     pub fn check(self) -> Result<Self> {
         if self.episodes == 0 || self.max_steps == 0 {
-            return Err(Error::InvalidConfig {
-                field: "episodes",
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "episodes",
                 message: "episodes and max_steps must be at least 1".into(),
-            });
+            }));
         }
         Ok(self)
     }
@@ -460,25 +464,29 @@ impl SolveParams {
             .iter()
             .map(|s| s.parse::<pomdp_solvers::SolverKind>())
             .collect::<std::result::Result<Vec<_>, _>>()
-            .map_err(|e| Error::InvalidConfig {
-                field: "solvers",
-                message: e.to_string(),
+            .map_err(|e| {
+                Error::InvalidConfig(InvalidParameter {
+                    name: "solvers",
+                    message: e.to_string(),
+                })
             })?;
         if kinds.is_empty() {
-            return Err(Error::InvalidConfig {
-                field: "solvers",
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "solvers",
                 message: "give at least one solver".into(),
-            });
+            }));
         }
-        pomdp_solvers::configure(&kinds, self.set.iter().map(String::as_str)).map_err(|e| Error::InvalidConfig {
-            field: "set",
-            message: e.to_string(),
+        pomdp_solvers::configure(&kinds, self.set.iter().map(String::as_str)).map_err(|e| {
+            Error::InvalidConfig(InvalidParameter {
+                name: "set",
+                message: e.to_string(),
+            })
         })?;
         if !(self.time_limit > 0.0 && self.time_limit <= 86_400.0) {
-            return Err(Error::InvalidConfig {
-                field: "time_limit",
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "time_limit",
                 message: format!("{} s is not in (0, 86400]", self.time_limit),
-            });
+            }));
         }
         Ok(())
     }
