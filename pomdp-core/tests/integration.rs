@@ -1,0 +1,5 @@
+//! pomdp-core's integration tests: one test binary, a module per topic.
+
+mod bad_input;
+mod belief_props;
+mod corpus;

@@ -1,0 +1,5 @@
+//! The `pomdp` binary and the generators, end to end: one test binary, a
+//! module per topic.
+
+mod cli;
+mod generated_vs_corpus;
