@@ -47,7 +47,6 @@ mod point_based;
 pub mod policy;
 pub mod policy_file;
 pub mod run;
-mod search_tree;
 pub mod structure;
 
 pub use alpha::AlphaSet;

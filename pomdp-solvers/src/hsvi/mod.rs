@@ -1,10 +1,14 @@
 //! Heuristic search value iteration, HSVI2 (Smith, Simmons, "Point-based
 //! POMDP algorithms: improved analysis and implementation", UAI 2005; the
-//! first HSVI is their UAI 2004 paper), on the belief tree of
-//! `search_tree.rs`, with two ideas from SARSOP (Kurniawati, Hsu,
-//! Lee, "SARSOP: efficient point-based POMDP planning by approximating
-//! optimally reachable belief spaces", RSS 2008) and one from MOMDPs (Ong,
-//! Png, Hsu, Lee, IJRR 2010).
+//! first HSVI is their UAI 2004 paper), with two ideas from SARSOP
+//! (Kurniawati, Hsu, Lee, "SARSOP: efficient point-based POMDP planning by
+//! approximating optimally reachable belief spaces", RSS 2008) and one from
+//! MOMDPs (Ong, Png, Hsu, Lee, IJRR 2010).
+//!
+//! This module holds the solver: its parameters and the trials. Beneath it,
+//! `tree` holds the belief tree, its cached bounds and the backup; `stores`
+//! the alpha vectors and sawtooth points per state class, with their
+//! pruning; `kernels` the dot products and the sawtooth reading.
 //!
 //! - **Lower bound**: alpha vectors, started from the blind-policy bound and
 //!   improved by a point-based backup at each belief of a trial, deepest
@@ -44,9 +48,14 @@ use crate::horizon::Horizon;
 use crate::point_based::initial_lower_bound;
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
-use crate::search_tree::{NodeId, SearchTree};
 use crate::structure::StateClasses;
 use pomdp_core::InvalidParameter;
+
+mod kernels;
+mod stores;
+mod tree;
+
+use tree::{NodeId, SearchTree};
 
 /// The share of the current gap at b0 that a trial aims to close.
 const TRIAL_FRACTION: f64 = 0.5;
@@ -144,8 +153,7 @@ impl<'m> Hsvi<'m> {
     }
 
     fn gap(&self, id: NodeId) -> f64 {
-        let node = &self.tree.nodes[id as usize];
-        node.upper - node.lower
+        self.tree.upper(id) - self.tree.lower(id)
     }
 
     /// One trial from the root: down by the upper bound's best action and
@@ -179,13 +187,12 @@ impl<'m> Hsvi<'m> {
             self.tree.refresh_branch(id, a);
             path.push(id);
             threshold /= self.discount;
-            let Some(branches) = &self.tree.nodes[id as usize].branches else {
+            let Some(outcomes) = self.tree.outcomes(id, a) else {
                 break;
             };
             // A belief already on this trial's path (a fixed point of the
             // update, as in aloha) would only repeat the same backups.
-            let choice = branches[a]
-                .outcomes
+            let choice = outcomes
                 .iter()
                 .filter(|&&(_, _, c)| !path.contains(&c))
                 .map(|&(_, p, c)| (p * (self.gap(c) - threshold), c))
@@ -225,10 +232,9 @@ impl Solver for Hsvi<'_> {
     }
 
     fn status(&self) -> Status {
-        let root = &self.tree.nodes[ROOT as usize];
         Status {
-            lower: Some(root.lower),
-            upper: Some(root.upper),
+            lower: Some(self.tree.lower(ROOT)),
+            upper: Some(self.tree.upper(ROOT)),
             alpha_vectors: self.tree.num_vectors(),
             belief_points: 0,
             upper_points: self.tree.num_points(),

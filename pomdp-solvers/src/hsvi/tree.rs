@@ -1,0 +1,606 @@
+//! HSVI's belief tree: the beliefs a search has reached, their posteriors,
+//! and each belief's cached bounds, kept up to date incrementally against
+//! the stores of [`super::stores`]; and the backup that adds to the stores
+//! (Smith, Simmons, UAI 2004 and 2005).
+//!
+//! Why it is built this way:
+//! - **Nodes cache their bounds.** Both stores only grow between prunes,
+//!   and every node remembers how many vectors and points of its block it
+//!   has already seen, so bringing a node up to date costs only the entries
+//!   added since. The upper bound can only fall and the lower bound only
+//!   rise, so a cached value stays valid. A prune renumbers what the nodes
+//!   have seen; a leaf whose best vector went starts its lower bound over.
+//! - **Posteriors are computed once.** A node keeps, per action, its
+//!   expected reward and its children with their probabilities; beliefs
+//!   equal within 1e-9, reached by different paths, share a node.
+//! - **Refreshes are batched.** New nodes wait, stale, until a batch brings
+//!   many up to date at once, in parallel when there is enough work. Each
+//!   node's new bound depends only on the stores and its own cache, and
+//!   results are applied in order, so the outcome does not depend on the
+//!   thread count.
+
+use std::collections::HashMap;
+use std::hash::{DefaultHasher, Hash, Hasher};
+
+use pomdp_core::{Belief, BeliefUpdater, Pomdp};
+use rayon::prelude::*;
+
+use super::stores::{AlphaRef, AlphaStore, Layout, PointStore};
+use crate::alpha::AlphaSet;
+use crate::structure::{ObservationSupport, StateClasses};
+
+/// Index of a node in the tree.
+pub(super) type NodeId = u32;
+
+/// Multiply-adds below which a batch of refreshes stays on one thread.
+const PARALLEL_WORK: usize = 40_000;
+
+/// Beliefs whose entries differ by less than this are one node.
+const SAME_BELIEF: f64 = 1e-9;
+
+/// A node's new upper bound and the count of points it has seen.
+struct UpperUpdate {
+    upper: f64,
+    seen: u32,
+}
+
+/// A node's new best vector and the counts of vectors it has seen.
+struct LowerUpdate {
+    best: AlphaRef,
+    lower: f64,
+    own_seen: u32,
+    mixed_seen: u32,
+}
+
+/// A node's outcomes under one action.
+#[derive(Debug, Clone)]
+struct Branch {
+    /// `b . R(., a)`.
+    reward: f64,
+    /// `(o, Pr(o | b, a), child)` for the observations that can occur.
+    outcomes: Vec<(u32, f64, NodeId)>,
+}
+
+#[derive(Debug, Clone)]
+struct Node {
+    belief: Belief,
+    /// The node's block: its class, or the mixed block.
+    block: u32,
+    /// Positions of the support in the block.
+    positions: Vec<u32>,
+    /// `b . corners`.
+    corner_value: f64,
+    upper: f64,
+    points_seen: u32,
+    /// This node's own sawtooth point, if it has one.
+    point: Option<u32>,
+    lower: f64,
+    best: AlphaRef,
+    own_seen: u32,
+    mixed_seen: u32,
+    branches: Option<Box<[Branch]>>,
+}
+
+/// The belief tree with both bounds.
+pub(super) struct SearchTree<'m> {
+    model: &'m Pomdp,
+    support: ObservationSupport,
+    updater: BeliefUpdater<'m>,
+    discount: f64,
+    corners: Vec<f64>,
+    alphas: AlphaStore,
+    points: PointStore,
+    nodes: Vec<Node>,
+    nodes_of_block: Vec<Vec<NodeId>>,
+    index: HashMap<u64, Vec<NodeId>>,
+    /// An estimate of the nodes' memory, in bytes.
+    node_bytes: usize,
+}
+
+impl<'m> SearchTree<'m> {
+    /// A tree holding only `root`, with the FIB values as corners and the
+    /// blind vectors as the first lower bound.
+    pub fn new(model: &'m Pomdp, classes: StateClasses, corners: Vec<f64>, blind: &AlphaSet, root: Belief) -> Self {
+        let blocks = classes.num_classes() + 1;
+        let layout = Layout::new(classes);
+        let mut tree = Self {
+            model,
+            support: ObservationSupport::new(model),
+            updater: BeliefUpdater::new(model),
+            discount: model.discount(),
+            corners,
+            points: PointStore::new(&layout),
+            alphas: AlphaStore::new(model, layout, blind),
+            nodes: Vec::new(),
+            nodes_of_block: vec![Vec::new(); blocks],
+            index: HashMap::new(),
+            node_bytes: 0,
+        };
+        let root = tree.intern(root);
+        tree.refresh(root);
+        tree
+    }
+
+    pub fn num_classes(&self) -> usize {
+        self.alphas.layout().num_classes()
+    }
+
+    /// The node's cached upper bound (refresh it first to have it current).
+    pub fn upper(&self, id: NodeId) -> f64 {
+        self.nodes[id as usize].upper
+    }
+
+    /// The node's cached lower bound (refresh it first to have it current).
+    pub fn lower(&self, id: NodeId) -> f64 {
+        self.nodes[id as usize].lower
+    }
+
+    /// `(o, Pr(o | b, a), child)` of an expanded node under action `a`.
+    pub fn outcomes(&self, id: NodeId, a: usize) -> Option<&[(u32, f64, NodeId)]> {
+        let branches = self.nodes[id as usize].branches.as_ref()?;
+        Some(&branches[a].outcomes)
+    }
+
+    fn key(belief: &Belief) -> u64 {
+        let mut h = DefaultHasher::new();
+        belief.indices().hash(&mut h);
+        for p in belief.probs() {
+            ((p * 1e9).round() as i64).hash(&mut h);
+        }
+        h.finish()
+    }
+
+    /// The node of `belief`, created if new.
+    fn intern(&mut self, belief: Belief) -> NodeId {
+        let key = Self::key(&belief);
+        if let Some(ids) = self.index.get(&key) {
+            for &id in ids {
+                let other = &self.nodes[id as usize].belief;
+                if other.indices() == belief.indices()
+                    && other
+                        .probs()
+                        .iter()
+                        .zip(belief.probs())
+                        .all(|(p, q)| (p - q).abs() <= SAME_BELIEF)
+                {
+                    return id;
+                }
+            }
+        }
+        let id = self.nodes.len() as NodeId;
+        let (block, positions) = self.alphas.layout().place(&belief);
+        let corner_value = belief.dot(&self.corners);
+        // The belief, its positions, the node and its index entry.
+        self.node_bytes += belief.nnz() * 16 + std::mem::size_of::<Node>() + 64;
+        self.nodes.push(Node {
+            belief,
+            block,
+            positions,
+            corner_value,
+            upper: corner_value,
+            points_seen: 0,
+            point: None,
+            lower: f64::NEG_INFINITY,
+            best: AlphaRef { block: 0, index: 0 },
+            own_seen: 0,
+            mixed_seen: 0,
+            branches: None,
+        });
+        self.nodes_of_block[block as usize].push(id);
+        self.index.entry(key).or_default().push(id);
+        // Left stale (upper at the corners, no lower bound) until a
+        // refresh, which batches many nodes.
+        id
+    }
+
+    /// Whether a node has its posteriors already.
+    pub fn is_expanded(&self, id: NodeId) -> bool {
+        self.nodes[id as usize].branches.is_some()
+    }
+
+    /// An estimate of the memory the nodes take, in bytes.
+    pub fn node_bytes(&self) -> usize {
+        self.node_bytes
+    }
+
+    /// Computes the node's posteriors, once.
+    pub fn expand(&mut self, id: NodeId) {
+        if self.nodes[id as usize].branches.is_some() {
+            return;
+        }
+        let belief = self.nodes[id as usize].belief.clone();
+        let mut branches = Vec::with_capacity(self.model.num_actions());
+        for a in 0..self.model.num_actions() {
+            let reward = belief.dot(self.model.reward_column(a));
+            let posts = self.updater.update_all(&belief, a);
+            let mut outcomes = Vec::with_capacity(posts.len());
+            for (o, post) in posts.into_iter().enumerate() {
+                if let Some(post) = post {
+                    self.node_bytes += 16;
+                    let child = self.intern(post.belief);
+                    outcomes.push((o as u32, post.probability, child));
+                }
+            }
+            branches.push(Branch { reward, outcomes });
+        }
+        self.nodes[id as usize].branches = Some(branches.into_boxed_slice());
+    }
+
+    /// Brings both cached bounds of a node up to date.
+    pub fn refresh(&mut self, id: NodeId) {
+        if let Some(u) = self.upper_update(id) {
+            self.apply_upper(id, u);
+        }
+        if let Some(l) = self.lower_update(id) {
+            self.apply_lower(id, l);
+        }
+    }
+
+    /// The node's upper bound over the points it has not seen, or `None`
+    /// if it has seen them all. Reads only, so children can be brought up
+    /// to date in parallel.
+    fn upper_update(&self, id: NodeId) -> Option<UpperUpdate> {
+        let node = &self.nodes[id as usize];
+        let (seen, len) = (node.points_seen as usize, self.points.len(node.block));
+        if seen == len {
+            return None;
+        }
+        let upper = self.points.sawtooth(
+            node.block,
+            seen,
+            &node.positions,
+            node.belief.probs(),
+            node.corner_value,
+            node.upper,
+        );
+        Some(UpperUpdate {
+            upper,
+            seen: len as u32,
+        })
+    }
+
+    fn apply_upper(&mut self, id: NodeId, update: UpperUpdate) {
+        let node = &mut self.nodes[id as usize];
+        node.upper = update.upper;
+        node.points_seen = update.seen;
+    }
+
+    /// The node's best vector over those it has not seen, or `None` if it
+    /// has seen them all. The mixed block's vectors count at every belief.
+    fn lower_update(&self, id: NodeId) -> Option<LowerUpdate> {
+        let mixed = self.alphas.layout().mixed();
+        let node = &self.nodes[id as usize];
+        let own_seen = self.alphas.len(node.block) as u32;
+        let mixed_seen = self.alphas.len(mixed) as u32;
+        if node.own_seen == own_seen && (node.block == mixed || node.mixed_seen == mixed_seen) {
+            return None;
+        }
+        let mut best = (node.best, node.lower);
+        let probs = node.belief.probs();
+        if let Some((k, v)) = self
+            .alphas
+            .best(node.block, node.own_seen as usize, &node.positions, probs)
+            && v > best.1
+        {
+            best = (
+                AlphaRef {
+                    block: node.block,
+                    index: k,
+                },
+                v,
+            );
+        }
+        if node.block != mixed
+            && let Some((k, v)) = self
+                .alphas
+                .best(mixed, node.mixed_seen as usize, node.belief.indices(), probs)
+            && v > best.1
+        {
+            best = (AlphaRef { block: mixed, index: k }, v);
+        }
+        Some(LowerUpdate {
+            best: best.0,
+            lower: best.1,
+            own_seen,
+            mixed_seen,
+        })
+    }
+
+    fn apply_lower(&mut self, id: NodeId, update: LowerUpdate) {
+        let node = &mut self.nodes[id as usize];
+        node.own_seen = update.own_seen;
+        node.mixed_seen = update.mixed_seen;
+        node.best = update.best;
+        node.lower = update.lower;
+    }
+
+    /// Brings many nodes up to date: the upper bound of each, and the lower
+    /// bound of those with `lower` set. The work is spread over rayon's
+    /// threads when there is enough of it; each node's new value depends
+    /// only on the stores and its own cache, and the results are applied
+    /// in order, so the outcome is the same on any number of threads.
+    fn refresh_many(&mut self, ids: &mut Vec<(NodeId, bool)>) {
+        ids.sort_unstable();
+        ids.dedup_by(|b, a| {
+            if a.0 == b.0 {
+                a.1 |= b.1;
+                true
+            } else {
+                false
+            }
+        });
+        let work: usize = ids
+            .iter()
+            .map(|&(id, lower)| {
+                let node = &self.nodes[id as usize];
+                let points = self.points.len(node.block) - node.points_seen as usize;
+                let alphas = if lower {
+                    self.alphas.len(node.block) - node.own_seen as usize
+                } else {
+                    0
+                };
+                (points + alphas) * node.positions.len()
+            })
+            .sum();
+        let compute =
+            |&(id, lower): &(NodeId, bool)| (self.upper_update(id), if lower { self.lower_update(id) } else { None });
+        let updates: Vec<_> = if work >= PARALLEL_WORK && rayon::current_num_threads() > 1 {
+            ids.par_iter().with_min_len(4).map(compute).collect()
+        } else {
+            ids.iter().map(compute).collect()
+        };
+        for (&(id, _), (upper, lower)) in ids.iter().zip(updates) {
+            if let Some(u) = upper {
+                self.apply_upper(id, u);
+            }
+            if let Some(l) = lower {
+                self.apply_lower(id, l);
+            }
+        }
+    }
+
+    /// Refreshes every child of an expanded node.
+    fn refresh_children(&mut self, id: NodeId) {
+        let mut ids = self.children(id, None, true);
+        self.refresh_many(&mut ids);
+    }
+
+    /// Refreshes the upper bounds of every child (a trial's step needs the
+    /// lower bounds under one action only, see [`Self::refresh_branch`]).
+    pub fn refresh_children_upper(&mut self, id: NodeId) {
+        let mut ids = self.children(id, None, false);
+        self.refresh_many(&mut ids);
+    }
+
+    /// Refreshes the children under one action.
+    pub fn refresh_branch(&mut self, id: NodeId, a: usize) {
+        let mut ids = self.children(id, Some(a), true);
+        self.refresh_many(&mut ids);
+    }
+
+    /// The children of a node, under one action or all, tagged with
+    /// whether their lower bound is wanted.
+    fn children(&self, id: NodeId, action: Option<usize>, lower: bool) -> Vec<(NodeId, bool)> {
+        let Some(branches) = &self.nodes[id as usize].branches else {
+            return Vec::new();
+        };
+        branches
+            .iter()
+            .enumerate()
+            .filter(|(a, _)| action.is_none_or(|x| x == *a))
+            .flat_map(|(_, br)| br.outcomes.iter().map(move |&(_, _, c)| (c, lower)))
+            .collect()
+    }
+
+    /// `Q_U(b, a)` of every action from the children's cached upper bounds.
+    pub fn upper_q_values(&self, id: NodeId) -> Vec<f64> {
+        let Some(branches) = &self.nodes[id as usize].branches else {
+            return Vec::new();
+        };
+        branches
+            .iter()
+            .map(|br| {
+                br.reward
+                    + self.discount
+                        * br.outcomes
+                            .iter()
+                            .map(|&(_, p, c)| p * self.nodes[c as usize].upper)
+                            .sum::<f64>()
+            })
+            .collect()
+    }
+
+    /// `Q_U(b, a)` and `Q_L(b, a)` of every action from the children's
+    /// cached bounds (refresh them first).
+    fn q_values(&self, id: NodeId) -> Vec<(f64, f64)> {
+        let Some(branches) = &self.nodes[id as usize].branches else {
+            return Vec::new();
+        };
+        branches
+            .iter()
+            .map(|br| {
+                let (mut u, mut l) = (0.0, 0.0);
+                for &(_, p, c) in &br.outcomes {
+                    let child = &self.nodes[c as usize];
+                    u += p * child.upper;
+                    l += p * child.lower;
+                }
+                (br.reward + self.discount * u, br.reward + self.discount * l)
+            })
+            .collect()
+    }
+
+    /// Backs up both bounds at an expanded node: a sawtooth point with the
+    /// upper Bellman value where it lowers the bound, and a vector for the
+    /// best lower action where it raises it.
+    pub fn backup(&mut self, id: NodeId) {
+        self.refresh(id);
+        self.refresh_children(id);
+        let q = self.q_values(id);
+        if q.is_empty() {
+            return;
+        }
+        let upper = q.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
+        let node = &self.nodes[id as usize];
+        if upper < node.upper - 1e-12 * (1.0 + upper.abs()) {
+            self.add_point(id, upper);
+        }
+        let (a, lower) = q.iter().enumerate().fold(
+            (0, f64::NEG_INFINITY),
+            |best, (a, x)| if x.1 > best.1 { (a, x.1) } else { best },
+        );
+        if lower > self.nodes[id as usize].lower + 1e-12 * (1.0 + lower.abs()) {
+            self.add_vector(id, a);
+        }
+        self.refresh(id);
+    }
+
+    /// Adds a sawtooth point of value `value` at a node, after removing the
+    /// points it implies, and compacts the block when enough are dead.
+    fn add_point(&mut self, id: NodeId, value: f64) {
+        let node = &self.nodes[id as usize];
+        let block = node.block;
+        let new_gain = (value - node.corner_value).min(0.0);
+        let implied = self
+            .points
+            .implied(block, &node.positions, node.belief.probs(), new_gain);
+        // The node's earlier point is implied by the new one too.
+        let old = self.nodes[id as usize].point.take();
+        for j in old.into_iter().chain(implied) {
+            if let Some(owner) = self.points.kill(block, j) {
+                let owner = &mut self.nodes[owner as usize];
+                if owner.point == Some(j) {
+                    owner.point = None;
+                }
+            }
+        }
+        let node = &mut self.nodes[id as usize];
+        node.point = Some(
+            self.points
+                .push(block, id, &node.positions, node.belief.probs(), new_gain),
+        );
+        node.upper = node.upper.min(value);
+        if let Some(renumbering) = self.points.compact_if_due(block) {
+            let owners = self.points.owners(block);
+            for (i, &owner) in owners.iter().enumerate() {
+                self.nodes[owner as usize].point = Some(i as u32);
+            }
+            for &id in &self.nodes_of_block[block as usize] {
+                let node = &mut self.nodes[id as usize];
+                if node.point.is_some_and(|p| owners.get(p as usize) != Some(&id)) {
+                    node.point = None;
+                }
+                node.points_seen = renumbering.seen(node.points_seen);
+            }
+        }
+    }
+
+    /// Adds the backup for action `a` at a node: over the states of the
+    /// node's block, `R(s, a) + gamma sum_s' T(s, a, s') sum_o O(a, s', o)
+    /// alpha_o(s')`, with `alpha_o` the best vector of the child under `o`.
+    fn add_vector(&mut self, id: NodeId, a: usize) {
+        let model = self.model;
+        let mixed = self.alphas.layout().mixed();
+        let node = &self.nodes[id as usize];
+        let block = node.block;
+        // An observation that cannot follow this belief may still follow
+        // other states of the class; the best mixed vector here is valid
+        // for it.
+        let fallback = self
+            .alphas
+            .best(mixed, 0, node.belief.indices(), node.belief.probs())
+            .map_or(AlphaRef { block: mixed, index: 0 }, |(k, _)| AlphaRef {
+                block: mixed,
+                index: k,
+            });
+        let mut chosen = vec![fallback; model.num_observations()];
+        if let Some(branches) = &node.branches {
+            for &(o, _, child) in &branches[a].outcomes {
+                chosen[o as usize] = self.nodes[child as usize].best;
+            }
+        }
+        let t = model.transition(a);
+        let rewards = model.reward_column(a);
+        let states = self.alphas.layout().states(block);
+        let mut vector = Vec::with_capacity(states.len());
+        for &s in &states {
+            let (cols, vals) = t.row(s as usize);
+            let mut future = 0.0;
+            for (&s2, &p) in cols.iter().zip(vals) {
+                let mut h = 0.0;
+                for &(o, q) in self.support.by_state(a, s2 as usize) {
+                    h += q * self.alphas.value(chosen[o as usize], s2 as usize);
+                }
+                future += p * h;
+            }
+            vector.push(rewards[s as usize] + self.discount * future);
+        }
+        if self.alphas.push(block, a, &vector) {
+            self.prune_block(block);
+        }
+    }
+
+    /// Drops the vectors of a block that are the best one at none of the
+    /// expanded nodes that read it (after bringing them up to date), and
+    /// renumbers what every node has seen.
+    fn prune_block(&mut self, block: u32) {
+        // The expanded nodes are the ones backed up (SARSOP's pruning by
+        // the sampled beliefs, without its delta neighbourhoods). Every node
+        // reads the mixed block; a class block only its own nodes.
+        let mixed = self.alphas.layout().mixed();
+        let candidates: Vec<NodeId> = if block == mixed {
+            (0..self.nodes.len() as NodeId).collect()
+        } else {
+            self.nodes_of_block[block as usize].clone()
+        };
+        let mut ids: Vec<(NodeId, bool)> = candidates
+            .iter()
+            .filter(|&&id| self.nodes[id as usize].branches.is_some())
+            .map(|&id| (id, true))
+            .collect();
+        self.refresh_many(&mut ids);
+        let mut keep = vec![false; self.alphas.len(block)];
+        for &(id, _) in &ids {
+            let best = self.nodes[id as usize].best;
+            if best.block == block {
+                keep[best.index as usize] = true;
+            }
+        }
+        let Some(renumbering) = self.alphas.retain(block, &keep) else {
+            return;
+        };
+        for id in candidates {
+            let node = &mut self.nodes[id as usize];
+            if node.block == block {
+                node.own_seen = renumbering.seen(node.own_seen);
+            }
+            if block == mixed {
+                node.mixed_seen = renumbering.seen(node.mixed_seen);
+            }
+            if node.best.block == block && node.lower > f64::NEG_INFINITY {
+                match renumbering.index(node.best.index) {
+                    Some(k) => node.best.index = k,
+                    None => {
+                        // A leaf whose best vector went: it starts over.
+                        node.lower = f64::NEG_INFINITY;
+                        node.own_seen = 0;
+                        node.mixed_seen = 0;
+                    }
+                }
+            }
+        }
+    }
+
+    pub fn num_vectors(&self) -> usize {
+        self.alphas.total()
+    }
+
+    pub fn num_points(&self) -> usize {
+        self.points.live()
+    }
+
+    /// The lower bound as full vectors over all states, for the policy.
+    pub fn alpha_set(&self) -> AlphaSet {
+        self.alphas.full_set()
+    }
+}
