@@ -173,3 +173,172 @@ pub(super) fn sawtooth(
     }
     upper
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()))
+    }
+
+    #[test]
+    fn dot_products_match_the_plain_sums() {
+        // Hand-worked: 1*2 + 2*0 + 3*(-1) + 4*0.5 + 5*1 = 6 over the
+        // gathered entries, including a remainder past the four lanes.
+        let v = [2.0, 7.0, 0.0, -1.0, 0.5, 9.0, 1.0];
+        assert_eq!(gather_dot(&[0, 2, 3, 4, 6], &[1.0, 2.0, 3.0, 4.0, 5.0], &v), 6.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for n in [0, 1, 7, 8, 9, 23] {
+            let a: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let b: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert!(close(dense_dot(&a, &b), plain), "n = {n}");
+            let positions: Vec<u32> = (0..n as u32).rev().step_by(2).collect();
+            let probs: Vec<f64> = positions.iter().map(|&p| a[p as usize]).collect();
+            let plain: f64 = positions.iter().map(|&p| a[p as usize] * b[p as usize]).sum();
+            assert!(close(gather_dot(&positions, &probs, &b), plain), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn best_vector_is_the_argmax_on_both_paths() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let width = 12;
+        let mut set = AlphaSet::new(width);
+        for k in 0..20 {
+            let v: Vec<f64> = (0..width).map(|_| rng.random_range(-5.0..5.0)).collect();
+            set.push(k % 3, &v);
+        }
+        // A copy of vector 7 ties with it: the lower index must win.
+        let copy = set.vector(7).to_vec();
+        set.push(0, &copy);
+        // Supports of 2 (gathered) and 10 (dense) of the 12 positions.
+        for support in [2, 10] {
+            for trial in 0..30 {
+                let mut positions: Vec<u32> = (0..width as u32).collect();
+                positions.rotate_left(trial % width);
+                positions.truncate(support);
+                positions.sort_unstable();
+                let raw: Vec<f64> = positions.iter().map(|_| rng.random_range(0.01..1.0)).collect();
+                let total: f64 = raw.iter().sum();
+                let probs: Vec<f64> = raw.iter().map(|p| p / total).collect();
+                for from in [0, 5, 19] {
+                    let (k, value) = best_vector(&set, from, &positions, &probs).expect("vectors from `from`");
+                    let values: Vec<f64> = (from..set.len())
+                        .map(|k| {
+                            positions
+                                .iter()
+                                .zip(&probs)
+                                .map(|(&p, q)| q * set.vector(k)[p as usize])
+                                .sum()
+                        })
+                        .collect();
+                    let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    assert!(close(value, max), "support {support}: {value} against {max}");
+                    assert!(close(values[k as usize - from], max));
+                    assert!(k as usize >= from);
+                    if from <= 7 && close(values[7 - from], max) {
+                        assert_eq!(k, 7, "ties go to the lowest index");
+                    }
+                }
+                assert_eq!(best_vector(&set, set.len(), &positions, &probs), None);
+            }
+        }
+    }
+
+    #[test]
+    fn the_scratch_vector_is_clean_after_use() {
+        let seen = with_scattered(5, &[1, 3], [0.25, 0.75].into_iter(), |d| d[..5].to_vec());
+        assert_eq!(seen, [0.0, 0.25, 0.0, 0.75, 0.0]);
+        let after = with_scattered(5, &[], std::iter::empty(), |d| d[..5].to_vec());
+        assert_eq!(after, [0.0; 5]);
+    }
+
+    /// The textbook sawtooth, straight from its formula over dense points.
+    fn textbook(corners: &[f64], points: &[(Vec<f64>, f64)], b: &[f64]) -> f64 {
+        let cb: f64 = corners.iter().zip(b).map(|(c, x)| c * x).sum();
+        let mut v = cb;
+        for (bi, vi) in points {
+            let cbi: f64 = corners.iter().zip(bi).map(|(c, x)| c * x).sum();
+            let ratio = (0..b.len())
+                .filter(|&s| bi[s] > 0.0)
+                .map(|s| b[s] / bi[s])
+                .fold(f64::INFINITY, f64::min);
+            v = v.min(cb + (vi - cbi) * ratio);
+        }
+        v
+    }
+
+    #[test]
+    fn sawtooth_matches_its_formula_in_any_reading_order() {
+        // Four states, points with full and partial supports, some values
+        // above the corners (gain clipped to zero, as the store does).
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let corners = [4.0, -1.0, 2.5, 0.5];
+        for _ in 0..200 {
+            let mut dense_points = Vec::new();
+            let (mut offsets, mut positions, mut inverse, mut gains) = (vec![0u32], Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..rng.random_range(1..8) {
+                let support: Vec<usize> = (0..4).filter(|_| rng.random_bool(0.7)).collect();
+                if support.is_empty() {
+                    continue;
+                }
+                let raw: Vec<f64> = support.iter().map(|_| rng.random_range(0.05..1.0)).collect();
+                let total: f64 = raw.iter().sum();
+                let mut bi = vec![0.0; 4];
+                for (&s, r) in support.iter().zip(&raw) {
+                    bi[s] = r / total;
+                }
+                let cbi: f64 = corners.iter().zip(&bi).map(|(c, x)| c * x).sum();
+                let vi = cbi + rng.random_range(-3.0..0.5);
+                let gain = (vi - cbi).min(0.0);
+                for &s in &support {
+                    positions.push(s as u32);
+                    inverse.push(1.0 / bi[s]);
+                }
+                offsets.push(positions.len() as u32);
+                gains.push(gain);
+                dense_points.push((bi, cbi + gain));
+            }
+            let slices = PointSlices {
+                offsets: &offsets,
+                positions: &positions,
+                inverse: &inverse,
+                gains: &gains,
+            };
+            let raw: Vec<f64> = (0..4)
+                .map(|_| {
+                    if rng.random_bool(0.8) {
+                        rng.random_range(0.0..1.0)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let total: f64 = raw.iter().sum();
+            if total == 0.0 {
+                continue;
+            }
+            let b: Vec<f64> = raw.iter().map(|x| x / total).collect();
+            let support = b.iter().filter(|&&x| x > 0.0).count();
+            let cb: f64 = corners.iter().zip(&b).map(|(c, x)| c * x).sum();
+            let expected = textbook(&corners, &dense_points, &b);
+            let all_at_once = sawtooth(slices, 0, &b, support, cb, cb);
+            assert!(close(all_at_once, expected), "{all_at_once} against {expected}");
+            // Reading the older points first and the rest later, from the
+            // cached value, gives the same bound.
+            let split = dense_points.len() / 2;
+            let older = PointSlices {
+                offsets: &offsets[..=split],
+                gains: &gains[..split],
+                ..slices
+            };
+            let cached = sawtooth(older, 0, &b, support, cb, cb);
+            assert!(close(sawtooth(slices, split, &b, support, cb, cached), expected));
+        }
+    }
+}

@@ -447,3 +447,6 @@ impl PointStore {
         &self.blocks[block as usize].owners
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -604,3 +604,6 @@ impl<'m> SearchTree<'m> {
         self.alphas.full_set()
     }
 }
+
+#[cfg(test)]
+mod tests;

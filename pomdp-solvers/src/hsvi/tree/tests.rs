@@ -1,0 +1,226 @@
+//! The tree against brute force: cached bounds against a recomputation
+//! from scratch, vector pruning against the best vector at every expanded
+//! belief, and the backup against the Bellman update of the children.
+
+use pomdp_classic::random::RandomParams;
+
+use super::*;
+use crate::{Budget, Horizon, Hsvi, HsviParams, Solver, StepOutcome};
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+}
+
+/// Small models: flat random ones (one class) and RockSample[3,2], whose
+/// rover cell is observed (nine cell classes, the terminal state, and the
+/// mixed block for b0).
+fn models() -> Vec<(String, Pomdp)> {
+    let mut models: Vec<(String, Pomdp)> = (0..3)
+        .map(|seed| {
+            let params = RandomParams {
+                states: 6,
+                actions: 3,
+                observations: 3,
+                successors: 3,
+                observations_per_state: 2,
+                discount: 0.9,
+                seed,
+            };
+            (format!("random seed {seed}"), params.build().unwrap())
+        })
+        .collect();
+    let rocksample = pomdp_classic::rocksample::RockSampleParams::new(3, 2).build().unwrap();
+    models.push(("RockSample[3,2]".into(), rocksample));
+    models
+}
+
+/// A solver that keeps going past the usual target, so that its stores
+/// grow, prune and compact.
+fn solver(model: &Pomdp) -> Hsvi<'_> {
+    let params = HsviParams {
+        precision: 1e-9,
+        max_depth: 40,
+        ..HsviParams::default()
+    };
+    Hsvi::new(model, params.check().unwrap(), Horizon::Infinite).unwrap()
+}
+
+/// `max_k b . alpha_k` over the policy's full vectors, which is the lower
+/// bound read without the per-class layout.
+fn brute_lower(tree: &SearchTree, belief: &Belief) -> f64 {
+    tree.alpha_set().value(belief)
+}
+
+/// The node's bounds from an empty cache, as a new node would get them.
+fn from_scratch(tree: &mut SearchTree, id: NodeId) -> (f64, f64) {
+    let mut fresh = tree.nodes[id as usize].clone();
+    fresh.upper = fresh.corner_value;
+    fresh.points_seen = 0;
+    fresh.lower = f64::NEG_INFINITY;
+    fresh.own_seen = 0;
+    fresh.mixed_seen = 0;
+    let cached = std::mem::replace(&mut tree.nodes[id as usize], fresh);
+    tree.refresh(id);
+    let fresh = std::mem::replace(&mut tree.nodes[id as usize], cached);
+    (fresh.lower, fresh.upper)
+}
+
+#[test]
+fn incremental_refreshes_equal_a_recomputation_from_scratch() {
+    let (mut compactions, mut prunes) = (0, 0);
+    for (name, model) in models() {
+        let mut solver = solver(&model);
+        let (mut points, mut vectors) = (0, 0);
+        for step in 0..150 {
+            let outcome = solver.step(&Budget::unlimited()).unwrap();
+            let tree = &mut solver.tree;
+            let stored: usize = (0..tree.nodes_of_block.len() as u32).map(|b| tree.points.len(b)).sum();
+            compactions += usize::from(stored < points);
+            prunes += usize::from(tree.num_vectors() < vectors);
+            (points, vectors) = (stored, tree.num_vectors());
+            if step % 10 != 9 && outcome == StepOutcome::Continue {
+                continue;
+            }
+            for id in 0..tree.nodes.len() as NodeId {
+                tree.refresh(id);
+                let node = &tree.nodes[id as usize];
+                let (lower, upper) = (node.lower, node.upper);
+                let belief = node.belief.clone();
+                let (scratch_lower, scratch_upper) = from_scratch(tree, id);
+                assert!(
+                    close(upper, scratch_upper),
+                    "{name}, node {id}: upper {upper} against {scratch_upper}"
+                );
+                assert!(
+                    close(lower, scratch_lower),
+                    "{name}, node {id}: lower {lower} against {scratch_lower}"
+                );
+                let brute = brute_lower(tree, &belief);
+                assert!(close(lower, brute), "{name}, node {id}: lower {lower} against {brute}");
+                // Both are valid bounds, so they are ordered at every belief.
+                assert!(
+                    lower <= upper + 1e-9 * (1.0 + upper.abs()),
+                    "{name}, node {id}: [{lower}, {upper}]"
+                );
+            }
+            if outcome == StepOutcome::Converged {
+                break;
+            }
+        }
+    }
+    // The comparison has to cover caches across prunes and compactions.
+    assert!(
+        compactions > 0 && prunes > 0,
+        "{compactions} compactions, {prunes} prunes"
+    );
+}
+
+#[test]
+fn pruning_keeps_the_best_vector_of_every_expanded_belief() {
+    let mut removed = 0;
+    for (name, model) in models() {
+        let mut solver = solver(&model);
+        let mixed = solver.tree.alphas.layout().mixed();
+        let blind: Vec<Vec<f64>> = (0..solver.tree.alphas.len(mixed) as u32)
+            .map(|k| {
+                (0..model.num_states())
+                    .map(|s| solver.tree.alphas.value(AlphaRef { block: mixed, index: k }, s))
+                    .collect()
+            })
+            .collect();
+        for _ in 0..60 {
+            if solver.step(&Budget::unlimited()).unwrap() == StepOutcome::Converged {
+                break;
+            }
+        }
+        let tree = &mut solver.tree;
+        let expanded: Vec<NodeId> = (0..tree.nodes.len() as NodeId)
+            .filter(|&id| tree.is_expanded(id))
+            .collect();
+        for block in 0..tree.nodes_of_block.len() as u32 {
+            let before: Vec<f64> = expanded
+                .iter()
+                .map(|&id| brute_lower(tree, &tree.nodes[id as usize].belief))
+                .collect();
+            let count = tree.num_vectors();
+            tree.prune_block(block);
+            removed += count - tree.num_vectors();
+            // The blind vectors stay first in the mixed block.
+            for (k, v) in blind.iter().enumerate() {
+                let r = AlphaRef {
+                    block: mixed,
+                    index: k as u32,
+                };
+                assert!(
+                    (0..v.len()).all(|s| tree.alphas.value(r, s) == v[s]),
+                    "{name}: blind vector {k}"
+                );
+            }
+            for (&id, &best) in expanded.iter().zip(&before) {
+                let node = &tree.nodes[id as usize];
+                let after = brute_lower(tree, &node.belief);
+                assert!(
+                    close(after, best),
+                    "{name}, block {block}, node {id}: {after} after, {best} before"
+                );
+                // The node's cached best vector survived and is renumbered.
+                let r = node.best;
+                let cached: f64 = node.belief.iter().map(|(s, p)| p * tree.alphas.value(r, s)).sum();
+                assert!(
+                    close(cached, node.lower),
+                    "{name}, node {id}: {cached} against {}",
+                    node.lower
+                );
+            }
+        }
+    }
+    assert!(removed > 0, "pruning removed nothing, so it was not tested");
+}
+
+#[test]
+fn a_backup_is_the_bellman_update_of_the_children_bounds() {
+    for (name, model) in models() {
+        let mut solver = solver(&model);
+        for _ in 0..20 {
+            solver.step(&Budget::unlimited()).unwrap();
+        }
+        let tree = &mut solver.tree;
+        let expanded: Vec<NodeId> = (0..tree.nodes.len() as NodeId)
+            .filter(|&id| tree.is_expanded(id))
+            .collect();
+        let mut updater = BeliefUpdater::new(&model);
+        for id in expanded {
+            tree.refresh(id);
+            tree.refresh_children(id);
+            // Q(b, a) = b . R(., a) + gamma sum_o P(o | b, a) V(tau(b, a, o)),
+            // with the posteriors computed anew and the children's bounds
+            // read from the tree.
+            let belief = tree.nodes[id as usize].belief.clone();
+            let (mut q_lower, mut q_upper) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+            for a in 0..model.num_actions() {
+                let (mut lower, mut upper) = (0.0, 0.0);
+                for post in updater.update_all(&belief, a).into_iter().flatten() {
+                    let child = tree.intern(post.belief);
+                    let child = &tree.nodes[child as usize];
+                    lower += post.probability * child.lower;
+                    upper += post.probability * child.upper;
+                }
+                let reward = belief.dot(model.reward_column(a));
+                q_lower = q_lower.max(reward + model.discount() * lower);
+                q_upper = q_upper.max(reward + model.discount() * upper);
+            }
+            let (old_lower, old_upper) = (tree.lower(id), tree.upper(id));
+            tree.backup(id);
+            let (lower, upper) = (tree.lower(id), tree.upper(id));
+            let (want_lower, want_upper) = (old_lower.max(q_lower), old_upper.min(q_upper));
+            assert!(
+                close(lower, want_lower),
+                "{name}, node {id}: lower {lower} against {want_lower}"
+            );
+            assert!(
+                close(upper, want_upper),
+                "{name}, node {id}: upper {upper} against {want_upper}"
+            );
+        }
+    }
+}
