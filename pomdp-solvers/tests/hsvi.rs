@@ -1,24 +1,43 @@
 //! HSVI2: the exact Tiger value, the RockSample reference bounds, monotone
 //! bounds, and a policy whose Monte Carlo return agrees with its bound.
+//!
+//! Every run stops on a target gap or an iteration cap, never on the wall
+//! clock, so each assertion holds or fails the same way on any machine.
 
-use std::time::Duration;
-
+use pomdp_core::Check;
 use pomdp_core::{EvaluationParams, Pomdp, evaluate};
-use pomdp_solvers::{Check, Solution, SolverConfig, SolverKind, StopReason, Termination, solve};
+use pomdp_solvers::{Solution, SolverConfig, SolverKind, StopReason, Termination, solve};
 
-fn run(model: &Pomdp, seconds: u64) -> Solution {
+/// Trials allowed to reach a gap of 1e-3: about ten times what Tiger and
+/// RockSample [4,4] and [5,5] need (125, 116 and 186 trials).
+const TRIALS: usize = 2000;
+
+/// Runs HSVI to a gap of 1e-3 at b0, or `TRIALS` trials.
+fn run(model: &Pomdp) -> Solution {
     let mut solver = SolverConfig::default_for(SolverKind::Hsvi)
         .unwrap()
         .build(model, None)
         .unwrap();
     let termination = Termination {
-        time_limit: Some(Duration::from_secs(seconds)),
+        max_iterations: Some(TRIALS),
         target_gap: Some(1e-3),
         ..Default::default()
     }
     .check()
     .unwrap();
     solve(solver.as_mut(), &termination, &mut []).unwrap()
+}
+
+/// The run reached its target gap before the cap.
+fn assert_converged(s: &Solution) {
+    assert!(
+        matches!(s.report.stop_reason, StopReason::Converged | StopReason::TargetGap),
+        "stopped by {:?} after {} trials",
+        s.report.stop_reason,
+        s.report.iterations
+    );
+    let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
+    assert!(u - l <= 1e-3, "gap {}", u - l);
 }
 
 /// The lower bound never falls, the upper bound never rises, and the lower
@@ -36,31 +55,31 @@ fn assert_monotone(s: &Solution) {
 #[test]
 fn tiger_bounds_bracket_the_exact_value_and_meet() {
     let m = pomdp_classic::tiger::TigerParams::default().build().unwrap();
-    let s = run(&m, 30);
+    let s = run(&m);
     let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
     // 19.3714 is the exact optimum of tiger.95 (incremental pruning).
     assert!(l <= 19.3714 + 1e-4 && u >= 19.3714 - 1e-4, "[{l}, {u}]");
-    assert!(u - l <= 1e-3, "gap {}", u - l);
-    assert!(matches!(
-        s.report.stop_reason,
-        StopReason::Converged | StopReason::TargetGap
-    ));
+    assert_converged(&s);
     assert_monotone(&s);
 }
 
 #[test]
-fn rocksample_reaches_the_reference_bounds_within_three_percent() {
+fn rocksample_reaches_the_reference_bounds() {
     // REFERENCE.md, SARSOP on the same definition: [4,4] converged at
-    // 17.9245; [5,5] reached 19.2369 (upper 20.2671) in 120 s.
+    // 17.9245; [5,5] reached 19.2369 (upper 20.2671) in 120 s. The
+    // figures are rounded to 1e-4.
     for (n, k, reference_lower, reference_upper) in [(4, 4, 17.9245, 17.9245), (5, 5, 19.2369, 20.2671)] {
         let m = pomdp_classic::rocksample::RockSampleParams::new(n, k).build().unwrap();
-        let s = run(&m, 20);
+        let s = run(&m);
         let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
-        assert!(l >= 0.97 * reference_lower, "[{n},{k}]: lower {l}");
+        assert_converged(&s);
+        // Valid bounds on both sides of the reference's valid bounds...
         assert!(
-            l <= reference_upper + 1e-3 && u >= reference_lower - 1e-3,
+            l <= reference_upper + 1e-4 && u >= reference_lower - 1e-4,
             "[{n},{k}]: [{l}, {u}]"
         );
+        // ...and a lower bound that reaches the reference's, to the gap.
+        assert!(l >= reference_lower - 1e-3 - 1e-4, "[{n},{k}]: lower {l}");
         assert_monotone(&s);
     }
 }
@@ -68,7 +87,8 @@ fn rocksample_reaches_the_reference_bounds_within_three_percent() {
 #[test]
 fn the_policy_earns_its_lower_bound() {
     let m = pomdp_classic::rocksample::RockSampleParams::new(4, 4).build().unwrap();
-    let s = run(&m, 20);
+    let s = run(&m);
+    assert_converged(&s);
     let bound = s.report.lower_bound.unwrap();
     let horizon = EvaluationParams::horizon_for(&m, 1e-3).unwrap();
     let r = evaluate(
@@ -125,7 +145,7 @@ fn per_class_bounds_converge_to_the_flat_value() {
     use pomdp_solvers::{Horizon, Hsvi, HsviParams, Solver};
     let m = pomdp_classic::rocksample::RockSampleParams::new(4, 4).build().unwrap();
     let termination = Termination {
-        time_limit: Some(Duration::from_secs(30)),
+        max_iterations: Some(TRIALS),
         target_gap: Some(1e-3),
         ..Default::default()
     }
@@ -139,12 +159,12 @@ fn per_class_bounds_converge_to_the_flat_value() {
         };
         let mut solver = Hsvi::new(&m, params.check().unwrap(), Horizon::Infinite).unwrap();
         let s = solve(&mut solver as &mut dyn Solver, &termination, &mut []).unwrap();
+        assert_converged(&s);
         assert_monotone(&s);
         values.push((s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap()));
     }
-    // Both converge, and each interval holds the other's value.
+    // Each interval holds the other's value.
     for &(l, u) in &values {
-        assert!(u - l <= 1e-3 + 1e-9, "[{l}, {u}]");
         for &(l2, u2) in &values {
             assert!(l <= u2 + 1e-9 && l2 <= u + 1e-9, "{values:?}");
         }
