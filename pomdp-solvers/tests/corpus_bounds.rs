@@ -1,9 +1,8 @@
-//! Every discounted corpus file: after a short run, our lower bounds stay
+//! Every discounted corpus file: after a short run (a fixed number of
+//! iterations, so that it ends the same way on any machine), our lower bounds stay
 //! at or below the reference solver's upper bound, our upper bounds at or
 //! above its lower bound, and our own lower bound below our own upper bound
 //! at every reported iteration.
-
-use std::time::Duration;
 
 use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
@@ -21,13 +20,16 @@ fn bounds_respect_the_reference_bounds() {
         let slack = 1e-6 * (1.0 + r.upper.abs());
         for kind in SolverKind::ALL {
             let mut solver = SolverConfig::default_for(kind).unwrap().build(&model, None).unwrap();
+            // The value-iteration bounds stop at their precision well
+            // before their cap; a point-based iteration or a trial costs
+            // far more, so those get a few.
+            let max_iterations = match kind {
+                SolverKind::Pbvi | SolverKind::Perseus => 20,
+                SolverKind::Hsvi => 50,
+                _ => 100_000,
+            };
             let termination = Termination {
-                time_limit: Some(Duration::from_millis(300)),
-                max_iterations: Some(if matches!(kind, SolverKind::Pbvi | SolverKind::Perseus) {
-                    20
-                } else {
-                    100_000
-                }),
+                max_iterations: Some(max_iterations),
                 ..Default::default()
             }
             .check()

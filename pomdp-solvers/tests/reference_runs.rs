@@ -1,16 +1,17 @@
 //! Longer runs against the reference solver's 60-second lower bounds.
-//! Ignored by default (each takes up to 30 s); run with
+//! Each run is capped by a number of Perseus stages, not by time, so that
+//! it ends the same way on any machine. Ignored by default (each takes a
+//! few seconds in release, far more unoptimised); run with
 //! `cargo test --release -p pomdp-solvers --test reference_runs -- --ignored`.
-
-use std::time::Duration;
 
 use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
 use pomdp_solvers::{Check, SolverConfig, SolverKind, Termination, solve};
 
-/// Within 30 s, Perseus reaches 85% of the reference's 60-s lower bound
-/// (for a negative bound: at most 15% of its magnitude below it).
-fn reaches_85_percent(file: &str) {
+/// Within `stages` Perseus stages, Perseus reaches 85% of the reference's
+/// 60-s lower bound (for a negative bound: at most 15% of its magnitude
+/// below it).
+fn reaches_85_percent(file: &str, stages: usize) {
     let (Some(dir), Some(rows)) = (corpus_dir(), reference_bounds()) else {
         println!("corpus not found; skipping");
         return;
@@ -23,7 +24,7 @@ fn reaches_85_percent(file: &str) {
         .build(&model, None)
         .unwrap();
     let termination = Termination {
-        time_limit: Some(Duration::from_secs(30)),
+        max_iterations: Some(stages),
         ..Default::default()
     }
     .check()
@@ -31,20 +32,23 @@ fn reaches_85_percent(file: &str) {
     let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
     let lower = s.report.lower_bound.unwrap();
     println!(
-        "{file}: lower {lower} after {:.1} s; reference {reference}, target {target}",
-        s.report.seconds
+        "{file}: lower {lower} after {} stages ({:.1} s); reference {reference}, target {target}",
+        s.report.iterations, s.report.seconds
     );
     assert!(lower >= target, "{file}: {lower} < {target}");
 }
 
+// The caps are about twice the stages the target took when they were set
+// (41 on Hallway2, 106 on TagAvoid).
+
 #[test]
-#[ignore = "30-second run; use --ignored"]
+#[ignore = "long run; use --ignored"]
 fn hallway2_reaches_85_percent_of_the_reference() {
-    reaches_85_percent("sarsop-Hallway2.pomdp");
+    reaches_85_percent("sarsop-Hallway2.pomdp", 80);
 }
 
 #[test]
-#[ignore = "30-second run; use --ignored"]
+#[ignore = "long run; use --ignored"]
 fn tag_avoid_reaches_85_percent_of_the_reference() {
-    reaches_85_percent("sarsop-TagAvoid.pomdp");
+    reaches_85_percent("sarsop-TagAvoid.pomdp", 200);
 }
