@@ -85,23 +85,26 @@ pub(super) fn with_scattered<R>(
 pub(super) fn best_vector(set: &AlphaSet, from: usize, positions: &[u32], probs: &[f64]) -> Option<(u32, f64)> {
     let width = set.num_states();
     let count = set.len().saturating_sub(from);
-    let pick = |best: Option<(u32, f64)>, (k, value): (usize, f64)| {
-        if best.is_none_or(|(_, b)| value > b) {
-            Some((k as u32, value))
-        } else {
-            best
-        }
-    };
     if count >= 4 && positions.len() * 3 > width {
         return with_scattered(width, positions, probs.iter().copied(), |dense| {
-            (from..set.len())
-                .map(|k| (k, dense_dot(set.vector(k), &dense[..width])))
-                .fold(None, pick)
+            let mut best: Option<(u32, f64)> = None;
+            for k in from..set.len() {
+                let value = dense_dot(set.vector(k), &dense[..width]);
+                if best.is_none_or(|(_, b)| value > b) {
+                    best = Some((k as u32, value));
+                }
+            }
+            best
         });
     }
-    (from..set.len())
-        .map(|k| (k, gather_dot(positions, probs, set.vector(k))))
-        .fold(None, pick)
+    let mut best: Option<(u32, f64)> = None;
+    for k in from..set.len() {
+        let value = gather_dot(positions, probs, set.vector(k));
+        if best.is_none_or(|(_, b)| value > b) {
+            best = Some((k as u32, value));
+        }
+    }
+    best
 }
 
 /// Sawtooth points laid out flat: point `i` has its support at
