@@ -145,26 +145,29 @@ impl<'a> PointSlices<'a> {
 /// support is larger than the belief's is skipped at once, since its
 /// support cannot lie inside the belief's.
 pub(super) fn sawtooth(
-    points: PointSlices<'_>,
+    points: &PointSlices<'_>,
     from: usize,
     dense: &[f64],
     support: usize,
     corner_value: f64,
     mut upper: f64,
 ) -> f64 {
-    for i in (from..points.len()).rev() {
-        let gain = points.gains[i];
+    // Iterators over the gains and offset pairs, not indices: with four
+    // bounds-checked slices live, the compiler spilled them and reloaded
+    // them inside the inner loop (cachegrind: 6 % more loads on Hallway).
+    let starts = &points.offsets[from..];
+    for (&gain, bounds) in points.gains[from..].iter().zip(starts.windows(2)).rev() {
         if gain >= 0.0 {
             continue;
         }
         // The point lowers the bound only if its ratio exceeds this.
         let needed = (upper - corner_value) / gain;
-        let (positions, inverse) = points.point(i);
-        if positions.len() > support {
+        let (start, end) = (bounds[0] as usize, bounds[1] as usize);
+        if end - start > support {
             continue;
         }
         let mut ratio = f64::INFINITY;
-        for (&p, &inv) in positions.iter().zip(inverse) {
+        for (&p, &inv) in points.positions[start..end].iter().zip(&points.inverse[start..end]) {
             ratio = ratio.min(dense[p as usize] * inv);
             if ratio <= needed {
                 break;
@@ -330,7 +333,7 @@ mod tests {
             let support = b.iter().filter(|&&x| x > 0.0).count();
             let cb: f64 = corners.iter().zip(&b).map(|(c, x)| c * x).sum();
             let expected = textbook(&corners, &dense_points, &b);
-            let all_at_once = sawtooth(slices, 0, &b, support, cb, cb);
+            let all_at_once = sawtooth(&slices, 0, &b, support, cb, cb);
             assert!(close(all_at_once, expected), "{all_at_once} against {expected}");
             // Reading the older points first and the rest later, from the
             // cached value, gives the same bound.
@@ -340,8 +343,8 @@ mod tests {
                 gains: &gains[..split],
                 ..slices
             };
-            let cached = sawtooth(older, 0, &b, support, cb, cb);
-            assert!(close(sawtooth(slices, split, &b, support, cb, cached), expected));
+            let cached = sawtooth(&older, 0, &b, support, cb, cb);
+            assert!(close(sawtooth(&slices, split, &b, support, cb, cached), expected));
         }
     }
 }

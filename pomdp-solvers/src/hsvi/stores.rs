@@ -338,7 +338,7 @@ impl PointStore {
     ) -> f64 {
         let b = &self.blocks[block as usize];
         with_scattered(b.width, positions, probs.iter().copied(), |dense| {
-            sawtooth(b.slices(), from, dense, positions.len(), corner_value, upper)
+            sawtooth(&b.slices(), from, dense, positions.len(), corner_value, upper)
         })
     }
 
