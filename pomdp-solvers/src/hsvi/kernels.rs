@@ -53,6 +53,15 @@ thread_local! {
     static DENSE: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
+/// Out of line and cold: the scratch vector grows a few times per run,
+/// and a call on the hot path made the sawtooth keep its running bound on
+/// the stack, which put a store and a load on its critical path.
+#[cold]
+#[inline(never)]
+fn grow(dense: &mut Vec<f64>, width: usize) {
+    dense.resize(width, 0.0);
+}
+
 /// Runs `f` on a dense vector of at least `width` entries that holds
 /// `values` at `positions` and zeros elsewhere.
 #[inline]
@@ -64,7 +73,7 @@ pub(super) fn with_scattered<R>(
 ) -> R {
     DENSE.with_borrow_mut(|dense| {
         if dense.len() < width {
-            dense.resize(width, 0.0);
+            grow(dense, width);
         }
         for (&p, v) in positions.iter().zip(values) {
             dense[p as usize] = v;
