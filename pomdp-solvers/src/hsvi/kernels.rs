@@ -195,10 +195,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
-
-    fn close(a: f64, b: f64) -> bool {
-        (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()))
-    }
+    use crate::hsvi::brute::{close, textbook_sawtooth};
 
     #[test]
     fn dot_products_match_the_plain_sums() {
@@ -273,21 +270,6 @@ mod tests {
         assert_eq!(after, [0.0; 5]);
     }
 
-    /// The textbook sawtooth, straight from its formula over dense points.
-    fn textbook(corners: &[f64], points: &[(Vec<f64>, f64)], b: &[f64]) -> f64 {
-        let cb: f64 = corners.iter().zip(b).map(|(c, x)| c * x).sum();
-        let mut v = cb;
-        for (bi, vi) in points {
-            let cbi: f64 = corners.iter().zip(bi).map(|(c, x)| c * x).sum();
-            let ratio = (0..b.len())
-                .filter(|&s| bi[s] > 0.0)
-                .map(|s| b[s] / bi[s])
-                .fold(f64::INFINITY, f64::min);
-            v = v.min(cb + (vi - cbi) * ratio);
-        }
-        v
-    }
-
     #[test]
     fn sawtooth_matches_its_formula_in_any_reading_order() {
         // Four states, points with full and partial supports, some values
@@ -341,7 +323,7 @@ mod tests {
             let b: Vec<f64> = raw.iter().map(|x| x / total).collect();
             let support = b.iter().filter(|&&x| x > 0.0).count();
             let cb: f64 = corners.iter().zip(&b).map(|(c, x)| c * x).sum();
-            let expected = textbook(&corners, &dense_points, &b);
+            let expected = textbook_sawtooth(&corners, &dense_points, &b);
             let all_at_once = sawtooth(&slices, 0, &b, support, cb, cb);
             assert!(close(all_at_once, expected), "{all_at_once} against {expected}");
             // Reading the older points first and the rest later, from the

@@ -51,6 +51,8 @@ use crate::run::{Budget, Solver, Status, StepOutcome};
 use crate::structure::StateClasses;
 use pomdp_core::InvalidParameter;
 
+#[cfg(test)]
+mod brute;
 mod kernels;
 mod stores;
 mod tree;

@@ -6,26 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::*;
-
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()))
-}
-
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    x.iter().zip(y).map(|(a, b)| a * b).sum()
-}
-
-/// The textbook sawtooth `min(c . b, min_i c . b + (v_i - c . b_i) min_{s in b_i} b(s) / b_i(s))`.
-fn textbook(corners: &[f64], points: &[(Vec<f64>, f64)], b: &[f64]) -> f64 {
-    let cb = dot(corners, b);
-    points.iter().fold(cb, |v, (bi, vi)| {
-        let ratio = (0..b.len())
-            .filter(|&s| bi[s] > 0.0)
-            .map(|s| b[s] / bi[s])
-            .fold(f64::INFINITY, f64::min);
-        v.min(cb + (vi - dot(corners, bi)) * ratio)
-    })
-}
+use crate::hsvi::brute::{close, dot, textbook_sawtooth as textbook};
 
 fn det3(c: [[f64; 3]; 3]) -> f64 {
     c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) - c[1][0] * (c[0][1] * c[2][2] - c[0][2] * c[2][1])
