@@ -94,6 +94,7 @@ fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 fn hsvi_trials(model: &Pomdp, trials: usize) -> Option<f64> {
     let mut solver =
         Hsvi::new(model, HsviParams::default().check().expect("valid"), Horizon::Infinite).expect("starts");
+    solver.init(&Budget::unlimited()).expect("the set-up runs");
     for _ in 0..trials {
         if solver.step(&Budget::unlimited()).expect("trial runs") == StepOutcome::Converged {
             break;

@@ -81,6 +81,14 @@ impl Budget {
         }
     }
 
+    /// A budget already spent: work that checks it does none.
+    pub fn exhausted_now() -> Self {
+        Self {
+            deadline: Some(Instant::now()),
+            stop: None,
+        }
+    }
+
     /// A budget of `limit` from now (none for `None`), stopped early by
     /// `stop`. A limit too far away to be an instant is no limit.
     pub fn new(limit: Option<Duration>, stop: Option<Arc<AtomicBool>>) -> Self {

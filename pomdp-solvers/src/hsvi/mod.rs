@@ -39,17 +39,16 @@
 //! - Vector pruning looks at the tree's expanded beliefs only; a leaf whose
 //!   best vector is pruned starts its lower bound over when next needed.
 
-use pomdp_core::Pomdp;
+use pomdp_core::{Check, InvalidParameter, Pomdp, checked};
 
 use crate::bounds::{Fib, check_at_least_one, check_precision, run_within};
 use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
 use crate::horizon::Horizon;
-use crate::point_based::initial_lower_bound;
+use crate::point_based::{initial_lower_bound, optimistic_value};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
-use crate::run::{Budget, Solver, Status, StepOutcome};
+use crate::run::{Budget, Metrics, Solver, Status, StepOutcome};
 use crate::structure::StateClasses;
-use pomdp_core::InvalidParameter;
 
 #[cfg(test)]
 mod brute;
@@ -89,21 +88,31 @@ impl Default for HsviParams {
     }
 }
 
-/// Checked HSVI parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct HsviConfig(HsviParams);
+checked! {
+    /// Checked [`HsviParams`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct HsviConfig(HsviParams);
+}
 
-impl HsviParams {
-    pub fn check(self) -> Result<HsviConfig> {
+impl Check for HsviParams {
+    type Checked = HsviConfig;
+    type Error = Error;
+
+    fn check(self) -> Result<HsviConfig> {
         check_precision(self.precision)?;
         check_at_least_one("tree_memory_mib", self.tree_memory_mib)?;
         check_at_least_one("max_depth", self.max_depth)?;
-        Ok(HsviConfig(self))
+        Ok(HsviConfig::from_checked(self))
     }
 }
 
+/// The share of the time left that the set-up gives the FIB corners of the
+/// upper bound; the blind lower bound gets the same share of what is left.
+const CORNER_SHARE: f64 = 0.5;
+
 /// The HSVI2 solver.
 pub struct Hsvi<'m> {
+    model: &'m Pomdp,
     config: HsviParams,
     discount: f64,
     tree: SearchTree<'m>,
@@ -114,28 +123,28 @@ pub struct Hsvi<'m> {
 const ROOT: NodeId = 0;
 
 impl<'m> Hsvi<'m> {
+    /// The solver on a discounted model, its bounds still the trivial ones
+    /// (`max R / (1 - gamma)` above, the blind vectors' start below) until
+    /// [`Solver::init`] computes its starting bounds and state classes.
     pub fn new(model: &'m Pomdp, config: HsviConfig, horizon: Horizon) -> Result<Self> {
-        let config = config.0;
+        let config = config.into_params();
         if !matches!(horizon, Horizon::Infinite) {
             return Err(Error::InvalidParameter(InvalidParameter {
                 name: "horizon",
                 message: "HSVI needs a discounted model (no finite horizon)".into(),
             }));
         }
-        let mut fib = Fib::new(model, model.start_belief(), horizon, config.precision)?;
-        run_within(&mut fib, &Budget::unlimited())?;
-        let q = fib.q_vectors();
-        let corners = (0..model.num_states())
-            .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
-            .collect();
-        let lower = initial_lower_bound(model, horizon, config.precision, &Budget::unlimited())?;
-        let classes = if config.detect_structure {
-            StateClasses::detect(model)
-        } else {
-            StateClasses::single(model.num_states())
-        };
-        let tree = SearchTree::new(model, classes, corners, &lower, model.start_belief());
+        let corners = vec![optimistic_value(model, horizon); model.num_states()];
+        let lower = initial_lower_bound(model, horizon, config.precision, &Budget::exhausted_now())?;
+        let tree = SearchTree::new(
+            model,
+            StateClasses::single(model.num_states()),
+            corners,
+            &lower,
+            model.start_belief(),
+        );
         Ok(Self {
+            model,
             config,
             discount: model.discount(),
             tree,
@@ -213,6 +222,36 @@ impl<'m> Hsvi<'m> {
 impl Solver for Hsvi<'_> {
     fn name(&self) -> &'static str {
         SolverKind::Hsvi.name()
+    }
+
+    /// The FIB values at the corners of the upper bound and the blind lower
+    /// bound, each within a share of the time left (valid when cut short),
+    /// then the state classes, and the tree over them.
+    fn init(&mut self, budget: &Budget) -> Result<()> {
+        let model = self.model;
+        let horizon = Horizon::Infinite;
+        let mut fib = Fib::new(model, model.start_belief(), horizon, self.config.precision)?;
+        run_within(&mut fib, &budget.share(CORNER_SHARE))?;
+        let q = fib.q_vectors();
+        let corners = (0..model.num_states())
+            .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
+            .collect();
+        let lower = initial_lower_bound(model, horizon, self.config.precision, &budget.share(CORNER_SHARE))?;
+        let classes = if self.config.detect_structure {
+            StateClasses::detect(model)
+        } else {
+            StateClasses::single(model.num_states())
+        };
+        self.tree = SearchTree::new(model, classes, corners, &lower, model.start_belief());
+        Ok(())
+    }
+
+    fn metrics(&self) -> Metrics {
+        vec![
+            ("trials", self.trials as f64),
+            ("tree_bytes", self.tree.node_bytes() as f64),
+            ("state_classes", self.tree.num_classes() as f64),
+        ]
     }
 
     fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {

@@ -5,7 +5,7 @@
 use pomdp_classic::random::RandomParams;
 
 use super::*;
-use crate::{Budget, Horizon, Hsvi, HsviParams, Solver, StepOutcome};
+use crate::{Budget, Check, Horizon, Hsvi, HsviParams, Solver, StepOutcome};
 
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
@@ -42,7 +42,9 @@ fn solver(model: &Pomdp) -> Hsvi<'_> {
         max_depth: 40,
         ..HsviParams::default()
     };
-    Hsvi::new(model, params.check().unwrap(), Horizon::Infinite).unwrap()
+    let mut s = Hsvi::new(model, params.check().unwrap(), Horizon::Infinite).unwrap();
+    s.init(&Budget::unlimited()).unwrap();
+    s
 }
 
 /// `max_k b . alpha_k` over the policy's full vectors, which is the lower
