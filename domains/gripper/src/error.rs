@@ -9,34 +9,61 @@ pub enum Error {
     #[error("invalid gripper configuration: `{}`: {}", .0.name, .0.message)]
     InvalidConfig(pomdp_core::InvalidParameter),
 
-    /// A parameter of one section of the configuration (scenes, actions,
-    /// estimation, trials, pads) outside its range.
+    /// A parameter of one section of the configuration (`scenes`,
+    /// `actions`, `estimation`, `exploration`, `position`, `trials`,
+    /// `solve`, `pads`) outside its range, or the trials' seed equal to an
+    /// estimate's. Displayed as `` `section.field`: message ``.
     #[error("invalid gripper configuration: `{section}.{field}`: {message}")]
     InvalidSection {
+        /// The section's name in the RON file, such as `"scenes"`.
         section: &'static str,
+        /// The field's name within the section, such as `"size"`.
         field: &'static str,
+        /// What is wrong with the value.
         message: String,
     },
 
-    /// A configuration file that is not valid RON of the expected shape.
+    /// A RON file (a configuration, dynamics or an estimate) that is not
+    /// valid RON of the expected shape.
     #[error("{pos}: {message}")]
-    Parse { pos: SourcePos, message: String },
+    Parse {
+        /// The file, line and column where RON reported the error.
+        pos: SourcePos,
+        /// RON's description of the error.
+        message: String,
+    },
 
     /// The simulator could not find a configuration (never a NaN result).
     #[error("simulation failed: {0}")]
     Simulation(String),
 
-    /// An error from the model layer.
+    /// An error from the model layer (`pomdp-core`): an invalid POMDP, a
+    /// belief update or an evaluation.
     #[error(transparent)]
     Core(#[from] pomdp_core::Error),
 
-    /// An error from a solver.
+    /// An error from a solver (`pomdp-solvers`): unknown names or
+    /// parameters, or a failed solve.
     #[error(transparent)]
     Solver(#[from] pomdp_solvers::Error),
 }
 
-/// Reads any of the crate's RON files, with the file, line and column of a
-/// syntax error.
+/// Reads any of the crate's RON files into `T`; `file` names the source in
+/// errors, which carry the file, line and column of a syntax error
+/// ([`Error::Parse`]).
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::error::{Error, from_ron};
+///
+/// let pair: (f64, f64) = from_ron("(0.01, 0.03)", "size.ron")?;
+/// assert_eq!(pair, (0.01, 0.03));
+/// // A bad value on the second line is reported there.
+/// let e = from_ron::<(f64, f64)>("(0.01,\n oops)", "size.ron").unwrap_err();
+/// assert!(matches!(e, Error::Parse { ref pos, .. } if pos.line == 2));
+/// # Ok::<(), Error>(())
+/// ```
 pub fn from_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T> {
     ron::from_str(text).map_err(|e| Error::Parse {
         pos: SourcePos::of_ron(file, &e),
@@ -44,7 +71,10 @@ pub fn from_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Resul
     })
 }
 
-/// Names the configuration section of a field error.
+/// Names the configuration section of a field error: maps
+/// [`Error::InvalidConfig`] for `field` to [`Error::InvalidSection`] for
+/// `section.field`, and passes every other error through. Used as
+/// `params.check().map_err(in_section("scenes"))`.
 pub fn in_section(section: &'static str) -> impl Fn(Error) -> Error {
     move |e| match e {
         Error::InvalidConfig(InvalidParameter { name: field, message }) => Error::InvalidSection {

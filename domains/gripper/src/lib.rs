@@ -3,10 +3,11 @@
 //! The compliant two-finger gripper of the source paper ("Guiding Grasping
 //! with Proprioception and Markov Models"): a planar gripper whose only
 //! sensors are the joint angles of its compliant fingers. The crate holds
-//! the configuration, the kinematics and statics of a finger, the paper's
-//! fourteen contact states, their feasibility at an observation, and the
-//! discrete observation model `P(o | s)` derived from them. The conventions
-//! are those of `gripper-model.md` (see `docs/grasp-domain.md`).
+//! the configuration ([`config`]) and its one error type ([`error`]), the
+//! kinematics and statics of a finger, the paper's fourteen contact states,
+//! their feasibility at an observation, and the discrete observation model
+//! `P(o | s)` derived from them. The conventions are those of
+//! `gripper-model.md` (see `docs/grasp-domain.md`).
 //!
 //! It also holds the quasi-static simulator of the hand against a rigid
 //! object ([`hand`], [`actions`]); the position-aware POMDP of where the

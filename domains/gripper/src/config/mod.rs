@@ -1,4 +1,32 @@
-//! The gripper configuration: RON parameters checked into a validated type.
+//! The gripper configuration: RON parameters ([`GripperParams`]) checked
+//! into a validated type ([`GripperConfig`]) with angles in radians and the
+//! observation grid derived.
+//!
+//! The gripper's parameters are those of section 5 of `gripper-model.md`;
+//! the sections of the pipeline's stages are in [`sections`]. The embedded
+//! default is `domains/gripper/configs/default.ron` ([`DEFAULT_CONFIG`]);
+//! the file's format is described in `docs/file-formats.md`, "Gripper
+//! configurations", and the checks in `docs/grasp-domain.md`,
+//! "Configuration". An out-of-range value is an error that names its field
+//! (`section.field` for a section's); a largest deflection that leaves the
+//! observation grid is only a warning ([`GripperConfig::warnings`]).
+//!
+//! # Examples
+//!
+//! ```
+//! use pomdp_gripper::{Error, GripperConfig, GripperParams};
+//!
+//! let config = GripperConfig::default_config()?;
+//! assert_eq!((config.n1, config.n2), (30, 30));
+//! assert!((config.phi2.to_degrees() - 45.0).abs() < 1e-12);
+//!
+//! // A reversed size range names its section and field.
+//! let mut params = GripperParams::default_params();
+//! params.scenes.size = (0.03, 0.01);
+//! let e = params.check().unwrap_err();
+//! assert!(e.to_string().contains("`scenes.size`"), "{e}");
+//! # Ok::<(), Error>(())
+//! ```
 
 use serde::{Deserialize, Serialize};
 
@@ -12,83 +40,136 @@ pub use sections::{
 use crate::error::{Error, Result, in_section};
 use pomdp_core::InvalidParameter;
 
-/// The default configuration (`docs/grasp-domain.md`, "Configuration"),
-/// embedded.
+/// The text of the default configuration, `domains/gripper/configs/default.ron`,
+/// embedded in the crate (`docs/grasp-domain.md`, "Configuration"). Read it
+/// with [`GripperParams::default_params`], or edit the text and parse it
+/// with [`GripperParams::from_ron`].
 pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.ron");
 
-/// The joint-angle observation grid, in degrees.
+/// The joint-angle observation grid, in degrees: square cells over
+/// `[theta1_min_deg, theta1_max_deg] x [theta2_min_deg, theta2_max_deg]`,
+/// cell `(i, j)` being observation `o = i * n2 + j` (theta1-major).
+///
+/// The edges are also the simulator's joint stops (stiff springs beyond
+/// them), so every reading lies on the grid. Each range must hold a whole
+/// number of cells and contain the rest angle of its joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObservationGrid {
+    /// Lower edge of the `theta1` range, in degrees (-5 by default).
     pub theta1_min_deg: f64,
+    /// Upper edge of the `theta1` range, in degrees (55 by default).
     pub theta1_max_deg: f64,
+    /// Lower edge of the `theta2` range, in degrees (15 by default).
     pub theta2_min_deg: f64,
+    /// Upper edge of the `theta2` range, in degrees (75 by default).
     pub theta2_max_deg: f64,
-    /// Width of the square cells.
+    /// Width of the square cells, in degrees, positive (2 by default,
+    /// giving 30 x 30 = 900 observations).
     pub cell_deg: f64,
 }
 
 /// Gripper parameters as written in a RON file (lengths in metres, angles in
 /// degrees, stiffnesses in N m/rad, forces in N). Check them with
 /// [`GripperParams::check`].
+///
+/// The gripper's fields are required (`r_min` may be left out); each
+/// section after them and the two refinements are optional in the file, a
+/// missing one taking its
+/// [`Default`] (which can differ from the embedded file's value, as for
+/// [`TrialParams::max_steps`]). The defaults quoted here are those of the
+/// embedded file, [`DEFAULT_CONFIG`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GripperParams {
-    /// Base (proximal) link length.
+    /// Length of the base (proximal) link, J1 to J2, in metres; positive
+    /// (0.070).
     pub l1: f64,
-    /// Distal link length.
+    /// Length of the distal link, J2 to the tip, in metres; positive
+    /// (0.050).
     pub l2: f64,
-    /// Rest angles of J1 and J2.
+    /// Rest angle of J1, `phi1`: the base link's angle from the palm normal
+    /// with no contact force, in degrees, positive in flexion (toward the
+    /// centreline); inside the grid's `theta1` range (25).
     pub phi1_deg: f64,
+    /// Rest angle of J2, `phi2`: the distal link's angle relative to the
+    /// base link with no contact force, in degrees; in (0, 180) and inside
+    /// the grid's `theta2` range (45).
     pub phi2_deg: f64,
-    /// Joint stiffnesses.
+    /// Stiffness of J1, in N m/rad: `tau1 = k1 (theta1 - phi1)`; positive
+    /// (0.5).
     pub k1: f64,
+    /// Stiffness of J2, in N m/rad: `tau2 = k2 (theta2 - phi2)`; positive
+    /// (0.2).
     pub k2: f64,
-    /// Bounds on the kinetic friction coefficient.
+    /// Smallest kinetic friction coefficient of a slipping contact,
+    /// non-negative and at most `mu_max` (0.2). The scenes' friction is
+    /// drawn from `[mu_min, mu_max]`.
     pub mu_min: f64,
+    /// Largest friction coefficient, positive (1.0): it bounds a rolling or
+    /// sticking contact's `|Ft / N|` and a slipping one's kinetic `mu`.
     pub mu_max: f64,
-    /// Largest contact force before a motion stops.
+    /// `Fmax`, the largest contact force, in newtons; positive (2.0). Every
+    /// contact state's feasible set requires `|F| <= Fmax`, and a motion
+    /// stops once a contact force exceeds it.
     pub f_max: f64,
-    /// Optional geometry prior: objects are round with radius at least this.
+    /// The optional geometry prior: objects are round with radius at least
+    /// this, in metres, so an inside link-2 contact needs
+    /// `s >= r_min tan(theta2 / 2)` ([`GripperConfig::l_low`]). `None` (the
+    /// default, the paper's general case) turns it off; positive when given.
     pub r_min: Option<f64>,
-    /// Joint-angle sensor noise (standard deviation).
+    /// Standard deviation `sigma` of the Gaussian joint-angle sensor noise,
+    /// in degrees; positive (1.0).
     pub sigma_deg: f64,
+    /// The joint-angle observation grid (30 x 30 cells of 2 degrees).
     pub grid: ObservationGrid,
-    /// Observation floor.
+    /// The observation floor `eta`: each row of `P(o | s)` becomes
+    /// `(1 - eta) P(o | s) + eta / |O|`, so no observation is impossible in
+    /// every state; in [0, 1) (1e-3).
     pub eta: f64,
-    /// Distance between the two J1 joints.
+    /// Distance `w` between the two J1 joints, in metres; positive (0.190,
+    /// 37 mm between the resting tips). The left finger is the mirror image
+    /// of the right one in the centreline `x = -w / 2`; the observation
+    /// model does not depend on it.
     pub palm_width: f64,
-    /// Sub-regions of equal contact length on link 2 (the paper's future
-    /// work); 1 keeps the paper's states.
+    /// Sub-regions of equal contact length that each link-2 state is split
+    /// into (the paper's proposed refinement), 1 to 16; 1 (the default)
+    /// keeps the paper's states.
     #[serde(default = "one")]
     pub refine_link2: usize,
-    /// Sub-regions on link 1; 1 keeps the paper's states.
+    /// Sub-regions of equal contact length that each link-1 state is split
+    /// into, 1 to 16; 1 (the default) keeps the paper's states.
     #[serde(default = "one")]
     pub refine_link1: usize,
-    /// The simulator's scene distribution.
+    /// The simulator's scene distribution (section `scenes`).
     #[serde(default)]
     pub scenes: SceneParams,
-    /// Motion sizes and rewards.
+    /// Motion sizes and rewards (section `actions`).
     #[serde(default)]
     pub actions: ActionParams,
-    /// Monte Carlo estimation of `Q(a)` and `R(s, a)`.
+    /// The paper model's Monte Carlo estimate of `Q(a)` and `R(s, a)`
+    /// (section `estimation`).
     #[serde(default)]
     pub estimation: EstimationParams,
-    /// Closed-loop trials of the grasp pipeline.
+    /// Closed-loop trials of the grasp pipeline (section `trials`); the
+    /// trials' seed must differ from both estimates' seeds.
     #[serde(default)]
     pub trials: TrialParams,
     /// The position model's grid of where the object lies relative to the
-    /// hand.
+    /// hand (section `position`).
     #[serde(default)]
     pub position: PositionGridParams,
-    /// The exploring-start estimate of the position model.
+    /// The exploring-start estimate of the position model (section
+    /// `exploration`).
     #[serde(default)]
     pub exploration: ExplorationParams,
-    /// The pipeline's offline solves.
+    /// The pipeline's offline solves (section `solve`).
     #[serde(default)]
     pub solve: SolveParams,
-    /// Contact-pad error rates (for the sensor suites with pads).
+    /// Contact-pad error rates, for the sensor suites with pads (section
+    /// `pads`).
     #[serde(default)]
     pub pads: PadNoise,
-    /// The grasp POMDP's discount.
+    /// The grasp POMDPs' discount factor, in (0, 1) (0.95, also the default
+    /// when absent).
     #[serde(default = "default_discount")]
     pub discount: f64,
 }
@@ -101,20 +182,34 @@ fn one() -> usize {
     1
 }
 
-/// A checked configuration, with angles in radians.
+/// A checked configuration, with angles in radians and the observation
+/// grid's size derived; made by [`GripperParams::check`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct GripperConfig {
+    /// The parameters as checked, sections included, in the file's units.
     pub params: GripperParams,
+    /// Rest angle of J1, in radians (`params.phi1_deg`).
     pub phi1: f64,
+    /// Rest angle of J2, in radians (`params.phi2_deg`).
     pub phi2: f64,
+    /// Joint-angle sensor noise (standard deviation), in radians
+    /// (`params.sigma_deg`).
     pub sigma: f64,
+    /// The grid's `theta1` range `(min, max)`, in radians: the sensed range
+    /// of J1 and its joint stops.
     pub theta1_range: (f64, f64),
+    /// The grid's `theta2` range `(min, max)`, in radians: the sensed range
+    /// of J2 and its joint stops.
     pub theta2_range: (f64, f64),
+    /// Width of a grid cell, in radians.
     pub cell: f64,
-    /// Cells along `theta1` and `theta2`.
+    /// Cells along `theta1` (30 by default).
     pub n1: usize,
+    /// Cells along `theta2` (30 by default).
     pub n2: usize,
-    /// Problems that do not stop the model from being built.
+    /// Problems that do not stop the model from being built: a largest
+    /// deflection (`Fmax` times the lever arm over the stiffness) that leaves
+    /// the grid, where the joint stops then hold the finger.
     pub warnings: Vec<String>,
 }
 
@@ -147,13 +242,19 @@ impl GripperParams {
         crate::error::from_ron(text, file)
     }
 
-    /// The embedded default parameters.
+    /// The embedded default parameters, [`DEFAULT_CONFIG`], unchecked.
     pub fn default_params() -> Self {
         // The embedded file is part of the crate and checked by its tests.
         Self::from_ron(DEFAULT_CONFIG, "configs/default.ron").unwrap_or_else(|e| panic!("embedded default: {e}"))
     }
 
-    /// Checks every parameter and derives the grid.
+    /// Checks every parameter and derives the grid: each section's fields
+    /// (errors name `section.field`), the discount, the trials' seed against
+    /// both estimates', the gripper's lengths, stiffnesses, friction bounds,
+    /// noise, floor and refinements, and the grid (non-empty ranges holding
+    /// a whole number of cells, at most a million cells, the rest pose
+    /// inside). Deflections that can leave the grid are
+    /// [`GripperConfig::warnings`], not errors.
     pub fn check(mut self) -> Result<GripperConfig> {
         self.scenes = std::mem::take(&mut self.scenes).check().map_err(in_section("scenes"))?;
         self.actions = self.actions.check().map_err(in_section("actions"))?;
@@ -297,7 +398,7 @@ impl GripperParams {
 }
 
 impl GripperConfig {
-    /// The embedded default configuration, checked.
+    /// The embedded default configuration, [`DEFAULT_CONFIG`], checked.
     pub fn default_config() -> Result<Self> {
         GripperParams::default_params().check()
     }
@@ -308,18 +409,29 @@ impl GripperConfig {
         self.params.r_min.map_or(0.0, |r| (r * (theta2 / 2.0).tan()).max(0.0))
     }
 
-    /// The POMDP's states under this configuration's refinement.
+    /// The paper model's states under this configuration's refinement
+    /// (`refine_link2`, `refine_link1`): the fourteen without one.
     pub fn states(&self) -> Vec<crate::states::GraspState> {
         crate::states::GraspState::refined(self.params.refine_link2, self.params.refine_link1)
     }
 
-    /// Number of observation cells.
+    /// Number of joint-angle observation cells, `n1 * n2` (900 by default).
     pub fn num_observations(&self) -> usize {
         self.n1 * self.n2
     }
 
-    /// Centre of cell `(i, j)` in degrees, computed in degrees so that
-    /// printed centres are exact.
+    /// Centre `(theta1, theta2)` of cell `(i, j)` in degrees, computed in
+    /// degrees so that printed centres are exact.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// let config = pomdp_gripper::GripperConfig::default_config()?;
+    /// // The first cell spans [-5, -3] x [15, 17] degrees.
+    /// assert_eq!(config.cell_centre_deg(0, 0), (-4.0, 16.0));
+    /// assert_eq!(config.cell_centre_deg(29, 29), (54.0, 74.0));
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn cell_centre_deg(&self, i: usize, j: usize) -> (f64, f64) {
         let g = &self.params.grid;
         (
@@ -328,7 +440,7 @@ impl GripperConfig {
         )
     }
 
-    /// Centre of cell `(i, j)` in radians.
+    /// Centre `(theta1, theta2)` of cell `(i, j)` in radians.
     pub fn cell_centre(&self, i: usize, j: usize) -> (f64, f64) {
         (
             self.theta1_range.0 + (i as f64 + 0.5) * self.cell,

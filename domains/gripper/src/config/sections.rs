@@ -1,37 +1,57 @@
 //! The sections of a gripper configuration file: the scene distribution,
-//! the actions, the estimates, the position grid, the trials and the pads.
+//! the actions, the estimates, the position grid, the trials, the solves
+//! and the pads.
 //!
 //! Each section is a plain RON struct with its defaults and a `check` that
-//! names the field at fault. They depend on nothing else in the crate, so
-//! the modules that use them and the configuration that holds them import
-//! them from here, and no module imports the configuration back through
-//! them.
+//! names the field at fault; [`GripperParams::check`] prefixes the
+//! section's name (`` `scenes.size` ``). Every field may be left out of a
+//! file and takes its [`Default`], quoted in each field's doc. They depend
+//! on nothing else in the crate, so the modules that use them and the
+//! configuration that holds them import them from here, and no module
+//! imports the configuration back through them.
+//!
+//! [`GripperParams::check`]: crate::config::GripperParams::check
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use pomdp_core::InvalidParameter;
 
-/// Largest number of cells of the position grid (all size classes).
+/// Largest number of cells of the position grid, over all size classes
+/// together (the default grid has 504).
 pub const MAX_CELLS: usize = 20_000;
 
 // ---- from scene.rs
-/// The scene distribution, as written in RON (metres).
+/// The scene distribution, as written in RON (metres): an object drawn
+/// below and beside the resting hand, used by [`crate::scene::draw_scene`]
+/// for the estimates' and the trials' scenes. Each range is `(low, high)`,
+/// drawn from uniformly; the friction coefficient is drawn from
+/// `[mu_min, mu_max]` of the gripper's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SceneParams {
-    /// Probability that an object is a circle (else a regular polygon).
+    /// Probability that an object is a circle, else a regular polygon at a
+    /// uniform orientation; in [0, 1] (0.5).
     pub circle_probability: f64,
-    /// Polygon side counts to choose from, uniformly.
+    /// Polygon side counts to choose from, uniformly; each at least 3, and
+    /// at least one unless `circle_probability` is 1 (`[3, 4, 5, 6]`).
     pub polygon_sides: Vec<usize>,
-    /// Size range: the diameter of a circle, the circumdiameter of a
-    /// polygon.
+    /// Range of the object's size, in metres: the diameter of a circle, the
+    /// circumdiameter of a polygon; positive (10 to 30 mm).
     pub size: (f64, f64),
-    /// Range of the object centre's `x` relative to the hand's centreline.
+    /// Range of the object centre's `x` relative to the hand's centreline,
+    /// in metres, positive to the right (-40 to 40 mm).
     pub offset_x: (f64, f64),
-    /// Range of the gap between the resting fingertips and the object's top.
+    /// Range of the gap between the resting fingertips' line and the top of
+    /// the object's circumscribed circle, in metres; positive (2 to 30 mm).
+    /// A scene in which the resting hand would touch the object is drawn
+    /// again.
     pub gap_below_tips: (f64, f64),
-    /// Radius of the polygons' rounded corners (see [`Shape::Polygon`]).
+    /// Radius of the polygons' rounded corners, in metres (1 mm; see
+    /// [`Shape::Polygon`]): at a sharp corner the contact normal would
+    /// jump, and the equilibrium solve stall.
+    ///
+    /// [`Shape::Polygon`]: crate::geometry::Shape::Polygon
     #[serde(default = "default_corner_radius")]
     pub corner_radius: f64,
 }
@@ -50,6 +70,8 @@ impl Default for SceneParams {
 }
 
 impl SceneParams {
+    /// Checks the probability, the side counts and the three ranges (`size`
+    /// and `gap_below_tips` positive), naming the field at fault.
     pub fn check(self) -> Result<Self> {
         if !(0.0..=1.0).contains(&self.circle_probability) {
             return Err(Error::InvalidConfig(InvalidParameter {
@@ -89,22 +111,33 @@ fn range(field: &'static str, (lo, hi): (f64, f64), positive: bool) -> Result<()
 }
 
 // ---- from actions.rs
-/// Motion sizes and rewards, as written in RON (metres, degrees).
+/// Motion sizes and rewards, as written in RON (metres, degrees): the
+/// actions of `gripper-model.md`, section 6, and the rewards of section 7.
+/// Every motion stops early once a contact force exceeds `Fmax`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ActionParams {
-    /// Length of the four straight motions (5 mm).
+    /// Length of each of the four straight motions (right, left, up, down)
+    /// of the base, in metres; positive (5 mm). It is also the side of the
+    /// position grid's cells.
     pub step: f64,
-    /// Largest travel of a trace action (30 mm).
+    /// Largest travel of a trace action along `+-t2`, the distal link's
+    /// direction, in metres; positive (30 mm).
     pub max_trace: f64,
-    /// Travel before a trace may stop on `theta2` returning to rest (2 mm).
+    /// Travel before a trace may stop on `theta2` returning to rest, in
+    /// metres; positive and at most `max_trace` (2 mm). Without contact a
+    /// trace stops after exactly this travel.
     pub min_trace: f64,
-    /// How close to `phi2` counts as returned (1 deg).
+    /// How close `theta2` must come back to `phi2` for a trace to stop, in
+    /// degrees; positive (1 deg).
     pub rest_tolerance_deg: f64,
+    /// Reward of every motion (-1).
     pub motion_reward: f64,
-    /// Further reward when a motion is stopped by `Fmax`.
+    /// Further reward when a motion is stopped by `Fmax` (-10).
     pub force_stop_reward: f64,
+    /// Reward of a Grasp that holds the object (+100).
     pub grasp_success_reward: f64,
+    /// Reward of a Grasp that does not hold it (-50).
     pub grasp_failure_reward: f64,
 }
 
@@ -124,6 +157,8 @@ impl Default for ActionParams {
 }
 
 impl ActionParams {
+    /// Checks that the lengths and the tolerance are positive, the rewards
+    /// finite and `min_trace <= max_trace`, naming the field at fault.
     pub fn check(self) -> Result<Self> {
         for (field, v) in [
             ("step", self.step),
@@ -162,27 +197,39 @@ impl ActionParams {
 }
 
 // ---- from estimation.rs
-/// Estimation settings.
+/// Settings of the paper model's Monte Carlo estimate
+/// ([`crate::estimation`]): its sample size, its data-collection policy,
+/// the smoothing and the seed. "Without contact" and "in contact" refer to
+/// the right finger's true contact state, which the data policy sees.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct EstimationParams {
+    /// Scenes simulated, one episode each; at least 1 (2000).
     pub scenes: usize,
+    /// Most actions per episode, the approach included; at least 1 (20).
     pub episode_length: usize,
     /// Each episode first moves down a number of times drawn uniformly from
-    /// `0..=approach_steps` (the object starts below), then explores.
+    /// `0..=approach_steps` (the object starts below), then explores (10).
     pub approach_steps: usize,
-    /// Probability of Grasp at a step without contact.
+    /// Probability of Grasp at a step without contact, in [0, 1] (0.06).
     pub grasp_probability_free: f64,
-    /// Probability of Grasp at a step in contact.
+    /// Probability of Grasp at a step in contact, in [0, 1] (0.1).
     pub grasp_probability_contact: f64,
     /// Relative weights of right, left, up, down, trace-down, trace-up
-    /// without contact.
+    /// without contact: non-negative with a positive sum
+    /// (`[0.5, 0.5, 0.2, 6, 0.3, 0.3]`, mostly down, toward the object).
     pub free_weights: [f64; 6],
-    /// The same in contact.
+    /// The same in contact (`[1, 1, 0.5, 3, 1, 1]`).
     pub contact_weights: [f64; 6],
-    /// Additive smoothing.
+    /// Additive smoothing `alpha` of the transition counts,
+    /// `Q(a)_{s,s'} = (n_a(s, s') + alpha) / (sum n + alpha |S|)`; positive
+    /// (0.5).
     pub alpha: f64,
+    /// Rows `(action, state)` with fewer samples than this are flagged in
+    /// the estimate (20).
     pub min_samples: usize,
+    /// Seed of the scenes and of the data policy's streams (0); the trials'
+    /// seed must differ from it.
     pub seed: u64,
 }
 
@@ -204,6 +251,8 @@ impl Default for EstimationParams {
 }
 
 impl EstimationParams {
+    /// Checks the counts, the probabilities, the smoothing and the weights,
+    /// naming the field at fault.
     pub fn check(self) -> Result<Self> {
         let bad = |field: &'static str, message: &str| {
             Error::InvalidConfig(InvalidParameter {
@@ -238,21 +287,29 @@ impl EstimationParams {
 }
 
 // ---- from exploration.rs
-/// Settings of the exploring-start estimate, as written in RON.
+/// Settings of the position model's exploring-start estimate
+/// ([`crate::exploration`]), as written in RON. The defaults quoted are
+/// those of the [`Default`]; the embedded configuration sets `seed` to 2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ExplorationParams {
-    /// Samples wanted in every `(state, action)` row.
+    /// Samples wanted in every `(state, action)` row, 1 to 100 000 (20).
     pub min_samples: usize,
-    /// Random motions after an episode lands, each a visit.
+    /// Random motions after an episode lands, each followed by another
+    /// visit (a sample of every action), at most 1000 (1).
     pub walk_length: usize,
-    /// Rounds of episodes on the cells still short of samples.
+    /// Most rounds of episodes on the cells still short of samples, 1 to
+    /// 1000 (6).
     pub max_rounds: usize,
     /// Attempts on a cell that no episode lands in before it counts as
-    /// unreachable.
+    /// unreachable and leaves the model; at least 1 (12).
     pub give_up_after: usize,
-    /// Most motion steps of an approach.
+    /// Most motion steps of an approach: how far, in cells, from the target
+    /// an episode may start; 1 to 1000 (16).
     pub max_approach: usize,
+    /// Seed of the episodes' streams, of the start distribution's scenes and
+    /// of the empirical observation model's readings (0; 2 in the embedded
+    /// configuration). The trials' seed must differ from it.
     pub seed: u64,
 }
 
@@ -270,6 +327,8 @@ impl Default for ExplorationParams {
 }
 
 impl ExplorationParams {
+    /// Checks that the counts are at least 1 (`walk_length` may be 0) and
+    /// within their bounds, naming the field at fault.
     pub fn check(self) -> Result<Self> {
         for (field, v) in [
             ("min_samples", self.min_samples),
@@ -295,16 +354,22 @@ impl ExplorationParams {
 }
 
 // ---- from position_grid.rs
-/// The grid as written in RON (metres, relative to the hand frame).
+/// The position model's grid as written in RON (metres, in the hand frame
+/// of [`crate::position_grid`]); its cells' side is the motion step,
+/// [`ActionParams::step`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct PositionGridParams {
-    /// Range of the object centre's `x` relative to the centreline.
+    /// Range of the object centre's `x` relative to the hand's centreline,
+    /// in metres, positive to the right: a whole number of motion steps
+    /// (-60 to 60 mm, 24 columns of 5 mm).
     pub x: (f64, f64),
-    /// Range of the object centre's `y` relative to the resting-tip line.
+    /// Range of the object centre's `y` relative to the resting-tip line,
+    /// in metres, positive up: a whole number of motion steps (-50 to
+    /// 55 mm, 21 rows).
     pub y: (f64, f64),
-    /// Diameters that split the objects into size classes, ascending;
-    /// empty for one class.
+    /// Diameters, in metres, that split the objects into size classes:
+    /// positive and ascending; empty (the default) for one class.
     pub size_bounds: Vec<f64>,
 }
 
@@ -364,11 +429,16 @@ impl PositionGridParams {
 }
 
 // ---- from sensors.rs
-/// Error rates of the contact pads.
+/// Error rates of the five binary contact pads of a finger, each reading
+/// independent of the others and of the joint angles given the state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct PadNoise {
+    /// Probability that a pad the state does not press reads "touched", in
+    /// [0, 1) (0.05).
     pub false_positive: f64,
+    /// Probability that a pad the state presses reads "not touched", in
+    /// [0, 1) (0.1).
     pub false_negative: f64,
 }
 
@@ -382,6 +452,7 @@ impl Default for PadNoise {
 }
 
 impl PadNoise {
+    /// Checks that both rates are in [0, 1), naming the field at fault.
     pub fn check(self) -> Result<Self> {
         for (field, v) in [
             ("false_positive", self.false_positive),
@@ -399,16 +470,21 @@ impl PadNoise {
 }
 
 // ---- from trials.rs
-/// Trial settings, as written in RON.
+/// Settings of the closed-loop trials ([`crate::trials`]), as written in
+/// RON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct TrialParams {
-    /// Episodes (scenes) per controller.
+    /// Episodes (scenes) per controller, at least 1 (300).
     pub episodes: usize,
-    /// Actions before an episode is cut as a failure to grasp.
+    /// Most actions of an episode, Grasp included, before it is cut as a
+    /// failure to grasp; at least 1 (40 in the embedded configuration; the
+    /// [`Default`], used when the section or field is absent, is 30). It is
+    /// also the horizon of each policy's evaluation in its own POMDP.
     pub max_steps: usize,
-    /// Seed of the trial scenes and sensor noise; must differ from the
-    /// estimate's.
+    /// Seed of the trial scenes and sensor noise (1); it must differ from
+    /// both estimates' seeds, so the trials run on scenes the estimates
+    /// never saw.
     pub seed: u64,
 }
 
@@ -423,6 +499,7 @@ impl Default for TrialParams {
 }
 
 impl TrialParams {
+    /// Checks that `episodes` and `max_steps` are at least 1.
     pub fn check(self) -> Result<Self> {
         if self.episodes == 0 || self.max_steps == 0 {
             return Err(Error::InvalidConfig(InvalidParameter {
@@ -434,15 +511,19 @@ impl TrialParams {
     }
 }
 
-/// The grasp pipeline's offline solves, as written in RON.
+/// The grasp pipeline's offline solves, as written in RON (read by
+/// [`crate::pipeline::PipelineOptions::from_config`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SolveParams {
-    /// Solver names, each giving one policy row.
+    /// Solver names, each giving one policy row; at least one
+    /// (`["greedy", "qmdp", "hsvi"]`).
     pub solvers: Vec<String>,
-    /// Solver parameters, `[solver.]key=value` (as `--set` takes them).
+    /// Solver parameters, `[solver.]key=value` (as `--set` takes them)
+    /// (`["hsvi.tree_memory_mib=1024"]`: HSVI's belief tree capped at
+    /// 1 GiB).
     pub set: Vec<String>,
-    /// Wall-clock budget of each solve, in seconds.
+    /// Wall-clock budget of each solve, in seconds, in (0, 86400] (30).
     pub time_limit: f64,
 }
 
