@@ -48,10 +48,14 @@ pub use crate::config::sections::ExplorationParams;
 /// joint angles, from which observation models are estimated.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Seen {
+    /// The right finger's true contact state, by its number (1 to 14, see
+    /// [`ContactState::number`]).
     pub right: u8,
+    /// The left finger's true contact state, by its number, in its own
+    /// mirrored convention.
     pub left: u8,
-    /// `(theta1, theta2)` of the right and the left finger, each in its own
-    /// convention.
+    /// `[theta1, theta2]` of the right and then the left finger, in
+    /// radians, each in its own convention (flexion toward the centreline).
     pub theta: [f64; 4],
 }
 
@@ -65,27 +69,35 @@ impl Seen {
         }
     }
 
+    /// The right finger's contact state (No Contact for an unknown
+    /// number).
     pub fn right_state(&self) -> ContactState {
         ContactState::from_number(usize::from(self.right)).unwrap_or(ContactState::NoContact)
     }
 
+    /// The left finger's contact state (No Contact for an unknown number).
     pub fn left_state(&self) -> ContactState {
         ContactState::from_number(usize::from(self.left)).unwrap_or(ContactState::NoContact)
     }
 }
 
-/// The counts of an exploring-start estimate over the cells of a grid.
+/// The counts of an exploring-start estimate over the cells of a grid,
+/// made by [`explore`] and written as `estimate.ron` by `pomdp grasp run`.
+/// Actions are indexed as in [`GraspAction::ALL`], cells as in
+/// [`PositionGrid::index`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Exploration {
+    /// The settings the estimate ran with.
     pub params: ExplorationParams,
     /// `[action][cell]`: the cells a motion led to, with counts (Grasp ends
     /// the episode and has none).
     pub transitions: Vec<Vec<BTreeMap<u32, u32>>>,
-    /// `[action][cell]`: samples of the row.
+    /// `[action][cell]`: samples of the row (simulated actions from the
+    /// cell that did not fail).
     pub samples: Vec<Vec<u32>>,
-    /// `[action][cell]`: summed rewards.
+    /// `[action][cell]`: the rewards of the row's samples, summed.
     pub reward_sum: Vec<Vec<f64>>,
-    /// `[cell]`: grasps that held.
+    /// `[cell]`: grasps from the cell that held.
     pub held: Vec<u32>,
     /// `[action][cell]`: motions that ended in the cell, and how many of
     /// them `Fmax` stopped.
@@ -96,8 +108,10 @@ pub struct Exploration {
     pub attempts: Vec<[u32; 2]>,
     /// Cells given up as unreachable.
     pub unreachable: Vec<u32>,
-    /// Simulated actions, and those whose simulation failed.
+    /// Simulated actions, approaches included.
     pub simulated: u64,
+    /// Simulated actions (or hands set up) whose simulation failed; a
+    /// failure ends its episode or drops its sample.
     pub failures: u64,
     /// Rounds run.
     pub rounds: usize,
@@ -126,7 +140,7 @@ pub struct MarkovCheck {
     pub samples: u64,
 }
 
-/// Smallest part of a row that the Markov check compares.
+/// Smallest part of a row, in samples, that the Markov check compares.
 pub const MARKOV_MIN_PART: u32 = 5;
 
 /// The start of an episode at its landing cell, without a motion before.
@@ -415,8 +429,13 @@ impl Explorer<'_> {
     }
 }
 
-/// Runs the exploring-start estimate over every cell of `grid`. `progress`
-/// is called with the episodes done and planned so far (from any thread).
+/// Runs the exploring-start estimate over every cell of `grid`, in rounds of
+/// parallel episodes, until every reached cell's rows hold
+/// `params.min_samples` samples, every other cell is given up as
+/// unreachable, or `params.max_rounds` have run; then runs the
+/// [`MarkovCheck`]. A seed gives the same estimate on any number of
+/// threads. `progress` is called with the episodes done and planned so far
+/// (from any thread).
 pub fn explore(
     config: &GripperConfig,
     grid: &PositionGrid,

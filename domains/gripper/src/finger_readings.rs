@@ -29,10 +29,23 @@ use crate::observation::ObservationModel;
 use crate::sensors::{SensorSuite, SuiteObservations};
 use crate::states::ContactState;
 
-/// The contact classes, in index order.
+/// The names of the six contact classes, in index order: a class index is
+/// a position in this list.
 pub const CLASSES: [&str; 6] = ["rest", "in1", "in2", "tip", "out2", "out1"];
 
-/// The class of a contact state.
+/// The class index of a contact state (into [`CLASSES`]), as in the
+/// module's table.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::ContactState;
+/// use pomdp_gripper::finger_readings::{CLASSES, class_of_state};
+///
+/// assert_eq!(CLASSES[class_of_state(ContactState::NoContact)], "rest");
+/// assert_eq!(CLASSES[class_of_state(ContactState::Tip2Stick)], "tip");
+/// assert_eq!(CLASSES[class_of_state(ContactState::Link2OutRoll)], "out2");
+/// ```
 pub fn class_of_state(state: ContactState) -> usize {
     match state.number() {
         14 => 0,
@@ -44,13 +57,16 @@ pub fn class_of_state(state: ContactState) -> usize {
     }
 }
 
-/// A suite's reading classes for one finger.
+/// A suite's reading classes for one finger: the class and the most
+/// likely contact state of every raw reading, and `P(class | state)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReadingClasses {
+    /// The sensor suite whose raw readings are classed.
     pub suite: SensorSuite,
-    /// The class of each raw reading.
+    /// The class index of each raw reading, indexed by the reading.
     pub class_of: Vec<u8>,
-    /// `P(class | state)` for the fourteen states, from the analytic model.
+    /// `P(class | state)` for the fourteen states (in the order of
+    /// [`ContactState::ALL`]), from the analytic model: each row sums to 1.
     pub likelihood: Vec<[f64; CLASSES.len()]>,
     /// The most likely contact state of each raw reading (uniform prior).
     pub most_likely: Vec<ContactState>,
@@ -58,7 +74,8 @@ pub struct ReadingClasses {
 
 impl ReadingClasses {
     /// Classes of the suite's readings, from the joint-angle model of the
-    /// paper's fourteen states.
+    /// paper's fourteen states (`joints`, unrefined), which the suite
+    /// combines with the pads' model where it has pads.
     pub fn new(joints: &ObservationModel, suite: SensorSuite) -> Self {
         let observations = SuiteObservations::new(joints, suite);
         let probs = &observations.probs;
@@ -143,21 +160,41 @@ fn fill_from_nearest(states: &mut [ContactState], informative: &[bool], n1: usiz
 
 /// An observation of the position model: both fingers' classes and
 /// whether the last motion stopped short (`Fmax`).
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::finger_readings::HandObservation;
+///
+/// // Six classes per finger and the stop flag: 6 x 6 x 2 observations.
+/// assert_eq!(HandObservation::COUNT, 72);
+/// let o = HandObservation { right: 4, left: 0, stopped: true };
+/// assert_eq!(o.index(), (4 * 6 + 0) * 2 + 1);
+/// assert_eq!(HandObservation::from_index(o.index()), o);
+/// assert_eq!(o.name(), "r-out2.l-rest.stop");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct HandObservation {
+    /// The right finger's class index (into [`CLASSES`]).
     pub right: usize,
+    /// The left finger's class index, read in its own mirrored convention.
     pub left: usize,
+    /// Whether `Fmax` stopped the last motion.
     pub stopped: bool,
 }
 
 impl HandObservation {
-    /// Number of distinct observations.
+    /// Number of distinct observations, 6 x 6 x 2 = 72.
     pub const COUNT: usize = CLASSES.len() * CLASSES.len() * 2;
 
+    /// The observation's index in the position POMDP,
+    /// `(right * 6 + left) * 2 + stopped`.
     pub fn index(self) -> usize {
         (self.right * CLASSES.len() + self.left) * 2 + usize::from(self.stopped)
     }
 
+    /// The observation of an index: the inverse of
+    /// [`HandObservation::index`] on `0..COUNT`.
     pub fn from_index(index: usize) -> Self {
         let n = CLASSES.len();
         Self {
@@ -167,7 +204,9 @@ impl HandObservation {
         }
     }
 
-    /// `r-rest.l-out2.stop`.
+    /// A name without spaces for model files: `r-<right class>.l-<left
+    /// class>`, with `.stop` appended when `Fmax` stopped the motion (as
+    /// `r-rest.l-out2.stop`).
     pub fn name(self) -> String {
         format!(
             "r-{}.l-{}{}",

@@ -23,7 +23,30 @@ use crate::scene::HandPose;
 
 pub use crate::config::sections::PositionGridParams;
 
-/// The checked grid: `nx * ny` cells per size class.
+/// The checked grid: `nx * ny` square cells per size class, the side being
+/// the motion step, over the ranges of [`PositionGridParams`]. Cell indices
+/// run `x` fastest, then `y`, then the size class
+/// (`index = (size * ny + iy) * nx + ix`).
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::position_grid::{PositionGrid, PositionGridParams};
+///
+/// // The default grid: x in [-60, 60] mm, y in [-50, 55] mm, 5-mm cells.
+/// let grid = PositionGrid::new(&PositionGridParams::default(), 0.005)?;
+/// assert_eq!((grid.shape(), grid.len()), ((24, 21), 504));
+/// // 1 mm right of the centreline and 1 mm above the tip line: column 12,
+/// // row 10, the cell whose centre is (2.5, 2.5) mm.
+/// let cell = grid.locate((0.001, 0.001), 0.02);
+/// assert_eq!(cell, 10 * 24 + 12);
+/// assert_eq!(grid.name(cell), "x+2_5y+2_5");
+/// // Moving the hand down 5 mm raises the object one row in the hand frame.
+/// assert_eq!(grid.shifted(cell, (0.0, -0.005)), cell + 24);
+/// // Far outside, a position clamps onto the corner cell.
+/// assert_eq!(grid.locate((-1.0, -1.0), 0.02), 0);
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionGrid {
     x0: f64,
@@ -36,14 +59,35 @@ pub struct PositionGrid {
 
 pub use crate::config::sections::MAX_CELLS;
 
-/// The hand frame of a configuration: where its origin (centreline, resting
-/// tip line) lies relative to the right J1.
+/// The hand frame of a configuration: where its origin (on the centreline,
+/// on the line through the resting fingertips) lies relative to the right
+/// J1. Its axes are the palm frame's, so converting is a translation.
+///
+/// # Examples
+///
+/// ```
+/// use nalgebra::Point2;
+/// use pomdp_gripper::{GripperConfig, position_grid::HandFrame};
+///
+/// let config = GripperConfig::default_config()?;
+/// let frame = HandFrame::of(&config);
+/// // The centreline lies half the palm width (95 mm) left of the right J1.
+/// let (x, _) = frame.relative(Point2::origin(), (-0.095, -0.2));
+/// assert!(x.abs() < 1e-12);
+/// // Moving the base 5 mm right moves the object 5 mm left in the frame.
+/// let (x, _) = frame.relative(Point2::new(0.005, 0.0), (-0.095, -0.2));
+/// assert!((x + 0.005).abs() < 1e-12);
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandFrame {
     offset: Vector2<f64>,
 }
 
 impl HandFrame {
+    /// The frame of a configuration: its origin lies `palm_width / 2` left
+    /// of the right J1, at the height of the fingertips at rest
+    /// (`(phi1, phi2)`).
     pub fn of(config: &GripperConfig) -> Self {
         let rest = HandPose::new(
             config,
@@ -56,13 +100,16 @@ impl HandFrame {
         }
     }
 
-    /// The object's centre in the hand frame, for the right J1 at `base`.
+    /// The object's centre in the hand frame, in metres, for the right J1
+    /// at `base`; `centre` is in the palm frame at the start (the scene's
+    /// frame).
     pub fn relative(&self, base: Point2<f64>, centre: (f64, f64)) -> (f64, f64) {
         let r = Point2::new(centre.0, centre.1) - base - self.offset;
         (r.x, r.y)
     }
 
-    /// The point of the palm frame at `relative` for the right J1 at `base`.
+    /// The point of the palm frame at `relative` (hand frame, metres) for
+    /// the right J1 at `base`: the inverse of [`HandFrame::relative`].
     pub fn absolute(&self, base: Point2<f64>, relative: (f64, f64)) -> (f64, f64) {
         let p = base + self.offset + Vector2::new(relative.0, relative.1);
         (p.x, p.y)
@@ -72,14 +119,19 @@ impl HandFrame {
 /// One cell: column, row and size class.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Cell {
+    /// Column, from the lowest `x` (left), in `0..nx`.
     pub ix: usize,
+    /// Row, from the lowest `y` (below), in `0..ny`.
     pub iy: usize,
+    /// Size class, from the smallest objects, in `0..size_classes()`.
     pub size: usize,
 }
 
 impl PositionGrid {
-    /// The grid of checked parameters, with cells of side `cell` (the
-    /// motion step).
+    /// The grid of `params`, with cells of side `cell` (the motion step, in
+    /// metres). Errors name the field at fault: a range that is empty or
+    /// not a whole number of cells, size bounds that are not positive and
+    /// ascending, or more than [`MAX_CELLS`] cells.
     pub fn new(params: &PositionGridParams, cell: f64) -> Result<Self> {
         let (nx, ny) = params.cells(cell)?;
         Ok(Self {
@@ -92,36 +144,39 @@ impl PositionGrid {
         })
     }
 
-    /// Cells in all.
+    /// Cells in all, over every size class.
     pub fn len(&self) -> usize {
         self.nx * self.ny * self.size_classes()
     }
 
+    /// Whether the grid has no cell (never, for a checked grid).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
-    /// Columns and rows.
+    /// Columns and rows `(nx, ny)` of one size class.
     pub fn shape(&self) -> (usize, usize) {
         (self.nx, self.ny)
     }
 
-    /// Side of a cell (the motion step).
+    /// Side of a cell, in metres (the motion step).
     pub fn cell_size(&self) -> f64 {
         self.cell
     }
 
+    /// Number of size classes: one more than the size bounds.
     pub fn size_classes(&self) -> usize {
         self.size_bounds.len() + 1
     }
 
-    /// The size class of an object of diameter `d`.
+    /// The size class of an object of diameter `d` (metres): the number of
+    /// size bounds at or below `d`.
     pub fn size_class(&self, d: f64) -> usize {
         self.size_bounds.iter().take_while(|&&b| d >= b).count()
     }
 
     /// The diameter range of a size class within `sizes` (the scene
-    /// distribution's range).
+    /// distribution's range), in metres: the class's bounds clipped to it.
     pub fn size_range(&self, class: usize, sizes: (f64, f64)) -> (f64, f64) {
         let lo = if class == 0 {
             sizes.0
@@ -132,8 +187,8 @@ impl PositionGrid {
         (lo, hi)
     }
 
-    /// The cell index of an object centred at `relative` (clamped onto the
-    /// grid's edge) with diameter `d`.
+    /// The cell index of an object centred at `relative` (hand frame,
+    /// metres; clamped onto the grid's edge) with diameter `d`.
     pub fn locate(&self, relative: (f64, f64), d: f64) -> usize {
         let bin = |v: f64, lo: f64, n: usize| ((((v - lo) / self.cell).floor()).max(0.0) as usize).min(n - 1);
         self.index(Cell {
@@ -143,10 +198,12 @@ impl PositionGrid {
         })
     }
 
+    /// The index of a cell, `(size * ny + iy) * nx + ix`.
     pub fn index(&self, c: Cell) -> usize {
         (c.size * self.ny + c.iy) * self.nx + c.ix
     }
 
+    /// The cell of an index: the inverse of [`PositionGrid::index`].
     pub fn cell(&self, index: usize) -> Cell {
         Cell {
             ix: index % self.nx,
@@ -155,20 +212,21 @@ impl PositionGrid {
         }
     }
 
-    /// The lower-left corner of a cell, relative to the hand.
+    /// The lower-left corner of a cell, relative to the hand, in metres.
     pub fn corner(&self, index: usize) -> (f64, f64) {
         let c = self.cell(index);
         (self.x0 + c.ix as f64 * self.cell, self.y0 + c.iy as f64 * self.cell)
     }
 
-    /// The centre of a cell, relative to the hand.
+    /// The centre of a cell, relative to the hand, in metres.
     pub fn centre(&self, index: usize) -> (f64, f64) {
         let (x, y) = self.corner(index);
         (x + 0.5 * self.cell, y + 0.5 * self.cell)
     }
 
-    /// The cell a free motion of the base by `(dx, dy)` leads to (the
-    /// object moves by the opposite in the hand frame).
+    /// The cell a free motion of the base by `motion = (dx, dy)` (metres)
+    /// leads to: the object moves by the opposite in the hand frame, and
+    /// keeps its size class. Clamped onto the grid's edge.
     pub fn shifted(&self, index: usize, motion: (f64, f64)) -> usize {
         let (x, y) = self.centre(index);
         let c = self.cell(index);

@@ -41,18 +41,40 @@ use crate::sensors::sample_observation;
 use crate::states::GraspAction;
 use pomdp_core::InvalidParameter;
 
-/// Where the model's `P(classes | s')` comes from.
+/// Where the model's `P(classes | s')` comes from (`--observations` of
+/// `pomdp grasp run`).
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::position_model::ObservationSource;
+///
+/// let source: ObservationSource = "empirical".parse()?;
+/// assert_eq!(source, ObservationSource::Empirical);
+/// assert_eq!(source.name(), "empirical");
+/// assert!("measured".parse::<ObservationSource>().is_err());
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ObservationSource {
+    /// The paper's analytic `P(o | s)` of each finger's contact state,
+    /// summed over the class and weighted by the contact states seen in the
+    /// cell (the default).
     Analytic,
+    /// The classes of simulated noisy readings of the configurations seen
+    /// in the cell, smoothed toward uniform.
     Empirical,
+    /// The mean of the analytic and the empirical distributions.
     Mixed,
 }
 
 impl ObservationSource {
+    /// Every source, in the order of their names in errors.
     pub const ALL: [ObservationSource; 3] = [Self::Analytic, Self::Empirical, Self::Mixed];
 
+    /// The source's name on the command line: `analytic`, `empirical` or
+    /// `mixed`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Analytic => "analytic",
@@ -61,6 +83,8 @@ impl ObservationSource {
         }
     }
 
+    /// The source of a name; an unknown name is an error naming the field
+    /// `observations`.
     pub fn from_name(name: &str) -> Result<Self> {
         Self::ALL.into_iter().find(|s| s.name() == name).ok_or_else(|| {
             Error::InvalidConfig(InvalidParameter {
@@ -93,7 +117,10 @@ const ALPHA: f64 = 0.5;
 /// The position POMDP and how its states map to the grid.
 #[derive(Debug, Clone)]
 pub struct PositionModel {
+    /// The POMDP: the reached cells, then `done`; the seven actions of
+    /// [`GraspAction::ALL`]; the [`HandObservation::COUNT`] observations.
     pub pomdp: Pomdp,
+    /// The grid whose cells the states are.
     pub grid: PositionGrid,
     /// The grid cell of each state but the last (`done`).
     pub cells: Vec<usize>,
@@ -105,13 +132,32 @@ pub struct PositionModel {
 }
 
 impl PositionModel {
-    /// Index of the `done` state.
+    /// Index of the `done` state, the last one.
     pub fn done(&self) -> usize {
         self.cells.len()
     }
 }
 
-/// The nominal displacement of the base by a motion, in free space.
+/// The nominal displacement `(dx, dy)` of the base by a motion in free
+/// space, in metres: one motion step for the straight motions, the minimum
+/// trace travel along `+-t2` at rest for the traces (a trace without
+/// contact stops there), and none for Grasp.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::{GraspAction, GripperConfig, position_model::free_motion};
+///
+/// let config = GripperConfig::default_config()?;
+/// let actions = &config.params.actions;
+/// assert_eq!(free_motion(GraspAction::Down, actions, &config), (0.0, -0.005));
+/// // At rest the distal link points 70 degrees from the palm normal: a
+/// // trace-down of 2 mm goes toward the centreline (-x) and down.
+/// let (dx, dy) = free_motion(GraspAction::TraceDown, actions, &config);
+/// assert!((dx + 0.002 * 70f64.to_radians().sin()).abs() < 1e-12);
+/// assert!((dy + 0.002 * 70f64.to_radians().cos()).abs() < 1e-12);
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
 pub fn free_motion(action: GraspAction, actions: &ActionParams, config: &GripperConfig) -> (f64, f64) {
     let d = actions.step;
     match action {
@@ -130,7 +176,12 @@ pub fn free_motion(action: GraspAction, actions: &ActionParams, config: &Gripper
 }
 
 /// The starting cells of the scene distribution: a histogram over the grid
-/// of `draws` scenes (seeded), with the hand at its start.
+/// of `draws` scenes drawn with `seed`, with the hand at its start,
+/// normalised to sum 1 (the pipeline draws [`START_DRAWS`] with the
+/// exploration's seed). Each object is placed by its centre and its
+/// circumdiameter.
+///
+/// [`START_DRAWS`]: crate::pipeline::START_DRAWS
 pub fn start_distribution(
     config: &GripperConfig,
     grid: &PositionGrid,
@@ -206,7 +257,15 @@ fn class_distribution(
     }
 }
 
-/// Builds the POMDP. `start` is a distribution over the grid's cells.
+/// Builds the position POMDP described in the module's documentation from
+/// an exploring-start estimate and one finger's reading classes; `start`
+/// is a distribution over the grid's cells (as from
+/// [`start_distribution`]). The start mass on cells the estimate never
+/// reached is dropped and the rest renormalised
+/// ([`PositionModel::start_mass_dropped`]).
+///
+/// Errors: an estimate or start of another grid's size, an estimate that
+/// reached no cell or none of the starting cells.
 pub fn build_position_model(
     config: &GripperConfig,
     grid: &PositionGrid,
