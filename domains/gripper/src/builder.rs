@@ -1,5 +1,7 @@
-//! Assembles the grasp POMDP from an observation model and given
-//! transitions and rewards (estimated by the simulator, or read from RON).
+//! Assembles the paper's grasp POMDP from a sensor suite's observation
+//! model and given transitions and rewards (estimated by the simulator in
+//! [`crate::estimation`], or read from RON), with the start belief on No
+//! Contact (`docs/grasp-domain.md`, "The paper's POMDP").
 
 use pomdp_core::{ModelParts, Pomdp, SparseMatrix};
 use serde::{Deserialize, Serialize};
@@ -10,27 +12,74 @@ use crate::states::{ContactState, GraspAction, GraspState};
 use pomdp_core::InvalidParameter;
 
 /// Transitions and rewards of the grasp POMDP, one entry per action in the
-/// order of [`GraspAction::ALL`].
+/// order of [`GraspAction::ALL`]; states are indexed in the order of the
+/// state list given to [`build_pomdp`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GraspDynamics {
+    /// The POMDP's discount factor, in (0, 1] (the configuration's
+    /// `discount`, 0.95 by default).
     pub discount: f64,
-    /// `[action][state][next state]`, row-stochastic.
+    /// `Q(a)` as `[action][state][next state]`: each row sums to 1.
     pub transitions: Vec<Vec<Vec<f64>>>,
-    /// `[action][state]`.
+    /// `R(s, a)` as `[action][state]`: the expected immediate reward of
+    /// taking the action in the state.
     pub rewards: Vec<Vec<f64>>,
-    /// The start belief; all mass on No Contact when absent.
+    /// The start belief over the states; when absent, all mass on No
+    /// Contact (the one not between the fingers, in the split model).
     pub start: Option<Vec<f64>>,
 }
 
 impl GraspDynamics {
-    /// Reads dynamics from RON text.
+    /// Reads dynamics from RON text (`GraspDynamics(discount: ..., ...)`);
+    /// `file` names the source in errors.
     pub fn from_ron(text: &str, file: &str) -> Result<Self> {
         crate::error::from_ron(text, file)
     }
 }
 
-/// Builds the POMDP. The observation matrix is the same for every action
-/// (the paper's `B(o)`).
+/// Builds the POMDP over `states` (the paper's fourteen, a refinement, or
+/// the split fifteen) with the suite's `P(o | s)` as the observation matrix
+/// of every action (the paper's `B(o)`; a No Contact state between the
+/// fingers reads like No Contact). The states are named by
+/// [`GraspState::identifier`], the actions by [`GraspAction::name`].
+///
+/// Errors: observation rows, transitions or rewards whose sizes do not
+/// match the states and the seven actions name the part at fault
+/// ([`Error::InvalidConfig`]); a row that is not a distribution is refused
+/// by the model layer ([`Error::Core`]).
+///
+/// # Examples
+///
+/// Motions that keep the state and a Grasp that returns to No Contact, on
+/// a coarse 6-degree observation grid:
+///
+/// ```
+/// use pomdp_gripper::sensors::{SensorSuite, SuiteObservations};
+/// use pomdp_gripper::{GraspAction, GraspDynamics, GraspState, GripperParams, ObservationModel, build_pomdp};
+///
+/// let mut params = GripperParams::default_params();
+/// params.grid.cell_deg = 6.0;
+/// let config = params.check()?;
+/// let joints = ObservationModel::build(&config);
+/// let observations = SuiteObservations::new(&joints, SensorSuite::JointAngles);
+/// let states = GraspState::paper_states();
+/// let n = states.len();
+/// let stay: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect()).collect();
+/// let reset: Vec<Vec<f64>> = (0..n).map(|_| (0..n).map(|j| f64::from(u8::from(j == n - 1))).collect()).collect();
+/// let mut transitions = vec![stay; 6];
+/// transitions.push(reset);
+/// let dynamics = GraspDynamics {
+///     discount: 0.95,
+///     transitions,
+///     rewards: vec![vec![-1.0; n]; GraspAction::ALL.len()],
+///     start: None,
+/// };
+/// let pomdp = build_pomdp(&observations, &states, &dynamics)?;
+/// // 14 states, 7 actions, 10 x 10 joint cells; the start is No Contact.
+/// assert_eq!((pomdp.num_states(), pomdp.num_actions(), pomdp.num_observations()), (14, 7, 100));
+/// assert_eq!(pomdp.start_belief().get(13), 1.0);
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
 pub fn build_pomdp(observations: &SuiteObservations, states: &[GraspState], dynamics: &GraspDynamics) -> Result<Pomdp> {
     let ns = states.len();
     let na = GraspAction::ALL.len();

@@ -47,33 +47,44 @@ use crate::states::{ContactState, GraspAction};
 
 pub use crate::config::sections::EstimationParams;
 
-/// Labels counted: the paper's fourteen states and No Contact with the
-/// object between the fingers ([`BETWEEN_FINGERS`]).
+/// Labels counted: the paper's fourteen states (labels 0 to 13, state
+/// number minus one) and No Contact with the object between the fingers
+/// ([`BETWEEN_FINGERS`]).
 pub const LABELS: usize = 15;
-/// The label of No Contact with the object's centre inside the grasp
-/// polygon.
+/// The label (0-based, state 15) of No Contact with the object wholly
+/// inside the resting hand's outline: its circumscribed disc inside the
+/// grasp polygon J1L, J2L, tipL, tipR, J2R, J1R of the fingers at rest, at
+/// the hand's current base.
 pub const BETWEEN_FINGERS: usize = 14;
 const NS: usize = LABELS;
 const NA: usize = 7;
 
-/// Counts from the simulation.
+/// Counts from the simulation, over [`LABELS`] labels (or the paper's
+/// fourteen, after [`Counts::merged`]); actions in the order of
+/// [`GraspAction::ALL`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Counts {
-    /// `[a][s][s']`.
+    /// `n_a(s, s')` as `[a][s][s']`: motions from label `s` that ended in
+    /// `s'` (Grasp, which ends the episode, has none).
     pub transitions: Vec<Vec<Vec<u64>>>,
-    /// `[a][s]`: sum of rewards and number of samples.
+    /// `[a][s]`: the sum of the rewards of the row's samples.
     pub reward_sum: Vec<Vec<f64>>,
+    /// `[a][s]`: the number of samples of the row (actions taken from `s`
+    /// that did not fail).
     pub samples: Vec<Vec<u64>>,
     /// Steps whose right finger touched more than one feature.
     pub multiple_contacts: u64,
     /// Steps whose simulation failed (the episode was cut there).
     pub failures: u64,
+    /// Grasps that held.
     pub grasp_successes: u64,
+    /// Grasps tried.
     pub grasps: u64,
-    /// Grasps that held, by the state they were tried from.
+    /// `[s]`: grasps that held, by the label they were tried from.
     #[serde(default)]
     pub held_by_state: Vec<u64>,
-    /// `[state][cell]`: noisy joint readings per true label.
+    /// `[s][cell]`: noisy joint readings per true label, one before every
+    /// action that did not fail (empty until the first is counted).
     pub readings: Vec<Vec<u64>>,
 }
 
@@ -159,20 +170,27 @@ impl Counts {
     }
 }
 
-/// The estimate, with everything needed to reproduce it.
+/// The estimate, with everything needed to reproduce it; written as RON by
+/// `pomdp grasp estimate --out` (see `docs/file-formats.md`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GraspEstimate {
+    /// The scene distribution the episodes were drawn from.
     pub scene_distribution: SceneParams,
+    /// The estimation settings, seed included.
     pub params: EstimationParams,
+    /// The data-collection policy, in words.
     pub data_policy: String,
     /// Counts over the fifteen labels (see [`LABELS`]); [`Counts::merged`]
     /// gives the paper's fourteen.
     pub counts: Counts,
-    /// The paper's fourteen states: `[a][s][s']`.
+    /// The smoothed `Q(a)` over the paper's fourteen states, `[a][s][s']`;
+    /// each row sums to 1.
     pub transitions: Vec<Vec<Vec<f64>>>,
-    /// `[a][s]`.
+    /// `R(s, a)` over the fourteen states, `[a][s]`: the mean reward, or the
+    /// nominal one where a row has no sample.
     pub rewards: Vec<Vec<f64>>,
-    /// `(action, state)` rows with fewer than `min_samples` samples.
+    /// `(action name, state number)` rows with fewer than `min_samples`
+    /// samples.
     pub flagged_rows: Vec<(String, usize)>,
     /// The same over fifteen states, No Contact split by whether the
     /// object is between the fingers (state 15).
@@ -182,16 +200,19 @@ pub struct GraspEstimate {
 /// Smoothed transitions and mean rewards over some set of states.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SmoothedModel {
-    /// `[a][s][s']`.
+    /// The smoothed `Q(a)`, `[a][s][s']`; Grasp's rows lead to No Contact.
     pub transitions: Vec<Vec<Vec<f64>>>,
-    /// `[a][s]`.
+    /// `R(s, a)`, `[a][s]`: the mean reward, or the nominal one where a row
+    /// has no sample.
     pub rewards: Vec<Vec<f64>>,
-    /// `(action, state)` rows with fewer than `min_samples` samples.
+    /// `(action name, state number)` rows with fewer than `min_samples`
+    /// samples.
     pub flagged_rows: Vec<(String, usize)>,
 }
 
 /// The empirical `P(o|s)` of the simulated readings against the analytic
-/// model: total variation per state, where the state has readings.
+/// model: `(state number, readings, total variation)` for each of the
+/// fourteen states that has readings, in state order.
 pub fn observation_validation(
     estimate: &GraspEstimate,
     model: &crate::observation::ObservationModel,
@@ -303,8 +324,11 @@ fn one_scene(
     (counts, readings)
 }
 
-/// Simulates `params.scenes` scenes and estimates `Q(a)` and `R(s, a)`.
-/// `progress` is called with the number of scenes done (from any thread).
+/// Simulates `params.scenes` scenes, one episode each, and estimates `Q(a)`
+/// and `R(s, a)` as the module describes. A seed gives the same estimate on
+/// any number of threads. `progress` is called with the number of scenes
+/// done (from any thread). A simulation failure cuts its episode and is
+/// counted, not returned.
 pub fn estimate(
     config: &GripperConfig,
     scenes: &SceneParams,
@@ -368,7 +392,9 @@ fn smooth(counts: &Counts, params: &EstimationParams, actions: &ActionParams) ->
     }
 }
 
-/// The estimate from counts over the fifteen labels.
+/// The estimate from counts over the fifteen labels: the smoothed
+/// fourteen-state model (the counts merged) and the fifteen-state split
+/// model, with the data policy described from `params`.
 pub fn finish(scenes: SceneParams, params: EstimationParams, actions: &ActionParams, counts: Counts) -> GraspEstimate {
     let paper = smooth(&counts.merged(), &params, actions);
     let split = smooth(&counts, &params, actions);
