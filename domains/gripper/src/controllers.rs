@@ -16,9 +16,12 @@ use crate::states::{ContactState, GraspAction};
 /// What the sensors reported after an action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Sensed {
+    /// The action just taken.
     pub action: GraspAction,
-    /// The right and the left finger's raw readings, in the suite's space.
+    /// The right finger's raw reading, an index in the suite's space (a
+    /// joint-angle cell, a pad mask, or both).
     pub right: usize,
+    /// The left finger's raw reading, read in its own mirrored convention.
     pub left: usize,
     /// Whether `Fmax` stopped the motion.
     pub stopped: bool,
@@ -27,11 +30,18 @@ pub struct Sensed {
 /// The simulator's ground truth, which only the oracle may read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Truth {
-    /// The object's centre in the hand frame (centreline, resting-tip line).
+    /// The object's centre in the hand frame (from the centreline and the
+    /// resting-tip line, see [`crate::position_grid::HandFrame`]), in
+    /// metres.
     pub relative: (f64, f64),
 }
 
-/// One episode of a controller.
+/// One episode of a controller: the state it keeps between actions (a
+/// belief, a plan, odometry). The trials alternate [`act`] and [`observe`]
+/// until the episode ends.
+///
+/// [`act`]: ControllerEpisode::act
+/// [`observe`]: ControllerEpisode::observe
 pub trait ControllerEpisode {
     /// The next action. `truth` is there for the oracle; every other
     /// controller ignores it.
@@ -49,14 +59,19 @@ pub trait ControllerEpisode {
     }
 }
 
-/// A way of choosing grasp actions.
+/// A way of choosing grasp actions; the trials run its episodes in
+/// parallel, one per scene.
 pub trait GraspController: Sync {
+    /// The controller's row name in the results (`oracle`,
+    /// `tactile-search`, a solver's name, ...).
     fn name(&self) -> String;
+    /// A fresh episode, from the hand's start.
     fn start(&self) -> Box<dyn ControllerEpisode + '_>;
 }
 
 /// Turns what the sensors reported into an observation of a POMDP.
 pub trait ObservationEncoder: Sync {
+    /// The observation index of what the sensors reported.
     fn encode(&self, sensed: &Sensed) -> usize;
 }
 
@@ -81,11 +96,18 @@ impl ObservationEncoder for ReadingClasses {
     }
 }
 
-/// A POMDP policy acting on the belief, updated by `p' = p Q(a) B(o) / N`.
+/// A POMDP policy acting on the belief, updated by `p' = p Q(a) B(o) / N`
+/// from the model's start belief. An observation that the model rules out
+/// restarts the belief from that observation's likelihood alone (counted
+/// in [`ControllerEpisode::belief_resets`]).
 pub struct BeliefController<'a> {
+    /// The row name in the results.
     pub name: String,
+    /// The POMDP whose belief the policy acts on.
     pub model: &'a Pomdp,
+    /// The solved policy.
     pub policy: &'a dyn Policy,
+    /// How the sensors' reports become the model's observations.
     pub encoder: &'a dyn ObservationEncoder,
 }
 
@@ -155,7 +177,7 @@ impl GraspController for BeliefController<'_> {
     }
 }
 
-/// Baseline: Grasp at once.
+/// Baseline: Grasp at once, from the start pose (row `grasp-immediately`).
 pub struct GraspImmediately;
 
 struct Immediate;
@@ -182,7 +204,10 @@ impl GraspController for GraspImmediately {
 /// (its most likely state is not No Contact), then grasp; after
 /// `max_descents` moves without contact, grasp anyway.
 pub struct ScriptedDescent<'a> {
+    /// The reading classes that give the right finger's most likely state.
     pub classes: &'a ReadingClasses,
+    /// Most moves down before grasping anyway (the pipeline uses the trials'
+    /// `max_steps` minus one).
     pub max_descents: usize,
 }
 
@@ -232,9 +257,16 @@ impl GraspController for ScriptedDescent<'_> {
 /// - an inside contact: the object is between the fingers, next to that
 ///   finger: move one step toward it (centring the hand), then grasp.
 pub struct TactileSearch<'a> {
+    /// The reading classes that give each finger's most likely state.
     pub classes: &'a ReadingClasses,
+    /// Motion steps below the start, by odometry (downs minus ups, a
+    /// stopped descent not counted), at which a hand without contact grasps
+    /// (11 in the pipeline's default).
     pub grasp_depth: i32,
+    /// Steps up after an outside or fingertip contact (2 in the pipeline).
     pub lift: usize,
+    /// Steps toward the touched side after an outside contact (4 in the
+    /// pipeline).
     pub over: usize,
 }
 
@@ -315,11 +347,15 @@ impl GraspController for TactileSearch<'_> {
 }
 
 /// The ceiling: reads the object's centre from the simulator, centres the
-/// hand over it in motion steps, descends until the centre is
-/// `grasp_height` above the resting-tip line (or a descent stops short),
-/// and grasps.
+/// hand over it in motion steps (to within half a step), descends until
+/// the centre is `grasp_height` above the resting-tip line (or a descent
+/// stops short), and grasps.
 pub struct Oracle {
+    /// The motion step, in metres: the hand is centred once the object lies
+    /// within half of it of the centreline.
     pub step: f64,
+    /// Height of the object's centre above the resting-tip line at which
+    /// the oracle grasps, in metres (30 mm in the pipeline).
     pub grasp_height: f64,
 }
 

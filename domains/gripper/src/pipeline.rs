@@ -64,6 +64,8 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
+    /// The model's name on the command line (`--model`): `position` or
+    /// `paper`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Position => "position",
@@ -71,6 +73,19 @@ impl ModelKind {
         }
     }
 
+    /// The model of a name; an unknown name is an error naming the field
+    /// `model`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::pipeline::ModelKind;
+    ///
+    /// assert_eq!(ModelKind::from_name("paper")?, ModelKind::Paper);
+    /// assert_eq!("position".parse::<ModelKind>()?.name(), "position");
+    /// assert!(ModelKind::from_name("contact").is_err());
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn from_name(name: &str) -> Result<Self> {
         match name {
             "position" => Ok(Self::Position),
@@ -91,18 +106,23 @@ impl std::str::FromStr for ModelKind {
     }
 }
 
-/// Episodes of the Monte Carlo evaluation of a policy inside its own POMDP.
+/// Episodes of the Monte Carlo evaluation of a policy inside its own POMDP,
+/// each over the trials' `max_steps`.
 pub const MODEL_EPISODES: usize = 4000;
 
-/// What the pipeline builds and solves, before checking.
+/// What the pipeline builds and solves, before checking (with
+/// [`Check::check`] into a [`PipelineConfig`]).
 #[derive(Debug, Clone)]
 pub struct PipelineOptions {
+    /// The abstraction of the POMDP (the position model by default).
     pub model: ModelKind,
+    /// Where the position model's `P(classes | s')` comes from; the paper's
+    /// model takes only [`ObservationSource::Analytic`].
     pub observations: ObservationSource,
     /// The offline solvers with their parameters, each giving one policy
-    /// row.
+    /// row; at least one, and each must give a policy.
     pub solvers: Vec<SolverSettings>,
-    /// Wall-clock budget of each solve, in seconds.
+    /// Wall-clock budget of each solve, in seconds, in (0, 86400].
     pub time_limit: f64,
     /// Set from elsewhere (a Ctrl-C handler) to stop the solves; each keeps
     /// its best policy so far.
@@ -135,13 +155,19 @@ checked! {
     pub struct PipelineConfig(CheckedPipelineParts);
 }
 
-/// The parts of [`PipelineConfig`].
+/// The parts of [`PipelineConfig`], read through it: the fields of
+/// [`PipelineOptions`] once checked.
 #[derive(Debug, Clone)]
 pub struct CheckedPipelineParts {
+    /// The abstraction of the POMDP.
     pub model: ModelKind,
+    /// Where the position model's `P(classes | s')` comes from.
     pub observations: ObservationSource,
+    /// The checked solvers, each giving one policy row.
     pub solvers: Vec<SolverConfig>,
+    /// Wall-clock budget of each solve, in seconds, in (0, 86400].
     pub time_limit: f64,
+    /// Set from elsewhere to stop the solves; each keeps its best policy.
     pub stop: Option<Arc<AtomicBool>>,
 }
 
@@ -194,6 +220,8 @@ impl Check for PipelineOptions {
 }
 
 /// Reports the pipeline's progress: stages with a known amount of work.
+/// Every method does nothing by default; the calls may come from any
+/// thread.
 pub trait PipelineProgress: Sync {
     /// A stage starts with `total` units of work (0 when unknown).
     fn stage(&self, _name: &str, _total: u64) {}
@@ -211,12 +239,17 @@ impl PipelineProgress for NoProgress {}
 /// The estimate behind the models.
 #[derive(Debug, Clone)]
 pub enum Estimate {
+    /// The position model's exploring-start estimate.
     Position {
+        /// The grid of the configuration's `position` section.
         grid: PositionGrid,
+        /// The counts over the grid's cells.
         exploration: Box<Exploration>,
-        /// The scene distribution's starting cells.
+        /// The scene distribution's starting cells: a distribution over the
+        /// grid from [`START_DRAWS`] scenes.
         start: Vec<f64>,
     },
+    /// The paper model's estimate over the fourteen (and fifteen) labels.
     Paper(Box<GraspEstimate>),
 }
 
@@ -224,13 +257,21 @@ pub enum Estimate {
 /// and the estimate.
 #[derive(Debug, Clone)]
 pub struct Prepared {
+    /// The configuration everything was built from.
     pub config: GripperConfig,
+    /// The analytic joint-angle model `P(o | s)` of the fourteen states.
     pub joints: ObservationModel,
+    /// The estimate of the chosen model.
     pub estimate: Estimate,
+    /// Wall-clock time of the estimate, in seconds.
     pub estimate_seconds: f64,
 }
 
-/// Builds the observation model and runs the estimate.
+/// Builds the observation model and runs the estimate of `options.model`:
+/// the exploring-start estimate and the start distribution for the
+/// position model, the paper model's Monte Carlo estimate otherwise (steps
+/// 1 and 2 of `docs/grasp-domain.md`, "The pipeline"). This is the slow
+/// part shared by every sensor suite.
 pub fn prepare(config: &GripperConfig, options: &PipelineConfig, progress: &dyn PipelineProgress) -> Result<Prepared> {
     let started = Instant::now();
     let joints = ObservationModel::build(config);
@@ -269,7 +310,8 @@ pub fn prepare(config: &GripperConfig, options: &PipelineConfig, progress: &dyn 
     })
 }
 
-/// Scenes drawn for the start distribution of the position model.
+/// Scenes drawn for the start distribution of the position model (with the
+/// exploration's seed, not the trials').
 pub const START_DRAWS: usize = 20_000;
 
 /// A solved policy.
@@ -277,31 +319,39 @@ pub const START_DRAWS: usize = 20_000;
 pub struct SolvedPolicy {
     /// The row's name: the solver's, with the model's suffix.
     pub name: String,
-    /// Which of the suite's models it solves.
+    /// Which of the suite's models it solves (an index into
+    /// [`SuiteRun::models`]).
     pub model: usize,
+    /// The policy, as alpha vectors.
     pub policy: AlphaVectorPolicy,
+    /// The solver's report: time, bounds at b0, why it stopped.
     pub report: SolveReport,
 }
 
 /// One row of the results table.
 #[derive(Debug, Clone, Serialize)]
 pub struct PolicyRow {
+    /// The row's trials in the simulator, its name included.
     #[serde(flatten)]
     pub trials: TrialSummary,
     /// Whether the row is a POMDP policy (else a rule or the oracle).
     pub pomdp: bool,
     /// Seconds to solve (POMDP policies only).
     pub solve_seconds: Option<f64>,
-    /// The solver's lower and upper bound at b0, where it has them.
+    /// The solver's lower bound on the value at b0, where it has one.
     pub lower_bound: Option<f64>,
+    /// The solver's upper bound on the value at b0, where it has one.
     pub upper_bound: Option<f64>,
     /// The policy's discounted return inside its own POMDP over the trials'
-    /// step budget (Monte Carlo, with a 95 % interval).
+    /// step budget (Monte Carlo over [`MODEL_EPISODES`] episodes), with its
+    /// 95 % interval; POMDP policies only.
     pub model_return: Option<(f64, (f64, f64))>,
 }
 
 impl PolicyRow {
-    /// `(simulator - model) / |model|`, where the row has a model return.
+    /// `(simulator - model) / |model|`, the relative difference between the
+    /// mean discounted return in the simulator and in the model, where the
+    /// row has a model return.
     pub fn model_disagreement(&self) -> Option<f64> {
         self.model_return
             .map(|(m, _)| (self.trials.mean_discounted_return - m) / m.abs().max(1e-9))
@@ -311,19 +361,31 @@ impl PolicyRow {
 /// A named POMDP built for a suite.
 #[derive(Debug, Clone)]
 pub struct SuiteModel {
+    /// The model's name, also its file's stem: `grasp-position`, or `grasp`
+    /// and `grasp-split` for the paper's.
     pub name: String,
+    /// The POMDP.
     pub pomdp: Pomdp,
 }
 
 /// Everything one suite's run produced.
 #[derive(Debug, Clone)]
 pub struct SuiteRun {
+    /// The configuration of the run.
     pub config: GripperConfig,
+    /// The sensor suite both fingers read.
     pub suite: SensorSuite,
+    /// The POMDPs solved: the position model, or the paper's and its split
+    /// variant.
     pub models: Vec<SuiteModel>,
+    /// The position model with its map from states to cells (position
+    /// model only).
     pub position: Option<PositionModel>,
+    /// Each finger's reading classes under the suite.
     pub classes: ReadingClasses,
+    /// The solved policies, in row order after the [`RULE_ROWS`] rules.
     pub policies: Vec<SolvedPolicy>,
+    /// The results table: the oracle, the rules, then the POMDP policies.
     pub rows: Vec<PolicyRow>,
     /// Every episode of every row, in row order and scene order.
     pub episodes: Vec<Vec<EpisodeResult>>,
@@ -343,7 +405,7 @@ impl SuiteRun {
     }
 
     /// The rule row (tactile search, scripted descent, grasp at once) with
-    /// the highest success rate.
+    /// the highest success rate (the first on a tie).
     pub fn best_rule_row(&self) -> Option<&PolicyRow> {
         self.rows
             .iter()
@@ -389,7 +451,9 @@ fn tactile_rule<'a>(config: &GripperConfig, classes: &'a ReadingClasses) -> Tact
     }
 }
 
-/// The oracle and the hand-written rules, in row order.
+/// The oracle and the hand-written rules, in row order: the oracle, tactile
+/// search, scripted descent and grasping at once ([`RULE_ROWS`] rows), with
+/// the settings the pipeline uses for this configuration.
 pub fn rule_controllers<'a>(
     config: &'a GripperConfig,
     classes: &'a ReadingClasses,
@@ -511,7 +575,11 @@ pub fn build_models(
 }
 
 /// Builds a suite's models, solves them, and runs the trials of every
-/// policy, rule and the oracle on the same scenes.
+/// policy, rule and the oracle on the same scenes (steps 3 to 5 of
+/// `docs/grasp-domain.md`, "The pipeline"). Every solver solves the first
+/// model; on the paper's, the last solver also solves the split model (row
+/// `<solver>-split`). Each POMDP policy is also evaluated in its own model
+/// ([`PolicyRow::model_return`]).
 pub fn run_suite(
     prepared: &Prepared,
     suite: SensorSuite,

@@ -29,42 +29,77 @@ pub use crate::config::sections::TrialParams;
 /// What one episode did.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct EpisodeResult {
+    /// Whether the episode ended with a Grasp that held the object.
     pub success: bool,
     /// Actions taken, Grasp included.
     pub steps: usize,
     /// Whether the episode ended with Grasp (else it ran out of steps or
     /// the simulation failed).
     pub grasped: bool,
+    /// Whether a simulation failure cut the episode (or no scene could be
+    /// drawn, or the hand not set up in it).
     pub simulation_failed: bool,
     /// Largest contact force met on any finger or the palm (N).
     pub max_force: f64,
+    /// Motions stopped by `Fmax`.
     pub force_stops: usize,
-    /// Discounted sum of rewards.
+    /// Discounted sum of rewards, `sum_t discount^t r_t` with the
+    /// configuration's discount.
     pub discounted_return: f64,
+    /// Times the controller's belief met an observation its model rules out
+    /// and restarted (see [`ControllerEpisode::belief_resets`]).
+    ///
+    /// [`ControllerEpisode::belief_resets`]: crate::controllers::ControllerEpisode::belief_resets
     pub belief_resets: u64,
 }
 
 /// A controller's results over the trial scenes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrialSummary {
+    /// The controller's row name.
     pub name: String,
+    /// Episodes run.
     pub episodes: usize,
+    /// Episodes whose grasp held.
     pub successes: usize,
+    /// `successes / episodes` (0 without episodes).
     pub success_rate: f64,
-    /// Wilson score interval at 95%.
+    /// Wilson score interval of the success rate at 95% (see
+    /// [`wilson_interval`]).
     pub ci95: (f64, f64),
+    /// Mean actions per episode, Grasp included.
     pub mean_steps: f64,
-    /// Mean over episodes of the largest force met, and the largest overall.
+    /// Mean over episodes of the largest contact force met (N).
     pub mean_max_force: f64,
+    /// Largest contact force met in any episode (N).
     pub max_force: f64,
+    /// Mean of the episodes' discounted returns.
     pub mean_discounted_return: f64,
+    /// Episodes cut by a simulation failure.
     pub simulation_failures: usize,
     /// Episodes cut at `max_steps` without a grasp.
     pub timeouts: usize,
+    /// Belief restarts over all episodes.
     pub belief_resets: u64,
 }
 
-/// The Wilson score interval of `k` successes in `n` trials at 95%.
+/// The Wilson score interval of `k` successes in `n` trials at 95% (Wilson
+/// 1927), `(0, 1)` when `n` is 0; its bounds are exactly 0 at `k = 0` and 1
+/// at `k = n`.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::trials::wilson_interval;
+///
+/// // 8 of 10, z = 1.96: centre (0.8 + z^2 / 20) / (1 + z^2 / 10) = 0.7167,
+/// // half width z / (1 + z^2 / 10) sqrt(0.016 + z^2 / 400) = 0.2266.
+/// let (lo, hi) = wilson_interval(8, 10);
+/// assert!((lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3);
+/// // 300 of 300: the upper bound is exactly 1.
+/// let (lo, hi) = wilson_interval(300, 300);
+/// assert!((lo - 0.9874).abs() < 1e-3 && hi == 1.0);
+/// ```
 pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
     if n == 0 {
         return (0.0, 1.0);
@@ -83,9 +118,12 @@ pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
 /// One step of a recorded episode, for replays.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Frame {
-    /// The right J1 and both fingers' angles, each in its own convention.
+    /// The right J1's position in the scene's frame, in metres.
     pub base: (f64, f64),
+    /// The right finger's `(theta1, theta2)`, in radians.
     pub right: (f64, f64),
+    /// The left finger's `(theta1, theta2)`, in radians, in its own
+    /// convention (flexion toward the centreline).
     pub left: (f64, f64),
     /// Contact points on either finger, in the palm frame.
     pub contacts: Vec<(f64, f64)>,
@@ -102,8 +140,12 @@ pub struct Frame {
 /// A recorded episode: its scene and every frame.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EpisodeTrace {
+    /// The trial scene the episode ran on.
     pub scene: Scene,
+    /// What the episode did.
     pub result: EpisodeResult,
+    /// The frame before every action the simulator completed, then the
+    /// final one.
     pub frames: Vec<Frame>,
 }
 
@@ -140,9 +182,13 @@ fn frame_of(hand: &HandSim) -> Frame {
     }
 }
 
-/// Everything a trial needs besides the controller.
+/// Everything a trial needs besides the controller: the configuration (its
+/// scenes, actions, trials and discount) and the sensor suite whose noisy
+/// readings the controllers receive.
 pub struct TrialSetup<'a> {
+    /// The checked configuration.
     pub config: &'a GripperConfig,
+    /// The sensors both fingers read.
     pub suite: SensorSuite,
 }
 
@@ -159,7 +205,7 @@ impl TrialSetup<'_> {
         &self.config.params.trials
     }
 
-    /// Runs one episode on trial scene `index`.
+    /// Runs one episode on trial scene `index` (drawn with the trials' seed).
     pub fn episode(&self, controller: &dyn GraspController, index: u64) -> EpisodeResult {
         self.run_episode(controller, index, None)
     }
@@ -279,7 +325,7 @@ impl TrialSetup<'_> {
     }
 }
 
-/// Sums episodes up.
+/// Sums episodes up under the row name `name`.
 pub fn summarise(name: &str, results: &[EpisodeResult]) -> TrialSummary {
     let n = results.len();
     let successes = results.iter().filter(|r| r.success).count();
