@@ -1,5 +1,23 @@
 //! Rigid objects for the grasp simulator: circles and convex polygons, with
 //! the signed distance and outward normal that penalty contacts need.
+//!
+//! Everything is in the palm frame of `gripper-model.md` (origin at the
+//! right finger's J1, `x` away from the hand's centreline, `y` up), in
+//! metres. Signed distances are negative inside the object.
+//!
+//! ```
+//! use nalgebra::Point2;
+//! use pomdp_gripper::geometry::Shape;
+//!
+//! // A 10-mm disc 50 mm below J1; a point 20 mm from its centre is 10 mm
+//! // outside it, and the outward normal there points at the point.
+//! let disc = Shape::Circle { centre: (0.0, -0.05), radius: 0.01 }.check()?;
+//! let p = disc.proximity(Point2::new(0.02, -0.05));
+//! assert!((p.signed_distance - 0.01).abs() < 1e-15);
+//! assert!((p.boundary - Point2::new(0.01, -0.05)).norm() < 1e-15);
+//! assert!((p.normal.x - 1.0).abs() < 1e-15);
+//! # Ok::<(), pomdp_gripper::Error>(())
+//! ```
 
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -7,11 +25,16 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use pomdp_core::InvalidParameter;
 
-/// A fixed rigid object in the palm frame.
+/// A fixed rigid object in the palm frame (metres), as written in scene
+/// files. [`Shape::check`] validates it; [`Shape::prepare`] turns it into
+/// the form that many proximity queries use.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Shape {
+    /// A disc.
     Circle {
+        /// Centre `(x, y)` in the palm frame (m).
         centre: (f64, f64),
+        /// Radius (m), positive.
         radius: f64,
     },
     /// Vertices in counter-clockwise order; must be strictly convex. With
@@ -20,7 +43,13 @@ pub enum Shape {
     /// the contact normal turns continuously as a contact passes a corner:
     /// the equilibrium solve needs a continuous force.
     Polygon {
+        /// Corners `(x, y)` in the palm frame (m), counter-clockwise, at
+        /// least three. With rounding these are the corners of the faces'
+        /// lines, not points of the object.
         vertices: Vec<(f64, f64)>,
+        /// Radius (m) of the arcs that round every corner; 0 (the default
+        /// when a file leaves it out) keeps sharp corners. It must fit
+        /// inside every corner.
         #[serde(default)]
         corner_radius: f64,
     },
@@ -29,17 +58,40 @@ pub enum Shape {
 /// The nearest boundary point of an object to a query point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Proximity {
-    /// Negative inside the object: minus the penetration depth.
+    /// Distance (m) from the query point to the boundary, positive outside
+    /// the object and negative inside it (minus the penetration depth).
     pub signed_distance: f64,
-    /// The nearest point on the boundary.
+    /// The nearest point on the boundary, in the palm frame.
     pub boundary: Point2<f64>,
-    /// The object's outward unit normal there.
+    /// The object's outward unit normal at [`Proximity::boundary`]: the
+    /// query point is `boundary + signed_distance * normal`.
     pub normal: Vector2<f64>,
 }
 
 impl Shape {
     /// Checks the shape: a positive radius, or at least three vertices in
-    /// counter-clockwise order forming a strictly convex polygon.
+    /// counter-clockwise order forming a strictly convex polygon, with a
+    /// non-negative corner radius small enough to fit inside every corner.
+    /// Every coordinate must be finite.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidConfig`] naming `object`, saying what is wrong.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::geometry::Shape;
+    ///
+    /// let square = vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+    /// let ok = Shape::Polygon { vertices: square.clone(), corner_radius: 0.1 };
+    /// assert!(ok.check().is_ok());
+    /// // Clockwise order is rejected ...
+    /// let clockwise: Vec<_> = square.iter().rev().copied().collect();
+    /// assert!(Shape::Polygon { vertices: clockwise, corner_radius: 0.0 }.check().is_err());
+    /// // ... and so is a rounding wider than the square's half-width.
+    /// assert!(Shape::Polygon { vertices: square, corner_radius: 0.6 }.check().is_err());
+    /// ```
     pub fn check(self) -> Result<Self> {
         let bad = |message: String| {
             Error::InvalidConfig(InvalidParameter {
@@ -111,15 +163,18 @@ impl Shape {
         convex.then_some(core)
     }
 
-    /// The smallest signed distance from the object to the segment `a b`,
-    /// and where on the segment (`a + t (b - a)`) it is. See
-    /// [`PreparedShape::segment_distance`].
+    /// The smallest signed distance (m, negative when the segment enters
+    /// the object) from the object to the segment `a b`, and where on the
+    /// segment it is, as `t` in `[0, 1]` for the point `a + t (b - a)`. See
+    /// [`PreparedShape::segment_distance`]; this prepares the shape on every
+    /// call.
     pub fn segment_distance(&self, a: Point2<f64>, b: Point2<f64>) -> (f64, f64) {
         self.prepare().segment_distance(a, b)
     }
 
     /// The shape with what every proximity query needs computed once (see
-    /// [`PreparedShape`]).
+    /// [`PreparedShape`]). It does not check the shape: call
+    /// [`Shape::check`] first.
     pub fn prepare(&self) -> PreparedShape {
         let kind = match self {
             Shape::Circle { centre, radius } => Prepared::Circle {
@@ -163,7 +218,22 @@ impl Shape {
         }
     }
 
-    /// A circle that contains the object: `(centre, radius)`.
+    /// A circle that contains the object: `(centre, radius)`, in metres.
+    /// For a polygon the centre is the mean of the vertices and the radius
+    /// the distance to the farthest vertex, which contains the polygon but
+    /// need not be the smallest such circle.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::geometry::Shape;
+    ///
+    /// // A regular hexagon's vertices lie on its circumcircle.
+    /// let hexagon = Shape::regular_polygon((0.1, -0.2), 0.015, 6, 0.3, 0.001);
+    /// let (centre, radius) = hexagon.bounding_circle();
+    /// assert!((centre.x - 0.1).abs() < 1e-15 && (centre.y + 0.2).abs() < 1e-15);
+    /// assert!((radius - 0.015).abs() < 1e-15);
+    /// ```
     pub fn bounding_circle(&self) -> (Point2<f64>, f64) {
         match self {
             Shape::Circle { centre, radius } => (Point2::new(centre.0, centre.1), *radius),
@@ -180,15 +250,52 @@ impl Shape {
         }
     }
 
-    /// Signed distance, nearest boundary point and outward normal. Many
-    /// queries on one shape are faster on [`Shape::prepare`]'s result.
+    /// Signed distance (m, negative inside), nearest boundary point and
+    /// outward normal at `p` (see [`Proximity`]). Many queries on one shape
+    /// are faster on [`Shape::prepare`]'s result.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nalgebra::Point2;
+    /// use pomdp_gripper::geometry::Shape;
+    ///
+    /// // The unit square, its corners rounded by 0.25: the corner is an arc
+    /// // about (0.75, 0.75), so (2, 2) is 1.25 sqrt(2) - 0.25 away.
+    /// let square = Shape::Polygon {
+    ///     vertices: vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+    ///     corner_radius: 0.25,
+    /// };
+    /// let p = square.proximity(Point2::new(2.0, 2.0));
+    /// assert!((p.signed_distance - (1.25 * 2f64.sqrt() - 0.25)).abs() < 1e-12);
+    /// // Inside, 0.1 from the right face: depth 0.1, normal +x.
+    /// let q = square.proximity(Point2::new(0.9, 0.5));
+    /// assert!((q.signed_distance + 0.1).abs() < 1e-12 && (q.normal.x - 1.0).abs() < 1e-12);
+    /// ```
     pub fn proximity(&self, p: Point2<f64>) -> Proximity {
         self.prepare().proximity(p)
     }
 
-    /// A regular polygon with `sides` vertices, circumradius `radius`,
-    /// centred at `centre`, rotated by `angle`, its corners rounded by
-    /// `corner_radius`.
+    /// A regular polygon with `sides` vertices, circumradius `radius` (m),
+    /// centred at `centre`, its first vertex at `angle` (radians,
+    /// counter-clockwise from `+x`), its corners rounded by `corner_radius`
+    /// (m). The vertices are counter-clockwise; the result is not checked
+    /// (see [`Shape::check`]).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nalgebra::Point2;
+    /// use pomdp_gripper::geometry::Shape;
+    ///
+    /// // A square of circumradius sqrt(2) with a vertex at 45 deg: the
+    /// // axis-aligned square [-1, 1]^2.
+    /// let square = Shape::regular_polygon((0.0, 0.0), 2f64.sqrt(), 4, std::f64::consts::FRAC_PI_4, 0.0);
+    /// let square = square.check()?;
+    /// let p = square.proximity(Point2::new(3.0, 0.0));
+    /// assert!((p.signed_distance - 2.0).abs() < 1e-12);
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn regular_polygon(centre: (f64, f64), radius: f64, sides: usize, angle: f64, corner_radius: f64) -> Self {
         let vertices = (0..sides)
             .map(|k| {
@@ -203,8 +310,21 @@ impl Shape {
     }
 }
 
-/// The minimiser in `[lo, hi]` of a convex function, by golden-section
-/// search: each iteration narrows the bracket by 0.618.
+/// The minimiser in `[lo, hi]` of a convex (or unimodal) function, by
+/// golden-section search: each of the `iterations` narrows the bracket by
+/// 0.618, and the result is the final bracket's midpoint. It only looks
+/// inside the bracket: compare with the ends when the minimum may lie at
+/// one of them.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::geometry::golden_section_min;
+///
+/// // 60 iterations leave a bracket of 0.618^60, about 3e-13.
+/// let x = golden_section_min(|x| (x - 0.3) * (x - 0.3), 0.0, 1.0, 60);
+/// assert!((x - 0.3).abs() < 1e-9);
+/// ```
 pub fn golden_section_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, iterations: usize) -> f64 {
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (lo, hi);
@@ -266,12 +386,15 @@ struct Edge {
 }
 
 impl PreparedShape {
-    /// A circle that contains the object: `(centre, radius)`.
+    /// A circle that contains the object: `(centre, radius)`, in metres
+    /// (see [`Shape::bounding_circle`]).
     pub fn bounding_circle(&self) -> (Point2<f64>, f64) {
         self.bounding
     }
 
-    /// Signed distance, nearest boundary point and outward normal.
+    /// Signed distance (m, negative inside), nearest boundary point and
+    /// outward normal at `p` (see [`Proximity`]). At a disc's centre, where
+    /// every direction is nearest, the normal is `+y`.
     pub fn proximity(&self, p: Point2<f64>) -> Proximity {
         match &self.kind {
             Prepared::Circle { centre, radius } => {
@@ -296,7 +419,8 @@ impl PreparedShape {
         }
     }
 
-    /// The signed distance alone (what the deepest-point search needs).
+    /// The signed distance (m, negative inside) at `p` alone: what the
+    /// deepest-point search needs, cheaper than [`PreparedShape::proximity`].
     pub fn signed_distance(&self, p: Point2<f64>) -> f64 {
         match &self.kind {
             Prepared::Circle { centre, radius } => (p - centre).norm() - radius,
@@ -304,12 +428,27 @@ impl PreparedShape {
         }
     }
 
-    /// The smallest signed distance from the object to the segment `a b`,
-    /// and where on the segment (`a + t (b - a)`) it is, in closed form:
-    /// for a circle the segment's point nearest the centre; for a polygon
-    /// see [`polygon_deepest`]. The ends are evaluated at `a` and `b`
+    /// The smallest signed distance (m, negative when the segment enters
+    /// the object) from the object to the segment `a b`, and where on the
+    /// segment it is, as `t` in `[0, 1]` for the point `a + t (b - a)`, in
+    /// closed form: for a circle the segment's point nearest the centre;
+    /// for a polygon an end, a crossing of two edge planes, or a vertex's
+    /// projection onto the segment. The ends are evaluated at `a` and `b`
     /// themselves, so that a deepest point at an end has exactly the end's
     /// signed distance.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nalgebra::Point2;
+    /// use pomdp_gripper::geometry::Shape;
+    ///
+    /// // A horizontal segment 5 mm above a disc's centre (radius 10 mm)
+    /// // reaches 5 mm into it, at its midpoint.
+    /// let disc = Shape::Circle { centre: (0.0, 0.0), radius: 0.01 }.prepare();
+    /// let (depth, t) = disc.segment_distance(Point2::new(-0.02, 0.005), Point2::new(0.02, 0.005));
+    /// assert!((depth + 0.005).abs() < 1e-15 && (t - 0.5).abs() < 1e-15);
+    /// ```
     pub fn segment_distance(&self, a: Point2<f64>, b: Point2<f64>) -> (f64, f64) {
         let d = self.segment_depth(a, b);
         (d.deepest, d.t)
@@ -408,14 +547,17 @@ pub(crate) struct SegmentDepth {
     pub deepest: f64,
     /// ... at `a + t (b - a)`.
     pub t: f64,
-    /// The signed distances at `a` and `b`.
+    /// The signed distance at `a`.
     pub at_a: f64,
+    /// The signed distance at `b`.
     pub at_b: f64,
 }
 
 /// An object the equilibrium solver accepts: a [`Shape`], prepared on each
 /// call, or a [`PreparedShape`], prepared once by the caller.
 pub trait AsPrepared {
+    /// The prepared shape: borrowed when it already is one, computed
+    /// otherwise.
     fn as_prepared(&self) -> std::borrow::Cow<'_, PreparedShape>;
 }
 

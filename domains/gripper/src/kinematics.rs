@@ -5,31 +5,78 @@
 //! centreline, `y` up; a finger at zero angles points along `-y`. Angles are
 //! positive in flexion (toward the centreline). For an absolute link angle
 //! `a`, `t(a) = (-sin a, -cos a)` runs along the link toward its tip and
-//! `n(a) = (-cos a, sin a)` is the inside normal.
+//! `n(a) = (-cos a, sin a)` is the inside normal. `theta1` is the base
+//! link's angle from the palm normal (`-y`), `theta2` the distal link's
+//! angle relative to the base link, so the distal link's absolute angle is
+//! `theta1 + theta2`. Lengths are in metres, angles in radians, stiffnesses
+//! in N m/rad, torques in N m.
+//!
+//! ```
+//! use nalgebra::Point2;
+//! use pomdp_gripper::Finger;
+//! use pomdp_gripper::kinematics::UNLIMITED;
+//!
+//! let finger = Finger { l1: 0.07, l2: 0.05, k1: 0.5, k2: 0.2, phi1: 0.0, phi2: 0.0, limits: UNLIMITED };
+//! // Straight, the finger points down from J1: the tip is 120 mm below it.
+//! let straight = finger.pose(Point2::origin(), 0.0, 0.0);
+//! assert!((straight.tip - Point2::new(0.0, -0.12)).norm() < 1e-15);
+//! // Both joints flexed by 90 deg: the base link points at the centreline
+//! // (-x) and the distal link back up (+y).
+//! let h = std::f64::consts::FRAC_PI_2;
+//! let bent = finger.pose(Point2::origin(), h, h);
+//! assert!((bent.j2 - Point2::new(-0.07, 0.0)).norm() < 1e-15);
+//! assert!((bent.tip - Point2::new(-0.07, 0.05)).norm() < 1e-15);
+//! ```
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-/// Unit vector along a link of absolute angle `a`, toward its tip.
+/// Unit vector along a link of absolute angle `a` (radians), toward its
+/// tip: `t(a) = (-sin a, -cos a)`, so `t(0)` is `-y`. "Down" a link is `+t`.
 pub fn t(a: f64) -> Vector2<f64> {
     Vector2::new(-a.sin(), -a.cos())
 }
 
-/// Inside normal of a link of absolute angle `a`.
+/// Inside normal of a link of absolute angle `a` (radians), toward the
+/// hand's centreline: `n(a) = (-cos a, sin a)`, so `n(0)` is `-x`. It is
+/// `t(a)` turned by -90 deg; a force on a finger with a positive component
+/// along it (`Fn > 0`) comes from a contact on the link's outside.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::kinematics::{n, t};
+///
+/// let a = 0.4;
+/// assert!(t(a).dot(&n(a)).abs() < 1e-15);
+/// // Turning t by -90 deg: (x, y) -> (y, -x).
+/// assert!((n(a).x - t(a).y).abs() < 1e-15 && (n(a).y + t(a).x).abs() < 1e-15);
+/// ```
 pub fn n(a: f64) -> Vector2<f64> {
     Vector2::new(-a.cos(), a.sin())
 }
 
-/// Link lengths and joint stiffness of a finger.
+/// One finger of the hand: its link lengths, its compliant joints' rest
+/// angles and stiffnesses, and its joint stops. The same values serve both
+/// fingers; the left one is the mirror image of the right one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Finger {
+    /// Length of the base link, J1 to J2 (m).
     pub l1: f64,
+    /// Length of the distal link, J2 to the tip (m).
     pub l2: f64,
+    /// Stiffness of J1 (N m/rad): `tau1 = k1 (theta1 - phi1)`.
     pub k1: f64,
+    /// Stiffness of J2 (N m/rad): `tau2 = k2 (theta2 - phi2)`.
     pub k2: f64,
+    /// Rest angle of J1 (radians, positive in flexion): where `theta1`
+    /// settles without contact.
     pub phi1: f64,
+    /// Rest angle of J2 (radians, relative to the base link, positive in
+    /// flexion).
     pub phi2: f64,
-    /// Joint ranges `[(theta1 lo, hi), (theta2 lo, hi)]`: hard stops,
-    /// modelled as stiff springs ([`LIMIT_STIFFNESS`]) beyond them.
+    /// Joint ranges `[(theta1 lo, hi), (theta2 lo, hi)]` in radians: hard
+    /// stops, modelled as stiff springs ([`LIMIT_STIFFNESS`]) beyond them.
+    /// [`UNLIMITED`] has none.
     pub limits: [(f64, f64); 2],
 }
 
@@ -37,28 +84,37 @@ pub struct Finger {
 /// gives way by 0.01 rad under 0.5 N m, more than `Fmax` at full reach.
 pub const LIMIT_STIFFNESS: f64 = 50.0;
 
-/// No joint limits.
+/// Joint ranges without stops (every angle allowed), for
+/// [`Finger::limits`].
 pub const UNLIMITED: [(f64, f64); 2] = [(f64::NEG_INFINITY, f64::INFINITY); 2];
 
-/// Joint positions of a finger at given angles.
+/// Joint positions of a finger at given angles, in the palm frame (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FingerPose {
+    /// The base joint J1, where the finger meets the palm.
     pub j1: Point2<f64>,
+    /// The joint J2 between the base and the distal link: `J1 + l1 t1`.
     pub j2: Point2<f64>,
+    /// The fingertip: `J2 + l2 t2`.
     pub tip: Point2<f64>,
 }
 
-/// Where on the finger a force acts.
+/// Where on the finger a force acts: a material point given by its link and
+/// its distance (m) along that link.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ContactPoint {
     /// On link 1 at distance `l` from J1.
     Link1(f64),
-    /// On link 2 at distance `s` from J2 (`s = l2` is the tip).
+    /// On link 2 at distance `s` from J2 (`s = 0` is the J2 corner, `s = l2`
+    /// the tip).
     Link2(f64),
 }
 
 impl Finger {
-    /// The finger of a configuration, at its rest angles.
+    /// The finger of a configuration: its link lengths, stiffnesses and rest
+    /// angles, with joint stops at the edges of the observation grid's
+    /// ranges (`theta1_range`, `theta2_range`), so that every reading lies
+    /// on the grid.
     pub fn from_config(config: &crate::config::GripperConfig) -> Self {
         let p = &config.params;
         Self {
@@ -74,7 +130,9 @@ impl Finger {
         }
     }
 
-    /// Forward kinematics of the right finger with J1 at `j1`.
+    /// Forward kinematics of the right finger with J1 at `j1` and joint
+    /// angles `theta1`, `theta2` (radians): `J2 = J1 + l1 t(theta1)`, tip
+    /// `= J2 + l2 t(theta1 + theta2)`.
     pub fn pose(&self, j1: Point2<f64>, theta1: f64, theta2: f64) -> FingerPose {
         let j2 = j1 + self.l1 * t(theta1);
         let tip = j2 + self.l2 * t(theta1 + theta2);
@@ -82,7 +140,24 @@ impl Finger {
     }
 
     /// Forward kinematics of the left finger, the mirror image of the right
-    /// one in the centreline `x = -w/2` (`w` the distance between the J1s).
+    /// one in the centreline `x = -w/2` (`w = palm_width`, the distance
+    /// between the J1s, in metres), with the right J1 at the origin. The
+    /// angles are the left finger's own, positive in flexion (toward the
+    /// centreline, so `+x` for this finger).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nalgebra::Point2;
+    /// use pomdp_gripper::Finger;
+    /// use pomdp_gripper::kinematics::UNLIMITED;
+    ///
+    /// let finger = Finger { l1: 0.07, l2: 0.05, k1: 0.5, k2: 0.2, phi1: 0.0, phi2: 0.0, limits: UNLIMITED };
+    /// let (right, left) = (finger.pose(Point2::origin(), 0.4, 0.8), finger.mirrored_pose(0.19, 0.4, 0.8));
+    /// assert!((left.j1 - Point2::new(-0.19, 0.0)).norm() < 1e-15);
+    /// // Mirror images in x = -0.095.
+    /// assert!((left.tip.x + right.tip.x + 0.19).abs() < 1e-15 && left.tip.y == right.tip.y);
+    /// ```
     pub fn mirrored_pose(&self, palm_width: f64, theta1: f64, theta2: f64) -> FingerPose {
         let right = self.pose(Point2::origin(), theta1, theta2);
         let mirror = |p: Point2<f64>| Point2::new(-palm_width - p.x, p.y);
@@ -93,7 +168,8 @@ impl Finger {
         }
     }
 
-    /// The point of contact at given angles (J1 at the origin).
+    /// The position of the material point `at` at joint angles `theta1`,
+    /// `theta2` (radians), with J1 at the origin.
     pub fn point(&self, theta1: f64, theta2: f64, at: ContactPoint) -> Point2<f64> {
         let j2 = Point2::origin() + self.l1 * t(theta1);
         match at {
@@ -102,7 +178,25 @@ impl Finger {
         }
     }
 
-    /// The Jacobian `d p / d theta` of a contact point, columns per joint.
+    /// The Jacobian `d p / d theta` of the material point `at` (m/rad), one
+    /// column per joint: `[l n1, 0]` on link 1, `[l1 n1 + s n2, s n2]` on
+    /// link 2. A force `F` on the finger there loads the joints with
+    /// `J^T F`, and equilibrium is `K (theta - phi) = J^T F`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nalgebra::Vector2;
+    /// use pomdp_gripper::{ContactPoint, Finger};
+    /// use pomdp_gripper::kinematics::{UNLIMITED, n};
+    ///
+    /// let finger = Finger { l1: 0.07, l2: 0.05, k1: 0.5, k2: 0.2, phi1: 0.0, phi2: 0.0, limits: UNLIMITED };
+    /// // 1 N pushing inward at the tip of a straight finger: J2 sees
+    /// // l2 * 1 N, J1 the whole reach (l1 + l2) * 1 N.
+    /// let force = n(0.0);
+    /// let tau = finger.jacobian(0.0, 0.0, ContactPoint::Link2(0.05)).transpose() * force;
+    /// assert!((tau - Vector2::new(0.12, 0.05)).norm() < 1e-15);
+    /// ```
     pub fn jacobian(&self, theta1: f64, theta2: f64, at: ContactPoint) -> Matrix2<f64> {
         let (n1, n2) = (n(theta1), n(theta1 + theta2));
         match at {
@@ -111,14 +205,34 @@ impl Finger {
         }
     }
 
-    /// Joint torques from deflections, `tau_i = k_i (theta_i - phi_i)`.
+    /// Joint torques (N m) from deflections, `tau_i = k_i (theta_i -
+    /// phi_i)`, as `(tau1, tau2)`: positive when a contact flexes the joint
+    /// past its rest angle. Joint stops are not included.
     pub fn torques(&self, theta1: f64, theta2: f64) -> Vector2<f64> {
         Vector2::new(self.k1 * (theta1 - self.phi1), self.k2 * (theta2 - self.phi2))
     }
 
-    /// The force on link 2 at distance `s` from J2 that the deflections
-    /// balance, as `(Ft, Fn)` in the distal link's frame. `None` where
-    /// `sin(theta2)` is too small for `Ft` to be observable.
+    /// The force (N) by the object on link 2 at distance `s` (m) from J2
+    /// that the deflections at `(theta1, theta2)` balance, as `(Ft, Fn)`
+    /// along `t2` and `n2`: `Fn = tau2 / s` and
+    /// `Ft = (tau1 - tau2 (1 + l1 cos(theta2) / s)) / (l1 sin(theta2))`
+    /// (`gripper-model.md`, section 2). `Fn > 0` is an outside contact;
+    /// `Ft > 0` points toward the tip. `None` where `|sin(theta2)| < 1e-3`,
+    /// too small for `Ft` to be observable, or where `s <= 0`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::Finger;
+    /// use pomdp_gripper::kinematics::UNLIMITED;
+    ///
+    /// let h = std::f64::consts::FRAC_PI_2;
+    /// let finger = Finger { l1: 0.07, l2: 0.05, k1: 0.5, k2: 0.2, phi1: 0.0, phi2: h, limits: UNLIMITED };
+    /// // J2 at its rest angle of 90 deg (tau2 = 0), J1 deflected by 0.14 rad
+    /// // (tau1 = 0.07 N m): no normal force, and Ft = tau1 / l1 = 1 N.
+    /// let (ft, fn_) = finger.link2_force(0.14, h, 0.03).unwrap();
+    /// assert!((ft - 1.0).abs() < 1e-12 && fn_ == 0.0);
+    /// ```
     pub fn link2_force(&self, theta1: f64, theta2: f64, s: f64) -> Option<(f64, f64)> {
         let tau = self.torques(theta1, theta2);
         let sin2 = theta2.sin();
