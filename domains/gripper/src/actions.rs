@@ -1,5 +1,17 @@
 //! The seven actions in the simulator, with their rewards
 //! (`docs/grasp-domain.md`, "The simulator").
+//!
+//! The four straight motions move the base by [`ActionParams::step`]; the
+//! traces move it along the right distal link (`+t2` for trace-down, `-t2`
+//! for trace-up, the direction taken when the action starts) until `theta2`
+//! is back within [`ActionParams::rest_tolerance_deg`] of `phi2` after at
+//! least [`ActionParams::min_trace`], or for [`ActionParams::max_trace`].
+//! Every motion stops early once a contact force exceeds `Fmax`
+//! ([`HandSim::move_until`]). A motion earns
+//! [`ActionParams::motion_reward`] (-1 by default), plus
+//! [`ActionParams::force_stop_reward`] (-10) when `Fmax` stopped it; Grasp
+//! earns [`ActionParams::grasp_success_reward`] (+100) or
+//! [`ActionParams::grasp_failure_reward`] (-50).
 
 use nalgebra::Vector2;
 
@@ -16,15 +28,47 @@ pub use crate::config::sections::ActionParams;
 pub struct ActionOutcome {
     /// The right finger's state afterwards.
     pub label: Label,
+    /// The action's reward (see the module docs).
     pub reward: f64,
+    /// Distance the base moved (m); 0 for Grasp.
     pub travelled: f64,
+    /// Whether a contact force past `Fmax` stopped the motion early (always
+    /// false for Grasp).
     pub stopped_by_force: bool,
+    /// For a motion, the largest contact force (N) on either finger or the
+    /// palm at its start and after each accepted increment; for Grasp, the
+    /// largest once the hand has closed.
     pub max_force: f64,
-    /// For Grasp: whether it held the object. The episode ends.
+    /// For Grasp: whether it held the object. The episode ends. `None` for
+    /// a motion.
     pub grasp_success: Option<bool>,
 }
 
-/// Performs an action; `object_centre` serves the Grasp success test.
+/// Performs an action on the simulated hand and returns what it did;
+/// `object_centre` (scene frame, m) serves the Grasp success test
+/// ([`HandSim::grasp`]) and is ignored by the motions.
+///
+/// # Errors
+///
+/// [`crate::Error::Simulation`] when an equilibrium solve fails; the hand
+/// is then left partway through the action.
+///
+/// # Examples
+///
+/// ```
+/// use nalgebra::Point2;
+/// use pomdp_gripper::actions::{ActionParams, perform};
+/// use pomdp_gripper::{GraspAction, GripperConfig, geometry::Shape, hand::HandSim};
+///
+/// let config = GripperConfig::default_config()?;
+/// let far = Shape::Circle { centre: (0.5, -0.5), radius: 0.01 };
+/// let mut hand = HandSim::new(&config, far, 0.5, Point2::origin())?;
+/// // Closing on empty space fails: -50, and the fingers touch nothing.
+/// let outcome = perform(&mut hand, GraspAction::Grasp, &ActionParams::default(), (0.5, -0.5))?;
+/// assert_eq!((outcome.grasp_success, outcome.reward), (Some(false), -50.0));
+/// assert_eq!(outcome.max_force, 0.0);
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
 pub fn perform(
     hand: &mut HandSim,
     action: GraspAction,

@@ -24,6 +24,10 @@
 //! corrects rejected trial points back onto curved contact surfaces, and
 //! last falls back to Levenberg-Marquardt steps.
 //!
+//! Units: angles in radians, lengths in metres, forces in newtons, torques
+//! in N m; points in a fixed frame with the palm frame's axes
+//! ([`crate::kinematics`]), J1 at `j1`.
+//!
 //! What still fails, rarely (0.07 % of the steps of search episodes, see
 //! `examples/search_study.rs`): a link lying nearly flat across a polygon's
 //! face, its deepest point jumping between the face's two corners as the
@@ -38,7 +42,8 @@ use crate::geometry::{AsPrepared, PreparedShape};
 use crate::kinematics::{ContactPoint, Finger, LIMIT_STIFFNESS, t};
 
 /// `|u| / (mu depth)` beyond which a regularised friction spring counts as
-/// sliding: `tanh(3) = 0.995` of the Coulomb limit.
+/// sliding (`u` its stretch in metres): `tanh(3) = 0.995` of the Coulomb
+/// limit.
 pub const SATURATION: f64 = 3.0;
 
 /// Residual torque (N m) accepted when the solve can make no more progress
@@ -51,15 +56,15 @@ const STALL_TOLERANCE: f64 = 1e-4;
 /// does not is stalled.
 const STALL_WINDOW: usize = 8;
 
-/// Penalty-contact settings.
+/// Penalty-contact settings. The simulator uses the default (1e4 N/m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactModel {
     /// Normal stiffness of the penalty springs (N/m).
     pub stiffness: f64,
-    /// Golden-section iterations that located a link's deepest point. The
-    /// point is now found in closed form
-    /// ([`crate::geometry::PreparedShape::segment_distance`]) and this is
-    /// ignored; the field stays so that code that sets it still builds.
+    /// Unused: golden-section iterations for locating a link's deepest
+    /// point, which is found in closed form
+    /// ([`crate::geometry::PreparedShape::segment_distance`]). The field
+    /// stays so that code that sets it still builds.
     pub search_iterations: usize,
 }
 
@@ -76,19 +81,25 @@ impl Default for ContactModel {
 /// One penetrating contact sample at equilibrium.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactForce {
-    /// The contact slot: `3 * link + k` with `k` 0 for a point inside the
-    /// link, 1 for its upper end and 2 for its lower end (link 2 owns the
-    /// J2 corner).
+    /// The contact slot: `3 * link + k` (`link` 0 for the base link, 1 for
+    /// the distal one) with `k` 0 for a point inside the link, 1 for its
+    /// upper end (J1 or J2) and 2 for its lower end (J2 or the tip); link 2
+    /// owns the J2 corner, so slot 2 is never used.
     pub sample: usize,
+    /// Where on the finger the contact is.
     pub at: ContactPoint,
+    /// The contact point on the finger (m).
     pub point: Point2<f64>,
-    /// Penetration depth (positive).
+    /// Penetration depth (m, positive).
     pub depth: f64,
-    /// The object's outward normal.
+    /// The object's outward unit normal at the nearest boundary point.
     pub normal: Vector2<f64>,
-    /// Force by the object on the finger (normal and friction).
+    /// Force by the object on the finger (N): the penalty
+    /// normal force `k_c depth normal` plus the friction spring's force
+    /// along its tangent.
     pub force: Vector2<f64>,
-    /// Whether the sample slipped during the last solve.
+    /// Whether the contact slides: its friction spring is saturated, past
+    /// [`SATURATION`], at the Coulomb limit `mu N`.
     pub slipping: bool,
 }
 
@@ -99,7 +110,9 @@ pub enum Friction {
     /// spring was set, kept fixed so that the spring has an exact
     /// potential) to an anchor on the object.
     Stick {
+        /// The spring's anchor on the object (m).
         anchor: Point2<f64>,
+        /// The unit direction along which the spring acts.
         tangent: Vector2<f64>,
         /// The finger's material point that the spring holds.
         material: ContactPoint,
@@ -110,7 +123,8 @@ pub enum Friction {
 }
 
 /// The friction state of the samples, carried from one increment to the
-/// next.
+/// next: one entry per contact slot. The default holds no friction
+/// springs (every contact fresh).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ContactMemory {
     friction: Vec<Option<Friction>>,
@@ -119,13 +133,18 @@ pub struct ContactMemory {
 /// A solved configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Equilibrium {
+    /// The joint angles `(theta1, theta2)` at equilibrium (radians).
     pub theta: (f64, f64),
+    /// The penetrating contacts, at most one per slot (empty without
+    /// contact).
     pub contacts: Vec<ContactForce>,
+    /// Newton iterations that the solve took.
     pub iterations: usize,
 }
 
 impl Equilibrium {
-    /// The total contact force on the finger.
+    /// The total contact force on the finger (N): the sum of
+    /// the contacts' forces.
     pub fn total_force(&self) -> Vector2<f64> {
         self.contacts.iter().map(|c| c.force).sum()
     }
@@ -364,7 +383,45 @@ fn evaluate(
 }
 
 /// Solves for the frictionless equilibrium of the right finger with J1 at
-/// `j1`, starting from `start` (the previous angles).
+/// `j1` (m), starting from `start` (the previous angles,
+/// radians): the minimum of the potential energy reached by a damped Newton
+/// descent.
+///
+/// # Errors
+///
+/// [`Error::Simulation`] when the solve stalls with a residual torque above
+/// 1e-4 N m, meets a singular Jacobian, diverges, or does not converge in
+/// 200 iterations.
+///
+/// # Examples
+///
+/// ```
+/// use nalgebra::Point2;
+/// use pomdp_gripper::equilibrium::{ContactModel, solve_equilibrium};
+/// use pomdp_gripper::{ContactPoint, Finger, GripperConfig, geometry::Shape};
+///
+/// let config = GripperConfig::default_config()?;
+/// let finger = Finger::from_config(&config);
+/// // A wide floor whose top is 2 mm above the resting fingertip.
+/// let rest = finger.pose(Point2::origin(), finger.phi1, finger.phi2);
+/// let top = rest.tip.y + 0.002;
+/// let floor = Shape::Polygon {
+///     vertices: vec![(-1.0, top - 1.0), (1.0, top - 1.0), (1.0, top), (-1.0, top)],
+///     corner_radius: 0.0,
+/// };
+/// let start = (finger.phi1, finger.phi2);
+/// let eq = solve_equilibrium(&finger, Point2::origin(), &floor, &ContactModel::default(), start)?;
+/// // Only the tip touches, pushed straight up (no friction) ...
+/// let tip = ContactPoint::Link2(finger.l2);
+/// assert!(!eq.contacts.is_empty() && eq.contacts.iter().all(|c| c.at == tip));
+/// let force = eq.total_force();
+/// assert!(force.x.abs() < 1e-12 && force.y > 0.0);
+/// // ... and the joints balance it: K (theta - phi) = J^T F.
+/// let (th1, th2) = eq.theta;
+/// let jt_f = finger.jacobian(th1, th2, tip).transpose() * force;
+/// assert!((finger.torques(th1, th2) - jt_f).norm() < 1e-9);
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
 pub fn solve_equilibrium(
     finger: &Finger,
     j1: Point2<f64>,
@@ -375,13 +432,26 @@ pub fn solve_equilibrium(
     newton(finger, j1, &shape.as_prepared(), model, 0.0, &[], start)
 }
 
-/// Solves for the equilibrium with Coulomb friction `mu`, updating the
-/// friction states in `memory` (warm start from `start`).
+/// Solves for the equilibrium with Coulomb friction `mu`, warm-started from
+/// `start` (radians), reading and updating the friction states in `memory`:
+/// one increment of the stick/slip return map.
 ///
-/// Every contact starts the increment sticking (a slipping one anchored at
-/// the edge of its friction cone); a stuck contact whose spring leaves the
-/// cone switches to slipping and the equilibrium is solved again, until no
-/// contact switches. A new contact sticks where it touched.
+/// Before the solve, every contact that still touches keeps its friction
+/// spring, re-anchored at its current contact point along the current
+/// surface tangent with the same stretch, so that a rolling contact carries
+/// its friction force along; a contact whose deepest point moved to another
+/// slot of its link keeps its spring, and the springs of contacts that no
+/// longer touch are dropped. In the solve a spring's force saturates
+/// smoothly at `mu N`, and a contact past [`SATURATION`] counts as
+/// slipping. After it, a new contact gets a spring anchored where it
+/// touched (it carries no friction in the increment where it appears), and
+/// a saturated spring's anchor is dragged to the saturation point, so that
+/// the next increment starts at the Coulomb limit.
+///
+/// # Errors
+///
+/// [`Error::Simulation`] as for [`solve_equilibrium`]; `memory` is then
+/// left re-anchored but not updated.
 pub fn solve_with_friction(
     finger: &Finger,
     j1: Point2<f64>,

@@ -5,6 +5,29 @@
 //! The left finger is simulated as a right finger in the mirror image of the
 //! scene (mirrored in the hand's starting centreline), so one equilibrium
 //! solver serves both.
+//!
+//! Positions are in the scene frame: the axes of the palm frame of
+//! `gripper-model.md` (`x` right, `y` up), its origin fixed where the scene
+//! puts it, usually at the right J1 of the hand's start; the hand only
+//! translates in it.
+//!
+//! The palm (the segment between the two J1s) is not simulated as a
+//! contact: it does not push the fingers, but its penalty force (its
+//! penetration times the contact stiffness) counts toward the `Fmax` stop.
+//!
+//! ```
+//! use nalgebra::{Point2, Vector2};
+//! use pomdp_gripper::{GripperConfig, geometry::Shape, hand::HandSim};
+//!
+//! let config = GripperConfig::default_config()?;
+//! let far = Shape::Circle { centre: (0.5, -0.5), radius: 0.01 };
+//! let mut hand = HandSim::new(&config, far, 0.5, Point2::origin())?;
+//! // 5 mm down in free space: no force, the whole way.
+//! let outcome = hand.move_base(Vector2::new(0.0, -0.005))?;
+//! assert!(!outcome.stopped_by_force && (outcome.travelled - 0.005).abs() < 1e-12);
+//! assert!((hand.base() - Point2::new(0.0, -0.005)).norm() < 1e-15);
+//! # Ok::<(), pomdp_gripper::Error>(())
+//! ```
 
 use nalgebra::{Point2, Vector2};
 
@@ -14,7 +37,8 @@ use crate::geometry::{PreparedShape, Shape};
 use crate::scene::HandPose;
 use crate::sim::{FingerSim, Label, MAX_INCREMENT};
 
-/// The hand in a scene.
+/// The whole hand (palm and both fingers) in a scene with one fixed
+/// object: the base's position and each finger's simulated equilibrium.
 #[derive(Debug, Clone)]
 pub struct HandSim {
     config: GripperConfig,
@@ -29,7 +53,8 @@ pub struct HandSim {
 }
 
 /// How far above `Fmax` a stopped motion or a grasp may leave a contact
-/// force, as a fraction of `Fmax` (see [`HandSim::move_until`]).
+/// force, as a fraction of `Fmax` (see [`HandSim::move_until`]): 0.1, so at
+/// most 2.2 N with the default `Fmax` of 2 N.
 pub const FORCE_MARGIN: f64 = 0.1;
 
 /// Halvings of an increment, at most, while looking for where the force
@@ -40,12 +65,13 @@ pub const FORCE_BISECTIONS: u32 = 10;
 /// How a base motion ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionOutcome {
-    /// Base travel actually made.
+    /// Base travel actually made (m).
     pub travelled: f64,
     /// True when the motion stopped early because a contact force exceeded
     /// `Fmax` (the object would be pushed away).
     pub stopped_by_force: bool,
-    /// Largest contact force met.
+    /// Largest contact force met (N), as [`HandSim::max_force`] measures
+    /// it: at the start and after every increment kept.
     pub max_force: f64,
 }
 
@@ -69,7 +95,16 @@ fn mirror_shape(shape: &Shape, axis: f64) -> Shape {
 }
 
 impl HandSim {
-    /// The hand with the right J1 at `base`, settled against the object.
+    /// The hand with the right J1 at `base` (scene frame, m) and the fingers
+    /// at rest, settled against the object, whose friction coefficient
+    /// with the fingers is `mu`. The left finger's mirror line is the
+    /// centreline at this base, `x = base.x - palm_width / 2`.
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::InvalidConfig`] for a bad shape ([`Shape::check`]),
+    /// [`crate::Error::Simulation`] when a finger's first equilibrium solve
+    /// fails.
     pub fn new(config: &GripperConfig, shape: Shape, mu: f64, base: Point2<f64>) -> Result<Self> {
         let shape = shape.check()?;
         let axis = base.x - config.params.palm_width / 2.0;
@@ -85,24 +120,30 @@ impl HandSim {
         })
     }
 
+    /// Where the right finger's J1 is now (scene frame, m).
     pub fn base(&self) -> Point2<f64> {
         self.base
     }
 
-    /// The right finger's label.
+    /// The right finger's contact state, feature count and normal force
+    /// (see [`crate::sim::classify`]).
     pub fn label(&self) -> Label {
         self.right.label()
     }
 
+    /// The right finger's simulation.
     pub fn right(&self) -> &FingerSim {
         &self.right
     }
 
+    /// The left finger's simulation, in the mirrored scene: its angles are
+    /// its own (positive in flexion), its positions and forces those of the
+    /// mirror image (see [`HandSim::mirror_axis`]).
     pub fn left(&self) -> &FingerSim {
         &self.left
     }
 
-    /// Both fingers' poses in the scene.
+    /// Both fingers' joint positions in the scene (scene frame, m).
     pub fn pose(&self) -> HandPose {
         HandPose::new(
             &self.config,
@@ -112,7 +153,9 @@ impl HandSim {
         )
     }
 
-    /// The largest contact force on either finger or the palm.
+    /// The largest contact force (N): the larger of each finger's total
+    /// contact force and the palm's penalty force (its penetration times
+    /// the contact stiffness).
     pub fn max_force(&self) -> f64 {
         let finger = |f: &FingerSim| f.equilibrium().total_force().norm();
         let pose = self.pose();
@@ -121,14 +164,20 @@ impl HandSim {
         finger(&self.right).max(finger(&self.left)).max(palm)
     }
 
-    /// Moves the base by `delta` in increments of at most
-    /// [`MAX_INCREMENT`], stopping early once a contact force exceeds `Fmax`.
+    /// Moves the base by `delta` (m) in increments of at most
+    /// [`MAX_INCREMENT`], stopping early once a contact force exceeds `Fmax`
+    /// (see [`HandSim::move_until`]).
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::Simulation`] when an increment's equilibrium solve
+    /// fails even subdivided ([`FingerSim::step`]).
     pub fn move_base(&mut self, delta: Vector2<f64>) -> Result<MotionOutcome> {
         self.move_until(delta, |_, _| false)
     }
 
     /// Like [`HandSim::move_base`], and also stops once `done(self,
-    /// travelled)` holds after an increment.
+    /// travelled)` holds after an increment (`travelled` in metres so far).
     ///
     /// A motion that starts at or below `Fmax` ends with every contact force
     /// at most `Fmax (1 + FORCE_MARGIN)`: an increment that would press
@@ -144,6 +193,12 @@ impl HandSim {
     /// (at most the margin, after a stop) undoes an increment that pushes
     /// harder, so that repeated motions into a blocked direction cannot
     /// ratchet the force up.
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::Simulation`] when an increment's equilibrium solve
+    /// fails even subdivided ([`FingerSim::step`]); the hand is then left
+    /// where the failure happened.
     pub fn move_until(
         &mut self,
         delta: Vector2<f64>,
@@ -247,6 +302,13 @@ impl HandSim {
     /// grasp ends with every finger force within that bound. A finger whose
     /// force jumps even over the smallest step stops just before the jump;
     /// it is that close to touching, and counts as touching.
+    ///
+    /// `object_centre` is in the scene frame (m). The fingers stay closed
+    /// afterwards.
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::Simulation`] when an equilibrium solve fails.
     pub fn grasp(&mut self, object_centre: (f64, f64)) -> Result<bool> {
         let limit = self.config.theta1_range.1;
         let f_max = self.config.params.f_max * (1.0 + FORCE_MARGIN);
@@ -277,7 +339,10 @@ impl HandSim {
         Ok(touching && self.pose().encloses(centre))
     }
 
-    /// The mirror line of the left finger's scene (for tests and figures).
+    /// The mirror line `x = axis` (scene frame, m) of the left finger's
+    /// scene: the hand's centreline where the hand started. A point `(x, y)`
+    /// of the left finger's simulation is `(2 axis - x, y)` in the scene
+    /// (for tests and figures).
     pub fn mirror_axis(&self) -> f64 {
         self.axis
     }

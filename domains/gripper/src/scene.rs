@@ -8,6 +8,25 @@
 //! friction coefficient uniform in `[mu_min, mu_max]`. A scene is rejected
 //! and redrawn while the resting hand would touch the object, so every
 //! scene starts without contact.
+//!
+//! Positions are in the palm frame with the right J1 at the origin, in
+//! metres; the hand's centreline is `x = -palm_width / 2`.
+//!
+//! ```
+//! use pomdp_gripper::GripperConfig;
+//! use pomdp_gripper::scene::{HandPose, draw_scene};
+//!
+//! let config = GripperConfig::default_config()?;
+//! let scenes = &config.params.scenes;
+//! let scene = draw_scene(&config, scenes, 7, 0)?;
+//! // Reproducible, and clear of the resting hand.
+//! assert_eq!(scene, draw_scene(&config, scenes, 7, 0)?);
+//! let rest = (config.phi1, config.phi2);
+//! let hand = HandPose::new(&config, nalgebra::Point2::origin(), rest, rest);
+//! assert!(hand.clearance(&scene.shape) > 0.0);
+//! assert!((config.params.mu_min..=config.params.mu_max).contains(&scene.mu));
+//! # Ok::<(), pomdp_gripper::Error>(())
+//! ```
 
 use nalgebra::Point2;
 use rand::{Rng, SeedableRng};
@@ -24,30 +43,58 @@ pub use crate::config::sections::SceneParams;
 /// One drawn scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scene {
+    /// The object, fixed in the scene frame: the palm frame of the hand at
+    /// its start, its right J1 at the origin.
     pub shape: Shape,
-    /// The object's friction coefficient.
+    /// The Coulomb friction coefficient between the object and the
+    /// fingers, in `[mu_min, mu_max]`.
     pub mu: f64,
-    /// The object's centre.
+    /// The object's centre `(x, y)` (m): the disc's centre or the regular
+    /// polygon's, what the Grasp success test asks about.
     pub centre: (f64, f64),
 }
 
-/// The whole hand at a base position and finger angles.
+/// The whole hand at a base position and finger angles: where its joints
+/// and tips are, in the scene frame (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandPose {
     /// The right finger's J1; the left one is `palm_width` to the left.
     pub base: Point2<f64>,
+    /// The right finger's joints and tip.
     pub right: FingerPose,
+    /// The left finger's joints and tip, the mirror image of a right
+    /// finger at the left finger's angles.
     pub left: FingerPose,
 }
 
-/// The finger of a configuration.
+/// The finger of a configuration, [`Finger::from_config`]: its lengths,
+/// stiffnesses and rest angles, with joint stops at the grid's ranges.
 pub fn finger_of(config: &GripperConfig) -> Finger {
     Finger::from_config(config)
 }
 
 impl HandPose {
-    /// Both fingers with the given angles (`right`, `left`), each measured
-    /// in its own finger's convention (flexion toward the centreline).
+    /// Both fingers with the given angles (`right`, `left`, each
+    /// `(theta1, theta2)` in radians), each measured in its own finger's
+    /// convention (flexion toward the centreline), the right J1 at `base`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nalgebra::Point2;
+    /// use pomdp_gripper::{GripperConfig, scene::HandPose};
+    ///
+    /// let config = GripperConfig::default_config()?;
+    /// let w = config.params.palm_width;
+    /// let rest = (config.phi1, config.phi2);
+    /// let hand = HandPose::new(&config, Point2::new(0.01, 0.02), rest, rest);
+    /// // Mirror images in the centreline x = 0.01 - w / 2.
+    /// assert!((hand.left.j1 - Point2::new(0.01 - w, 0.02)).norm() < 1e-15);
+    /// assert!((hand.left.tip.x + hand.right.tip.x - 2.0 * (0.01 - w / 2.0)).abs() < 1e-15);
+    /// // The point between the J2 joints lies between the fingers.
+    /// assert!(hand.encloses(Point2::new(0.01 - w / 2.0, hand.right.j2.y)));
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn new(config: &GripperConfig, base: Point2<f64>, right: (f64, f64), left: (f64, f64)) -> Self {
         let f = finger_of(config);
         let w = config.params.palm_width;
@@ -62,7 +109,9 @@ impl HandPose {
         Self { base, right: r, left }
     }
 
-    /// The grasp polygon J1L, J2L, tipL, tipR, J2R, J1R.
+    /// The grasp polygon J1L, J2L, tipL, tipR, J2R, J1R (`L` the left
+    /// finger, `R` the right), whose inside holds a grasped object's centre
+    /// (`gripper-model.md`, section 7).
     pub fn grasp_polygon(&self) -> [Point2<f64>; 6] {
         [
             self.left.j1,
@@ -91,7 +140,8 @@ impl HandPose {
         inside
     }
 
-    /// Whether a disc lies wholly inside the grasp polygon.
+    /// Whether a disc (centre, radius in m) lies wholly inside the grasp
+    /// polygon: its centre inside, and no edge nearer than the radius.
     pub fn contains_disc(&self, centre: Point2<f64>, radius: f64) -> bool {
         let poly = self.grasp_polygon();
         self.encloses(centre)
@@ -103,8 +153,9 @@ impl HandPose {
             })
     }
 
-    /// The smallest signed distance from the object to the hand's segments
-    /// (palm and both fingers).
+    /// The smallest signed distance (m) from the object to the hand's
+    /// segments (the palm, J1L to J1R, and both fingers' links): positive
+    /// when the hand is clear of it, negative when a segment enters it.
     pub fn clearance(&self, shape: &Shape) -> f64 {
         let segments = [
             (self.left.j1, self.right.j1),
@@ -120,8 +171,20 @@ impl HandPose {
     }
 }
 
-/// Draws scenes from the distribution, reproducibly from a seed: scene `i`
-/// of seed `s` is the same whatever else is drawn.
+/// Draws scene `index` of the distribution `params` for the hand of
+/// `config`, reproducibly: scene `index` of `seed` is the same whatever
+/// else is drawn (each index has its own stream of the seed's generator),
+/// so scenes can be drawn in parallel and in any order.
+///
+/// The object's size (diameter, or circumdiameter) is uniform in
+/// `params.size`, its centre's `x` uniform in `params.offset_x` from the
+/// centreline, and the top of its bounding circle uniform in
+/// `params.gap_below_tips` below the lower resting tip. A draw that the
+/// resting hand would touch is redrawn.
+///
+/// # Errors
+///
+/// [`Error::Simulation`] when 1000 draws in a row touch the resting hand.
 pub fn draw_scene(config: &GripperConfig, params: &SceneParams, seed: u64, index: u64) -> Result<Scene> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(index);

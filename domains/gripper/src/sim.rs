@@ -8,6 +8,24 @@
 //! [`MAX_SUBDIVISIONS`] times, then retried with fresh friction anchors; only
 //! then is it an error. The palm, the left finger, the `Fmax` stop and the
 //! actions are in [`crate::hand`] and [`crate::actions`].
+//!
+//! Positions are in the scene frame: the palm frame's axes, with the
+//! object fixed and J1 moving (see [`crate::hand`]).
+//!
+//! ```
+//! use nalgebra::{Point2, Vector2};
+//! use pomdp_gripper::{ContactState, GripperConfig, geometry::Shape, sim::FingerSim};
+//!
+//! let config = GripperConfig::default_config()?;
+//! let far = Shape::Circle { centre: (0.3, -0.3), radius: 0.01 };
+//! let mut finger = FingerSim::new(&config, far, 0.5, Point2::origin())?;
+//! // Nothing touches: No Contact, at the rest angles, wherever the base goes.
+//! finger.move_base(Vector2::new(0.0, -0.001), |_| {})?;
+//! assert_eq!(finger.label().state, ContactState::NoContact);
+//! let (theta1, theta2) = finger.equilibrium().theta;
+//! assert!((theta1 - config.phi1).abs() < 1e-12 && (theta2 - config.phi2).abs() < 1e-12);
+//! # Ok::<(), pomdp_gripper::Error>(())
+//! ```
 
 use nalgebra::{Point2, Vector2};
 
@@ -19,19 +37,26 @@ use crate::kinematics::{ContactPoint, Finger, n, t};
 use crate::scene::finger_of;
 use crate::states::ContactState;
 
-/// Largest base motion between two equilibrium solves (0.25 mm).
+/// Largest base motion between two equilibrium solves (m): 0.25 mm, the
+/// quasi-static increment of `gripper-model.md`, section 7.
 pub const MAX_INCREMENT: f64 = 0.25e-3;
 
-/// How many times a failed increment is halved before the failure counts.
+/// How many times a failed increment is halved before its friction anchors
+/// are reset (and, if that fails too, the failure counts): down to a
+/// sixteenth of the increment.
 pub const MAX_SUBDIVISIONS: u32 = 4;
 
-/// The label of a configuration.
+/// The label of a configuration, from [`classify`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Label {
+    /// The contact state of the contact with the largest normal force, or
+    /// No Contact.
     pub state: ContactState,
-    /// Distinct contact features touching (link 1, J2 corner, link 2, tip).
+    /// Distinct contact features touching (link 1, J2 corner, link 2, tip),
+    /// 0 to 4; more than 1 is a multiple contact.
     pub features: usize,
-    /// Largest normal force.
+    /// Largest normal force (N), that of the contact that gives the state;
+    /// 0 without contact.
     pub normal_force: f64,
 }
 
@@ -41,6 +66,11 @@ pub struct Label {
 /// outside contact) and, on link 2 and the tip, stick or slip and the slip
 /// direction (sign of the friction along the link, positive toward the tip,
 /// or of `T/N` at the tip).
+///
+/// A contact slips when its friction spring is saturated
+/// ([`crate::equilibrium::ContactForce::slipping`]). The largest normal
+/// force is the deepest penetration, the normal springs all having the same
+/// stiffness.
 pub fn classify(finger: &Finger, eq: &Equilibrium) -> Label {
     use ContactState::*;
     let Some(main) = eq.contacts.iter().max_by(|a, b| a.depth.total_cmp(&b.depth)) else {
@@ -114,7 +144,10 @@ pub fn classify(finger: &Finger, eq: &Equilibrium) -> Label {
     }
 }
 
-/// The right finger moving against one object.
+/// The right finger moving against one object: its base (J1) position, its
+/// current equilibrium and the friction state carried from one increment to
+/// the next. The left finger is simulated as one of these in the mirrored
+/// scene ([`crate::hand::HandSim`]).
 #[derive(Debug, Clone)]
 pub struct FingerSim {
     finger: Finger,
@@ -130,7 +163,16 @@ pub struct FingerSim {
 }
 
 impl FingerSim {
-    /// Starts with J1 at `base` and the finger settled against the object.
+    /// Starts with J1 at `base` (scene frame, m) and the finger settled
+    /// against the object from its rest angles, with Coulomb friction `mu`
+    /// between them. The shape is not checked here ([`HandSim::new`] checks
+    /// it).
+    ///
+    /// [`HandSim::new`]: crate::hand::HandSim::new
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Simulation`] when the first equilibrium solve fails.
     pub fn new(config: &GripperConfig, shape: Shape, mu: f64, base: Point2<f64>) -> Result<Self> {
         let finger = finger_of(config);
         let model = ContactModel::default();
@@ -157,10 +199,13 @@ impl FingerSim {
         })
     }
 
+    /// The current equilibrium: the joint angles (radians) and the
+    /// contacts with their forces.
     pub fn equilibrium(&self) -> &Equilibrium {
         &self.equilibrium
     }
 
+    /// Where J1 is now (scene frame, m).
     pub fn base(&self) -> Point2<f64> {
         self.base
     }
@@ -171,12 +216,22 @@ impl FingerSim {
         self.friction_resets
     }
 
+    /// The contact state of the current equilibrium ([`classify`]).
     pub fn label(&self) -> Label {
         classify(&self.finger, &self.equilibrium)
     }
 
-    /// One increment of base motion (no longer than [`MAX_INCREMENT`] for
-    /// the quasi-static assumption to hold).
+    /// One increment of base motion, `increment` in metres (no longer than
+    /// [`MAX_INCREMENT`] for the quasi-static assumption to hold; it is not
+    /// split here). A failed solve is retried as two half increments, up to
+    /// [`MAX_SUBDIVISIONS`] halvings deep, and a smallest piece that still
+    /// fails once more with fresh friction anchors (counted by
+    /// [`FingerSim::friction_resets`]).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Simulation`] when the increment is not finite or when a
+    /// smallest piece fails even with fresh anchors.
     pub fn step(&mut self, increment: Vector2<f64>) -> Result<()> {
         if !(increment.x.is_finite() && increment.y.is_finite()) {
             return Err(Error::Simulation("the base motion is not finite".into()));
@@ -226,20 +281,32 @@ impl FingerSim {
         Ok(())
     }
 
-    /// The joints' rest angles.
+    /// The joints' rest angles `(phi1, phi2)` (radians), raised by
+    /// [`FingerSim::set_rest`] while the hand closes.
     pub fn rest(&self) -> (f64, f64) {
         (self.finger.phi1, self.finger.phi2)
     }
 
-    /// Changes the rest angles (the hand closing) and settles again.
+    /// Changes the rest angles (radians; the hand closing) and settles
+    /// again from the current angles.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Simulation`] when the equilibrium solve fails.
     pub fn set_rest(&mut self, phi1: f64, phi2: f64) -> Result<()> {
         self.finger.phi1 = phi1;
         self.finger.phi2 = phi2;
         self.resolve()
     }
 
-    /// Moves the base by `delta` in increments of at most
-    /// [`MAX_INCREMENT`], calling `each` after every increment.
+    /// Moves the base by `delta` (m) in equal increments of at most
+    /// [`MAX_INCREMENT`], calling `each` after every increment. There is no
+    /// `Fmax` stop here (see [`crate::hand::HandSim::move_until`]).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Simulation`] when `delta` is not finite or an increment
+    /// fails ([`FingerSim::step`]).
     pub fn move_base(&mut self, delta: Vector2<f64>, mut each: impl FnMut(&FingerSim)) -> Result<()> {
         if !(delta.x.is_finite() && delta.y.is_finite()) {
             return Err(Error::Simulation("the base motion is not finite".into()));
@@ -253,8 +320,8 @@ impl FingerSim {
         Ok(())
     }
 
-    /// Position along link 2 (distance from J2) of the deepest contact, if
-    /// it is on link 2 between J2 and the tip.
+    /// Position along link 2 (distance from J2, m) of the deepest contact,
+    /// if it is on link 2 strictly between J2 and the tip.
     pub fn link2_contact_length(&self) -> Option<f64> {
         let main = self
             .equilibrium
