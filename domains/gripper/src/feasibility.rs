@@ -17,6 +17,12 @@
 //! State 9 follows the correction of the paper that `docs/grasp-domain.md`
 //! gives ("The correction to state 9"): an outside
 //! contact (`Fn >= 0`) with `Ft / Fn` in `[-mu_max, -mu_min]`.
+//!
+//! The weights are the unnormalised densities of `gripper-model.md`,
+//! section 4: a link-2 state's is the feasible contact length in metres, a
+//! tip or corner state's a fraction, a link-1 state's a fraction of `l1`.
+//! [`crate::observation`] normalises each state's row, so only their shape
+//! over the observations matters.
 
 use nalgebra::Vector2;
 
@@ -24,31 +30,51 @@ use crate::config::GripperConfig;
 use crate::kinematics::{Finger, n};
 use crate::states::{ContactState, GraspState};
 
-/// Samples per axis of the corner's `(nu, r)` square.
+/// Samples per axis of the corner's `(nu, r)` square: the corner weight is
+/// the feasible share of `64 x 64` midpoints.
 pub const CORNER_SAMPLES: usize = 64;
 
 /// A closed interval `[lo, hi]`; empty when `lo > hi`.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::Interval;
+///
+/// let i = Interval::new(0.01, 0.05).intersect(Interval::new(0.03, f64::INFINITY));
+/// assert_eq!(i, Interval::new(0.03, 0.05));
+/// assert!((i.length() - 0.02).abs() < 1e-15 && i.contains(0.04));
+/// assert_eq!(i.intersect(Interval::new(0.06, 0.07)).length(), 0.0);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
+    /// The lower end (may be `-inf`).
     pub lo: f64,
+    /// The upper end (may be `+inf`); below `lo` for an empty interval.
     pub hi: f64,
 }
 
 impl Interval {
+    /// An empty interval (`[1, 0]`): length 0, contains nothing, and its
+    /// intersection with anything is empty.
     pub const EMPTY: Interval = Interval { lo: 1.0, hi: 0.0 };
 
+    /// The interval `[lo, hi]`, empty when `lo > hi`.
     pub fn new(lo: f64, hi: f64) -> Self {
         Self { lo, hi }
     }
 
+    /// The intersection of two intervals (empty when they do not meet).
     pub fn intersect(self, other: Interval) -> Interval {
         Interval::new(self.lo.max(other.lo), self.hi.min(other.hi))
     }
 
+    /// `hi - lo`, or 0 for an empty interval.
     pub fn length(self) -> f64 {
         (self.hi - self.lo).max(0.0)
     }
 
+    /// Whether `lo <= x <= hi`.
     pub fn contains(self, x: f64) -> bool {
         self.lo <= x && x <= self.hi
     }
@@ -78,7 +104,9 @@ fn ratio_range(state: ContactState, mu_min: f64, mu_max: f64) -> Option<(f64, f6
     }
 }
 
-/// Computes state weights at observations for one configuration.
+/// Computes state weights at observations for one configuration: the
+/// unnormalised density of each contact state at joint angles
+/// `(theta1, theta2)` (radians), before sensor noise.
 #[derive(Debug, Clone)]
 pub struct Feasibility<'c> {
     config: &'c GripperConfig,
@@ -86,6 +114,8 @@ pub struct Feasibility<'c> {
 }
 
 impl<'c> Feasibility<'c> {
+    /// The weights of a configuration: its finger ([`Finger::from_config`]),
+    /// friction range, `Fmax` and geometry prior.
     pub fn new(config: &'c GripperConfig) -> Self {
         Self {
             config,
@@ -93,12 +123,42 @@ impl<'c> Feasibility<'c> {
         }
     }
 
+    /// The finger whose statics the weights use.
     pub fn finger(&self) -> &Finger {
         &self.finger
     }
 
-    /// The feasible contact lengths `s` on link 2 for a link-2 state, or
-    /// `None` for other states. Empty where `|sin(theta2)| < 1e-3`.
+    /// The feasible contact lengths `s` (m from J2) on link 2 for a link-2
+    /// state (3-5, 9-11) at `(theta1, theta2)`, or `None` for other states:
+    /// the `s` in the link (from `l_low` for an inside state) at which the
+    /// force that the deflections balance is on the state's side, has its
+    /// friction ratio `Ft / |Fn|` in the state's range, and has
+    /// `|F| <= Fmax`. Empty where `|sin(theta2)| < 1e-3`, where
+    /// `theta2 = phi2`, and where the side does not match the sign of
+    /// `theta2 - phi2`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::{ContactState, Feasibility, GripperConfig};
+    ///
+    /// let config = GripperConfig::default_config()?;
+    /// let f = Feasibility::new(&config);
+    /// // J1 flexed 10 deg and J2 5 deg past rest: an outside contact.
+    /// let (th1, th2) = (config.phi1 + 10f64.to_radians(), config.phi2 + 5f64.to_radians());
+    /// let s = f.link2_interval(ContactState::Link2OutRoll, th1, th2).unwrap();
+    /// assert!(s.length() > 0.01);
+    /// // Nearer J2 the force would pass Fmax (2 N); farther out its friction
+    /// // ratio would pass mu_max (1).
+    /// let (ft, fn_) = f.finger().link2_force(th1, th2, s.lo).unwrap();
+    /// assert!((ft.hypot(fn_) - 2.0).abs() < 1e-9);
+    /// let (ft, fn_) = f.finger().link2_force(th1, th2, s.hi).unwrap();
+    /// assert!(fn_ > 0.0 && (ft / fn_ - 1.0).abs() < 1e-9);
+    /// // No inside contact gives an outside deflection.
+    /// assert_eq!(f.link2_interval(ContactState::Link2InRoll, th1, th2).unwrap().length(), 0.0);
+    /// assert!(f.link2_interval(ContactState::Tip2Stick, th1, th2).is_none());
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn link2_interval(&self, state: ContactState, theta1: f64, theta2: f64) -> Option<Interval> {
         let p = &self.config.params;
         let (rlo, rhi) = ratio_range(state, p.mu_min, p.mu_max)?;
@@ -147,7 +207,32 @@ impl<'c> Feasibility<'c> {
         Some(link.intersect(friction).intersect(force))
     }
 
-    /// The feasible fraction of tip normal directions for a tip state.
+    /// The feasible fraction of tip normal directions for a tip state (6-8)
+    /// at `(theta1, theta2)`: the share of the finger's outward surface
+    /// normals at the tip, `beta` uniform in `[-90 deg, 90 deg]` from `t2`
+    /// toward `n2`, for which the tip force has `N >= 0` and `T / N` in the
+    /// state's range. 0 for other states, where `|sin(theta2)| < 1e-3`, at
+    /// rest (no force) and where `|F| > Fmax`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use std::f64::consts::PI;
+    /// use pomdp_gripper::{ContactState, Feasibility, GripperConfig};
+    ///
+    /// let config = GripperConfig::default_config()?;
+    /// let f = Feasibility::new(&config);
+    /// // J2 at rest and J1 pushed open: the object pushes the tip straight
+    /// // back along the distal link (Ft < 0, Fn = 0).
+    /// let (th1, th2) = (config.phi1 - 5f64.to_radians(), config.phi2);
+    /// // It sticks where the object's surface normal is within
+    /// // atan(mu_max) = 45 deg of the force: half of the 180 deg scanned.
+    /// let stick = f.tip_weight(ContactState::Tip2Stick, th1, th2);
+    /// assert!((stick - 0.5).abs() < 1e-12);
+    /// let slip_in = f.tip_weight(ContactState::Tip2SlipIn, th1, th2);
+    /// assert!((slip_in - (1f64.atan() - 0.2f64.atan()) / PI).abs() < 1e-12);
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn tip_weight(&self, state: ContactState, theta1: f64, theta2: f64) -> f64 {
         let p = &self.config.params;
         let Some((rlo, rhi)) = ratio_range(state, p.mu_min, p.mu_max) else {
@@ -185,7 +270,28 @@ impl<'c> Feasibility<'c> {
     }
 
     /// The weight of a line state (1, 2, 12, 13) at `theta1`, on the line
-    /// `theta2 = phi2`.
+    /// `theta2 = phi2` (`theta2` is not asked: off the line these states
+    /// have no density). Link 1: `max(0, l1 - |tau1| / Fmax) / l1` on its
+    /// side of `phi1` (`tau1 <= 0` inside, `>= 0` outside), the share of
+    /// contact lengths at which the force stays within `Fmax`; J2 corner:
+    /// the feasible share of the `(nu, r)` square. 0 for other states.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::{ContactState, Feasibility, GripperConfig};
+    ///
+    /// let config = GripperConfig::default_config()?;
+    /// let f = Feasibility::new(&config);
+    /// let d = 5f64.to_radians();
+    /// // tau1 = 0.5 N m/rad * 5 deg = 0.0436 N m: a contact nearer J1 than
+    /// // tau1 / Fmax = 21.8 mm would need more than 2 N.
+    /// let want = (0.07 - 0.5 * d / 2.0) / 0.07;
+    /// assert!((f.line_weight(ContactState::Link1Out, config.phi1 + d) - want).abs() < 1e-12);
+    /// // Link1 In needs theta1 <= phi1.
+    /// assert_eq!(f.line_weight(ContactState::Link1In, config.phi1 + d), 0.0);
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn line_weight(&self, state: ContactState, theta1: f64) -> f64 {
         let p = &self.config.params;
         let tau1 = self.finger.k1 * (theta1 - self.config.phi1);
@@ -248,8 +354,8 @@ impl<'c> Feasibility<'c> {
     }
 
     /// The weight of an area state (3-11) at `(theta1, theta2)`: feasible
-    /// contact length for link-2 states, feasible fraction of normals for
-    /// tip states.
+    /// contact length (m) for link-2 states, feasible fraction of normals
+    /// for tip states; 0 for the other states.
     pub fn area_weight(&self, state: ContactState, theta1: f64, theta2: f64) -> f64 {
         match self.link2_interval(state, theta1, theta2) {
             Some(i) => i.length(),
@@ -259,9 +365,12 @@ impl<'c> Feasibility<'c> {
 }
 
 impl Feasibility<'_> {
-    /// The weight of a possibly refined state: a link state's feasible
-    /// contact lengths are cut to its sub-region. Summing the weights of a
-    /// link state's sub-regions gives the unrefined weight.
+    /// The weight of a possibly refined state at `(theta1, theta2)`: a link
+    /// state's feasible contact lengths are cut to its sub-region. Summing
+    /// the weights of a link state's sub-regions gives the unrefined weight.
+    /// Line states are weighed as on the line `theta2 = phi2` whatever
+    /// `theta2` is; No Contact, a point mass, has weight 0 here (the
+    /// observation model places it).
     pub fn weight(&self, state: GraspState, theta1: f64, theta2: f64) -> f64 {
         let p = &self.config.params;
         let region = |len: f64| {
@@ -297,7 +406,8 @@ impl Feasibility<'_> {
     }
 }
 
-/// Whether a state's support is the line `theta2 = phi2`.
+/// Whether a state's support is the line `theta2 = phi2`: states 1, 2, 12
+/// and 13, whose contacts leave J2 unloaded.
 pub fn is_line_state(state: ContactState) -> bool {
     matches!(
         state,

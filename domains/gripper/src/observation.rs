@@ -14,6 +14,10 @@
 //!
 //! Observation `o = i * n2 + j` is cell `i` along `theta1` and `j` along
 //! `theta2`.
+//!
+//! The line states (1, 2, 12, 13) have their density on the line
+//! `theta2 = phi2` and No Contact a point mass at `(phi1, phi2)`; the noise
+//! spreads both over cells like the area states' densities.
 
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
@@ -22,23 +26,30 @@ use crate::config::GripperConfig;
 use crate::feasibility::{Feasibility, is_line_state};
 use crate::states::{ContactState, GraspState};
 
-/// Fine points per cell and axis.
+/// Fine points per cell and axis of the grid on which each state's density
+/// is evaluated (8, so 64 per cell).
 pub const SUPERSAMPLE: usize = 8;
 
-/// `P(o | s)` for the fourteen states (or their refinement).
+/// `P(o | s)` for the fourteen states (or their refinement): the paper's
+/// `B(o)` for the joint-angle observation, the same for every action.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservationModel {
+    /// The states, one per row, in the configuration's order
+    /// ([`GripperConfig::states`]).
     pub states: Vec<GraspState>,
-    /// Cells along `theta1` and `theta2`.
+    /// Cells along `theta1`.
     pub n1: usize,
+    /// Cells along `theta2`.
     pub n2: usize,
     /// One row per state, `n1 * n2` entries each, summing to one.
     pub probs: Vec<Vec<f64>>,
     /// Per state, the probability that a noisy reading falls inside the grid
     /// before clamping.
     pub mass_inside: Vec<f64>,
-    /// Per state, the total unnormalised weight (fine-grid sum), so that
-    /// refined rows can be merged back.
+    /// Per state, the total unnormalised weight (fine-grid sum, in the
+    /// units of [`crate::feasibility`]'s weights; 1 for No Contact), so that
+    /// refined rows can be merged back: the unrefined row is the
+    /// `raw_mass`-weighted mean of its sub-regions' rows.
     pub raw_mass: Vec<f64>,
 }
 
@@ -104,7 +115,31 @@ impl Axis {
 }
 
 impl ObservationModel {
-    /// Builds the model of a configuration.
+    /// Builds the model of a configuration: the densities of
+    /// [`Feasibility::weight`] on the fine grid, the sensor noise `sigma`,
+    /// the grid and the floor `eta`. A state infeasible everywhere gets a
+    /// uniform row. The states are built in parallel (rayon); the result
+    /// does not depend on the number of threads.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::{ContactState, GripperConfig, ObservationModel};
+    ///
+    /// let config = GripperConfig::default_config()?;
+    /// let model = ObservationModel::build(&config);
+    /// // 30 x 30 cells of 2 deg over [-5, 55] x [15, 75] deg.
+    /// assert_eq!((model.n1, model.n2, model.num_observations()), (30, 30, 900));
+    /// // The rest pose (25, 45) deg is the corner of cells 14 and 15 on both
+    /// // axes. With sigma = 1 deg a reading falls in cell (15, 15) with
+    /// // probability (Phi(2) - Phi(0))^2 = 0.47725^2, before the floor.
+    /// let no_contact = model.states.iter().position(|s| s.contact == ContactState::NoContact).unwrap();
+    /// let want = (1.0 - 1e-3) * 0.4772498681f64.powi(2) + 1e-3 / 900.0;
+    /// assert!((model.prob(no_contact, 15, 15) - want).abs() < 1e-9);
+    /// // The floor: no observation is impossible.
+    /// assert!(model.probs.iter().flatten().all(|&p| p >= config.params.eta / 900.0 * (1.0 - 1e-12)));
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn build(config: &GripperConfig) -> Self {
         let p = &config.params;
         let sigma = config.sigma;
@@ -191,17 +226,20 @@ impl ObservationModel {
         }
     }
 
-    /// Number of observation cells.
+    /// Number of observation cells, `n1 * n2`.
     pub fn num_observations(&self) -> usize {
         self.n1 * self.n2
     }
 
-    /// `P(o | s)` for state index `s` (0-based) and cell `(i, j)`.
+    /// `P(o | s)` for state index `s` (0-based, into
+    /// [`ObservationModel::states`]) and cell `(i, j)`, `i` along `theta1`
+    /// and `j` along `theta2`.
     pub fn prob(&self, s: usize, i: usize, j: usize) -> f64 {
         self.probs[s][i * self.n2 + j]
     }
 
-    /// The matrix `B[s, o]` for pomdp-core.
+    /// The matrix `B[s, o] = P(o | s)` for pomdp-core, the same for every
+    /// action.
     pub fn to_observation_matrix(&self) -> pomdp_core::ObservationMatrix {
         pomdp_core::ObservationMatrix::from_fn(self.states.len(), self.num_observations(), |s, o| self.probs[s][o])
     }

@@ -9,6 +9,20 @@
 //! the state. The J2 corner states press both pads beside the corner: the
 //! inner crease (state 2) the two inside pads, the outer corner (state 12)
 //! the two outside pads.
+//!
+//! A pad reading is a bit mask over [`PADS`] (32 readings); a joint reading
+//! is a cell `o = i * n2 + j` of the observation grid; a joints-and-pads
+//! reading is `cell * 32 + mask`.
+//!
+//! ```
+//! use pomdp_gripper::{ContactState, PadNoise, sensors::pad_likelihood};
+//!
+//! let noise = PadNoise { false_positive: 0.05, false_negative: 0.1 };
+//! // A tip contact, only the tip pad (bit 4) reading "touched": the tip pad
+//! // is right (0.9) and the four others are right (0.95 each).
+//! let p = pad_likelihood(ContactState::Tip2Stick, 1 << 4, noise);
+//! assert!((p - 0.9 * 0.95f64.powi(4)).abs() < 1e-15);
+//! ```
 
 use rand::Rng;
 use rand_distr::Normal;
@@ -22,14 +36,19 @@ use pomdp_core::InvalidParameter;
 
 pub use crate::config::sections::PadNoise;
 
-/// The pads, in bit order of a pad reading.
+/// The pads' names, in bit order of a pad reading: bit `k` of a mask is
+/// pad `PADS[k]`.
 pub const PADS: [&str; 5] = ["link1-in", "link1-out", "link2-in", "link2-out", "tip"];
 
-/// Which sensors the observation holds.
+/// Which sensors the observation holds, with the pads' error rates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SensorSuite {
+    /// The joint angles alone, binned on the observation grid (the paper's
+    /// baseline).
     JointAngles,
+    /// The joint-angle cell and the five pads, independent given the state.
     JointAnglesAndPads(PadNoise),
+    /// The five pads alone.
     PadsOnly(PadNoise),
 }
 
@@ -37,14 +56,20 @@ pub enum SensorSuite {
 /// names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SuiteKind {
+    /// `joints`: [`SensorSuite::JointAngles`].
     Joints,
+    /// `joints+pads`: [`SensorSuite::JointAnglesAndPads`].
     JointsAndPads,
+    /// `pads`: [`SensorSuite::PadsOnly`].
     Pads,
 }
 
 impl SuiteKind {
+    /// The three suites, in the order the sensor comparison lists them.
     pub const ALL: [SuiteKind; 3] = [Self::Joints, Self::JointsAndPads, Self::Pads];
 
+    /// The suite's name on the command line and in files: `joints`,
+    /// `joints+pads` or `pads` (what [`str::parse`] reads back).
     pub fn name(self) -> &'static str {
         match self {
             Self::Joints => "joints",
@@ -53,7 +78,13 @@ impl SuiteKind {
         }
     }
 
-    /// The suite with the pads' error rates.
+    /// The suite with the pads' error rates (unused by
+    /// [`SuiteKind::Joints`]).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidConfig`] when a suite with pads gets a rate outside
+    /// `[0, 1)`.
     pub fn with_noise(self, noise: PadNoise) -> Result<SensorSuite> {
         Ok(match self {
             Self::Joints => SensorSuite::JointAngles,
@@ -77,11 +108,30 @@ impl std::str::FromStr for SuiteKind {
 }
 
 impl SensorSuite {
-    /// A suite by name: `joints`, `joints+pads` or `pads`.
+    /// A suite by name: `joints`, `joints+pads` or `pads`, with the pads'
+    /// error rates.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidConfig`] for an unknown name (naming `suite`) or a
+    /// bad error rate.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::{PadNoise, SensorSuite};
+    ///
+    /// let suite = SensorSuite::from_name("joints+pads", PadNoise::default())?;
+    /// assert_eq!(suite, SensorSuite::JointAnglesAndPads(PadNoise::default()));
+    /// assert_eq!(suite.name(), "joints+pads");
+    /// assert!(SensorSuite::from_name("camera", PadNoise::default()).is_err());
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn from_name(name: &str, noise: PadNoise) -> Result<Self> {
         name.parse::<SuiteKind>()?.with_noise(noise)
     }
 
+    /// The suite's name, as [`SuiteKind::name`] gives it.
     pub fn name(&self) -> &'static str {
         match self {
             Self::JointAngles => "joints",
@@ -91,7 +141,9 @@ impl SensorSuite {
     }
 }
 
-/// The pads a state presses, as a bit mask over [`PADS`].
+/// The pads a state presses, as a bit mask over [`PADS`]: the pad of the
+/// touched face, both pads beside the J2 corner for states 2 and 12, none
+/// for No Contact.
 pub fn pressed_pads(state: ContactState) -> u32 {
     use ContactState::*;
     let bit = |name: &str| 1u32 << PADS.iter().position(|p| *p == name).unwrap_or(0);
@@ -107,7 +159,11 @@ pub fn pressed_pads(state: ContactState) -> u32 {
     }
 }
 
-/// `P(pad reading | state)` for a reading given as a bit mask.
+/// `P(pad reading | state)` for a reading given as a bit mask over
+/// [`PADS`]: the product over the five pads of `1 - false_negative` or
+/// `false_negative` for a pressed pad read on or off, and `false_positive`
+/// or `1 - false_positive` for one not pressed. Bits above the fifth are
+/// ignored.
 pub fn pad_likelihood(state: ContactState, reading: u32, noise: PadNoise) -> f64 {
     let pressed = pressed_pads(state);
     (0..PADS.len())
@@ -124,8 +180,10 @@ pub fn pad_likelihood(state: ContactState, reading: u32, noise: PadNoise) -> f64
         .product()
 }
 
-/// The grid cell of a noisy joint reading: the true angles plus Gaussian
-/// noise of `sigma`, binned on the grid, clamped onto its edge.
+/// The grid cell `o = i * n2 + j` of a noisy joint reading: the true angles
+/// `theta` (radians) plus independent Gaussian noise of standard deviation
+/// `sigma` on each, binned on the grid, a reading off the grid clamped onto
+/// its edge cell.
 pub fn sample_joint_cell(config: &GripperConfig, theta: (f64, f64), rng: &mut impl Rng) -> usize {
     let noise = Normal::new(0.0, config.sigma).unwrap_or_else(|_| unreachable!("sigma is checked positive"));
     let (t1, t2) = (theta.0 + rng.sample(noise), theta.1 + rng.sample(noise));
@@ -133,7 +191,9 @@ pub fn sample_joint_cell(config: &GripperConfig, theta: (f64, f64), rng: &mut im
     bin(t1, config.theta1_range.0, config.n1) * config.n2 + bin(t2, config.theta2_range.0, config.n2)
 }
 
-/// A noisy pad reading (bit mask over [`PADS`]) in a true state.
+/// A noisy pad reading (bit mask over [`PADS`]) in a true state: each pad
+/// independently on with probability `1 - false_negative` when the state
+/// presses it and `false_positive` otherwise.
 pub fn sample_pads(state: ContactState, noise: PadNoise, rng: &mut impl Rng) -> u32 {
     let pressed = pressed_pads(state);
     (0..PADS.len())
@@ -149,7 +209,8 @@ pub fn sample_pads(state: ContactState, noise: PadNoise, rng: &mut impl Rng) -> 
 }
 
 /// A simulated observation of a suite, indexed as in [`SuiteObservations`]:
-/// the joint cell, the pad mask, or `cell * 32 + mask`.
+/// the joint cell, the pad mask, or `cell * 32 + mask`. `theta` (radians)
+/// feeds the joint reading, `state` the pads.
 pub fn sample_observation(
     config: &GripperConfig,
     suite: SensorSuite,
@@ -171,13 +232,34 @@ pub fn sample_observation(
 /// The observation matrix of a suite: one row per state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SuiteObservations {
+    /// The sensors the observations hold.
     pub suite: SensorSuite,
     /// Observation names: `c{cell}`, `p{mask}` or `c{cell}-p{mask}`.
     pub names: Vec<String>,
+    /// `P(o | s)`: one row per state, in the order of the joint model's
+    /// states, one entry per observation (as [`SuiteObservations::names`]),
+    /// each row summing to one.
     pub probs: Vec<Vec<f64>>,
 }
 
 impl SuiteObservations {
+    /// The suite's `P(o | s)` for the states of a joint-angle model: its
+    /// rows for the joint angles, the pad likelihoods for the pads, and for
+    /// both their product, observation `cell * 32 + mask`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_gripper::{GripperConfig, ObservationModel, PadNoise, SensorSuite, SuiteObservations};
+    ///
+    /// let config = GripperConfig::default_config()?;
+    /// let joints = ObservationModel::build(&config);
+    /// let pads = SuiteObservations::new(&joints, SensorSuite::PadsOnly(PadNoise::default()));
+    /// assert_eq!((pads.probs.len(), pads.num_observations()), (14, 32));
+    /// // No Contact reads nothing with probability 0.95^5.
+    /// assert!((pads.probs[13][0] - 0.95f64.powi(5)).abs() < 1e-12);
+    /// # Ok::<(), pomdp_gripper::Error>(())
+    /// ```
     pub fn new(joints: &ObservationModel, suite: SensorSuite) -> Self {
         let readings = 1u32 << PADS.len();
         let cells = joints.num_observations();
@@ -212,6 +294,14 @@ impl SuiteObservations {
     /// The rows for `states`: a No Contact state between the fingers reads
     /// like No Contact (no pad pressed, joints at rest), so its row is No
     /// Contact's. Other rows are kept as they are.
+    ///
+    /// `states` must be this matrix's states followed by the
+    /// between-the-fingers states (as [`GraspState::split_states`] gives
+    /// them): one copy of No Contact's row (the last row) is appended per
+    /// between-the-fingers state. When the count does not match, the
+    /// matrix is returned unchanged.
+    ///
+    /// [`GraspState::split_states`]: crate::states::GraspState::split_states
     pub fn for_states(&self, states: &[crate::states::GraspState]) -> SuiteObservations {
         // No Contact is the last of the paper's states and of the refined ones.
         let no_contact = self.probs.len().checked_sub(1);
@@ -226,11 +316,13 @@ impl SuiteObservations {
         out
     }
 
+    /// Number of observations (columns of [`SuiteObservations::probs`]).
     pub fn num_observations(&self) -> usize {
         self.names.len()
     }
 
-    /// The matrix `B[s, o]` for pomdp-core.
+    /// The matrix `B[s, o] = P(o | s)` for pomdp-core, the same for every
+    /// action.
     pub fn to_observation_matrix(&self) -> pomdp_core::ObservationMatrix {
         pomdp_core::ObservationMatrix::from_fn(self.probs.len(), self.num_observations(), |s, o| self.probs[s][o])
     }
