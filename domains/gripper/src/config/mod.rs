@@ -490,6 +490,37 @@ mod tests {
         assert_eq!(field(with(|p| p.r_min = Some(-1.0))), "r_min");
     }
 
+    /// A configuration that leaves a section out gets what the embedded
+    /// file says, so the file and the sections' defaults must agree.
+    #[test]
+    fn each_sections_default_is_the_embedded_files() {
+        let p = GripperParams::default_params();
+        assert_eq!(p.scenes, SceneParams::default());
+        assert_eq!(p.actions, ActionParams::default());
+        assert_eq!(p.estimation, EstimationParams::default());
+        assert_eq!(p.trials, TrialParams::default());
+        assert_eq!(p.position, PositionGridParams::default());
+        assert_eq!(p.exploration, ExplorationParams::default());
+        assert_eq!(p.solve, SolveParams::default());
+        assert_eq!(p.pads, PadNoise::default());
+    }
+
+    #[test]
+    fn section_errors_name_the_field_at_fault() {
+        let field = |r: Result<GripperConfig>| match r {
+            Err(Error::InvalidSection { field, .. }) => field,
+            other => panic!("expected an invalid-section error, got {other:?}"),
+        };
+        assert_eq!(field(with(|p| p.estimation.episode_length = 0)), "episode_length");
+        assert_eq!(field(with(|p| p.estimation.scenes = 0)), "scenes");
+        assert_eq!(field(with(|p| p.trials.max_steps = 0)), "max_steps");
+        assert_eq!(field(with(|p| p.trials.episodes = 0)), "episodes");
+        assert_eq!(field(with(|p| p.exploration.walk_length = 5000)), "walk_length");
+        assert_eq!(field(with(|p| p.exploration.max_approach = 5000)), "max_approach");
+        assert_eq!(field(with(|p| p.scenes.corner_radius = f64::NAN)), "corner_radius");
+        assert_eq!(field(with(|p| p.solve.solvers = vec!["fib".into()])), "solvers");
+    }
+
     #[test]
     fn warns_when_deflections_leave_the_grid() {
         let c = with(|p| p.k2 = 0.05).unwrap();

@@ -89,6 +89,18 @@ impl SceneParams {
         range("size", self.size, true)?;
         range("offset_x", self.offset_x, false)?;
         range("gap_below_tips", self.gap_below_tips, true)?;
+        // A radius that does not fit in the smallest object's corners would
+        // only fail later, when a scene's shape is built.
+        if !(self.corner_radius >= 0.0 && self.corner_radius < self.size.0 / 2.0) {
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "corner_radius",
+                message: format!(
+                    "{} must be non-negative and below half the smallest size, {}",
+                    self.corner_radius,
+                    self.size.0 / 2.0
+                ),
+            }));
+        }
         Ok(self)
     }
 }
@@ -260,8 +272,11 @@ impl EstimationParams {
                 message: message.into(),
             })
         };
-        if self.scenes == 0 || self.episode_length == 0 {
-            return Err(bad("scenes", "scenes and episode_length must be at least 1"));
+        if self.scenes == 0 {
+            return Err(bad("scenes", "must be at least 1"));
+        }
+        if self.episode_length == 0 {
+            return Err(bad("episode_length", "must be at least 1"));
         }
         for (field, p) in [
             ("grasp_probability_free", self.grasp_probability_free),
@@ -288,8 +303,8 @@ impl EstimationParams {
 
 // ---- from exploration.rs
 /// Settings of the position model's exploring-start estimate
-/// ([`crate::exploration`]), as written in RON. The defaults quoted are
-/// those of the [`Default`]; the embedded configuration sets `seed` to 2.
+/// ([`crate::exploration`]), as written in RON, with its defaults in
+/// parentheses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ExplorationParams {
@@ -308,8 +323,8 @@ pub struct ExplorationParams {
     /// an episode may start; 1 to 1000 (16).
     pub max_approach: usize,
     /// Seed of the episodes' streams, of the start distribution's scenes and
-    /// of the empirical observation model's readings (0; 2 in the embedded
-    /// configuration). The trials' seed must differ from it.
+    /// of the empirical observation model's readings (2, apart from the
+    /// paper model's estimate's 0). The trials' seed must differ from it.
     pub seed: u64,
 }
 
@@ -321,7 +336,7 @@ impl Default for ExplorationParams {
             max_rounds: 6,
             give_up_after: 12,
             max_approach: 16,
-            seed: 0,
+            seed: 2,
         }
     }
 }
@@ -343,11 +358,18 @@ impl ExplorationParams {
                 }));
             }
         }
-        if self.min_samples > 100_000 || self.walk_length > 1000 || self.max_rounds > 1000 || self.max_approach > 1000 {
-            return Err(Error::InvalidConfig(InvalidParameter {
-                name: "min_samples",
-                message: "min_samples is at most 100000, walk_length, max_rounds and max_approach at most 1000".into(),
-            }));
+        for (field, v, most) in [
+            ("min_samples", self.min_samples, 100_000),
+            ("walk_length", self.walk_length, 1000),
+            ("max_rounds", self.max_rounds, 1000),
+            ("max_approach", self.max_approach, 1000),
+        ] {
+            if v > most {
+                return Err(Error::InvalidConfig(InvalidParameter {
+                    name: field,
+                    message: format!("{v} is more than the most allowed, {most}"),
+                }));
+            }
         }
         Ok(self)
     }
@@ -422,7 +444,15 @@ impl PositionGridParams {
             .checked_mul(ny)
             .and_then(|n| n.checked_mul(self.size_bounds.len() + 1))
             .filter(|&n| n <= MAX_CELLS)
-            .ok_or_else(|| invalid("x", format!("more than {MAX_CELLS} cells")))?;
+            .ok_or_else(|| {
+                invalid(
+                    "x, y and size_bounds",
+                    format!(
+                        "{nx} x {ny} cells x {} size classes is more than {MAX_CELLS}",
+                        self.size_bounds.len() + 1
+                    ),
+                )
+            })?;
         debug_assert!(total > 0);
         Ok((nx, ny))
     }
@@ -478,9 +508,8 @@ pub struct TrialParams {
     /// Episodes (scenes) per controller, at least 1 (300).
     pub episodes: usize,
     /// Most actions of an episode, Grasp included, before it is cut as a
-    /// failure to grasp; at least 1 (40 in the embedded configuration; the
-    /// [`Default`], used when the section or field is absent, is 30). It is
-    /// also the horizon of each policy's evaluation in its own POMDP.
+    /// failure to grasp; at least 1 (40). It is also the horizon of each
+    /// policy's evaluation in its own POMDP.
     pub max_steps: usize,
     /// Seed of the trial scenes and sensor noise (1); it must differ from
     /// both estimates' seeds, so the trials run on scenes the estimates
@@ -492,7 +521,7 @@ impl Default for TrialParams {
     fn default() -> Self {
         Self {
             episodes: 300,
-            max_steps: 30,
+            max_steps: 40,
             seed: 1,
         }
     }
@@ -501,11 +530,13 @@ impl Default for TrialParams {
 impl TrialParams {
     /// Checks that `episodes` and `max_steps` are at least 1.
     pub fn check(self) -> Result<Self> {
-        if self.episodes == 0 || self.max_steps == 0 {
-            return Err(Error::InvalidConfig(InvalidParameter {
-                name: "episodes",
-                message: "episodes and max_steps must be at least 1".into(),
-            }));
+        for (field, v) in [("episodes", self.episodes), ("max_steps", self.max_steps)] {
+            if v == 0 {
+                return Err(Error::InvalidConfig(InvalidParameter {
+                    name: field,
+                    message: "must be at least 1".into(),
+                }));
+            }
         }
         Ok(self)
     }
@@ -555,6 +586,12 @@ impl SolveParams {
             return Err(Error::InvalidConfig(InvalidParameter {
                 name: "solvers",
                 message: "give at least one solver".into(),
+            }));
+        }
+        if let Some(k) = kinds.iter().find(|k| !k.gives_policy()) {
+            return Err(Error::InvalidConfig(InvalidParameter {
+                name: "solvers",
+                message: format!("{k} gives a bound, not a policy; choose greedy, qmdp, pbvi, perseus or hsvi"),
             }));
         }
         pomdp_solvers::configure(&kinds, self.set.iter().map(String::as_str)).map_err(|e| {
