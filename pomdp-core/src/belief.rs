@@ -22,14 +22,31 @@ pub struct Belief {
 }
 
 impl Belief {
-    /// A belief from a dense vector. It must be non-negative and sum to one
-    /// within [`PROBABILITY_TOLERANCE`]; it is renormalised exactly.
+    /// A belief from a dense vector, one probability per state. It must be
+    /// non-negative and finite and sum to one within
+    /// [`PROBABILITY_TOLERANCE`] ([`Error::Belief`] otherwise); it is then
+    /// divided by its sum, and zero entries are dropped.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::Belief;
+    ///
+    /// let b = Belief::from_dense(&[0.0, 0.25, 0.75])?;
+    /// assert_eq!((b.dim(), b.nnz()), (3, 2));
+    /// assert_eq!(b.indices(), &[1, 2]);
+    /// assert_eq!(b.dot(&[1.0, 2.0, 4.0]), 0.25 * 2.0 + 0.75 * 4.0);
+    /// assert!(Belief::from_dense(&[0.5, 0.4]).is_err());
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
     pub fn from_dense(p: &[f64]) -> Result<Self> {
         Self::from_sparse(p.len(), p.iter().enumerate().map(|(i, &v)| (i, v)))
     }
 
-    /// A belief from `(state, probability)` pairs in increasing state order.
-    /// Zero entries are dropped. The same checks as [`Belief::from_dense`].
+    /// A belief over `dim` states from `(state, probability)` pairs in
+    /// strictly increasing state order, every state below `dim`. Zero entries
+    /// are dropped. The same checks and renormalisation as
+    /// [`Belief::from_dense`].
     pub fn from_sparse(dim: usize, entries: impl IntoIterator<Item = (usize, f64)>) -> Result<Self> {
         let mut indices = Vec::new();
         let mut probs = Vec::new();
@@ -62,7 +79,8 @@ impl Belief {
         Ok(Self { dim, indices, probs })
     }
 
-    /// The uniform distribution over `n` states.
+    /// The uniform distribution over `n` states, `n` at least 1 (for `n = 0`
+    /// the result holds no mass at all and is not a distribution).
     pub fn uniform(n: usize) -> Self {
         Self {
             dim: n,
@@ -71,7 +89,8 @@ impl Belief {
         }
     }
 
-    /// All mass on one state.
+    /// All mass on `state` of `n` states; [`Error::Belief`] if `state` is
+    /// not below `n`.
     pub fn point(n: usize, state: usize) -> Result<Self> {
         Self::from_sparse(n, [(state, 1.0)])
     }
@@ -91,7 +110,8 @@ impl Belief {
         &self.indices
     }
 
-    /// Their probabilities.
+    /// The probabilities of the states of [`Belief::indices`], in the same
+    /// order; all positive.
     pub fn probs(&self) -> &[f64] {
         &self.probs
     }
@@ -101,7 +121,8 @@ impl Belief {
         self.indices.iter().map(|&i| i as usize).zip(self.probs.iter().copied())
     }
 
-    /// The probability of one state.
+    /// The probability of one state, zero outside the support (found by
+    /// binary search, in time logarithmic in the support).
     pub fn get(&self, state: usize) -> f64 {
         match self.indices.binary_search(&(state as u32)) {
             Ok(k) => self.probs[k],
@@ -118,7 +139,8 @@ impl Belief {
         d
     }
 
-    /// `sum_s b(s) v(s)`, in time proportional to the support.
+    /// `sum_s b(s) v(s)`, in time proportional to the support. `v` holds one
+    /// value per state.
     #[inline]
     pub fn dot(&self, v: &[f64]) -> f64 {
         self.indices
@@ -128,7 +150,8 @@ impl Belief {
             .sum()
     }
 
-    /// The most likely state (the lowest index among ties).
+    /// The most likely state (the lowest index among ties; 0 for a belief
+    /// without support).
     pub fn most_likely(&self) -> usize {
         let mut best = (0usize, f64::NEG_INFINITY);
         for (i, p) in self.iter() {
@@ -141,7 +164,8 @@ impl Belief {
 }
 
 impl Pomdp {
-    /// The start belief, renormalised.
+    /// The start belief as a [`Belief`], renormalised so that it sums to one
+    /// up to rounding.
     pub fn start_belief(&self) -> Belief {
         let sum: f64 = self.start().iter().sum();
         let (indices, probs) = self
@@ -164,7 +188,8 @@ impl Pomdp {
 pub struct Updated {
     /// The posterior `p'`.
     pub belief: Belief,
-    /// `N = Pr(o | p, a)`.
+    /// `N = Pr(o | p, a)`, the probability of the observation after the
+    /// action from the prior belief; always positive.
     pub probability: f64,
 }
 
@@ -173,6 +198,37 @@ pub struct Updated {
 /// Create one per thread and reuse it: it holds an |S| accumulator, so
 /// creating it costs O(|S|) once, and every update afterwards costs in
 /// proportion to the entries it touches.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{Belief, BeliefUpdater, ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
+///
+/// // Tiger's listening: the tiger stays, and is heard on its side with 0.85.
+/// let model = Pomdp::new(ModelParts {
+///     states: vec!["left".into(), "right".into()],
+///     actions: vec!["listen".into()],
+///     observations: vec!["hear-left".into(), "hear-right".into()],
+///     discount: 0.95,
+///     start: vec![0.5, 0.5],
+///     transitions: vec![SparseMatrix::identity(2)],
+///     observation_probs: vec![ObservationMatrix::from_rows(&[vec![0.85, 0.15], vec![0.15, 0.85]])?],
+///     rewards: vec![vec![-1.0, -1.0]],
+/// })?;
+/// let mut updater = BeliefUpdater::new(&model);
+/// let prior = Belief::from_dense(&[0.3, 0.7])?;
+///
+/// // Pr(hear-left) = 0.3 * 0.85 + 0.7 * 0.15 = 0.36.
+/// let probs = updater.observation_probabilities(&prior, 0);
+/// assert!((probs[0] - 0.36).abs() < 1e-12);
+///
+/// // Bayes' rule: Pr(left | hear-left) = 0.3 * 0.85 / 0.36.
+/// let all = updater.update_all(&prior, 0);
+/// let heard_left = all[0].as_ref().unwrap();
+/// assert!((heard_left.belief.get(0) - 0.255 / 0.36).abs() < 1e-12);
+/// assert!((heard_left.probability - 0.36).abs() < 1e-12);
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
 pub struct BeliefUpdater<'m> {
     model: &'m Pomdp,
     acc: Vec<f64>,
@@ -184,6 +240,7 @@ pub struct BeliefUpdater<'m> {
 }
 
 impl<'m> BeliefUpdater<'m> {
+    /// An updater for `model`, with its scratch space allocated (O(|S|)).
     pub fn new(model: &'m Pomdp) -> Self {
         let n = model.num_states();
         Self {
@@ -195,6 +252,7 @@ impl<'m> BeliefUpdater<'m> {
         }
     }
 
+    /// The model whose beliefs this updater updates.
     pub fn model(&self) -> &'m Pomdp {
         self.model
     }
@@ -301,10 +359,16 @@ impl<'m> BeliefUpdater<'m> {
         }
     }
 
-    /// `p' = p Q(a) B(a, o) / N` with `N = Pr(o | p, a)`.
+    /// `p' = p Q(a) B(a, o) / N` with `N = Pr(o | p, a)`: the posterior after
+    /// taking `action` in `belief` and observing `observation`.
     ///
     /// An observation that cannot occur gives
     /// [`Error::ZeroProbabilityObservation`], never NaN.
+    ///
+    /// # Panics
+    ///
+    /// If `action` or `observation` is out of range for the model, or the
+    /// belief gives mass to a state the model lacks.
     pub fn update(&mut self, belief: &Belief, action: usize, observation: usize) -> Result<Updated> {
         self.predict(belief, action);
         let out = self.correct(action, observation);
@@ -312,7 +376,8 @@ impl<'m> BeliefUpdater<'m> {
         out.ok_or_else(|| self.zero_probability(action, observation))
     }
 
-    /// `Pr(o | p, a)` for every observation.
+    /// `Pr(o | p, a)` for every observation `o`, in observation order; they
+    /// sum to one up to rounding.
     pub fn observation_probabilities(&mut self, belief: &Belief, action: usize) -> Vec<f64> {
         self.predict(belief, action);
         let b = self.model.observation(action);

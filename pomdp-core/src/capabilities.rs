@@ -10,25 +10,32 @@ use crate::sparse::SparseMatrix;
 
 /// Sizes and discount.
 pub trait Sizes {
+    /// Number of states, |S|.
     fn num_states(&self) -> usize;
+    /// Number of actions, |A|.
     fn num_actions(&self) -> usize;
+    /// Number of observations, |O|.
     fn num_observations(&self) -> usize;
+    /// The discount factor, in (0, 1].
     fn discount(&self) -> f64;
 }
 
 /// Expected immediate rewards `R(s, a)`.
 pub trait Rewards: Sizes {
-    /// `R(., a)` as a vector over states.
+    /// `R(., a)` as a vector over states, of length |S|.
     fn reward_column(&self, action: usize) -> &[f64];
 }
 
 /// Transition matrices `Q(a)`.
 pub trait Transitions: Sizes {
+    /// `Q(a)`, the |S| x |S| row-stochastic matrix with
+    /// `Q(a)[s, s'] = Pr(s' | s, a)`.
     fn transition(&self, action: usize) -> &SparseMatrix;
 }
 
 /// Observation matrices `B(a)[s', o]`.
 pub trait Observations: Sizes {
+    /// `B(a)`, the |S| x |O| matrix with `B(a)[s', o] = Pr(o | s', a)`.
     fn observation(&self, action: usize) -> &ObservationMatrix;
 }
 

@@ -17,7 +17,9 @@ use crate::sparse::SparseMatrix;
 pub const PROBABILITY_TOLERANCE: f64 = 1e-5;
 
 /// The names of one namespace (states, actions or observations), with a
-/// reverse index.
+/// reverse index from name to position.
+///
+/// Equality compares the names in order.
 #[derive(Debug, Clone)]
 pub struct Names {
     names: Vec<String>,
@@ -25,7 +27,26 @@ pub struct Names {
 }
 
 impl Names {
-    /// A namespace from a list of distinct, non-empty names.
+    /// A namespace from a list of distinct names, each non-empty and free of
+    /// white space (the `.POMDP` format separates names by white space).
+    /// `kind` (`"states"`, `"actions"` or `"observations"`) names the
+    /// namespace in errors.
+    ///
+    /// Returns [`Error::Names`] for an empty list, an empty or spaced name,
+    /// or a name given twice.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::Names;
+    ///
+    /// let doors = Names::new("actions", vec!["open-left".into(), "open-right".into()])?;
+    /// assert_eq!((doors.len(), doors.index_of("open-right")), (2, Some(1)));
+    /// assert_eq!(doors.name(0), "open-left");
+    /// assert!(Names::new("actions", vec!["a".into(), "a".into()]).is_err());
+    /// assert!(Names::new("actions", vec!["open left".into()]).is_err());
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
     pub fn new(kind: &'static str, names: Vec<String>) -> Result<Self> {
         if names.is_empty() {
             return Err(Error::Names {
@@ -63,22 +84,34 @@ impl Names {
         self.names.iter().enumerate().all(|(i, n)| n.parse::<usize>() == Ok(i))
     }
 
+    /// Number of names; at least 1 in a namespace built by [`Names::new`].
     pub fn len(&self) -> usize {
         self.names.len()
     }
 
+    /// Whether there are no names; never true for a namespace built by
+    /// [`Names::new`], which refuses an empty list.
     pub fn is_empty(&self) -> bool {
         self.names.is_empty()
     }
 
+    /// The name at position `i`.
+    ///
+    /// # Panics
+    ///
+    /// If `i` is not below [`Names::len`].
     pub fn name(&self, i: usize) -> &str {
         &self.names[i]
     }
 
+    /// The position of `name`, if it is one of the names. Only exact names
+    /// match; [`Pomdp::state_index`] and its siblings also accept a position
+    /// written as a number.
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.index.get(name).copied()
     }
 
+    /// All names, in position order.
     pub fn as_slice(&self) -> &[String] {
         &self.names
     }
@@ -99,14 +132,33 @@ pub struct ObservationMatrix {
 }
 
 impl ObservationMatrix {
-    /// Builds the matrix entry by entry.
+    /// Builds the `states x observations` matrix entry by entry:
+    /// `f(s', o)` gives `Pr(o | s', a)`. Nothing is checked here;
+    /// [`Pomdp::new`] checks the rows.
     pub fn from_fn(states: usize, observations: usize, f: impl FnMut(usize, usize) -> f64) -> Self {
         Self {
             mat: Mat::from_fn(states, observations, f),
         }
     }
 
-    /// Builds the matrix from its rows; all rows must have the same length.
+    /// Builds the matrix from its rows, one per end state `s'`, each giving
+    /// `Pr(o | s', a)` for every observation `o`. All rows must have the same
+    /// length ([`Error::SizeMismatch`] otherwise); the values are checked
+    /// only by [`Pomdp::new`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::ObservationMatrix;
+    ///
+    /// let hear = ObservationMatrix::from_rows(&[vec![0.85, 0.15], vec![0.15, 0.85]])?;
+    /// assert_eq!((hear.states(), hear.observations()), (2, 2));
+    /// assert_eq!(hear.get(1, 0), 0.15);
+    /// // Column-major: the column of observation 0 is `Pr(0 | s')` over `s'`.
+    /// assert_eq!(hear.column(0), &[0.85, 0.15]);
+    /// assert!(ObservationMatrix::from_rows(&[vec![1.0], vec![0.5, 0.5]]).is_err());
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
     pub fn from_rows(rows: &[Vec<f64>]) -> Result<Self> {
         let ncols = rows.first().map_or(0, Vec::len);
         if let Some((i, r)) = rows.iter().enumerate().find(|(_, r)| r.len() != ncols) {
@@ -129,26 +181,29 @@ impl ObservationMatrix {
         self.mat.ncols()
     }
 
-    /// `Pr(o | s', a)`.
+    /// `Pr(o | s', a)` for end state `state` = `s'` and observation
+    /// `observation` = `o`.
     #[inline]
     pub fn get(&self, state: usize, observation: usize) -> f64 {
         self.mat[(state, observation)]
     }
 
-    /// `Pr(o | s', a)` for every `s'`.
+    /// `Pr(o | s', a)` for every `s'`, as a contiguous slice of length
+    /// [`ObservationMatrix::states`].
     #[inline]
     pub fn column(&self, observation: usize) -> &[f64] {
         self.mat.col_as_slice(observation)
     }
 
-    /// Number of nonzero entries.
+    /// Number of nonzero entries (the matrix is stored dense; this counts
+    /// the entries that are not zero).
     pub fn nnz(&self) -> usize {
         (0..self.observations())
             .map(|o| self.column(o).iter().filter(|&&p| p != 0.0).count())
             .sum()
     }
 
-    /// The faer matrix, for dense kernels.
+    /// The underlying `states x observations` faer matrix, for dense kernels.
     pub fn as_faer(&self) -> &Mat<f64> {
         &self.mat
     }
@@ -156,15 +211,23 @@ impl ObservationMatrix {
 
 /// The parts of a model before validation.
 ///
-/// Domains fill this in and pass it to [`Pomdp::new`].
+/// Domains fill this in and pass it to [`Pomdp::new`]; indices into every
+/// list follow the order of the names in `states`, `actions` and
+/// `observations`.
 #[derive(Debug, Clone)]
 pub struct ModelParts {
+    /// State names: distinct, non-empty, without white space, at least one
+    /// (see [`Names::new`]).
     pub states: Vec<String>,
+    /// Action names, under the same rules as `states`.
     pub actions: Vec<String>,
+    /// Observation names, under the same rules as `states`. A name may
+    /// also appear in another namespace.
     pub observations: Vec<String>,
     /// In (0, 1]; 1 means undiscounted.
     pub discount: f64,
-    /// A distribution over states.
+    /// The start belief: one probability per state, summing to one within
+    /// [`PROBABILITY_TOLERANCE`].
     pub start: Vec<f64>,
     /// `Q(a)`, one |S| x |S| row-stochastic matrix per action.
     pub transitions: Vec<SparseMatrix>,
@@ -206,6 +269,40 @@ fn check_sum(sum: f64) -> bool {
 
 impl Pomdp {
     /// Validates the parts and builds the model.
+    ///
+    /// Checks the names ([`Names::new`]), the discount (in (0, 1]), that
+    /// every list has one entry per action and every matrix the sizes of
+    /// the namespaces, that every probability lies in [0, 1], that every row
+    /// of `Q(a)` and `B(a)` and the start belief sum to one within
+    /// [`PROBABILITY_TOLERANCE`], and that every reward is finite. The first
+    /// failure is returned, naming the matrix, action and row.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, SparseMatrix};
+    ///
+    /// // A two-state coin that stays put, observed through a noisy sensor.
+    /// let parts = ModelParts {
+    ///     states: vec!["heads".into(), "tails".into()],
+    ///     actions: vec!["look".into()],
+    ///     observations: vec!["saw-heads".into(), "saw-tails".into()],
+    ///     discount: 0.9,
+    ///     start: vec![0.5, 0.5],
+    ///     transitions: vec![SparseMatrix::identity(2)],
+    ///     observation_probs: vec![ObservationMatrix::from_rows(&[vec![0.9, 0.1], vec![0.2, 0.8]])?],
+    ///     rewards: vec![vec![0.0, -1.0]],
+    /// };
+    /// let model = Pomdp::new(parts.clone())?;
+    /// assert_eq!((model.num_states(), model.num_actions(), model.num_observations()), (2, 1, 2));
+    /// assert_eq!(model.reward(1, 0), -1.0);
+    ///
+    /// // A row that sums to 1.1 is refused.
+    /// let mut bad = parts;
+    /// bad.observation_probs[0] = ObservationMatrix::from_rows(&[vec![0.9, 0.2], vec![0.2, 0.8]])?;
+    /// assert!(Pomdp::new(bad).is_err());
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
     pub fn new(parts: ModelParts) -> Result<Self> {
         let states = Names::new("states", parts.states)?;
         let actions = Names::new("actions", parts.actions)?;
@@ -335,26 +432,32 @@ impl Pomdp {
         }
     }
 
+    /// Number of states, |S| (at least 1).
     pub fn num_states(&self) -> usize {
         self.states.len()
     }
 
+    /// Number of actions, |A| (at least 1).
     pub fn num_actions(&self) -> usize {
         self.actions.len()
     }
 
+    /// Number of observations, |O| (at least 1).
     pub fn num_observations(&self) -> usize {
         self.observations.len()
     }
 
+    /// The state names, in index order.
     pub fn states(&self) -> &Names {
         &self.states
     }
 
+    /// The action names, in index order.
     pub fn actions(&self) -> &Names {
         &self.actions
     }
 
+    /// The observation names, in index order.
     pub fn observations(&self) -> &Names {
         &self.observations
     }
@@ -369,49 +472,64 @@ impl Pomdp {
         self.discount >= 1.0
     }
 
-    /// The start belief as given (it sums to one within tolerance).
+    /// The start belief as given, one probability per state (it sums to one
+    /// within [`PROBABILITY_TOLERANCE`]); [`Pomdp::start_belief`] gives it
+    /// renormalised, as a [`Belief`](crate::Belief).
     pub fn start(&self) -> &[f64] {
         &self.start
     }
 
-    /// `Q(a)`.
+    /// `Q(a)`, the |S| x |S| row-stochastic matrix with
+    /// `Q(a)[s, s'] = Pr(s' | s, a)`.
+    ///
+    /// # Panics
+    ///
+    /// If `action` is not below [`Pomdp::num_actions`].
     pub fn transition(&self, action: usize) -> &SparseMatrix {
         &self.transitions[action]
     }
 
-    /// `B(a)`.
+    /// `B(a)`, the |S| x |O| matrix with `B(a)[s', o] = Pr(o | s', a)`.
+    ///
+    /// # Panics
+    ///
+    /// If `action` is not below [`Pomdp::num_actions`].
     pub fn observation(&self, action: usize) -> &ObservationMatrix {
         &self.observation_probs[action]
     }
 
-    /// `R(s, a)`.
+    /// `R(s, a)`, the expected immediate reward of `action` in `state`.
     #[inline]
     pub fn reward(&self, state: usize, action: usize) -> f64 {
         self.rewards[(state, action)]
     }
 
-    /// `R(., a)` as a vector over states.
+    /// `R(., a)` as a vector over states, of length |S|.
     pub fn reward_column(&self, action: usize) -> &[f64] {
         self.rewards.col_as_slice(action)
     }
 
-    /// The index of a state by name.
+    /// The index of a state by name, or by its index written as a number
+    /// (`"3"`, below the number of states) when no state has that name.
+    /// [`Error::UnknownName`] when it is neither.
     pub fn state_index(&self, name: &str) -> Result<usize> {
         lookup(&self.states, "state", name)
     }
 
-    /// The index of an action by name.
+    /// The index of an action by name, or by its index written as a number;
+    /// see [`Pomdp::state_index`].
     pub fn action_index(&self, name: &str) -> Result<usize> {
         lookup(&self.actions, "action", name)
     }
 
-    /// The index of an observation by name.
+    /// The index of an observation by name, or by its index written as a
+    /// number; see [`Pomdp::state_index`].
     pub fn observation_index(&self, name: &str) -> Result<usize> {
         lookup(&self.observations, "observation", name)
     }
 
-    /// True when every action has the same observation matrix, the paper's
-    /// `B(o)` case.
+    /// True when every action has the same observation matrix (compared
+    /// exactly), the case where `B(a, o)` reduces to `B(o)`.
     pub fn observations_independent_of_action(&self) -> bool {
         self.observation_probs.windows(2).all(|w| w[0] == w[1])
     }
@@ -452,19 +570,31 @@ fn lookup(names: &Names, kind: &'static str, name: &str) -> Result<usize> {
         })
 }
 
-/// Sizes and counts of a model.
+/// Sizes and counts of a model, as [`Pomdp::summary`] gives them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ModelSummary {
+    /// Number of states, |S|.
     pub states: usize,
+    /// Number of actions, |A|.
     pub actions: usize,
+    /// Number of observations, |O|.
     pub observations: usize,
+    /// The discount factor, in (0, 1].
     pub discount: f64,
+    /// Whether the discount is 1 (see [`Pomdp::is_undiscounted`]).
     pub undiscounted: bool,
+    /// Number of states with positive start probability.
     pub start_support: usize,
+    /// Stored entries of all transition matrices `Q(a)` together.
     pub transition_nonzeros: usize,
+    /// Nonzero entries of all observation matrices `B(a)` together.
     pub observation_nonzeros: usize,
+    /// Whether every action has the same observation matrix (see
+    /// [`Pomdp::observations_independent_of_action`]).
     pub observations_action_independent: bool,
+    /// The least `R(s, a)` over all states and actions.
     pub reward_min: f64,
+    /// The greatest `R(s, a)` over all states and actions.
     pub reward_max: f64,
 }
 

@@ -21,7 +21,23 @@ impl SparseMatrix {
     ///
     /// Rows may come in any column order; zero values are dropped, and a
     /// column given twice in a row keeps its last value. Columns must be below
-    /// `ncols`, and values finite.
+    /// `ncols` ([`Error::SizeMismatch`] otherwise), and values finite
+    /// ([`Error::NotFinite`]). The number of rows is the number of rows
+    /// given.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::SparseMatrix;
+    ///
+    /// let m = SparseMatrix::from_rows(3, [vec![(2, 0.5), (0, 0.5)], vec![(1, 0.0), (1, 1.0)]])?;
+    /// assert_eq!((m.nrows(), m.ncols(), m.nnz()), (2, 3, 3));
+    /// // Sorted by column; for column 1 of row 1, the last value counts.
+    /// assert_eq!(m.row(0), (&[0u32, 2][..], &[0.5, 0.5][..]));
+    /// assert_eq!((m.get(1, 1), m.get(1, 0)), (1.0, 0.0));
+    /// assert!(SparseMatrix::from_rows(3, [vec![(3, 1.0)]]).is_err());
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
     pub fn from_rows<R, I>(ncols: usize, rows: R) -> Result<Self>
     where
         R: IntoIterator<Item = I>,
@@ -77,7 +93,7 @@ impl SparseMatrix {
         })
     }
 
-    /// The identity matrix of size `n`.
+    /// The `n x n` identity matrix (`n` below 2^32).
     pub fn identity(n: usize) -> Self {
         let symbolic = SymbolicSparseRowMat::new_checked(n, n, (0..=n as u32).collect(), None, (0..n as u32).collect());
         Self {
@@ -100,7 +116,12 @@ impl SparseMatrix {
         self.inner.val().len()
     }
 
-    /// Column indices and values of row `i`.
+    /// Column indices (increasing) and values of row `i`, the stored entries
+    /// only.
+    ///
+    /// # Panics
+    ///
+    /// If `i` is not below [`SparseMatrix::nrows`].
     #[inline]
     pub fn row(&self, i: usize) -> (&[u32], &[f64]) {
         let ptr = self.inner.symbolic().row_ptr();
@@ -120,7 +141,8 @@ impl SparseMatrix {
         }
     }
 
-    /// Iterates over the rows as `(columns, values)` slice pairs.
+    /// Iterates over the rows in order, each as [`SparseMatrix::row`] gives
+    /// it.
     pub fn rows(&self) -> impl Iterator<Item = (&[u32], &[f64])> + '_ {
         (0..self.nrows()).map(move |i| self.row(i))
     }
