@@ -3,7 +3,7 @@
 //! parameter struct of the project (solvers, generators, the grasp
 //! configuration's sections, the run loop's termination rule) is a plain
 //! struct with public fields and defaults; [`Check::check`] validates it
-//! and returns its checked form, a newtype declared with [`checked!`] whose
+//! and returns its checked form, a newtype declared with [`checked!`](crate::checked!) whose
 //! field is private and which derefs to the parameters, read-only.
 //!
 //! ```

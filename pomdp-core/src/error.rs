@@ -12,12 +12,18 @@ use std::path::PathBuf;
 /// accented name earlier on the line does not shift them.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize)]
 pub struct SourcePos {
+    /// The file's name as the caller gave it to the reader (a path or a
+    /// label such as `"tiger.pomdp"`).
     pub file: String,
+    /// The line, counting from 1.
     pub line: usize,
+    /// The column in characters, counting from 1.
     pub column: usize,
 }
 
 impl SourcePos {
+    /// A position from its parts: `line` and `column` count from 1, the
+    /// column in characters.
     pub fn new(file: impl Into<String>, line: usize, column: usize) -> Self {
         Self {
             file: file.into(),
@@ -29,6 +35,20 @@ impl SourcePos {
     /// The position of byte `offset` of `text`. Readers such as XML parsers
     /// report byte offsets that may fall inside a multi-byte character or
     /// past the end; those count as the character's start and as the end.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::SourcePos;
+    ///
+    /// // `é` takes two bytes (3 and 4) but one column.
+    /// let text = "ab\né x";
+    /// let at = |offset| SourcePos::at_offset("f", text, offset);
+    /// assert_eq!(at(3), SourcePos::new("f", 2, 1));
+    /// assert_eq!(at(4), at(3)); // inside `é`: its start
+    /// assert_eq!(at(5), SourcePos::new("f", 2, 2));
+    /// assert_eq!(at(99).to_string(), "f:2:4"); // past the end: the end
+    /// ```
     pub fn at_offset(file: impl Into<String>, text: &str, offset: usize) -> Self {
         let mut end = offset.min(text.len());
         while !text.is_char_boundary(end) {
@@ -40,7 +60,8 @@ impl SourcePos {
         Self::new(file, line, column)
     }
 
-    /// Where a RON syntax or shape error starts.
+    /// Where a RON syntax or shape error starts (RON counts lines and
+    /// columns from 1, columns in characters, as [`SourcePos`] does).
     pub fn of_ron(file: impl Into<String>, error: &ron::error::SpannedError) -> Self {
         Self::new(file, error.span.start.line, error.span.start.col)
     }
@@ -57,6 +78,7 @@ impl fmt::Display for SourcePos {
 /// own error, which says what kind of file was expected.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct UnsupportedExtension {
+    /// The file name as given.
     pub path: PathBuf,
     /// The accepted extensions, without the dot, in the order given.
     pub accepted: Vec<&'static str>,
@@ -83,26 +105,49 @@ impl UnsupportedExtension {
 pub enum Error {
     /// A model file could not be read as text of the expected grammar.
     #[error("{pos}: {message}")]
-    Parse { pos: SourcePos, message: String },
+    Parse {
+        /// Where the problem lies: usually the start of the offending
+        /// token; line 1, column 1 when it belongs to no one place.
+        pos: SourcePos,
+        /// What was found or what is wrong.
+        message: String,
+    },
 
     /// A row of a stochastic matrix does not sum to one within tolerance.
     #[error("{matrix} for action `{action}`, {row_kind} `{row}` sums to {sum}, expected 1 (within {tolerance:e})")]
     RowSum {
+        /// The matrix: `"T"` (transitions) or `"O"` (observations).
         matrix: &'static str,
+        /// The name of the action whose matrix it is.
         action: String,
+        /// What a row stands for: `"start state"` in `T`, `"end state"` in
+        /// `O`.
         row_kind: &'static str,
+        /// The name of the row's state.
         row: String,
+        /// The row's sum.
         sum: f64,
+        /// The allowed distance from 1, [`crate::PROBABILITY_TOLERANCE`].
         tolerance: f64,
     },
 
     /// A probability is negative, above one, or not finite.
     #[error("{what} is {value}, which is not a probability in [0, 1]")]
-    ProbabilityOutOfRange { what: String, value: f64 },
+    ProbabilityOutOfRange {
+        /// Which probability, e.g. `T(listen, left, right)`.
+        what: String,
+        /// The offending value.
+        value: f64,
+    },
 
     /// A reward or other real quantity is NaN or infinite.
     #[error("{what} is {value}, which is not finite")]
-    NotFinite { what: String, value: f64 },
+    NotFinite {
+        /// Which quantity, e.g. `R(left, listen)`.
+        what: String,
+        /// The offending value (NaN or infinite).
+        value: f64,
+    },
 
     /// The discount is not in (0, 1].
     #[error("discount {0} is outside (0, 1]")]
@@ -111,22 +156,40 @@ pub enum Error {
     /// Two parts of a model disagree on a size.
     #[error("{what} has size {found}, expected {expected}")]
     SizeMismatch {
+        /// Which list, row or matrix dimension has the wrong size.
         what: String,
+        /// The size the rest of the model implies.
         expected: usize,
+        /// The size given.
         found: usize,
     },
 
     /// The start belief does not sum to one within tolerance.
     #[error("start belief sums to {sum}, expected 1 (within {tolerance:e})")]
-    StartBelief { sum: f64, tolerance: f64 },
+    StartBelief {
+        /// The start belief's sum.
+        sum: f64,
+        /// The allowed distance from 1, [`crate::PROBABILITY_TOLERANCE`].
+        tolerance: f64,
+    },
 
     /// A namespace is empty or holds the same name twice.
     #[error("{kind}: {message}")]
-    Names { kind: &'static str, message: String },
+    Names {
+        /// The namespace: `"states"`, `"actions"` or `"observations"`.
+        kind: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
 
     /// A state, action or observation name or index that the model lacks.
     #[error("unknown {kind} `{name}`")]
-    UnknownName { kind: &'static str, name: String },
+    UnknownName {
+        /// What was looked up: `"state"`, `"action"` or `"observation"`.
+        kind: &'static str,
+        /// The name or index as given.
+        name: String,
+    },
 
     /// A belief vector that is not a probability distribution.
     #[error("invalid belief: {0}")]
@@ -135,7 +198,12 @@ pub enum Error {
     /// The observation cannot occur after the action from the belief, so the
     /// posterior is undefined.
     #[error("observation `{observation}` has probability zero after action `{action}` from this belief")]
-    ZeroProbabilityObservation { action: String, observation: String },
+    ZeroProbabilityObservation {
+        /// The name of the action taken.
+        action: String,
+        /// The name of the impossible observation.
+        observation: String,
+    },
 
     /// A parameter outside its allowed range.
     #[error(transparent)]
@@ -148,7 +216,9 @@ pub enum Error {
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file being read or written.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -159,7 +229,7 @@ pub enum Error {
 }
 
 impl Error {
-    /// A parse error at `pos`.
+    /// A parse error at `pos`: [`Error::Parse`] with `message`.
     pub fn parse(pos: SourcePos, message: impl Into<String>) -> Self {
         Self::Parse {
             pos,
@@ -175,10 +245,21 @@ impl Error {
 pub struct InvalidParameter {
     /// The parameter (a field or option name).
     pub name: &'static str,
+    /// What is wrong with its value, e.g. `0 is outside (0, 1]`.
     pub message: String,
 }
 
 impl InvalidParameter {
+    /// The error for parameter `name`, with a message saying what is wrong.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::InvalidParameter;
+    ///
+    /// let e = InvalidParameter::new("horizon", "must be at least 1");
+    /// assert_eq!(e.to_string(), "invalid parameter `horizon`: must be at least 1");
+    /// ```
     pub fn new(name: &'static str, message: impl Into<String>) -> Self {
         Self {
             name,

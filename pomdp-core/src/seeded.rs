@@ -19,6 +19,9 @@ use rand_chacha::ChaCha8Rng;
 
 /// The stream of unit `index` of the work called `domain` (a constant that
 /// tells kinds of work apart, 0 where a run has one kind) under `seed`.
+///
+/// The ChaCha8 generator is seeded with `seed ^ domain` and set to stream
+/// `index`; keys with the same `seed ^ domain` therefore share their streams.
 pub fn stream(seed: u64, domain: u64, index: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ domain);
     rng.set_stream(index);

@@ -16,8 +16,12 @@ use crate::error::{Error, Result};
 use crate::model::Pomdp;
 
 /// Chooses actions from beliefs.
+///
+/// `Sync`, so that [`evaluate`] can share one policy across the threads
+/// that run the episodes.
 pub trait Policy: Sync {
-    /// The action to take in `belief`. `rng` serves randomised policies.
+    /// The action to take in `belief`, an index below the model's number of
+    /// actions. `rng` serves randomised policies.
     fn action(&self, belief: &Belief, rng: &mut dyn RngCore) -> usize;
 
     /// The policy's own estimate of its value at `belief`, if it has one
@@ -26,7 +30,7 @@ pub trait Policy: Sync {
         None
     }
 
-    /// A short name for reports.
+    /// A short name for reports ([`EvaluationReport::policy`]).
     fn name(&self) -> String;
 }
 
@@ -37,6 +41,7 @@ pub struct RandomPolicy {
 }
 
 impl RandomPolicy {
+    /// The uniform random policy over the actions of `model`.
     pub fn new(model: &Pomdp) -> Self {
         Self {
             actions: model.num_actions(),
@@ -62,7 +67,9 @@ pub struct FixedActionPolicy {
 }
 
 impl FixedActionPolicy {
-    /// The policy that always takes the named (or numbered) action.
+    /// The policy that always takes the named (or numbered) action;
+    /// [`Error::UnknownName`] if the model has no such action. Its name in
+    /// reports is `action:NAME`.
     pub fn new(model: &Pomdp, action: &str) -> Result<Self> {
         let a = model.action_index(action)?;
         Ok(Self {
@@ -85,8 +92,12 @@ impl Policy for FixedActionPolicy {
 /// One simulated step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
+    /// The end state `s'`, drawn from `Q(a)[s, .]`.
     pub next_state: usize,
+    /// The observation, drawn from `B(a)[s', .]` in the end state.
     pub observation: usize,
+    /// `R(s, a)`, the expected immediate reward of the step's state and
+    /// action.
     pub reward: f64,
 }
 
@@ -114,6 +125,7 @@ fn sample_index(weights: impl Iterator<Item = (usize, f64)> + Clone, total: f64,
 }
 
 impl<'m> Simulator<'m> {
+    /// A simulator of `model`.
     pub fn new(model: &'m Pomdp) -> Self {
         Self { model }
     }
@@ -125,7 +137,33 @@ impl<'m> Simulator<'m> {
         sample_index(start.iter().copied().enumerate(), total, rng)
     }
 
-    /// Takes `action` in `state`.
+    /// Takes `action` in `state`: draws the end state from the transition
+    /// row, then the observation from the end state's observation row.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, Simulator, SparseMatrix};
+    /// use pomdp_core::seeded::stream;
+    ///
+    /// // From state 0, action 0 always moves to state 1, where observation 1 is certain.
+    /// let model = Pomdp::new(ModelParts {
+    ///     states: vec!["a".into(), "b".into()],
+    ///     actions: vec!["go".into()],
+    ///     observations: vec!["at-a".into(), "at-b".into()],
+    ///     discount: 0.9,
+    ///     start: vec![1.0, 0.0],
+    ///     transitions: vec![SparseMatrix::from_rows(2, [vec![(1, 1.0)], vec![(1, 1.0)]])?],
+    ///     observation_probs: vec![ObservationMatrix::from_rows(&[vec![1.0, 0.0], vec![0.0, 1.0]])?],
+    ///     rewards: vec![vec![2.0, 0.0]],
+    /// })?;
+    /// let sim = Simulator::new(&model);
+    /// let mut rng = stream(1, 0, 0);
+    /// assert_eq!(sim.initial_state(&mut rng), 0);
+    /// let step = sim.step(0, 0, &mut rng);
+    /// assert_eq!((step.next_state, step.observation, step.reward), (1, 1, 2.0));
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
     pub fn step(&self, state: usize, action: usize, rng: &mut dyn RngCore) -> Step {
         let (cols, vals) = self.model.transition(action).row(state);
         let total = vals.iter().sum();
@@ -149,6 +187,8 @@ pub struct EvaluationParams {
     pub episodes: usize,
     /// Steps per episode: at least 1.
     pub horizon: usize,
+    /// Seed of the episodes' random streams (see [`episode_rng`]); the same
+    /// seed gives the same report on any number of threads.
     pub seed: u64,
 }
 
@@ -185,8 +225,22 @@ impl Check for EvaluationParams {
 impl EvaluationParams {
     /// The horizon beyond which rewards of a discounted model change the
     /// discounted return by less than `tolerance`:
-    /// `gamma^H * max|R| / (1 - gamma) < tolerance`, capped at 10 000.
-    /// Undiscounted models have no such horizon and get `None`.
+    /// `gamma^H * max|R| / (1 - gamma) < tolerance`, capped at 10 000 and at
+    /// least 1. `tolerance` must be positive. Undiscounted models have no
+    /// such horizon and get `None`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::{EvaluationParams, parse_pomdp};
+    ///
+    /// let text = "discount: 0.5\nvalues: reward\nstates: 1\nactions: 1\nobservations: 1\n\
+    ///             T: * identity\nO: * uniform\nR: * : * : * : * 1\n";
+    /// let model = parse_pomdp(text, "one.pomdp")?.model;
+    /// // 0.5^H * 1 / 0.5 < 0.01 first holds at H = 8 (2^-7 = 0.0078).
+    /// assert_eq!(EvaluationParams::horizon_for(&model, 0.01), Some(8));
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
     pub fn horizon_for(model: &Pomdp, tolerance: f64) -> Option<usize> {
         if model.is_undiscounted() {
             return None;
@@ -202,31 +256,43 @@ impl EvaluationParams {
 /// The outcome of a Monte Carlo evaluation.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct EvaluationReport {
+    /// The policy's name ([`Policy::name`]).
     pub policy: String,
+    /// Number of episodes simulated.
     pub episodes: usize,
+    /// Steps per episode.
     pub horizon: usize,
+    /// The seed of the episodes' random streams.
     pub seed: u64,
-    /// Mean discounted return.
+    /// Mean discounted return over the episodes, each from a state drawn
+    /// from the start belief.
     pub mean: f64,
     /// Standard error of the mean.
     pub stderr: f64,
     /// Normal-approximation 95% confidence interval of the mean.
     pub ci95: (f64, f64),
-    /// Sample standard deviation of the returns.
+    /// Sample standard deviation of the returns (with the `n - 1`
+    /// denominator).
     pub std_dev: f64,
 }
 
 /// z-value of a two-sided 95% normal interval.
 pub const Z95: f64 = 1.959_963_984_540_054;
 
-/// The random stream of one episode.
+/// The random stream of one episode: [`crate::seeded::stream`] with
+/// domain 0, so episode `e` of `seed` draws from stream `e`.
 pub fn episode_rng(seed: u64, episode: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(episode);
     rng
 }
 
-/// Runs one episode and returns its discounted return.
+/// Runs one episode of `horizon` steps and returns its discounted return
+/// `sum_t gamma^t r_t`: the state is drawn from the start belief, the
+/// policy acts on the belief, which `updater` updates after each step.
+///
+/// [`Error::InvalidParameter`] if the policy chooses an action the model
+/// lacks; the belief update's error if it fails.
 pub fn run_episode(
     model: &Pomdp,
     policy: &dyn Policy,
@@ -256,7 +322,9 @@ pub fn run_episode(
     Ok(total)
 }
 
-/// Evaluates a policy by simulation, in parallel over episodes.
+/// Evaluates a policy by simulation, in parallel over episodes: episode `e`
+/// draws from [`episode_rng`]`(seed, e)` and the returns are gathered in
+/// episode order, so the report does not depend on the thread count.
 pub fn evaluate(model: &Pomdp, policy: &dyn Policy, params: &EvaluationConfig) -> Result<EvaluationReport> {
     let returns: Vec<f64> = (0..params.episodes as u64)
         .into_par_iter()

@@ -22,12 +22,20 @@ use crate::belief::Belief;
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
 use crate::sparse::SparseMatrix;
 
-/// The ranges of a random model's sizes, and its discount.
+/// The ranges of a random model's sizes, and its discount. The default is
+/// 1 to 6 states, 1 to 3 actions, 1 to 4 observations and discount 0.9.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelSizes {
+    /// Number of states, drawn from this half-open range; start at 1 or
+    /// above.
     pub states: Range<usize>,
+    /// Number of actions, drawn from this half-open range; start at 1 or
+    /// above.
     pub actions: Range<usize>,
+    /// Number of observations, drawn from this half-open range; start at 1
+    /// or above.
     pub observations: Range<usize>,
+    /// The discount of every model, in (0, 1].
     pub discount: f64,
 }
 
@@ -43,7 +51,18 @@ impl Default for ModelSizes {
 }
 
 /// A distribution from raw weights in [0, 1): weights under 0.3 become
-/// zeros, so rows and beliefs are sparse, but one entry stays positive.
+/// zeros, so rows and beliefs are sparse, but one entry stays positive (the
+/// first becomes 1 when all are under 0.3). The result sums to one; an empty
+/// input gives an empty output.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::strategies::sparse_distribution;
+///
+/// assert_eq!(sparse_distribution(&[0.1, 0.5, 0.5]), vec![0.0, 0.5, 0.5]);
+/// assert_eq!(sparse_distribution(&[0.1, 0.2]), vec![1.0, 0.0]);
+/// ```
 pub fn sparse_distribution(raw: &[f64]) -> Vec<f64> {
     let mut w: Vec<f64> = raw.iter().map(|&x| if x < 0.3 { 0.0 } else { x }).collect();
     if w.iter().all(|&x| x == 0.0)
@@ -55,7 +74,9 @@ pub fn sparse_distribution(raw: &[f64]) -> Vec<f64> {
     w.iter().map(|x| x / s).collect()
 }
 
-/// A random valid model with sizes in `sizes`, rewards in [-10, 10).
+/// A random valid model with sizes in `sizes`, rewards in [-10, 10),
+/// sparse rows and start belief (see [`sparse_distribution`]), and names
+/// `s0, s1, ...`, `a0, ...` and `o0, ...`.
 pub fn random_model(sizes: ModelSizes) -> impl Strategy<Value = Pomdp> {
     let discount = sizes.discount;
     (sizes.states, sizes.actions, sizes.observations)
@@ -105,7 +126,8 @@ pub fn random_model(sizes: ModelSizes) -> impl Strategy<Value = Pomdp> {
         })
 }
 
-/// A random sparse belief over `states` states.
+/// A random sparse belief over `states` states (over one state when
+/// `states` is 0).
 pub fn random_belief(states: usize) -> impl Strategy<Value = Belief> {
     prop::collection::vec(0.0f64..1.0, states.max(1))
         .prop_filter_map("a belief", |raw| Belief::from_dense(&sparse_distribution(&raw)).ok())

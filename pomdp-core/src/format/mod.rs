@@ -79,7 +79,34 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
-/// Reads a model file, choosing the format by extension.
+/// Reads a model file, choosing the format by extension as
+/// [`ModelFormat::from_path`] does. The warnings are those of
+/// [`parse_pomdp`]; a RON file has none.
+///
+/// Errors: [`Error::UnsupportedExtension`] for another extension,
+/// [`Error::Io`] if the file cannot be read, and [`Error::Parse`] for a
+/// file that is not UTF-8 text or not a valid model.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{load_model, parse_pomdp, save_model};
+///
+/// let text = "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\n\
+///             T: * uniform\nO: * uniform\nR: * : 1 : * : * -2\n";
+/// let model = parse_pomdp(text, "m.pomdp")?.model;
+/// let dir = std::env::temp_dir();
+/// for name in ["pomdp-core-doc.ron", "pomdp-core-doc.POMDP"] {
+///     let path = dir.join(format!("{}-{name}", std::process::id()));
+///     save_model(&model, &path)?;
+///     let back = load_model(&path)?;
+///     std::fs::remove_file(&path).ok();
+///     assert_eq!(back.model, model);
+///     assert!(back.warnings.is_empty());
+/// }
+/// assert!(save_model(&model, &dir.join("m.txt")).is_err());
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
 pub fn load_model(path: &Path) -> Result<Parsed> {
     let format = ModelFormat::from_path(path)?;
     let text = read_text(path)?;
@@ -93,7 +120,9 @@ pub fn load_model(path: &Path) -> Result<Parsed> {
     }
 }
 
-/// Writes a model file, choosing the format by extension.
+/// Writes a model file, choosing the format by extension as [`load_model`]
+/// does, with [`write_pomdp`] or [`write_ron`]; an existing file is
+/// replaced. Reading the file back gives an equal model.
 pub fn save_model(model: &Pomdp, path: &Path) -> Result<()> {
     let text = match ModelFormat::from_path(path)? {
         ModelFormat::Cassandra => write_pomdp(model),

@@ -11,13 +11,19 @@ use crate::error::{Error, Result, SourcePos};
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
 use crate::sparse::SparseMatrix;
 
-/// The serialised layout of a [`Pomdp`].
+/// The serialised layout of a [`Pomdp`], unvalidated: converting it into a
+/// `Pomdp` (`TryFrom`) checks it as [`Pomdp::new`] does.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ModelData {
+    /// State names, in index order.
     pub states: Vec<String>,
+    /// Action names, in index order.
     pub actions: Vec<String>,
+    /// Observation names, in index order.
     pub observations: Vec<String>,
+    /// The discount factor, in (0, 1].
     pub discount: f64,
+    /// The start belief, one probability per state.
     pub start: Vec<f64>,
     /// `[action][start state] -> [(end state, probability)]`.
     pub transitions: Vec<Vec<Vec<(u32, f64)>>>,
@@ -115,6 +121,25 @@ impl<'de> Deserialize<'de> for Pomdp {
 }
 
 /// Reads a model from RON text. `file` names the source in messages.
+///
+/// A syntax or shape error is [`Error::Parse`] at the line and column RON
+/// reports; a model that reads but does not validate is [`Error::Parse`] at
+/// line 1, column 1, its message naming the matrix and row.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{parse_pomdp, parse_ron, write_ron};
+///
+/// let text = "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\n\
+///             T: * uniform\nO: * uniform\nR: * : 0 : * : * 1\n";
+/// let model = parse_pomdp(text, "m.pomdp")?.model;
+/// let ron = write_ron(&model)?;
+/// assert!(ron.starts_with("ModelData("));
+/// assert_eq!(parse_ron(&ron, "m.ron")?, model);
+/// assert!(parse_ron("ModelData(", "cut.ron").is_err());
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
 pub fn parse_ron(text: &str, file: &str) -> Result<Pomdp> {
     let data: ModelData =
         ron::from_str(text).map_err(|e| Error::parse(SourcePos::of_ron(file, &e), e.code.to_string()))?;
@@ -123,7 +148,9 @@ pub fn parse_ron(text: &str, file: &str) -> Result<Pomdp> {
     Pomdp::try_from(data).map_err(|e| Error::parse(SourcePos::new(file, 1, 1), format!("invalid model: {e}")))
 }
 
-/// Writes a model as RON text.
+/// Writes a model as RON text: a pretty-printed [`ModelData`], which
+/// [`parse_ron`] reads back to an equal model. [`Error::RonWrite`] if
+/// serialisation fails.
 pub fn write_ron(model: &Pomdp) -> Result<String> {
     let config = ron::ser::PrettyConfig::new().depth_limit(3).struct_names(true);
     ron::ser::to_string_pretty(&ModelData::from(model), config).map_err(|e| Error::RonWrite(e.to_string()))

@@ -44,11 +44,14 @@ use crate::error::{Error, Result, SourcePos};
 use crate::model::Pomdp;
 use lexer::{Token, TokenKind, Tokens};
 
-/// A problem the reader tolerated.
+/// A problem the reader tolerated. It prints as `FILE:LINE:COLUMN: warning:
+/// message`, and serialises with the position's fields beside the message.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Warning {
+    /// Where the problem lies (line 1, column 1 for a missing line).
     #[serde(flatten)]
     pub pos: SourcePos,
+    /// What was tolerated and how it was read.
     pub message: String,
 }
 
@@ -61,11 +64,36 @@ impl fmt::Display for Warning {
 /// A model read from a file, with the warnings met on the way.
 #[derive(Debug, Clone)]
 pub struct Parsed {
+    /// The validated model.
     pub model: Pomdp,
+    /// The warnings, in the order met; empty for a RON file.
     pub warnings: Vec<Warning>,
 }
 
 /// Reads a model from `.POMDP` text. `file` names the source in messages.
+///
+/// Errors are [`Error::Parse`] at the offending token, or at the statement
+/// or matrix row that gave a row which does not sum to one.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::parse_pomdp;
+///
+/// let text = "states: 2\nactions: stay\nobservations: 1\n\
+///             T: stay identity\nO: stay uniform\nR: stay : 1 : * : * 5\n";
+/// let parsed = parse_pomdp(text, "two.pomdp")?;
+/// assert_eq!(parsed.model.states().name(1), "1");
+/// assert_eq!(parsed.model.reward(1, 0), 5.0);
+/// // No `discount:` line: undiscounted, with a warning; no `values:`: rewards.
+/// assert!(parsed.model.is_undiscounted());
+/// assert_eq!(parsed.warnings.len(), 2);
+///
+/// let e = parse_pomdp("states: 2\nactions: 1\nobservations: 1\nT: * : 0\n0.5 0.4\n", "bad.pomdp")
+///     .unwrap_err();
+/// assert!(e.to_string().starts_with("bad.pomdp:"), "{e}");
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
 pub fn parse_pomdp(text: &str, file: &str) -> Result<Parsed> {
     let mut tokens = Tokens::new(text, file);
     let mut preamble = preamble::Preamble::parse(&mut tokens)?;
