@@ -51,7 +51,8 @@ pub(crate) fn check_finite(name: &'static str, value: f64) -> Result<(), Error> 
     }
 }
 
-/// Errors of the generators.
+/// Errors of the generators: a bad parameter, caught by
+/// [`pomdp_core::Check::check`], or a model that failed validation.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A generator parameter outside its range.

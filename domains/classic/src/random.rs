@@ -18,23 +18,28 @@ use pomdp_core::{Check, checked};
 use crate::{Error, check_discount};
 use pomdp_core::InvalidParameter;
 
-/// Parameters of a random model.
+/// Parameters of a random model. The defaults: 100 states, 4 actions,
+/// 10 observations, 5 successors, 3 observations per state, discount 0.95,
+/// seed 0.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct RandomParams {
-    /// States.
+    /// Number of states, at least 1.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().states))]
     pub states: usize,
-    /// Actions.
+    /// Number of actions, at least 1.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().actions))]
     pub actions: usize,
-    /// Observations.
+    /// Number of observations, at least 1. `states x observations x
+    /// actions` may be at most 50 000 000 (the observation matrices are
+    /// dense).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().observations))]
     pub observations: usize,
-    /// End states per `(s, a)`; at most `states`.
+    /// End states per `(s, a)`, each row's support: 1 to `states`.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().successors))]
     pub successors: usize,
-    /// Observations possible per `(a, s')`; at most `observations`.
+    /// Observations possible per `(a, s')`, each row's support: 1 to
+    /// `observations`.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().observations_per_state))]
     pub observations_per_state: usize,
     /// Discount, in (0, 1].
@@ -85,6 +90,20 @@ impl Check for RandomParams {
 
 impl RandomParams {
     /// Checks the parameters and builds the model: `check()?.build()`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::random::RandomParams;
+    ///
+    /// let params = RandomParams { states: 20, successors: 3, ..RandomParams::default() };
+    /// let model = params.build()?;
+    /// assert_eq!((model.num_states(), model.num_actions(), model.num_observations()), (20, 4, 10));
+    /// assert!((0..20).all(|s| model.transition(0).row(s).0.len() == 3));
+    /// // Equal parameters, equal models.
+    /// assert_eq!(params.build()?, model);
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
     pub fn build(&self) -> Result<Pomdp, Error> {
         self.clone().check()?.build()
     }
@@ -129,7 +148,8 @@ impl RandomParams {
 }
 
 impl RandomModel {
-    /// Builds the model.
+    /// Builds the model, with states named `s0, s1, ...`, actions `a0, ...`
+    /// and observations `o0, ...`.
     pub fn build(&self) -> Result<Pomdp, Error> {
         let (ns, na, no) = (self.states, self.actions, self.observations);
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);

@@ -20,8 +20,8 @@
 //!   observations in all (`none`, `good`), as in the standard files.
 //! - Discount 0.95.
 //!
-//! Sizes: `|S| = n^2 2^k + 1` (257, 801, 3201 and 12545 for [4,4], [5,5],
-//! [5,7] and [7,8]), `|A| = k + 5`, `|O| = 2`. Every transition is
+//! Sizes: `|S| = n^2 2^k + 1` (257, 801, 3201 and 12545 for `[4,4]`, `[5,5]`,
+//! `[5,7]` and `[7,8]`), `|A| = k + 5`, `|O| = 2`. Every transition is
 //! deterministic, so `Q(a)` has one entry per row.
 //!
 //! ```
@@ -56,13 +56,15 @@ const STANDARD_LAYOUTS: [(usize, usize, &[Cell]); 4] = [
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct RockSampleParams {
-    /// Grid side.
+    /// Side of the square grid, in cells: 1 to 64.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().n))]
     pub n: usize,
-    /// Rocks.
+    /// Number of rocks: at most 16 and at most `n^2`. `n^2 2^k` may be at
+    /// most 1 000 000 (the dense observation matrices grow with it).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().k))]
     pub k: usize,
-    /// Seed of the rock layout for sizes without a standard one.
+    /// Seed of the rock layout for sizes without a standard one; ignored for
+    /// the standard sizes.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().seed))]
     pub seed: u64,
     /// Discount, in (0, 1].
@@ -70,7 +72,7 @@ pub struct RockSampleParams {
     pub discount: f64,
     /// The sensor's half-efficiency distance `d0`: a check at distance `d`
     /// is right with probability `(1 + 2^(-d / d0)) / 2`. `None` is the
-    /// benchmark form `(1 + e^-d) / 2`.
+    /// benchmark form `(1 + e^-d) / 2`. Must be positive and finite.
     #[cfg_attr(feature = "cli", arg(long = "half-efficiency"))]
     pub half_efficiency_distance: Option<f64>,
 }
@@ -93,7 +95,9 @@ const SOUTH: usize = 2;
 const WEST: usize = 3;
 
 impl RockSampleParams {
-    /// The standard `[n, k]` problem.
+    /// RockSample[n, k] with the other parameters at their defaults: the
+    /// standard problem for `[4,4]`, `[5,5]`, `[5,7]` and `[7,8]`, a layout drawn
+    /// with seed 0 for other sizes.
     pub fn new(n: usize, k: usize) -> Self {
         Self {
             n,
@@ -155,8 +159,26 @@ impl Check for RockSampleParams {
 }
 
 impl RockSample {
-    /// The rock positions: the standard layout for [4,4], [5,5], [5,7] and
-    /// [7,8], else `k` distinct cells drawn with `seed`.
+    /// The rock positions `(x, y)`, rock `i` at index `i`: the standard
+    /// layout for `[4,4]`, `[5,5]`, `[5,7]` and `[7,8]`, else `k` distinct cells
+    /// drawn with `seed`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::rocksample::RockSampleParams;
+    /// use pomdp_core::Check;
+    ///
+    /// let standard = RockSampleParams::new(4, 4).check()?;
+    /// assert_eq!(standard.layout(), [(3, 1), (2, 1), (1, 3), (1, 0)]);
+    ///
+    /// let drawn = RockSampleParams { seed: 5, ..RockSampleParams::new(3, 4) }.check()?;
+    /// let rocks = drawn.layout();
+    /// assert_eq!(rocks, drawn.layout()); // the same seed, the same layout
+    /// assert!(rocks.iter().all(|&(x, y)| x < 3 && y < 3));
+    /// assert!((1..rocks.len()).all(|i| !rocks[..i].contains(&rocks[i])));
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
     pub fn layout(&self) -> Vec<(usize, usize)> {
         if let Some((_, _, rocks)) = STANDARD_LAYOUTS.iter().find(|(n, k, _)| *n == self.n && *k == self.k) {
             return rocks.to_vec();
@@ -172,7 +194,27 @@ impl RockSample {
         rocks
     }
 
-    /// Builds the model.
+    /// Builds the model. State `(x, y, rocks)` is named `x{x}y{y}-{rocks}`,
+    /// `rocks` one letter per rock, `G` (good) or `B` (bad), rock 0 first,
+    /// and has index `(x n + y) 2^k + mask`, bit `i` of `mask` set when rock
+    /// `i` is good; the terminal state, `terminal`, comes last. Actions are
+    /// named `north`, `east`, `south`, `west`, `check-0` ... `check-{k-1}`,
+    /// `sample`; observations `none` and `good`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::rocksample::RockSampleParams;
+    ///
+    /// let model = RockSampleParams::new(4, 4).build()?;
+    /// // Rock 0 lies at (3, 1): sampling it while good pays 10 and spoils it.
+    /// let on_good = model.state_index("x3y1-GBBB")?;
+    /// let sample = model.action_index("sample")?;
+    /// assert_eq!(model.reward(on_good, sample), 10.0);
+    /// let after = model.transition(sample).row(on_good).0[0] as usize;
+    /// assert_eq!(model.states().name(after), "x3y1-BBBB");
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
     pub fn build(&self) -> Result<Pomdp, Error> {
         let rocks = self.layout();
         let (n, k) = (self.n, self.k);

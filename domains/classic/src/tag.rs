@@ -30,7 +30,16 @@ use pomdp_core::{Check, checked};
 
 use crate::{Error, check_discount};
 
-/// The cells' `(x, y)`, in index order.
+/// The 29 cells' `(x, y)`, in index order: `(0, 0)` to `(9, 0)`, `(0, 1)`
+/// to `(9, 1)`, then the block `(5, 2)` to `(7, 4)` row by row.
+///
+/// # Examples
+///
+/// ```
+/// let cells = pomdp_classic::tag::cells();
+/// assert_eq!(cells.len(), 29);
+/// assert_eq!((cells[9], cells[10], cells[20], cells[28]), ((9, 0), (0, 1), (5, 2), (7, 4)));
+/// ```
 pub fn cells() -> Vec<(i32, i32)> {
     let mut out: Vec<(i32, i32)> = (0..2).flat_map(|y| (0..10).map(move |x| (x, y))).collect();
     out.extend((2..5).flat_map(|y| (5..8).map(move |x| (x, y))));
@@ -45,7 +54,7 @@ const EAST: usize = 2;
 const WEST: usize = 3;
 const CATCH: usize = 4;
 
-/// Parameters of Tag.
+/// Parameters of Tag: only the discount; the rest of the problem is fixed.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct TagParams {
@@ -84,7 +93,24 @@ impl TagParams {
 }
 
 impl Tag {
-    /// Builds the model.
+    /// Builds the model. State `30 r + o` (robot in cell `r`, opponent in
+    /// cell `o`, or `o` = 29 once tagged) is named `s{30 r + o}`; actions
+    /// `North`, `South`, `East`, `West`, `Catch`; observations `o0` ...
+    /// `o28` (the robot's cell) and `yes`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tag::TagParams;
+    ///
+    /// let model = TagParams::default().build()?;
+    /// let catch = model.action_index("Catch")?;
+    /// // Robot and opponent both in cell 1 (state 31): Catch tags (state 59).
+    /// assert_eq!(model.transition(catch).row(31).0, &[59]);
+    /// assert_eq!(model.reward(31, catch), 10.0);
+    /// assert_eq!(model.start_belief().nnz(), 29 * 29);
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
     pub fn build(&self) -> Result<Pomdp, Error> {
         let cells = cells();
         let at = |x: i32, y: i32| cells.iter().position(|&c| c == (x, y));

@@ -14,20 +14,22 @@ use pomdp_core::{Check, checked};
 use crate::{Error, check_discount, check_finite};
 use pomdp_core::InvalidParameter;
 
-/// Parameters of the Tiger problem.
+/// Parameters of the Tiger problem; the defaults are the standard
+/// `tiger.95` model (accuracy 0.85, rewards -1, +10 and -100, discount 0.95).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct TigerParams {
     /// Probability that listening hears the tiger's true side, in [0.5, 1].
     #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().listen_accuracy))]
     pub listen_accuracy: f64,
-    /// Reward of listening (a cost, so normally negative).
+    /// Reward of listening, per listen (a cost, so normally negative); any
+    /// finite value.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().listen_reward, allow_negative_numbers = true))]
     pub listen_reward: f64,
-    /// Reward of opening the door without the tiger.
+    /// Reward of opening the door without the tiger; any finite value.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().treasure_reward, allow_negative_numbers = true))]
     pub treasure_reward: f64,
-    /// Reward of opening the door with the tiger.
+    /// Reward of opening the door with the tiger; any finite value.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = TigerParams::default().tiger_reward, allow_negative_numbers = true))]
     pub tiger_reward: f64,
     /// Discount, in (0, 1].
@@ -79,13 +81,33 @@ impl Check for TigerParams {
 
 impl TigerParams {
     /// Checks the parameters and builds the model: `check()?.build()`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_core::BeliefUpdater;
+    ///
+    /// let model = TigerParams { listen_accuracy: 0.7, ..TigerParams::default() }.build()?;
+    /// // Listening once from the uniform belief and hearing the tiger on the
+    /// // left puts the accuracy on the left.
+    /// let listen = model.action_index("listen")?;
+    /// let left = model.observation_index("tiger-left")?;
+    /// let heard = BeliefUpdater::new(&model).update(&model.start_belief(), listen, left)?;
+    /// assert!((heard.belief.get(0) - 0.7).abs() < 1e-12);
+    /// assert!(TigerParams { listen_accuracy: 0.3, ..TigerParams::default() }.build().is_err());
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
     pub fn build(&self) -> Result<Pomdp, Error> {
         self.clone().check()?.build()
     }
 }
 
 impl Tiger {
-    /// Builds the model.
+    /// Builds the model: states `tiger-left`, `tiger-right`; actions
+    /// `listen`, `open-left`, `open-right`; observations `tiger-left`,
+    /// `tiger-right` (uninformative, each 1/2, after opening a door); a
+    /// uniform start belief.
     pub fn build(&self) -> Result<Pomdp, Error> {
         let q = self.listen_accuracy;
         let reset = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2])?;
