@@ -1,17 +1,17 @@
 //! Every discounted corpus file: after a short run (a fixed number of
 //! iterations, so that it ends the same way on any machine), our lower bounds stay
-//! at or below the reference solver's upper bound, our upper bounds at or
-//! above its lower bound, and our own lower bound below our own upper bound
-//! at every reported iteration.
+//! at or below SARSOP's upper bound (the corpus's `REFERENCE.md`), our upper
+//! bounds at or above its lower bound, and our own lower bound below our own
+//! upper bound at every reported iteration.
 
-use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
-use pomdp_solvers::{Check, SolverConfig, SolverKind, Termination, solve};
+use pomdp_solvers::SolverKind;
+
+use crate::common::{reference_corpus, run_default};
 
 #[test]
 fn bounds_respect_the_reference_bounds() {
-    let (Some(dir), Some(rows)) = (corpus_dir(), reference_bounds()) else {
-        println!("corpus or REFERENCE.md not found (set POMDP_CORPUS); skipping");
+    let Some((dir, rows)) = reference_corpus() else {
         return;
     };
     let mut failures = Vec::new();
@@ -19,7 +19,6 @@ fn bounds_respect_the_reference_bounds() {
         let model = load_model(&dir.join(&r.file)).unwrap().model;
         let slack = 1e-6 * (1.0 + r.upper.abs());
         for kind in SolverKind::ALL {
-            let mut solver = SolverConfig::default_for(kind).unwrap().build(&model, None).unwrap();
             // The value-iteration bounds stop at their precision well
             // before their cap; a point-based iteration or a trial costs
             // far more, so those get a few.
@@ -28,13 +27,7 @@ fn bounds_respect_the_reference_bounds() {
                 SolverKind::Hsvi => 50,
                 _ => 100_000,
             };
-            let termination = Termination {
-                max_iterations: Some(max_iterations),
-                ..Default::default()
-            }
-            .check()
-            .unwrap();
-            let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
+            let s = run_default(kind, &model, max_iterations, None);
             if let Some(lower) = s.report.lower_bound
                 && lower > r.upper + slack
             {

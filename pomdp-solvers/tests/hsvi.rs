@@ -1,12 +1,13 @@
-//! HSVI2: the exact Tiger value, the RockSample reference bounds, monotone
+//! HSVI2: the exact Tiger value, SARSOP's RockSample bounds, monotone
 //! bounds, and a policy whose Monte Carlo return agrees with its bound.
 //!
 //! Every run stops on a target gap or an iteration cap, never on the wall
 //! clock, so each assertion holds or fails the same way on any machine.
 
-use pomdp_core::Check;
-use pomdp_core::{EvaluationParams, Pomdp, evaluate};
-use pomdp_solvers::{Solution, SolverConfig, SolverKind, StopReason, Termination, solve};
+use pomdp_core::{Check, EvaluationParams, Pomdp, evaluate};
+use pomdp_solvers::{Solution, SolverKind, StopReason, solve};
+
+use crate::common::{capped, run_default};
 
 /// Trials allowed to reach a gap of 1e-3: about ten times what Tiger and
 /// RockSample [4,4] and [5,5] need (125, 116 and 186 trials).
@@ -14,18 +15,7 @@ const TRIALS: usize = 2000;
 
 /// Runs HSVI to a gap of 1e-3 at b0, or `TRIALS` trials.
 fn run(model: &Pomdp) -> Solution {
-    let mut solver = SolverConfig::default_for(SolverKind::Hsvi)
-        .unwrap()
-        .build(model, None)
-        .unwrap();
-    let termination = Termination {
-        max_iterations: Some(TRIALS),
-        target_gap: Some(1e-3),
-        ..Default::default()
-    }
-    .check()
-    .unwrap();
-    solve(solver.as_mut(), &termination, &mut []).unwrap()
+    run_default(SolverKind::Hsvi, model, TRIALS, Some(1e-3))
 }
 
 /// The run reached its target gap before the cap.
@@ -73,12 +63,12 @@ fn rocksample_reaches_the_reference_bounds() {
         let s = run(&m);
         let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
         assert_converged(&s);
-        // Valid bounds on both sides of the reference's valid bounds...
+        // Valid bounds on both sides of SARSOP's valid bounds...
         assert!(
             l <= reference_upper + 1e-4 && u >= reference_lower - 1e-4,
             "[{n},{k}]: [{l}, {u}]"
         );
-        // ...and a lower bound that reaches the reference's, to the gap.
+        // ...and a lower bound that reaches SARSOP's, to the gap.
         assert!(l >= reference_lower - 1e-3 - 1e-4, "[{n},{k}]: lower {l}");
         assert_monotone(&s);
     }
@@ -144,13 +134,7 @@ fn the_observed_part_of_the_state_is_found_in_flat_models() {
 fn per_class_bounds_converge_to_the_flat_value() {
     use pomdp_solvers::{Horizon, Hsvi, HsviParams, Solver};
     let m = pomdp_classic::rocksample::RockSampleParams::new(4, 4).build().unwrap();
-    let termination = Termination {
-        max_iterations: Some(TRIALS),
-        target_gap: Some(1e-3),
-        ..Default::default()
-    }
-    .check()
-    .unwrap();
+    let termination = capped(TRIALS, Some(1e-3));
     let mut values = Vec::new();
     for detect_structure in [true, false] {
         let params = HsviParams {
@@ -178,17 +162,7 @@ fn results_do_not_depend_on_the_thread_count() {
     let run_on = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let mut solver = SolverConfig::default_for(SolverKind::Hsvi)
-                .unwrap()
-                .build(&m, None)
-                .unwrap();
-            let termination = Termination {
-                max_iterations: Some(150),
-                ..Default::default()
-            }
-            .check()
-            .unwrap();
-            let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
+            let s = run_default(SolverKind::Hsvi, &m, 150, None);
             let last = s.report.history.last().unwrap().status;
             (
                 last.lower.unwrap().to_bits(),
@@ -210,13 +184,7 @@ fn a_full_tree_stops_growing_and_the_bounds_stay_valid() {
         ..HsviParams::default()
     };
     let mut solver = Hsvi::new(&m, params.check().unwrap(), Horizon::Infinite).unwrap();
-    let termination = Termination {
-        max_iterations: Some(400),
-        ..Default::default()
-    }
-    .check()
-    .unwrap();
-    let s = solve(&mut solver as &mut dyn Solver, &termination, &mut []).unwrap();
+    let s = solve(&mut solver as &mut dyn Solver, &capped(400, None), &mut []).unwrap();
     assert_monotone(&s);
     // One expansion past the limit at most: Tag's 5 x 30 children of at
     // most 30 states each are well under another MiB.

@@ -5,8 +5,10 @@
 
 use pomdp_core::strategies::{ModelSizes, random_model};
 use pomdp_core::{Check, EvaluationParams, Pomdp, evaluate};
-use pomdp_solvers::{SolveReport, SolverConfig, SolverKind, Termination, solve};
+use pomdp_solvers::{AlphaVectorPolicy, SolveReport, SolverKind};
 use proptest::prelude::*;
+
+use crate::common::run_default;
 
 fn small() -> ModelSizes {
     ModelSizes {
@@ -17,15 +19,8 @@ fn small() -> ModelSizes {
     }
 }
 
-fn run(kind: SolverKind, model: &Pomdp, iterations: usize) -> (SolveReport, pomdp_solvers::AlphaVectorPolicy) {
-    let mut solver = SolverConfig::default_for(kind).unwrap().build(model, None).unwrap();
-    let rule = Termination {
-        max_iterations: Some(iterations),
-        ..Termination::default()
-    }
-    .check()
-    .unwrap();
-    let s = solve(solver.as_mut(), &rule, &mut []).unwrap();
+fn run(kind: SolverKind, model: &Pomdp, iterations: usize) -> (SolveReport, AlphaVectorPolicy) {
+    let s = run_default(kind, model, iterations, None);
     (s.report, s.policy)
 }
 

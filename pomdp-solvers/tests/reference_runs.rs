@@ -1,35 +1,25 @@
-//! Longer runs against the reference solver's 60-second lower bounds.
-//! Each run is capped by a number of Perseus stages, not by time, so that
-//! it ends the same way on any machine. Ignored by default (each takes a
-//! few seconds in release, far more unoptimised); run with
-//! `cargo test --release -p pomdp-solvers --test reference_runs -- --ignored`.
+//! Longer runs against SARSOP's 60-second lower bounds (the corpus's
+//! `REFERENCE.md`). Each run is capped by a number of Perseus stages, not
+//! by time, so that it ends the same way on any machine. Ignored by default
+//! (each takes a few seconds in release, far more unoptimised); run with
+//! `cargo test --release -p pomdp-solvers --test integration reference_runs -- --ignored`.
 
-use pomdp_core::corpus::{corpus_dir, reference_bounds};
 use pomdp_core::load_model;
-use pomdp_solvers::{Check, SolverConfig, SolverKind, Termination, solve};
+use pomdp_solvers::SolverKind;
 
-/// Within `stages` Perseus stages, Perseus reaches 85% of the reference's
+use crate::common::{reference_corpus, run_default};
+
+/// Within `stages` Perseus stages, Perseus reaches 85% of SARSOP's
 /// 60-s lower bound (for a negative bound: at most 15% of its magnitude
 /// below it).
 fn reaches_85_percent(file: &str, stages: usize) {
-    let (Some(dir), Some(rows)) = (corpus_dir(), reference_bounds()) else {
-        println!("corpus not found; skipping");
+    let Some((dir, rows)) = reference_corpus() else {
         return;
     };
     let reference = rows.iter().find(|r| r.file == file).expect("a reference row").lower;
     let target = reference - 0.15 * reference.abs();
     let model = load_model(&dir.join(file)).unwrap().model;
-    let mut solver = SolverConfig::default_for(SolverKind::Perseus)
-        .unwrap()
-        .build(&model, None)
-        .unwrap();
-    let termination = Termination {
-        max_iterations: Some(stages),
-        ..Default::default()
-    }
-    .check()
-    .unwrap();
-    let s = solve(solver.as_mut(), &termination, &mut []).unwrap();
+    let s = run_default(SolverKind::Perseus, &model, stages, None);
     let lower = s.report.lower_bound.unwrap();
     println!(
         "{file}: lower {lower} after {} stages ({:.1} s); reference {reference}, target {target}",

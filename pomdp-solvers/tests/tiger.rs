@@ -7,6 +7,8 @@ use pomdp_core::InvalidParameter;
 use pomdp_core::{Belief, EvaluationParams, Pomdp, evaluate, load_model};
 use pomdp_solvers::{Check, Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverSettings, Termination, solve};
 
+use crate::common::capped;
+
 /// What the tests vary: the horizon (`None`: discounted), the precision and
 /// the seed.
 #[derive(Clone, Copy, Default)]
@@ -40,14 +42,7 @@ fn models() -> Vec<(String, Pomdp)> {
 
 fn run(kind: SolverKind, model: &Pomdp, options: &Options, iterations: usize) -> pomdp_solvers::Solution {
     let mut solver = build(kind, model, options).unwrap();
-    let termination = Termination {
-        max_iterations: Some(iterations),
-        target_gap: Some(1e-4),
-        ..Default::default()
-    }
-    .check()
-    .unwrap();
-    solve(solver.as_mut(), &termination, &mut []).unwrap()
+    solve(solver.as_mut(), &capped(iterations, Some(1e-4)), &mut []).unwrap()
 }
 
 #[test]

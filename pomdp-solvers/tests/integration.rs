@@ -1,0 +1,13 @@
+//! pomdp-solvers' integration tests: one test binary, a module per topic.
+//!
+//! The corpus tests read the model files of `POMDP_CORPUS` (or
+//! `../shared/pomdp-files` beside the workspace) and skip, saying so, where
+//! they are missing.
+
+mod common;
+
+mod corpus_bounds;
+mod hsvi;
+mod properties;
+mod reference_runs;
+mod tiger;
