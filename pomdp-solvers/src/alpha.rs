@@ -15,6 +15,24 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 /// Alpha vectors over `num_states` states, each with an action.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::Belief;
+/// use pomdp_solvers::AlphaSet;
+///
+/// let mut set = AlphaSet::from_vectors(2, [(0, vec![1.0, 0.0]), (1, vec![0.0, 1.0]), (2, vec![0.4, 0.4])])?;
+/// let uniform = Belief::from_dense(&[0.5, 0.5])?;
+/// // Both corner vectors are worth 0.5 there; the lower index wins the tie.
+/// assert_eq!(set.best(&uniform), Some((0, 0.5)));
+/// set.push(2, &[0.6, 0.6]);
+/// assert_eq!(set.value(&uniform), 0.6);
+/// // (0.4, 0.4) is below (0.6, 0.6) in every state, so pruning drops it.
+/// set.prune();
+/// assert_eq!(set.len(), 3);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AlphaSet {
     num_states: usize,
@@ -52,14 +70,18 @@ impl AlphaSet {
         Ok(set)
     }
 
+    /// Entries of each vector: the state count of the model it values.
     pub fn num_states(&self) -> usize {
         self.num_states
     }
 
+    /// Number of vectors in the set.
     pub fn len(&self) -> usize {
         self.actions.len()
     }
 
+    /// Whether the set has no vector (its value is then minus infinity at
+    /// every belief).
     pub fn is_empty(&self) -> bool {
         self.actions.is_empty()
     }

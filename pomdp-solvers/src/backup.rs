@@ -14,20 +14,25 @@ use crate::structure::ObservationSupport;
 /// A backed-up vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Backed {
+    /// The action the vector's plan starts with: the one whose backed-up
+    /// value at the belief is largest (the lowest index on ties).
     pub action: usize,
+    /// The new alpha vector, one entry per state.
     pub vector: Vec<f64>,
     /// `b . vector`.
     pub value: f64,
 }
 
-/// The model data a backup reads.
+/// The model data a backup reads: the model and its observation support
+/// (see [`ObservationSupport`]), indexed once for every backup.
 pub struct PointBackup<'m> {
     model: &'m Pomdp,
     support: ObservationSupport,
     discount: f64,
 }
 
-/// Per-thread scratch for backups.
+/// Per-thread scratch for backups: a belief updater and buffers sized for
+/// the model, so that a backup does not allocate them.
 pub struct BackupScratch<'m> {
     updater: BeliefUpdater<'m>,
     h: Vec<f64>,
@@ -36,6 +41,7 @@ pub struct BackupScratch<'m> {
 }
 
 impl<'m> PointBackup<'m> {
+    /// The backup for `model`, with its observation support indexed.
     pub fn new(model: &'m Pomdp) -> Self {
         Self {
             model,
@@ -44,10 +50,12 @@ impl<'m> PointBackup<'m> {
         }
     }
 
+    /// The model the backups read.
     pub fn model(&self) -> &'m Pomdp {
         self.model
     }
 
+    /// Fresh scratch for one thread's backups.
     pub fn scratch(&self) -> BackupScratch<'m> {
         BackupScratch {
             updater: BeliefUpdater::new(self.model),
@@ -57,7 +65,9 @@ impl<'m> PointBackup<'m> {
         }
     }
 
-    /// The backup of `gamma_set` at `belief`. `gamma_set` must not be empty.
+    /// The backup of `gamma_set` at `belief`: the vector of the best action,
+    /// each observation's continuation being the vector of `gamma_set`
+    /// best at the posterior. `gamma_set` must not be empty.
     pub fn backup(&self, belief: &Belief, gamma_set: &AlphaSet, scratch: &mut BackupScratch<'m>) -> Backed {
         let m = self.model;
         // Observations that cannot occur from `belief` take the vector that

@@ -2,8 +2,9 @@
 //! bound and blind policies. Each is a [`Solver`] whose iteration is one
 //! Bellman step, so the run loop can stop it at any time with a valid bound.
 //!
-//! - Greedy expected reward, the source paper's rule:
-//!   `a = argmax_a sum_i p(i) R(i, a)`.
+//! - Greedy expected reward, the rule of the grasp domain's source paper
+//!   ("Guiding Grasping with Proprioception and Markov Models", see
+//!   `docs/grasp-domain.md`): `a = argmax_a sum_i p(i) R(i, a)`.
 //! - QMDP (Littman, Cassandra, Kaelbling, "Learning policies for partially
 //!   observable environments: scaling up", ICML 1995): value iteration on the
 //!   underlying MDP; `max_a b . Q(., a)` is an upper bound.
@@ -80,12 +81,15 @@ fn max_value(vectors: &[Vec<f64>], b: &Belief) -> f64 {
     vectors.iter().map(|v| b.dot(v)).fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// The greedy expected-reward rule: one vector `R(., a)` per action.
+/// The greedy expected-reward rule: one vector `R(., a)` per action. Its
+/// one iteration converges at once, and it reports no bound.
 pub struct Greedy {
     alphas: AlphaSet,
 }
 
 impl Greedy {
+    /// The rule for `model`: vector `a` is `R(., a)`, so the policy takes
+    /// `argmax_a b . R(., a)`.
     pub fn new(model: &impl Rewards) -> Self {
         let vectors: Vec<Vec<f64>> = (0..model.num_actions())
             .map(|a| model.reward_column(a).to_vec())
@@ -228,13 +232,36 @@ fn bellman_with(model: &(impl Rewards + Transitions), pick: impl Fn(usize) -> Ve
         .collect()
 }
 
-/// QMDP: value iteration on the fully observable MDP.
+/// QMDP: value iteration on the fully observable MDP. Its value at the
+/// start belief is an upper bound at every iterate.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::{Budget, Horizon, Qmdp, Solver, StepOutcome};
+///
+/// let model = TigerParams::default().build()?;
+/// let mut qmdp = Qmdp::new(&model, model.start_belief(), Horizon::Finite(2), 1e-3)?;
+/// assert_eq!(qmdp.step(&Budget::unlimited())?, StepOutcome::Continue);
+/// assert_eq!(qmdp.step(&Budget::unlimited())?, StepOutcome::Converged);
+/// // Two steps at the uniform belief: listen (-1), then open the door
+/// // away from the tiger, whose side the MDP knows (+10).
+/// let upper = qmdp.status().upper.unwrap();
+/// assert!((upper - (-1.0 + 0.95 * 10.0)).abs() < 1e-12);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct Qmdp<'m, M> {
     model: &'m M,
     state: VectorIteration,
 }
 
 impl<'m, M: Rewards + Transitions> Qmdp<'m, M> {
+    /// QMDP on `model`, its bound read at `start`. The infinite horizon
+    /// (which needs a discount below 1) starts from `max R / (1 - gamma)`
+    /// in every state and stops once within `precision` of the fixed
+    /// point; a finite horizon `H` starts from zero and stops after `H`
+    /// steps. An error if `precision` is not a positive number.
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let top = reward_max(model) / (1.0 - model.discount());
         let state = VectorIteration::new(
@@ -278,7 +305,9 @@ impl<M: Rewards + Transitions> Solver for Qmdp<'_, M> {
     }
 }
 
-/// The fast informed bound.
+/// The fast informed bound: an upper bound at every iterate, no looser than
+/// QMDP's, since it takes the best next action per observation rather
+/// than per next state.
 pub struct Fib<'m, M> {
     model: &'m M,
     support: ObservationSupport,
@@ -286,6 +315,9 @@ pub struct Fib<'m, M> {
 }
 
 impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
+    /// The fast informed bound on `model`, read at `start`, with the same
+    /// start and stopping rule as [`Qmdp::new`]. An error if `precision` is
+    /// not a positive number.
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let top = reward_max(model) / (1.0 - model.discount());
         let state = VectorIteration::new(
@@ -396,13 +428,19 @@ impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
     }
 }
 
-/// Blind policies: `alpha_a = R(., a) + gamma T(a) alpha_a`.
+/// Blind policies: `alpha_a = R(., a) + gamma T(a) alpha_a`, the value of
+/// taking action `a` forever, a lower bound at every iterate.
 pub struct Blind<'m, M> {
     model: &'m M,
     state: VectorIteration,
 }
 
 impl<'m, M: Rewards + Transitions> Blind<'m, M> {
+    /// The blind policies of `model`, their bound read at `start`. The
+    /// infinite horizon (which needs a discount below 1) starts vector `a`
+    /// at `min_s R(s, a) / (1 - gamma)` and stops once within `precision` of
+    /// the fixed point; a finite horizon `H` starts from zero and stops
+    /// after `H` steps. An error if `precision` is not a positive number.
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let gamma = model.discount();
         let state = VectorIteration::new(

@@ -36,19 +36,34 @@ use crate::perseus::{Perseus, PerseusConfig, PerseusParams};
 use crate::run::Solver;
 use pomdp_core::InvalidParameter;
 
-/// The available solvers.
+/// The available solvers, named on the command line by [`SolverKind::name`]
+/// (and parsed back by `FromStr`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SolverKind {
+    /// The greedy expected-reward rule ([`Greedy`]): a policy without a
+    /// bound.
     Greedy,
+    /// QMDP ([`Qmdp`]): an upper bound.
     Qmdp,
+    /// The fast informed bound ([`Fib`]): an upper bound no looser than
+    /// QMDP's.
     Fib,
+    /// Blind policies ([`Blind`]): a lower bound.
     Blind,
+    /// Point-based value iteration ([`Pbvi`]): a lower bound and its
+    /// policy.
     Pbvi,
+    /// Randomized point-based value iteration ([`Perseus`]): a lower bound
+    /// and its policy.
     Perseus,
+    /// Heuristic search value iteration, HSVI2 ([`Hsvi`]): lower and upper
+    /// bounds, and the lower bound's policy.
     Hsvi,
 }
 
 impl SolverKind {
+    /// Every solver, from the cheapest to the dearest: the order in which
+    /// `pomdp bench` runs them and error messages list their names.
     pub const ALL: [SolverKind; 7] = [
         SolverKind::Greedy,
         SolverKind::Qmdp,
@@ -207,12 +222,19 @@ settable!(HsviParams {
 /// A solver and its parameters, before checking.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolverSettings {
+    /// The greedy rule, which has no parameters.
     Greedy,
+    /// QMDP and its precision.
     Qmdp(BoundParams),
+    /// The fast informed bound and its precision.
     Fib(BoundParams),
+    /// Blind policies and their precision.
     Blind(BoundParams),
+    /// PBVI and its parameters.
     Pbvi(PbviParams),
+    /// Perseus and its parameters.
     Perseus(PerseusParams),
+    /// HSVI and its parameters.
     Hsvi(HsviParams),
 }
 
@@ -230,6 +252,7 @@ impl SolverSettings {
         }
     }
 
+    /// The solver these settings are for.
     pub fn kind(&self) -> SolverKind {
         match self {
             Self::Greedy => SolverKind::Greedy,
@@ -356,15 +379,22 @@ pub fn configure<'a>(
     Ok(settings)
 }
 
-/// A solver and its checked parameters.
+/// A solver and its checked parameters, ready to [`build`](SolverConfig::build).
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolverConfig {
+    /// The greedy rule, which has no parameters.
     Greedy,
+    /// QMDP and its checked precision.
     Qmdp(BoundConfig),
+    /// The fast informed bound and its checked precision.
     Fib(BoundConfig),
+    /// Blind policies and their checked precision.
     Blind(BoundConfig),
+    /// PBVI and its checked parameters.
     Pbvi(PbviConfig),
+    /// Perseus and its checked parameters.
     Perseus(PerseusConfig),
+    /// HSVI and its checked parameters.
     Hsvi(HsviConfig),
 }
 
@@ -391,6 +421,7 @@ impl SolverConfig {
         SolverSettings::new(kind).check()
     }
 
+    /// The solver this configuration builds.
     pub fn kind(&self) -> SolverKind {
         match self {
             Self::Greedy => SolverKind::Greedy,
@@ -406,6 +437,10 @@ impl SolverConfig {
     /// Builds the solver for `model`, with a finite horizon or (`None`)
     /// the discounted infinite one. The set-up waits for
     /// [`Solver::init`], so building is cheap.
+    ///
+    /// An error for an undiscounted model without a horizon
+    /// ([`Error::NeedsHorizon`]), a horizon of 0, or HSVI with a finite
+    /// horizon.
     pub fn build<'m>(&self, model: &'m Pomdp, horizon: Option<usize>) -> Result<Box<dyn Solver + 'm>> {
         let horizon = Horizon::for_model(model, horizon)?;
         let start = model.start_belief();

@@ -17,7 +17,12 @@ pub enum Error {
 
     /// A policy file that does not fit the expected grammar or the model.
     #[error("{pos}: {message}")]
-    PolicyFile { pos: SourcePos, message: String },
+    PolicyFile {
+        /// The file's name and the 1-based line and column of the fault.
+        pos: SourcePos,
+        /// What is wrong there.
+        message: String,
+    },
 
     /// A policy whose vectors do not fit the model.
     #[error("policy does not fit the model: {0}")]
@@ -30,7 +35,9 @@ pub enum Error {
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file being read or written.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },

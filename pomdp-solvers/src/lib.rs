@@ -7,7 +7,7 @@
 //!
 //! | solver | algorithm | bound |
 //! |---|---|---|
-//! | [`Greedy`] | the source paper's rule `argmax_a sum_i p(i) R(i, a)` | none |
+//! | [`Greedy`] | immediate expected reward `argmax_a sum_i p(i) R(i, a)`, the rule of the grasp domain's source paper ("Guiding Grasping with Proprioception and Markov Models") | none |
 //! | [`Qmdp`] | QMDP (Littman, Cassandra, Kaelbling 1995) | upper |
 //! | [`Fib`] | fast informed bound (Hauskrecht 2000) | upper |
 //! | [`Blind`] | blind policies (Hauskrecht 2000) | lower |

@@ -40,9 +40,14 @@ pub struct PbviParams {
     pub sweeps_per_expansion: usize,
     /// Largest belief set.
     pub max_beliefs: usize,
-    /// Stop when no expansion is left and a sweep improves no belief by
-    /// more than this.
+    /// Stop (infinite horizon) when no expansion is left and a sweep raises
+    /// no belief's value by `precision (1 - gamma) / gamma` or more, which
+    /// puts the values within about `precision` of their fixed point.
+    /// Positive.
     pub precision: f64,
+    /// Seed of the random streams from which the expansions sample
+    /// successor beliefs, one stream per belief and expansion, so that a
+    /// seed gives the same run on any number of threads.
     pub seed: u64,
 }
 
@@ -76,7 +81,9 @@ impl Check for PbviParams {
     }
 }
 
-/// The PBVI solver.
+/// The PBVI solver: its belief set with each belief's value, the alpha
+/// vectors of the lower bound, and the FIB upper bound at b0 reported
+/// beside it.
 pub struct Pbvi<'m> {
     backup: PointBackup<'m>,
     config: PbviParams,
@@ -91,8 +98,11 @@ pub struct Pbvi<'m> {
     expansions: usize,
 }
 
-/// Backs up every belief and keeps, per belief, the better of the new and
-/// the old vector (the old one only in the infinite-horizon case).
+/// Backs up every belief against `alphas`, in parallel, and returns the
+/// pruned set of the new vectors with each belief's value under it. With
+/// `keep_old` (the solvers pass it for the infinite horizon), a belief
+/// keeps its old best vector where that is worth more than the backup; a
+/// belief not backed up before `budget` ran out keeps it too.
 pub fn sweep(
     backup: &PointBackup<'_>,
     beliefs: &[Belief],
@@ -129,7 +139,9 @@ pub fn sweep(
 
 impl<'m> Pbvi<'m> {
     /// The solver, with its starting bounds still to compute in
-    /// [`Solver::init`].
+    /// [`Solver::init`]: until then its lower bound is one vector of
+    /// `min R / (1 - gamma)` (zero for a finite horizon) and its upper bound
+    /// `max R / (1 - gamma)` (infinite for a finite horizon).
     pub fn new(model: &'m Pomdp, config: PbviConfig, horizon: Horizon) -> Result<Self> {
         let config = config.into_params();
         let start = model.start_belief();

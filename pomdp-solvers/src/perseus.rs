@@ -50,8 +50,14 @@ pub struct PerseusParams {
     pub beliefs: usize,
     /// Steps of each random walk before it restarts at `b0`.
     pub walk_length: usize,
-    /// Stop when a stage improves no belief by more than this.
+    /// Stop (infinite horizon) after [`STALL_STAGES`] stages in a row each
+    /// of which raises no belief's value by `precision (1 - gamma) / gamma`
+    /// or more, which puts the values within about `precision` of their
+    /// fixed point. Positive.
     pub precision: f64,
+    /// Seed of the random walks that sample the belief set and of the
+    /// order in which each stage picks beliefs to back up; the same seed
+    /// gives the same run on any number of threads.
     pub seed: u64,
 }
 
@@ -84,7 +90,9 @@ impl Check for PerseusParams {
     }
 }
 
-/// The Perseus solver.
+/// The Perseus solver: its sampled belief set with each belief's value,
+/// the alpha vectors of the lower bound, and the FIB upper bound at b0
+/// reported beside it.
 pub struct Perseus<'m> {
     backup: PointBackup<'m>,
     config: PerseusParams,

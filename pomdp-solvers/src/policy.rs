@@ -1,4 +1,6 @@
-//! Policies represented by alpha vectors.
+//! Policies represented by alpha vectors: acting on the best vector at the
+//! belief ([`AlphaVectorPolicy`]), or by a one-step lookahead on their value
+//! ([`LookaheadPolicy`]).
 
 use pomdp_core::{Belief, BeliefUpdater, Policy, Pomdp};
 use rand::RngCore;
@@ -11,7 +13,8 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BoundKind {
     /// A lower bound on the optimal value (and the value of the policy the
-    /// vectors describe): PBVI, Perseus, blind policies.
+    /// vectors describe): PBVI, Perseus, HSVI, blind policies, and the
+    /// vectors of `.alpha` and `.policy` files.
     Lower,
     /// An upper bound on the optimal value: QMDP, FIB.
     Upper,
@@ -20,15 +23,40 @@ pub enum BoundKind {
 }
 
 /// Acts by `argmax_k b . alpha_k` and takes the action of the best vector.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{Belief, Policy};
+/// use pomdp_solvers::{AlphaSet, AlphaVectorPolicy, BoundKind};
+///
+/// // Tiger's one-step rewards: listen (0), open the left (1) or the right
+/// // door (2), with the tiger behind the left (state 0) or the right one.
+/// let alphas = AlphaSet::from_vectors(2, [(0, vec![-1.0, -1.0]), (1, vec![-100.0, 10.0]), (2, vec![10.0, -100.0])])?;
+/// let policy = AlphaVectorPolicy::new("one step", BoundKind::Lower, alphas);
+/// let uniform = Belief::from_dense(&[0.5, 0.5])?;
+/// // Listening (-1) beats opening a door (-45) when unsure...
+/// assert_eq!(policy.best_action(&uniform), 0);
+/// assert_eq!(policy.value(&uniform), Some(-1.0));
+/// // ...but not when the tiger is surely on the left: 0.95 * 10 - 0.05 * 100.
+/// assert_eq!(policy.best_action(&Belief::from_dense(&[0.95, 0.05])?), 2);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AlphaVectorPolicy {
-    /// Name of the solver that made it.
+    /// Name of the solver that made it (`file` for a policy read from an
+    /// `.alpha` or `.policy` file).
     pub solver: String,
+    /// What the vectors' value `max_k b . alpha_k` bounds; only a lower
+    /// bound is reported as the policy's value ([`Policy::value`]).
     pub bound: BoundKind,
+    /// The vectors, each tagged with the action its plan starts with.
     pub alphas: AlphaSet,
 }
 
 impl AlphaVectorPolicy {
+    /// A policy from the name of the solver that made it, what its vectors
+    /// bound, and the vectors.
     pub fn new(solver: impl Into<String>, bound: BoundKind, alphas: AlphaSet) -> Self {
         Self {
             solver: solver.into(),
@@ -99,6 +127,9 @@ pub struct LookaheadPolicy<'m> {
 }
 
 impl<'m> LookaheadPolicy<'m> {
+    /// The lookahead over the value of `values` on `model`; an error
+    /// ([`Error::PolicyMismatch`]) if the vectors do not fit the model (see
+    /// [`AlphaVectorPolicy::check_fits`]).
     pub fn new(model: &'m Pomdp, values: AlphaVectorPolicy) -> Result<Self> {
         values.check_fits(model)?;
         Ok(Self { model, values })

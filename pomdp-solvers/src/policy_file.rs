@@ -55,7 +55,26 @@ fn position(text: &str, offset: usize) -> (usize, usize) {
     (pos.line, pos.column)
 }
 
-/// Reads pomdp-solve `.alpha` text.
+/// Reads pomdp-solve `.alpha` text; `file` names it in error positions.
+/// Lines starting with `#` are skipped. The vectors are taken as a lower
+/// bound, from a solver named `file`.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_solvers::policy_file::{parse_alpha, write_alpha};
+///
+/// let text = "0\n-81.5975 3.01448\n\n1\n3.01448 -81.5975\n";
+/// let policy = parse_alpha(text, "tiger.alpha")?;
+/// assert_eq!(policy.alphas.len(), 2);
+/// assert_eq!((policy.alphas.action(1), policy.alphas.vector(1)), (1, &[3.01448, -81.5975][..]));
+/// // Written back, the text reads as the same policy.
+/// assert_eq!(parse_alpha(&write_alpha(&policy), "again.alpha")?, policy);
+/// // A bad entry is an error at its line and column.
+/// let error = parse_alpha("0\n1.0 x\n", "bad.alpha").unwrap_err();
+/// assert!(error.to_string().starts_with("bad.alpha:2:5:"), "{error}");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn parse_alpha(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     let mut vectors: Vec<(usize, Vec<f64>)> = Vec::new();
     let mut pending: Option<usize> = None;
@@ -117,7 +136,8 @@ pub fn parse_alpha(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     ))
 }
 
-/// Writes pomdp-solve `.alpha` text.
+/// Writes pomdp-solve `.alpha` text, each entry printed so that it reads
+/// back to the same `f64`.
 pub fn write_alpha(policy: &AlphaVectorPolicy) -> String {
     let mut out = String::new();
     for (a, v) in policy.alphas.iter() {
@@ -136,7 +156,9 @@ fn attribute(e: &quick_xml::events::BytesStart<'_>, name: &str) -> Option<String
     })
 }
 
-/// Reads SARSOP `.policy` XML.
+/// Reads SARSOP `.policy` XML; `file` names it in error positions. The
+/// vectors are taken as a lower bound, from a solver named `file`, and
+/// their count must match `numVectors` where the file gives it.
 pub fn parse_sarsop_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     let mut reader = quick_xml::Reader::from_str(text);
     let mut vectors: Vec<(usize, Vec<f64>)> = Vec::new();
@@ -249,7 +271,8 @@ pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
     out
 }
 
-/// Reads a native `.ron` policy.
+/// Reads a native `.ron` policy, solver name and bound kind included;
+/// `file` names it in error positions.
 pub fn parse_ron_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     ron::from_str(text).map_err(|e| Error::PolicyFile {
         pos: SourcePos::of_ron(file, &e),

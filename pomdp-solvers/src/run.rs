@@ -194,10 +194,15 @@ pub trait Solver {
 /// One row of progress: after the set-up (iteration 0) or an iteration.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Progress {
+    /// Iterations done: 0 after the set-up, then 1, 2, ...
     pub iteration: usize,
+    /// Wall-clock seconds since the run started, set-up included.
     pub seconds: f64,
+    /// The solver's bounds and sizes then (its fields sit beside the
+    /// others when serialized).
     #[serde(flatten)]
     pub status: Status,
+    /// The solver's own figures then ([`Solver::metrics`]).
     pub metrics: Metrics,
 }
 
@@ -222,27 +227,41 @@ pub trait Observer {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
+    /// The solver converged, or finished its finite horizon
+    /// ([`StepOutcome::Converged`]).
     Converged,
+    /// The gap at the start belief reached [`Termination::target_gap`].
     TargetGap,
+    /// [`Termination::time_limit`] ran out.
     TimeLimit,
+    /// [`Termination::max_iterations`] iterations ran.
     IterationLimit,
+    /// The stop flag ([`Termination::stop`]) was set.
     Interrupted,
 }
 
 /// What a run did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SolveReport {
+    /// The solver's short name ([`Solver::name`]).
     pub solver: String,
+    /// Why the run ended.
     pub stop_reason: StopReason,
+    /// Iterations run after the set-up.
     pub iterations: usize,
     /// The whole run, set-up included.
     pub seconds: f64,
     /// The set-up phase ([`Solver::init`]).
     pub init_seconds: f64,
+    /// The final lower bound at the start belief, if the solver has one.
     pub lower_bound: Option<f64>,
+    /// The final upper bound at the start belief, if the solver has one.
     pub upper_bound: Option<f64>,
+    /// Vectors of the final lower bound or policy.
     pub alpha_vectors: usize,
+    /// Beliefs of the final belief set (PBVI and Perseus; 0 for the others).
     pub belief_points: usize,
+    /// Points of the final point-set upper bound (HSVI; 0 for the others).
     pub upper_points: usize,
     /// The solver's own figures at the end.
     pub metrics: Metrics,
@@ -253,7 +272,9 @@ pub struct SolveReport {
 /// A policy and the report of the run that made it.
 #[derive(Debug, Clone)]
 pub struct Solution {
+    /// The solver's policy at the end ([`Solver::policy`]).
     pub policy: AlphaVectorPolicy,
+    /// What the run did.
     pub report: SolveReport,
 }
 

@@ -13,6 +13,8 @@ pub struct ObservationSupport {
 }
 
 impl ObservationSupport {
+    /// Indexes the positive entries `Pr(o | s', a)` of every action's
+    /// observation matrix.
     pub fn new(model: &impl Observations) -> Self {
         let (ns, na, no) = (model.num_states(), model.num_actions(), model.num_observations());
         let mut by_state = vec![vec![Vec::new(); ns]; na];
@@ -59,6 +61,23 @@ impl ObservationSupport {
 /// observation, into one class. Partitions with property (2) are closed
 /// under intersection, so the finest one exists; a union-find closure finds
 /// it. A model without such structure gets one class of every state.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::rocksample::RockSampleParams;
+/// use pomdp_solvers::structure::StateClasses;
+///
+/// // RockSample[4,4]: the rover's cell is observed, the four rocks are
+/// // not. One class of 2^4 rock states per cell, and the terminal state.
+/// let model = RockSampleParams::new(4, 4).build()?;
+/// let classes = StateClasses::detect(&model);
+/// assert_eq!(classes.num_classes(), 16 + 1);
+/// assert_eq!(classes.largest(), 16);
+/// // b0 knows the rover's cell, so it lies in one class.
+/// assert!(classes.class_of_belief(&model.start_belief()).is_some());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateClasses {
     class_of: Vec<u32>,
@@ -170,14 +189,18 @@ impl StateClasses {
         }
     }
 
+    /// How many classes the partition has: 1 where the model has no
+    /// observed part of the state to find.
     pub fn num_classes(&self) -> usize {
         self.members.len()
     }
 
+    /// Number of states partitioned: the model's state count.
     pub fn num_states(&self) -> usize {
         self.class_of.len()
     }
 
+    /// The class of state `s`, below [`StateClasses::num_classes`].
     #[inline]
     pub fn class_of(&self, s: usize) -> usize {
         self.class_of[s] as usize
@@ -194,7 +217,7 @@ impl StateClasses {
         &self.members[c]
     }
 
-    /// The largest class.
+    /// Number of states in the largest class (0 when there are no states).
     pub fn largest(&self) -> usize {
         self.members.iter().map(Vec::len).max().unwrap_or(0)
     }

@@ -64,14 +64,17 @@ const TRIAL_FRACTION: f64 = 0.5;
 /// HSVI parameters before checking.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HsviParams {
-    /// Target gap at b0.
+    /// Target gap at b0: the solver converges once `upper - lower` there is
+    /// at most this. Also the precision of its starting FIB and blind
+    /// bounds. Positive.
     pub precision: f64,
-    /// Deepest trial.
+    /// Deepest trial, in steps from b0 (at least 1).
     pub max_depth: usize,
     /// Detect the observed part of the state ([`StateClasses`]) and keep
     /// vectors and points per class. Off, the model is one class.
     pub detect_structure: bool,
-    /// Memory for the belief tree, in MiB. Once the tree holds this much,
+    /// Memory for the belief tree, in MiB (at least 1), as estimated by
+    /// [`Hsvi::tree_bytes`]. Once the tree holds this much,
     /// no new belief is expanded: trials stop at the tree's leaves, and
     /// backups keep improving the bounds over the beliefs it has.
     pub tree_memory_mib: usize,
@@ -110,7 +113,9 @@ impl Check for HsviParams {
 /// upper bound; the blind lower bound gets the same share of what is left.
 const CORNER_SHARE: f64 = 0.5;
 
-/// The HSVI2 solver.
+/// The HSVI2 solver: the belief tree of its trials and the two bound stores
+/// it updates, alpha vectors for the lower bound and sawtooth points for
+/// the upper one.
 pub struct Hsvi<'m> {
     model: &'m Pomdp,
     config: HsviParams,
@@ -125,7 +130,29 @@ const ROOT: NodeId = 0;
 impl<'m> Hsvi<'m> {
     /// The solver on a discounted model, its bounds still the trivial ones
     /// (`max R / (1 - gamma)` above, the blind vectors' start below) until
-    /// [`Solver::init`] computes its starting bounds and state classes.
+    /// [`Solver::init`] computes its starting bounds and state classes. A
+    /// finite horizon is an error.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{Check, Horizon, Hsvi, HsviParams, Termination, solve};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let mut hsvi = Hsvi::new(&model, HsviParams::default().check()?, Horizon::Infinite)?;
+    /// let rule = Termination { max_iterations: Some(2000), ..Default::default() }.check()?;
+    /// let report = solve(&mut hsvi, &rule, &mut [])?.report;
+    /// let (lower, upper) = (report.lower_bound.unwrap(), report.upper_bound.unwrap());
+    /// // The bounds close to the default precision (1e-3) around Tiger's
+    /// // optimum at the uniform belief, 19.3714 (exact incremental pruning).
+    /// assert!(upper - lower <= 1e-3);
+    /// assert!(lower <= 19.3714 + 1e-4 && upper >= 19.3714 - 1e-4);
+    /// // Tiger observes no part of its state for sure: one class.
+    /// assert_eq!(hsvi.num_classes(), 1);
+    /// assert!(Hsvi::new(&model, HsviParams::default().check()?, Horizon::Finite(3)).is_err());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &'m Pomdp, config: HsviConfig, horizon: Horizon) -> Result<Self> {
         let config = config.into_params();
         if !matches!(horizon, Horizon::Infinite) {
