@@ -1,5 +1,5 @@
 //! Building the classic benchmark models in code: RockSample[7,8]
-//! (12 545 states; the target is under 1 s) and Tag (870 states).
+//! (12 545 states, to be built in under 1 s) and Tag (870 states).
 //! Run with `cargo bench --bench classic`.
 
 use std::hint::black_box;

@@ -46,6 +46,9 @@ pub struct BenchArgs {
     pub out: PathBuf,
     /// A smoke test: Tiger and RockSample[4,4], 2 s per solver, 100
     /// episodes; under a minute.
+    // The text is also the option's --help, which would show escaping
+    // backslashes as they are: `[4,4]` stays as written.
+    #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long)]
     pub quick: bool,
 }

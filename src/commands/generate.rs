@@ -32,6 +32,9 @@ pub enum GeneratedModel {
     Tag(TagParams),
     /// RockSample[n, k] (Smith, Simmons 2004): standard rock layouts for
     /// [4,4], [5,5], [5,7] and [7,8], a seeded one otherwise.
+    // The text is also the subcommand's --help, which would show escaping
+    // backslashes as they are: the sizes stay as written.
+    #[allow(rustdoc::broken_intra_doc_links)]
     Rocksample(RockSampleParams),
     /// A seeded random model for scaling studies.
     Random(RandomParams),
