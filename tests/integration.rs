@@ -1,5 +1,6 @@
 //! The `pomdp` binary and the generators, end to end: one test binary, a
 //! module per topic.
 
+mod builder;
 mod cli;
 mod generated_vs_corpus;

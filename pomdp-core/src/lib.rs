@@ -50,6 +50,7 @@
 //! ```
 
 pub mod belief;
+pub mod builder;
 pub mod capabilities;
 pub mod check;
 pub mod corpus;
@@ -63,6 +64,7 @@ pub mod sparse;
 pub mod strategies;
 
 pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
+pub use builder::{Built, PomdpBuilder};
 pub use check::Check;
 pub use error::{Error, InvalidParameter, Result, SourcePos, UnsupportedExtension};
 pub use format::{
@@ -74,3 +76,8 @@ pub use simulate::{
     evaluate,
 };
 pub use sparse::SparseMatrix;
+
+/// The random-number trait that [`Policy::action`] and [`Simulator`] take,
+/// re-exported so that a domain implements them against this crate's
+/// `rand` version, whatever version it uses itself.
+pub use rand::RngCore;

@@ -5,10 +5,11 @@
 //! `Pomdp` never has to check again.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use faer::Mat;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, InvalidParameter, Result};
 use crate::sparse::SparseMatrix;
 
 /// Rows of stochastic matrices and the start belief must sum to one within
@@ -250,9 +251,12 @@ pub struct Pomdp {
     discount: f64,
     start: Vec<f64>,
     transitions: Vec<SparseMatrix>,
-    observation_probs: Vec<ObservationMatrix>,
+    /// One per action; actions whose matrices are equal share one.
+    observation_probs: Vec<Arc<ObservationMatrix>>,
     /// |S| x |A|, so that `R(., a)` is a contiguous column.
     rewards: Mat<f64>,
+    /// Whether each state ends an episode; empty when none does.
+    terminal: Vec<bool>,
 }
 
 fn check_probability(what: impl FnOnce() -> String, p: f64) -> Result<()> {
@@ -261,6 +265,38 @@ fn check_probability(what: impl FnOnce() -> String, p: f64) -> Result<()> {
     } else {
         Err(Error::ProbabilityOutOfRange { what: what(), value: p })
     }
+}
+
+/// The matrices, each equal one stored once: a model whose observations do
+/// not depend on the action holds one matrix, not one per action.
+fn share_equal(matrices: Vec<ObservationMatrix>) -> Vec<Arc<ObservationMatrix>> {
+    // A weighted sum tells most unequal matrices apart without comparing
+    // them entry by entry.
+    let fingerprint = |m: &ObservationMatrix| -> f64 {
+        let mut h = 0.0;
+        for o in 0..m.observations() {
+            for (s, &p) in m.column(o).iter().enumerate() {
+                h += p * (1.0 + ((s * 31 + o * 17) % 101) as f64);
+            }
+        }
+        h
+    };
+    let mut distinct: Vec<(u64, Arc<ObservationMatrix>)> = Vec::new();
+    let mut shared = Vec::with_capacity(matrices.len());
+    for m in matrices {
+        let key = fingerprint(&m).to_bits();
+        let same = distinct
+            .iter()
+            .find(|(k, b)| *k == key && **b == m)
+            .map(|(_, b)| Arc::clone(b));
+        let b = same.unwrap_or_else(|| {
+            let b = Arc::new(m);
+            distinct.push((key, Arc::clone(&b)));
+            b
+        });
+        shared.push(b);
+    }
+    shared
 }
 
 fn check_sum(sum: f64) -> bool {
@@ -410,9 +446,74 @@ impl Pomdp {
             discount: parts.discount,
             start: parts.start,
             transitions: parts.transitions,
-            observation_probs: parts.observation_probs,
+            observation_probs: share_equal(parts.observation_probs),
             rewards,
+            terminal: Vec::new(),
         })
+    }
+
+    /// This model with `states` marked terminal: reaching one ends a
+    /// simulated episode ([`crate::simulate::run_episode`]). Each must already be
+    /// absorbing with zero reward under every action, so that solvers,
+    /// which see only the matrices, value it as the end it is; the
+    /// `.POMDP` and RON forms keep that encoding but not the mark.
+    /// Replaces any earlier marks; an empty list clears them.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::PomdpBuilder;
+    ///
+    /// let model = PomdpBuilder::new(["go", "end"], ["a"], ["o"])
+    ///     .transition(0, 0, 1, 1.0)
+    ///     .transition(1, 0, 1, 1.0)
+    ///     .shared_observations_from(|_| [(0, 1.0)])
+    ///     .build()?
+    ///     .model;
+    /// assert!(model.clone().with_terminal_states(&[0]).is_err()); // not absorbing
+    /// let model = model.with_terminal_states(&[1])?;
+    /// assert!(model.is_terminal(1) && !model.is_terminal(0));
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
+    pub fn with_terminal_states(mut self, states: &[usize]) -> Result<Self> {
+        let ns = self.num_states();
+        let mut terminal = vec![false; ns];
+        for &s in states {
+            if s >= ns {
+                return Err(Error::SizeMismatch {
+                    what: format!("terminal state index {s}"),
+                    expected: ns,
+                    found: s + 1,
+                });
+            }
+            for a in 0..self.num_actions() {
+                let absorbing = self.transitions[a].row(s) == (&[s as u32][..], &[1.0][..]);
+                if !absorbing || self.reward(s, a) != 0.0 {
+                    return Err(Error::InvalidParameter(InvalidParameter {
+                        name: "terminal states",
+                        message: format!(
+                            "state `{}` must go to itself with probability 1 and reward 0 under every action to be terminal, but not under `{}`",
+                            self.states.name(s),
+                            self.actions.name(a)
+                        ),
+                    }));
+                }
+            }
+            terminal[s] = true;
+        }
+        self.terminal = if terminal.contains(&true) { terminal } else { Vec::new() };
+        Ok(self)
+    }
+
+    /// Whether reaching `state` ends an episode (see
+    /// [`Pomdp::with_terminal_states`]).
+    pub fn is_terminal(&self, state: usize) -> bool {
+        self.terminal.get(state).copied().unwrap_or(false)
+    }
+
+    /// The terminal states, in index order.
+    pub fn terminal_states(&self) -> Vec<usize> {
+        (0..self.terminal.len()).filter(|&s| self.terminal[s]).collect()
     }
 
     /// The parts this model was built from (for writers and for domains that
@@ -425,7 +526,11 @@ impl Pomdp {
             discount: self.discount,
             start: self.start.clone(),
             transitions: self.transitions.clone(),
-            observation_probs: self.observation_probs.clone(),
+            observation_probs: self
+                .observation_probs
+                .iter()
+                .map(|b| ObservationMatrix::clone(b))
+                .collect(),
             rewards: (0..self.num_actions())
                 .map(|a| self.reward_column(a).to_vec())
                 .collect(),
@@ -531,7 +636,9 @@ impl Pomdp {
     /// True when every action has the same observation matrix (compared
     /// exactly), the case where `B(a, o)` reduces to `B(o)`.
     pub fn observations_independent_of_action(&self) -> bool {
-        self.observation_probs.windows(2).all(|w| w[0] == w[1])
+        self.observation_probs
+            .windows(2)
+            .all(|w| Arc::ptr_eq(&w[0], &w[1]) || w[0] == w[1])
     }
 
     /// Sizes and counts, for `pomdp info`.
@@ -552,7 +659,7 @@ impl Pomdp {
             undiscounted: self.is_undiscounted(),
             start_support: self.start.iter().filter(|&&p| p > 0.0).count(),
             transition_nonzeros: self.transitions.iter().map(SparseMatrix::nnz).sum(),
-            observation_nonzeros: self.observation_probs.iter().map(ObservationMatrix::nnz).sum(),
+            observation_nonzeros: self.observation_probs.iter().map(|b| b.nnz()).sum(),
             observations_action_independent: self.observations_independent_of_action(),
             reward_min: rmin,
             reward_max: rmax,

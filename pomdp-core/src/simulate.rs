@@ -287,7 +287,8 @@ pub fn episode_rng(seed: u64, episode: u64) -> ChaCha8Rng {
     rng
 }
 
-/// Runs one episode of `horizon` steps and returns its discounted return
+/// Runs one episode of `horizon` steps, or until it reaches a terminal state
+/// ([`Pomdp::is_terminal`]), and returns its discounted return
 /// `sum_t gamma^t r_t`: the state is drawn from the start belief, the
 /// policy acts on the belief, which `updater` updates after each step.
 ///
@@ -316,6 +317,9 @@ pub fn run_episode(
         let step = sim.step(state, a, rng);
         total += weight * step.reward;
         weight *= model.discount();
+        if model.is_terminal(step.next_state) {
+            break;
+        }
         belief = updater.update(&belief, a, step.observation)?.belief;
         state = step.next_state;
     }

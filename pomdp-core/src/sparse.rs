@@ -19,8 +19,9 @@ pub struct SparseMatrix {
 impl SparseMatrix {
     /// Builds a matrix from its rows, each a list of `(column, value)` pairs.
     ///
-    /// Rows may come in any column order; zero values are dropped, and a
-    /// column given twice in a row keeps its last value. Columns must be below
+    /// Rows may come in any column order; the values of a column given
+    /// more than once in a row are summed (a move that can end in the same
+    /// state two ways gives it both probabilities), and zero sums dropped. Columns must be below
     /// `ncols` ([`Error::SizeMismatch`] otherwise), and values finite
     /// ([`Error::NotFinite`]). The number of rows is the number of rows
     /// given.
@@ -30,9 +31,9 @@ impl SparseMatrix {
     /// ```
     /// use pomdp_core::SparseMatrix;
     ///
-    /// let m = SparseMatrix::from_rows(3, [vec![(2, 0.5), (0, 0.5)], vec![(1, 0.0), (1, 1.0)]])?;
+    /// let m = SparseMatrix::from_rows(3, [vec![(2, 0.5), (0, 0.5)], vec![(1, 0.25), (1, 0.75)]])?;
     /// assert_eq!((m.nrows(), m.ncols(), m.nnz()), (2, 3, 3));
-    /// // Sorted by column; for column 1 of row 1, the last value counts.
+    /// // Sorted by column; the two entries of column 1 in row 1 are summed.
     /// assert_eq!(m.row(0), (&[0u32, 2][..], &[0.5, 0.5][..]));
     /// assert_eq!((m.get(1, 1), m.get(1, 0)), (1.0, 0.0));
     /// assert!(SparseMatrix::from_rows(3, [vec![(3, 1.0)]]).is_err());
@@ -50,33 +51,29 @@ impl SparseMatrix {
         for row in rows {
             scratch.clear();
             scratch.extend(row);
-            // Stable sort keeps the order of duplicates, so "last wins" below.
             scratch.sort_by_key(|&(c, _)| c);
-            let mut k = 0;
-            while k < scratch.len() {
-                let mut last = k;
-                while last + 1 < scratch.len() && scratch[last + 1].0 == scratch[k].0 {
-                    last += 1;
-                }
-                let (c, v) = scratch[last];
-                if c as usize >= ncols {
-                    return Err(Error::SizeMismatch {
-                        what: format!("column index {c} in row {}", row_ptr.len() - 1),
-                        expected: ncols,
-                        found: c as usize + 1,
-                    });
-                }
-                if !v.is_finite() {
-                    return Err(Error::NotFinite {
-                        what: format!("entry ({}, {c})", row_ptr.len() - 1),
-                        value: v,
-                    });
-                }
+            let row_index = row_ptr.len() - 1;
+            if let Some(&(c, _)) = scratch.last()
+                && c as usize >= ncols
+            {
+                return Err(Error::SizeMismatch {
+                    what: format!("column index {c} in row {row_index}"),
+                    expected: ncols,
+                    found: c as usize + 1,
+                });
+            }
+            if let Some(&(c, v)) = scratch.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(Error::NotFinite {
+                    what: format!("entry ({row_index}, {c})"),
+                    value: v,
+                });
+            }
+            for group in scratch.chunk_by(|a, b| a.0 == b.0) {
+                let v: f64 = group.iter().map(|e| e.1).sum();
                 if v != 0.0 {
-                    col_idx.push(c);
+                    col_idx.push(group[0].0);
                     val.push(v);
                 }
-                k = last + 1;
             }
             let nnz = u32::try_from(col_idx.len()).map_err(|_| {
                 Error::InvalidParameter(InvalidParameter {
@@ -168,8 +165,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rows_are_sorted_deduplicated_and_zero_free() {
-        let m = SparseMatrix::from_rows(3, vec![vec![(2, 0.5), (0, 0.25), (2, 0.75)], vec![(1, 0.0)], vec![]]).unwrap();
+    fn rows_are_sorted_with_repeats_summed_and_zero_free() {
+        let m = SparseMatrix::from_rows(3, vec![vec![(2, 0.5), (0, 0.25), (2, 0.25)], vec![(1, 0.0)], vec![]]).unwrap();
         assert_eq!(m.nrows(), 3);
         assert_eq!(m.row(0), (&[0u32, 2][..], &[0.25, 0.75][..]));
         assert_eq!(m.row(1).0.len(), 0);
@@ -182,6 +179,8 @@ mod tests {
     fn out_of_range_columns_are_errors() {
         assert!(SparseMatrix::from_rows(2, vec![vec![(2, 1.0)]]).is_err());
         assert!(SparseMatrix::from_rows(2, vec![vec![(0, f64::NAN)]]).is_err());
+        // A non-finite value is an error even where a later entry repeats its column.
+        assert!(SparseMatrix::from_rows(2, vec![vec![(0, f64::NAN), (0, 1.0)]]).is_err());
     }
 
     #[test]
