@@ -138,7 +138,8 @@ struct VectorIteration {
 
 impl VectorIteration {
     /// Starts from zero for a finite horizon, else from `infinite_value(a)`
-    /// for every state (a valid bound of the right side).
+    /// for every state (a valid bound of the right side). An undiscounted
+    /// model needs a finite horizon ([`Error::NeedsHorizon`]).
     fn new(
         name: &'static str,
         bound: BoundKind,
@@ -148,6 +149,7 @@ impl VectorIteration {
         precision: f64,
         infinite_value: impl Fn(usize) -> f64,
     ) -> Result<Self> {
+        horizon.require_discount(model)?;
         let (ns, na) = (model.num_states(), model.num_actions());
         let vectors = (0..na)
             .map(|a| match horizon {
@@ -165,6 +167,18 @@ impl VectorIteration {
             done: 0,
             vectors,
         })
+    }
+
+    /// An upper bound's iteration, from `max R / (1 - gamma)` everywhere.
+    fn optimistic(
+        kind: SolverKind,
+        model: &impl Rewards,
+        start: Belief,
+        horizon: Horizon,
+        precision: f64,
+    ) -> Result<Self> {
+        let top = reward_max(model) / (1.0 - model.discount());
+        Self::new(kind.name(), BoundKind::Upper, model, start, horizon, precision, |_| top)
     }
 
     /// Replaces the vectors and says whether to stop: after `H` steps, or
@@ -263,16 +277,7 @@ impl<'m, M: Rewards + Transitions> Qmdp<'m, M> {
     /// point; a finite horizon `H` starts from zero and stops after `H`
     /// steps. An error if `precision` is not a positive number.
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
-        let top = reward_max(model) / (1.0 - model.discount());
-        let state = VectorIteration::new(
-            SolverKind::Qmdp.name(),
-            BoundKind::Upper,
-            model,
-            start,
-            horizon,
-            precision,
-            |_| top,
-        )?;
+        let state = VectorIteration::optimistic(SolverKind::Qmdp, model, start, horizon, precision)?;
         Ok(Self { model, state })
     }
 
@@ -319,16 +324,7 @@ impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     /// start and stopping rule as [`Qmdp::new`]. An error if `precision` is
     /// not a positive number.
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
-        let top = reward_max(model) / (1.0 - model.discount());
-        let state = VectorIteration::new(
-            SolverKind::Fib.name(),
-            BoundKind::Upper,
-            model,
-            start,
-            horizon,
-            precision,
-            |_| top,
-        )?;
+        let state = VectorIteration::optimistic(SolverKind::Fib, model, start, horizon, precision)?;
         Ok(Self {
             model,
             support: ObservationSupport::new(model),

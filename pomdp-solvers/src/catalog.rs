@@ -203,13 +203,13 @@ settable!(PbviParams {
     expansions: "how many times the belief set may grow",
     sweeps_per_expansion: "backup sweeps between expansions",
     max_beliefs: "largest belief set",
-    precision: "stop when a sweep improves no belief by more than this",
+    precision: "stop, with no expansion left, once a sweep raises no belief's value by precision (1 - gamma) / gamma",
     seed: "seed of the belief expansions",
 });
 settable!(PerseusParams {
     beliefs: "size of the sampled belief set",
     walk_length: "steps of each random walk before it restarts at b0",
-    precision: "stop when a stage improves no belief by more than this",
+    precision: "stop once several stages in a row raise no belief's value by precision (1 - gamma) / gamma",
     seed: "seed of the belief walks and the stages",
 });
 settable!(HsviParams {
@@ -218,6 +218,30 @@ settable!(HsviParams {
     detect_structure: "keep vectors and points per detected state class (true or false)",
     tree_memory_mib: "memory of the belief tree, in MiB",
 });
+
+/// `kind()` for the enums with one variant per solver ([`SolverSettings`],
+/// [`SolverConfig`]), whose variants are named as [`SolverKind`]'s.
+macro_rules! solver_kind_of {
+    ($enum:ident) => {
+        impl $enum {
+            /// The solver this is for.
+            pub fn kind(&self) -> SolverKind {
+                match self {
+                    Self::Greedy => SolverKind::Greedy,
+                    Self::Qmdp(_) => SolverKind::Qmdp,
+                    Self::Fib(_) => SolverKind::Fib,
+                    Self::Blind(_) => SolverKind::Blind,
+                    Self::Pbvi(_) => SolverKind::Pbvi,
+                    Self::Perseus(_) => SolverKind::Perseus,
+                    Self::Hsvi(_) => SolverKind::Hsvi,
+                }
+            }
+        }
+    };
+}
+
+solver_kind_of!(SolverSettings);
+solver_kind_of!(SolverConfig);
 
 /// A solver and its parameters, before checking.
 #[derive(Debug, Clone, PartialEq)]
@@ -249,19 +273,6 @@ impl SolverSettings {
             SolverKind::Pbvi => Self::Pbvi(PbviParams::default()),
             SolverKind::Perseus => Self::Perseus(PerseusParams::default()),
             SolverKind::Hsvi => Self::Hsvi(HsviParams::default()),
-        }
-    }
-
-    /// The solver these settings are for.
-    pub fn kind(&self) -> SolverKind {
-        match self {
-            Self::Greedy => SolverKind::Greedy,
-            Self::Qmdp(_) => SolverKind::Qmdp,
-            Self::Fib(_) => SolverKind::Fib,
-            Self::Blind(_) => SolverKind::Blind,
-            Self::Pbvi(_) => SolverKind::Pbvi,
-            Self::Perseus(_) => SolverKind::Perseus,
-            Self::Hsvi(_) => SolverKind::Hsvi,
         }
     }
 
@@ -419,19 +430,6 @@ impl SolverConfig {
     /// A solver of this kind with its default parameters.
     pub fn default_for(kind: SolverKind) -> Result<Self> {
         SolverSettings::new(kind).check()
-    }
-
-    /// The solver this configuration builds.
-    pub fn kind(&self) -> SolverKind {
-        match self {
-            Self::Greedy => SolverKind::Greedy,
-            Self::Qmdp(_) => SolverKind::Qmdp,
-            Self::Fib(_) => SolverKind::Fib,
-            Self::Blind(_) => SolverKind::Blind,
-            Self::Pbvi(_) => SolverKind::Pbvi,
-            Self::Perseus(_) => SolverKind::Perseus,
-            Self::Hsvi(_) => SolverKind::Hsvi,
-        }
     }
 
     /// Builds the solver for `model`, with a finite horizon or (`None`)

@@ -8,7 +8,7 @@ use pomdp_core::{SourcePos, UnsupportedExtension};
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// An undiscounted model without a finite horizon.
-    #[error("the model is undiscounted (discount 1): give a finite horizon (--horizon H)")]
+    #[error("the model is undiscounted (discount 1): give a finite horizon")]
     NeedsHorizon,
 
     /// A solver parameter outside its range.

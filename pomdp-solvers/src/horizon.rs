@@ -26,8 +26,17 @@ impl Horizon {
                 message: "must be at least 1".into(),
             })),
             Some(h) => Ok(Self::Finite(h)),
-            None if model.discount() >= 1.0 => Err(Error::NeedsHorizon),
-            None => Ok(Self::Infinite),
+            None => Self::Infinite.require_discount(model).map(|()| Self::Infinite),
+        }
+    }
+
+    /// [`Error::NeedsHorizon`] for the infinite horizon of an undiscounted
+    /// model, whose values would start from infinity.
+    pub(crate) fn require_discount(self, model: &impl Sizes) -> Result<()> {
+        if matches!(self, Self::Infinite) && model.discount() >= 1.0 {
+            Err(Error::NeedsHorizon)
+        } else {
+            Ok(())
         }
     }
 }

@@ -143,6 +143,7 @@ impl<'m> Pbvi<'m> {
     /// `min R / (1 - gamma)` (zero for a finite horizon) and its upper bound
     /// `max R / (1 - gamma)` (infinite for a finite horizon).
     pub fn new(model: &'m Pomdp, config: PbviConfig, horizon: Horizon) -> Result<Self> {
+        horizon.require_discount(model)?;
         let config = config.into_params();
         let start = model.start_belief();
         let alphas = pessimistic_start(model, horizon);

@@ -141,6 +141,7 @@ impl<'m> Perseus<'m> {
     /// The solver, with its belief set and upper bound still to build in
     /// [`Solver::init`].
     pub fn new(model: &'m Pomdp, config: PerseusConfig, horizon: Horizon) -> Result<Self> {
+        horizon.require_discount(model)?;
         let config = config.into_params();
         let start = model.start_belief();
         let alphas = pessimistic_start(model, horizon);

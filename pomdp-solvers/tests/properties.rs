@@ -43,15 +43,9 @@ proptest! {
 
     #[test]
     fn every_lower_bound_is_below_every_upper_bound(model in random_model(small())) {
-        let kinds = [
-            SolverKind::Qmdp,
-            SolverKind::Fib,
-            SolverKind::Blind,
-            SolverKind::Pbvi,
-            SolverKind::Perseus,
-            SolverKind::Hsvi,
-        ];
-        let reports: Vec<SolveReport> = kinds.iter().map(|&k| run(k, &model, 60).0).collect();
+        // Every solver with a bound (greedy has none).
+        let kinds = SolverKind::ALL.into_iter().filter(|&k| k != SolverKind::Greedy);
+        let reports: Vec<SolveReport> = kinds.map(|k| run(k, &model, 60).0).collect();
         let lowers: Vec<f64> = reports.iter().flat_map(|r| r.history.iter().filter_map(|p| p.status.lower)).collect();
         let uppers: Vec<f64> = reports.iter().flat_map(|r| r.history.iter().filter_map(|p| p.status.upper)).collect();
         let best_lower = lowers.iter().copied().fold(f64::NEG_INFINITY, f64::max);

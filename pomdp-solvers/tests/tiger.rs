@@ -168,6 +168,17 @@ fn undiscounted_models_need_a_horizon() {
         let s = run(kind, &m, &options, 10);
         assert_eq!(s.report.iterations, 3, "{kind}");
     }
+    // The constructors refuse the infinite horizon themselves, not only
+    // the catalog: their values would start from infinity.
+    let b0 = m.start_belief();
+    assert!(matches!(
+        Qmdp::new(&m, b0.clone(), Horizon::Infinite, 1e-3),
+        Err(Error::NeedsHorizon)
+    ));
+    assert!(matches!(
+        Fib::new(&m, b0, Horizon::Infinite, 1e-3),
+        Err(Error::NeedsHorizon)
+    ));
     // Three undiscounted steps of listening: -3 is the blind bound.
     let s = run(
         SolverKind::Blind,

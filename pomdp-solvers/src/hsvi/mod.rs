@@ -155,10 +155,10 @@ impl<'m> Hsvi<'m> {
     /// ```
     pub fn new(model: &'m Pomdp, config: HsviConfig, horizon: Horizon) -> Result<Self> {
         let config = config.into_params();
-        if !matches!(horizon, Horizon::Infinite) {
+        if !matches!(horizon, Horizon::Infinite) || model.discount() >= 1.0 {
             return Err(Error::InvalidParameter(InvalidParameter {
                 name: "horizon",
-                message: "HSVI needs a discounted model (no finite horizon)".into(),
+                message: "HSVI needs a discounted model (discount below 1, no finite horizon)".into(),
             }));
         }
         let corners = vec![optimistic_value(model, horizon); model.num_states()];
