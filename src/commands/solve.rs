@@ -169,6 +169,10 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     .check()?;
     let mut solver = config
         .build(model, args.horizon)
+        .map_err(|e| match e {
+            pomdp_solvers::Error::NeedsHorizon => anyhow::anyhow!("{e}: pass --horizon H"),
+            e => e.into(),
+        })
         .with_context(|| format!("cannot start {kind} on {}", loaded.label))?;
     let mut table = ProgressTable::new();
     let solution = solve(solver.as_mut(), &termination, &mut [&mut table])?;
