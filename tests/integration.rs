@@ -3,4 +3,5 @@
 
 mod builder;
 mod cli;
+mod examples;
 mod generated_vs_corpus;

@@ -34,6 +34,13 @@
 #[doc = include_str!("../../docs/solvers.md")]
 pub struct SolversGuide;
 
+/// The example of `docs/domains.md` (a domain built with
+/// `pomdp_core::PomdpBuilder`, solved and simulated), compiled and run as a
+/// doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/domains.md")]
+pub struct DomainsGuide;
+
 pub mod alpha;
 pub mod backup;
 pub mod bounds;
