@@ -274,6 +274,11 @@ pub struct EvaluationReport {
     /// Sample standard deviation of the returns (with the `n - 1`
     /// denominator).
     pub std_dev: f64,
+    /// Each episode's discounted return, in episode order (the same on
+    /// any number of threads). Left out of serialised reports, which
+    /// give the summary only.
+    #[serde(skip)]
+    pub returns: Vec<f64>,
 }
 
 /// z-value of a two-sided 95% normal interval.
@@ -354,6 +359,7 @@ pub fn evaluate(model: &Pomdp, policy: &dyn Policy, params: &EvaluationConfig) -
         stderr,
         ci95: (mean - Z95 * stderr, mean + Z95 * stderr),
         std_dev,
+        returns,
     })
 }
 
@@ -381,6 +387,9 @@ mod tests {
         let expected = -(1.0 - 0.95f64.powi(10)) / (1.0 - 0.95);
         assert!((r.mean - expected).abs() < 1e-9, "{}", r.mean);
         assert!(r.stderr < 1e-9);
+        // Every episode's own return is there, and each is the same.
+        assert_eq!(r.returns.len(), 20);
+        assert!(r.returns.iter().all(|x| (x - expected).abs() < 1e-9));
     }
 
     #[test]

@@ -326,9 +326,9 @@ fn binary_file_is_refused_with_its_position() {
         "{text}"
     );
     assert!(text.contains("not text"), "{text}");
-    let missing = load_model(&dir.join("missing.pomdp")).unwrap_err();
+    let missing = load_model(dir.join("missing.pomdp")).unwrap_err();
     assert!(matches!(missing, Error::Io { .. }), "{missing}");
-    let wrong = load_model(&dir.join("model.txt")).unwrap_err();
+    let wrong = load_model(dir.join("model.txt")).unwrap_err();
     assert!(matches!(wrong, Error::UnsupportedExtension { .. }), "{wrong}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

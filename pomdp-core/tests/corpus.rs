@@ -42,7 +42,7 @@ fn corpus() -> Option<std::path::PathBuf> {
 }
 
 fn load(dir: &std::path::Path, name: &str) -> Pomdp {
-    match load_model(&dir.join(name)) {
+    match load_model(dir.join(name)) {
         Ok(p) => p.model,
         Err(e) => panic!("{name}: {e}"),
     }
@@ -84,7 +84,7 @@ fn every_file_round_trips_through_the_writer() {
 #[test]
 fn ejs7_is_refused_at_its_bad_observation_row() {
     let Some(dir) = corpus() else { return };
-    let e = load_model(&dir.join("ejs7.POMDP")).unwrap_err();
+    let e = load_model(dir.join("ejs7.POMDP")).unwrap_err();
     match &e {
         Error::Parse {
             pos: SourcePos { line, .. },
@@ -158,12 +158,12 @@ fn expected_rewards_over_end_states() {
 #[test]
 fn tolerated_quirks_come_with_warnings() {
     let Some(dir) = corpus() else { return };
-    let p = load_model(&dir.join("ejs4.POMDP")).unwrap();
+    let p = load_model(dir.join("ejs4.POMDP")).unwrap();
     let msgs: Vec<String> = p.warnings.iter().map(ToString::to_string).collect();
     assert!(msgs.iter().any(|m| m.contains("values: rewards")), "{msgs:?}");
     assert!(msgs.iter().any(|m| m.contains("discount")), "{msgs:?}");
     assert!(p.model.is_undiscounted());
-    let p = load_model(&dir.join("tiger.95.POMDP")).unwrap();
+    let p = load_model(dir.join("tiger.95.POMDP")).unwrap();
     assert!(p.warnings.is_empty(), "{:?}", p.warnings);
 }
 

@@ -287,7 +287,8 @@ pub fn write_ron_policy(policy: &AlphaVectorPolicy) -> Result<String> {
 }
 
 /// Reads a policy file, choosing the format by extension.
-pub fn read_policy(path: &Path) -> Result<AlphaVectorPolicy> {
+pub fn read_policy(path: impl AsRef<Path>) -> Result<AlphaVectorPolicy> {
+    let path = path.as_ref();
     let format = PolicyFormat::from_path(path)?;
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
@@ -302,7 +303,8 @@ pub fn read_policy(path: &Path) -> Result<AlphaVectorPolicy> {
 }
 
 /// Writes a policy file, choosing the format by extension.
-pub fn write_policy(policy: &AlphaVectorPolicy, path: &Path) -> Result<()> {
+pub fn write_policy(policy: &AlphaVectorPolicy, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
     let text = match PolicyFormat::from_path(path)? {
         PolicyFormat::Alpha => write_alpha(policy),
         PolicyFormat::Sarsop => write_sarsop_policy(policy),

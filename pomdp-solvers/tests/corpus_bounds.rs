@@ -16,7 +16,7 @@ fn bounds_respect_the_reference_bounds() {
     };
     let mut failures = Vec::new();
     for r in &rows {
-        let model = load_model(&dir.join(&r.file)).unwrap().model;
+        let model = load_model(dir.join(&r.file)).unwrap().model;
         let slack = 1e-6 * (1.0 + r.upper.abs());
         for kind in SolverKind::ALL {
             // The value-iteration bounds stop at their precision well

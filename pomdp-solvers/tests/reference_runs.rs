@@ -18,7 +18,7 @@ fn reaches_85_percent(file: &str, stages: usize) {
     };
     let reference = rows.iter().find(|r| r.file == file).expect("a reference row").lower;
     let target = reference - 0.15 * reference.abs();
-    let model = load_model(&dir.join(file)).unwrap().model;
+    let model = load_model(dir.join(file)).unwrap().model;
     let s = run_default(SolverKind::Perseus, &model, stages, None);
     let lower = s.report.lower_bound.unwrap();
     println!(

@@ -615,8 +615,8 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
                 names.join(", ")
             );
         };
-        let model = pomdp_core::load_model(&args.run.join(model_file))?.model;
-        let policy = pomdp_solvers::read_policy(&args.run.join(policy_file))?;
+        let model = pomdp_core::load_model(args.run.join(model_file))?.model;
+        let policy = pomdp_solvers::read_policy(args.run.join(policy_file))?;
         policy.check_fits(&model)?;
         let encoder: &dyn pomdp_gripper::controllers::ObservationEncoder = if manifest.model == "position" {
             &classes

@@ -107,7 +107,8 @@ fn read_text(path: &Path) -> Result<String> {
 /// assert!(save_model(&model, &dir.join("m.txt")).is_err());
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
-pub fn load_model(path: &Path) -> Result<Parsed> {
+pub fn load_model(path: impl AsRef<Path>) -> Result<Parsed> {
+    let path = path.as_ref();
     let format = ModelFormat::from_path(path)?;
     let text = read_text(path)?;
     let name = path.display().to_string();
@@ -123,7 +124,8 @@ pub fn load_model(path: &Path) -> Result<Parsed> {
 /// Writes a model file, choosing the format by extension as [`load_model`]
 /// does, with [`write_pomdp`] or [`write_ron`]; an existing file is
 /// replaced. Reading the file back gives an equal model.
-pub fn save_model(model: &Pomdp, path: &Path) -> Result<()> {
+pub fn save_model(model: &Pomdp, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
     let text = match ModelFormat::from_path(path)? {
         ModelFormat::Cassandra => write_pomdp(model),
         ModelFormat::Ron => write_ron(model)?,
