@@ -270,3 +270,23 @@ fn an_episode_ends_at_a_terminal_state() {
     let decisions = policy.0.into_inner() as f64;
     assert!((decisions - 2.0 * episodes as f64).abs() < 4.0 * 89.0, "{decisions}");
 }
+
+#[test]
+fn ron_keeps_the_terminal_marks_and_pomdp_text_keeps_their_encoding() {
+    let built = PomdpBuilder::new(["run", "done"], ["step"], ["o"])
+        .discount(0.9)
+        .transition(0, 0, 1, 1.0)
+        .reward(0, 0, 1.0)
+        .shared_observations_from(|_| [(0, 1.0)])
+        .terminal(1)
+        .build()
+        .unwrap();
+    let ron = pomdp_core::write_ron(&built.model).unwrap();
+    let back = pomdp_core::parse_ron(&ron, "m.ron").unwrap().model;
+    assert_eq!(back, built.model);
+    assert!(back.is_terminal(1));
+    // The .POMDP form has no mark: the state reads back absorbing, unmarked.
+    let text = parse_pomdp(&write_pomdp(&built.model), "m.pomdp").unwrap().model;
+    assert!(!text.is_terminal(1));
+    assert_eq!(text.with_terminal_states(&[1]).unwrap(), built.model);
+}

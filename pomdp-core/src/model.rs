@@ -455,8 +455,8 @@ impl Pomdp {
     /// This model with `states` marked terminal: reaching one ends a
     /// simulated episode ([`crate::simulate::run_episode`]). Each must already be
     /// absorbing with zero reward under every action, so that solvers,
-    /// which see only the matrices, value it as the end it is; the
-    /// `.POMDP` and RON forms keep that encoding but not the mark.
+    /// which see only the matrices, value it as the end it is. The RON
+    /// form keeps the marks; the `.POMDP` form keeps only the encoding.
     /// Replaces any earlier marks; an empty list clears them.
     ///
     /// # Examples

@@ -65,7 +65,7 @@ proptest! {
     #[test]
     fn ron_and_pomdp_text_round_trip(m in random_model()) {
         let ron = write_ron(&m).unwrap();
-        prop_assert_eq!(&parse_ron(&ron, "m.ron").unwrap(), &m);
+        prop_assert_eq!(&parse_ron(&ron, "m.ron").unwrap().model, &m);
         let text = pomdp_core::write_pomdp(&m);
         prop_assert_eq!(&pomdp_core::parse_pomdp(&text, "m.pomdp").unwrap().model, &m);
     }

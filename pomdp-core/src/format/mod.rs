@@ -114,10 +114,7 @@ pub fn load_model(path: impl AsRef<Path>) -> Result<Parsed> {
     let name = path.display().to_string();
     match format {
         ModelFormat::Cassandra => parse_pomdp(&text, &name),
-        ModelFormat::Ron => Ok(Parsed {
-            model: parse_ron(&text, &name)?,
-            warnings: Vec::new(),
-        }),
+        ModelFormat::Ron => parse_ron(&text, &name),
     }
 }
 

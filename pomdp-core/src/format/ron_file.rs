@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, SourcePos};
+use crate::format::Parsed;
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
 use crate::sparse::SparseMatrix;
 
@@ -31,6 +32,10 @@ pub struct ModelData {
     pub observation_probs: Vec<Vec<Vec<f64>>>,
     /// `[action][state]`.
     pub rewards: Vec<Vec<f64>>,
+    /// The terminal states ([`Pomdp::with_terminal_states`]); left out of
+    /// the file when there are none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub terminal: Vec<usize>,
 }
 
 impl From<&Pomdp> for ModelData {
@@ -59,6 +64,7 @@ impl From<&Pomdp> for ModelData {
                 })
                 .collect(),
             rewards: (0..na).map(|a| m.reward_column(a).to_vec()).collect(),
+            terminal: m.terminal_states(),
         }
     }
 }
@@ -103,7 +109,8 @@ impl TryFrom<ModelData> for Pomdp {
             transitions,
             observation_probs,
             rewards: d.rewards,
-        })
+        })?
+        .with_terminal_states(&d.terminal)
     }
 }
 
@@ -124,7 +131,9 @@ impl<'de> Deserialize<'de> for Pomdp {
 ///
 /// A syntax or shape error is [`Error::Parse`] at the line and column RON
 /// reports; a model that reads but does not validate is [`Error::Parse`] at
-/// line 1, column 1, its message naming the matrix and row.
+/// line 1, column 1, its message naming the matrix and row. The warnings are
+/// those of [`parse_pomdp`](crate::parse_pomdp)'s kind; RON has none today,
+/// so the list is empty, but callers handle both formats alike.
 ///
 /// # Examples
 ///
@@ -136,16 +145,21 @@ impl<'de> Deserialize<'de> for Pomdp {
 /// let model = parse_pomdp(text, "m.pomdp")?.model;
 /// let ron = write_ron(&model)?;
 /// assert!(ron.starts_with("ModelData("));
-/// assert_eq!(parse_ron(&ron, "m.ron")?, model);
+/// assert_eq!(parse_ron(&ron, "m.ron")?.model, model);
 /// assert!(parse_ron("ModelData(", "cut.ron").is_err());
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
-pub fn parse_ron(text: &str, file: &str) -> Result<Pomdp> {
+pub fn parse_ron(text: &str, file: &str) -> Result<Parsed> {
     let data: ModelData =
         ron::from_str(text).map_err(|e| Error::parse(SourcePos::of_ron(file, &e), e.code.to_string()))?;
     // A model that is well-formed RON but invalid has no one position; the
     // message names the matrix and row.
-    Pomdp::try_from(data).map_err(|e| Error::parse(SourcePos::new(file, 1, 1), format!("invalid model: {e}")))
+    let model =
+        Pomdp::try_from(data).map_err(|e| Error::parse(SourcePos::new(file, 1, 1), format!("invalid model: {e}")))?;
+    Ok(Parsed {
+        model,
+        warnings: Vec::new(),
+    })
 }
 
 /// Writes a model as RON text: a pretty-printed [`ModelData`], which
