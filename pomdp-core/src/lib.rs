@@ -72,8 +72,8 @@ pub use format::{
 };
 pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
 pub use simulate::{
-    EvaluationConfig, EvaluationParams, EvaluationReport, FixedActionPolicy, Policy, RandomPolicy, Simulator, Step,
-    evaluate,
+    EvaluationConfig, EvaluationParams, EvaluationReport, FixedActionPolicy, FnPolicy, Policy, RandomPolicy, Simulator,
+    Step, evaluate,
 };
 pub use sparse::SparseMatrix;
 

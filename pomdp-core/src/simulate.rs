@@ -34,6 +34,61 @@ pub trait Policy: Sync {
     fn name(&self) -> String;
 }
 
+/// A policy given as a closure from the belief (and a random stream, for
+/// randomised rules) to an action: a hand-written rule without a type of
+/// its own.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{Check, EvaluationParams, FnPolicy, evaluate};
+/// # let model = pomdp_core::PomdpBuilder::new(["a", "b"], ["stay", "swap"], ["o"])
+/// #     .transitions_from(|s, a| [(if a == 0 { s } else { 1 - s }, 1.0)])
+/// #     .rewards_from(|s, _| if s == 0 { 1.0 } else { 0.0 })
+/// #     .shared_observations_from(|_| [(0, 1.0)])
+/// #     .discount(0.5)
+/// #     .start([(0, 1.0)])
+/// #     .build()?
+/// #     .model;
+/// // In state `a` (reward 1 a step), a rule that stays while `a` is likely.
+/// let rule = FnPolicy::new("stay-in-a", |b, _| if b.get(0) > 0.5 { 0 } else { 1 });
+/// let params = EvaluationParams { episodes: 10, horizon: 30, seed: 0 }.check()?;
+/// let report = evaluate(&model, &rule, &params)?;
+/// // 1 + 0.5 + 0.25 + ... over 30 steps.
+/// assert!((report.mean - (1.0 - 0.5f64.powi(30)) / 0.5).abs() < 1e-12);
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
+pub struct FnPolicy<F> {
+    name: String,
+    choose: F,
+}
+
+impl<F> FnPolicy<F>
+where
+    F: Fn(&Belief, &mut dyn RngCore) -> usize + Sync,
+{
+    /// The policy `choose`, named `name` in reports.
+    pub fn new(name: impl Into<String>, choose: F) -> Self {
+        Self {
+            name: name.into(),
+            choose,
+        }
+    }
+}
+
+impl<F> Policy for FnPolicy<F>
+where
+    F: Fn(&Belief, &mut dyn RngCore) -> usize + Sync,
+{
+    fn action(&self, belief: &Belief, rng: &mut dyn RngCore) -> usize {
+        (self.choose)(belief, rng)
+    }
+
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+}
+
 /// Picks an action uniformly at random: a baseline.
 #[derive(Debug, Clone)]
 pub struct RandomPolicy {

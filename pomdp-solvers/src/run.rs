@@ -223,6 +223,36 @@ pub trait Observer {
     fn observe_final(&mut self, _report: &SolveReport) {}
 }
 
+/// A closure observes every progress report, the set-up's and each
+/// iteration's.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::{Check, Horizon, Qmdp, Termination, solve};
+///
+/// let model = TigerParams::default().build()?;
+/// let mut qmdp = Qmdp::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+/// let mut uppers = Vec::new();
+/// let mut record = |p: &pomdp_solvers::Progress| uppers.push(p.status.upper.unwrap());
+/// let rule = Termination { max_iterations: Some(5), ..Termination::default() }.check()?;
+/// let report = solve(&mut qmdp, &rule, &mut [&mut record])?.report;
+/// // The set-up and each iteration, each upper bound no higher than the last.
+/// assert_eq!(uppers.len(), report.iterations + 1);
+/// assert!(uppers.windows(2).all(|w| w[1] <= w[0]));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+impl<F: FnMut(&Progress)> Observer for F {
+    fn observe_init(&mut self, progress: &Progress) {
+        self(progress)
+    }
+
+    fn observe_iter(&mut self, progress: &Progress) {
+        self(progress)
+    }
+}
+
 /// Why the run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
