@@ -111,7 +111,7 @@ fn errors_name_the_entry_and_the_row() {
     );
     let short = base().transition(0, 0, 0, 0.3).build().unwrap_err().to_string();
     assert!(
-        short.contains("go") && short.contains('a') && short.contains("0.3"),
+        short.contains("T for action `go`, start state `a` sums to 0.3"),
         "{short}"
     );
 }
