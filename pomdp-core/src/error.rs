@@ -205,6 +205,16 @@ pub enum Error {
         observation: String,
     },
 
+    /// A particle filter's posterior is empty: no particle explained the
+    /// observation, and no reinvigoration refilled it.
+    #[error("particle depletion: no particle explains observation {observation} after action {action}")]
+    ParticleDepletion {
+        /// The action taken.
+        action: usize,
+        /// The observation no particle explained.
+        observation: usize,
+    },
+
     /// A parameter outside its allowed range.
     #[error(transparent)]
     InvalidParameter(#[from] InvalidParameter),

@@ -49,6 +49,7 @@
 //! # Ok::<(), pomdp_core::Error>(())
 //! ```
 
+pub mod agent;
 pub mod belief;
 pub mod builder;
 pub mod capabilities;
@@ -56,13 +57,16 @@ pub mod check;
 pub mod corpus;
 pub mod error;
 pub mod format;
+pub mod generative;
 pub mod model;
+pub mod particle;
 pub mod seeded;
 pub mod simulate;
 pub mod sparse;
 #[cfg(feature = "proptest")]
 pub mod strategies;
 
+pub use agent::{Agent, FilterAgent};
 pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
 pub use builder::{Built, PomdpBuilder};
 pub use check::Check;
@@ -70,10 +74,12 @@ pub use error::{Error, InvalidParameter, Result, SourcePos, UnsupportedExtension
 pub use format::{
     ModelFormat, Parsed, Warning, load_model, parse_pomdp, parse_ron, save_model, write_pomdp, write_ron,
 };
+pub use generative::{GenerativePomdp, Step};
 pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
+pub use particle::{BeliefFilter, NoReinvigoration, ParticleBelief, ParticleFilter, Reinvigoration};
 pub use simulate::{
-    EvaluationConfig, EvaluationParams, EvaluationReport, FixedActionPolicy, FnPolicy, Policy, RandomPolicy, Simulator,
-    Step, evaluate,
+    Episode, EvaluationConfig, EvaluationParams, EvaluationReport, FixedActionPolicy, FnPolicy, History, Policy,
+    RandomPolicy, Simulator, StepRecord, evaluate, evaluate_agent, evaluate_agent_from, evaluate_from, run_episode,
 };
 pub use sparse::SparseMatrix;
 

@@ -8,11 +8,13 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::belief::{Belief, BeliefUpdater};
+use crate::agent::{Agent, FilterAgent};
+use crate::belief::Belief;
 use crate::check::Check;
 use crate::checked;
 use crate::error::InvalidParameter;
 use crate::error::{Error, Result};
+use crate::generative::{GenerativePomdp, Step as GenStep, sample_index};
 use crate::model::Pomdp;
 
 /// Chooses actions from beliefs.
@@ -144,94 +146,240 @@ impl Policy for FixedActionPolicy {
     }
 }
 
-/// One simulated step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Step {
-    /// The end state `s'`, drawn from `Q(a)[s, .]`.
-    pub next_state: usize,
-    /// The observation, drawn from `B(a)[s', .]` in the end state.
+/// Runs agents on a generative model, step by step or whole episodes.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{FilterAgent, FixedActionPolicy, ModelParts, ObservationMatrix, Pomdp, Simulator, SparseMatrix};
+/// use pomdp_core::seeded::stream;
+///
+/// // From state 0, action 0 always moves to state 1, where observation 1 is certain.
+/// let model = Pomdp::new(ModelParts {
+///     states: vec!["a".into(), "b".into()],
+///     actions: vec!["go".into()],
+///     observations: vec!["at-a".into(), "at-b".into()],
+///     discount: 0.9,
+///     start: vec![1.0, 0.0],
+///     transitions: vec![SparseMatrix::from_rows(2, [vec![(1, 1.0)], vec![(1, 1.0)]])?],
+///     observation_probs: vec![ObservationMatrix::from_rows(&[vec![1.0, 0.0], vec![0.0, 1.0]])?],
+///     rewards: vec![vec![2.0, 0.0]],
+/// })?;
+/// let sim = Simulator::new(&model);
+/// let mut rng = stream(1, 0, 0);
+/// assert_eq!(sim.initial_state(&mut rng), 0);
+/// let step = sim.step(&0, 0, &mut rng);
+/// assert_eq!((step.next_state, step.observation, step.reward), (1, 1, 2.0));
+///
+/// // Step through an episode: each record holds (s, b, a, o, r, s').
+/// let go = FixedActionPolicy::new(&model, "go")?;
+/// let mut agent = FilterAgent::policy(&model, &go);
+/// let history = sim.record(&mut agent, 0, 3, &mut rng)?;
+/// assert_eq!(history.steps.len(), 3);
+/// assert_eq!(history.steps[1].belief.get(1), 1.0); // the agent knows it is in b
+/// assert!((history.discounted_return - 2.0).abs() < 1e-12);
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
+pub struct Simulator<'m, M: GenerativePomdp + ?Sized = Pomdp> {
+    model: &'m M,
+}
+
+impl<M: GenerativePomdp + ?Sized> Clone for Simulator<'_, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M: GenerativePomdp + ?Sized> Copy for Simulator<'_, M> {}
+
+/// One step of an episode as [`Simulator::episode`] yields it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRecord<S, B> {
+    /// The state the step started in.
+    pub state: S,
+    /// The agent's belief when it chose the action.
+    pub belief: B,
+    /// The action the agent chose.
+    pub action: usize,
+    /// The observation that followed.
     pub observation: usize,
-    /// `R(s, a)`, the expected immediate reward of the step's state and
-    /// action.
+    /// The step's reward (undiscounted).
     pub reward: f64,
+    /// The state the step ended in.
+    pub next_state: S,
 }
 
-/// Samples states, observations and rewards from a model.
-#[derive(Debug, Clone, Copy)]
-pub struct Simulator<'m> {
-    model: &'m Pomdp,
+/// A recorded episode: its steps and its discounted return.
+#[derive(Debug, Clone, PartialEq)]
+pub struct History<S, B> {
+    /// The steps in order.
+    pub steps: Vec<StepRecord<S, B>>,
+    /// `sum_t gamma^t r_t` over the steps.
+    pub discounted_return: f64,
+    /// True when the episode ended in a terminal state rather than at the
+    /// horizon.
+    pub reached_terminal: bool,
 }
 
-/// Draws an index from weights that sum to `total`. Rows that sum to one
-/// only within tolerance are handled by scaling the draw by their sum.
-fn sample_index(weights: impl Iterator<Item = (usize, f64)> + Clone, total: f64, rng: &mut dyn RngCore) -> usize {
-    let mut u = rng.random::<f64>() * total;
-    let mut last = 0;
-    for (i, w) in weights {
-        if w > 0.0 {
-            last = i;
-            if u < w {
-                return i;
+/// The steps of one episode, as an iterator: each item is a
+/// [`StepRecord`], or the error that ended the episode. It ends at the
+/// horizon, at a terminal state, or after an error.
+pub struct Episode<'s, M: GenerativePomdp + ?Sized, A: Agent> {
+    model: &'s M,
+    agent: &'s mut A,
+    rng: &'s mut dyn RngCore,
+    state: Option<M::State>,
+    remaining: usize,
+    started: bool,
+}
+
+impl<M: GenerativePomdp + ?Sized, A: Agent> Episode<'_, M, A> {
+    /// The agent, whose belief is the one after the last step yielded.
+    pub fn agent(&self) -> &A {
+        self.agent
+    }
+}
+
+impl<M: GenerativePomdp + ?Sized, A: Agent> Iterator for Episode<'_, M, A> {
+    type Item = Result<StepRecord<M::State, A::Belief>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if !self.started {
+            self.started = true;
+            if let Err(e) = self.agent.reset(self.rng) {
+                self.state = None;
+                return Some(Err(e));
             }
-            u -= w;
+        }
+        let state = self.state.take()?;
+        if self.remaining == 0 || self.model.is_terminal(&state) {
+            return None;
+        }
+        self.remaining -= 1;
+        let belief = self.agent.belief().clone();
+        match advance(self.model, self.agent, &state, self.rng) {
+            Ok((action, step)) => {
+                let terminal = self.model.is_terminal(&step.next_state);
+                if !terminal {
+                    self.state = Some(step.next_state.clone());
+                }
+                Some(Ok(StepRecord {
+                    state,
+                    belief,
+                    action,
+                    observation: step.observation,
+                    reward: step.reward,
+                    next_state: step.next_state,
+                }))
+            }
+            Err(e) => Some(Err(e)),
         }
     }
-    last
 }
 
-impl<'m> Simulator<'m> {
+/// One step of `agent` in `state`: it acts, the model steps, and the agent
+/// observes, unless the end state is terminal.
+fn advance<M: GenerativePomdp + ?Sized, A: Agent>(
+    model: &M,
+    agent: &mut A,
+    state: &M::State,
+    rng: &mut dyn RngCore,
+) -> Result<(usize, GenStep<M::State>)> {
+    let a = agent.act(rng)?;
+    if a >= model.num_actions() {
+        return Err(Error::InvalidParameter(InvalidParameter {
+            name: "agent",
+            message: format!("chose action {a}, but the model has {}", model.num_actions()),
+        }));
+    }
+    let step = model.step(state, a, rng);
+    if !model.is_terminal(&step.next_state) {
+        agent.observe(a, step.observation, rng)?;
+    }
+    Ok((a, step))
+}
+
+impl<'m, M: GenerativePomdp + ?Sized> Simulator<'m, M> {
     /// A simulator of `model`.
-    pub fn new(model: &'m Pomdp) -> Self {
+    pub fn new(model: &'m M) -> Self {
         Self { model }
     }
 
-    /// A state drawn from the start belief.
-    pub fn initial_state(&self, rng: &mut dyn RngCore) -> usize {
-        let start = self.model.start();
-        let total = start.iter().sum();
-        sample_index(start.iter().copied().enumerate(), total, rng)
+    /// A state drawn from the model's start distribution.
+    pub fn initial_state(&self, rng: &mut dyn RngCore) -> M::State {
+        self.model.initial_state(rng)
     }
 
-    /// Takes `action` in `state`: draws the end state from the transition
-    /// row, then the observation from the end state's observation row.
-    ///
-    /// # Examples
-    ///
-    /// ```
-    /// use pomdp_core::{ModelParts, ObservationMatrix, Pomdp, Simulator, SparseMatrix};
-    /// use pomdp_core::seeded::stream;
-    ///
-    /// // From state 0, action 0 always moves to state 1, where observation 1 is certain.
-    /// let model = Pomdp::new(ModelParts {
-    ///     states: vec!["a".into(), "b".into()],
-    ///     actions: vec!["go".into()],
-    ///     observations: vec!["at-a".into(), "at-b".into()],
-    ///     discount: 0.9,
-    ///     start: vec![1.0, 0.0],
-    ///     transitions: vec![SparseMatrix::from_rows(2, [vec![(1, 1.0)], vec![(1, 1.0)]])?],
-    ///     observation_probs: vec![ObservationMatrix::from_rows(&[vec![1.0, 0.0], vec![0.0, 1.0]])?],
-    ///     rewards: vec![vec![2.0, 0.0]],
-    /// })?;
-    /// let sim = Simulator::new(&model);
-    /// let mut rng = stream(1, 0, 0);
-    /// assert_eq!(sim.initial_state(&mut rng), 0);
-    /// let step = sim.step(0, 0, &mut rng);
-    /// assert_eq!((step.next_state, step.observation, step.reward), (1, 1, 2.0));
-    /// # Ok::<(), pomdp_core::Error>(())
-    /// ```
-    pub fn step(&self, state: usize, action: usize, rng: &mut dyn RngCore) -> Step {
-        let (cols, vals) = self.model.transition(action).row(state);
-        let total = vals.iter().sum();
-        let next_state = sample_index(cols.iter().map(|&c| c as usize).zip(vals.iter().copied()), total, rng);
-        let b = self.model.observation(action);
-        let no = self.model.num_observations();
-        let total = (0..no).map(|o| b.get(next_state, o)).sum();
-        let observation = sample_index((0..no).map(|o| (o, b.get(next_state, o))), total, rng);
-        Step {
-            next_state,
-            observation,
-            reward: self.model.reward(state, action),
+    /// Takes `action` in `state` ([`GenerativePomdp::step`]); for an
+    /// explicit model, draws the end state from the transition row, then
+    /// the observation from the end state's observation row.
+    pub fn step(&self, state: &M::State, action: usize, rng: &mut dyn RngCore) -> GenStep<M::State> {
+        self.model.step(state, action, rng)
+    }
+
+    /// The steps of an episode of at most `horizon` steps of `agent` from
+    /// `state`, one at a time. The agent is reset first.
+    pub fn episode<'s, A: Agent>(
+        &'s self,
+        agent: &'s mut A,
+        state: M::State,
+        horizon: usize,
+        rng: &'s mut dyn RngCore,
+    ) -> Episode<'s, M, A> {
+        Episode {
+            model: self.model,
+            agent,
+            rng,
+            state: Some(state),
+            remaining: horizon,
+            started: false,
         }
+    }
+
+    /// An episode of at most `horizon` steps of `agent` from `state`,
+    /// recorded step by step (a history recorder).
+    pub fn record<A: Agent>(
+        &self,
+        agent: &mut A,
+        state: M::State,
+        horizon: usize,
+        rng: &mut dyn RngCore,
+    ) -> Result<History<M::State, A::Belief>> {
+        let gamma = self.model.discount();
+        let steps = self.episode(agent, state, horizon, rng).collect::<Result<Vec<_>>>()?;
+        let mut weight = 1.0;
+        let mut discounted_return = 0.0;
+        for s in &steps {
+            discounted_return += weight * s.reward;
+            weight *= gamma;
+        }
+        let reached_terminal = steps.last().is_some_and(|s| self.model.is_terminal(&s.next_state));
+        Ok(History {
+            steps,
+            discounted_return,
+            reached_terminal,
+        })
+    }
+
+    /// The discounted return `sum_t gamma^t r_t` of an episode of at most
+    /// `horizon` steps of `agent` from `state`; it stops early at a
+    /// terminal state. Unlike [`Simulator::record`] it keeps no beliefs.
+    pub fn run<A: Agent>(&self, agent: &mut A, state: M::State, horizon: usize, rng: &mut dyn RngCore) -> Result<f64> {
+        agent.reset(rng)?;
+        let gamma = self.model.discount();
+        let mut state = state;
+        let mut total = 0.0;
+        let mut weight = 1.0;
+        for _ in 0..horizon {
+            if self.model.is_terminal(&state) {
+                break;
+            }
+            let (_, step) = advance(self.model, agent, &state, rng)?;
+            total += weight * step.reward;
+            weight *= gamma;
+            state = step.next_state;
+        }
+        Ok(total)
     }
 }
 
@@ -347,75 +495,121 @@ pub fn episode_rng(seed: u64, episode: u64) -> ChaCha8Rng {
     rng
 }
 
-/// Runs one episode of `horizon` steps, or until it reaches a terminal state
-/// ([`Pomdp::is_terminal`]), and returns its discounted return
-/// `sum_t gamma^t r_t`: the state is drawn from the start belief, the
-/// policy acts on the belief, which `updater` updates after each step.
+/// Runs one episode of at most `horizon` steps of `agent` from a state
+/// drawn from the model's start distribution, and returns its discounted
+/// return `sum_t gamma^t r_t`. It stops early at a terminal state
+/// ([`GenerativePomdp::is_terminal`]).
 ///
-/// [`Error::InvalidParameter`] if the policy chooses an action the model
-/// lacks; the belief update's error if it fails.
-pub fn run_episode(
-    model: &Pomdp,
-    policy: &dyn Policy,
-    updater: &mut BeliefUpdater<'_>,
+/// [`Error::InvalidParameter`] if the agent chooses an action the model
+/// lacks; the agent's error if it fails (a belief update, a planner).
+pub fn run_episode<M: GenerativePomdp + ?Sized, A: Agent>(
+    model: &M,
+    agent: &mut A,
     horizon: usize,
     rng: &mut dyn RngCore,
 ) -> Result<f64> {
-    let sim = Simulator::new(model);
-    let mut state = sim.initial_state(rng);
-    let mut belief = model.start_belief();
-    let mut total = 0.0;
-    let mut weight = 1.0;
-    for _ in 0..horizon {
-        let a = policy.action(&belief, rng);
-        if a >= model.num_actions() {
-            return Err(Error::InvalidParameter(InvalidParameter {
-                name: "policy",
-                message: format!("chose action {a}, but the model has {}", model.num_actions()),
-            }));
-        }
-        let step = sim.step(state, a, rng);
-        total += weight * step.reward;
-        weight *= model.discount();
-        if model.is_terminal(step.next_state) {
-            break;
-        }
-        belief = updater.update(&belief, a, step.observation)?.belief;
-        state = step.next_state;
-    }
-    Ok(total)
+    let state = model.initial_state(rng);
+    Simulator::new(model).run(agent, state, horizon, rng)
 }
 
-/// Evaluates a policy by simulation, in parallel over episodes: episode `e`
-/// draws from [`episode_rng`]`(seed, e)` and the returns are gathered in
-/// episode order, so the report does not depend on the thread count.
+/// Evaluates an offline policy on the exact belief by simulation, in
+/// parallel over episodes: episode `e` draws from
+/// [`episode_rng`]`(seed, e)` and the returns are gathered in episode
+/// order, so the report does not depend on the thread count.
 pub fn evaluate(model: &Pomdp, policy: &dyn Policy, params: &EvaluationConfig) -> Result<EvaluationReport> {
+    evaluate_agent(model, params, || FilterAgent::policy(model, policy))
+}
+
+/// [`evaluate`] from a chosen belief: each episode's state is drawn from
+/// `start`, and the policy's belief starts there too. A point belief
+/// ([`Belief::point`]) evaluates from a known state.
+pub fn evaluate_from(
+    model: &Pomdp,
+    policy: &dyn Policy,
+    start: &Belief,
+    params: &EvaluationConfig,
+) -> Result<EvaluationReport> {
+    if start.dim() != model.num_states() {
+        return Err(Error::SizeMismatch {
+            what: "start belief".into(),
+            expected: model.num_states(),
+            found: start.dim(),
+        });
+    }
+    let draw = |rng: &mut dyn RngCore| sample_index(start.iter(), 1.0, rng);
+    evaluate_agent_from(model, params, &draw, || {
+        FilterAgent::policy(model, policy).starting_from(start.clone())
+    })
+}
+
+/// Evaluates agents on any generative model by simulation, each episode
+/// from a state drawn from the model's start distribution.
+///
+/// `make_agent` builds one agent per worker thread; each episode resets
+/// it. Episode `e` draws every random number (the start state, the
+/// model's steps, the agent's choices) from [`episode_rng`]`(seed, e)` and
+/// returns are gathered in episode order, so a seed gives the same report
+/// on any number of threads, as long as the agent's choices depend only on
+/// its stream (an online planner with a simulation budget rather than a
+/// time budget).
+pub fn evaluate_agent<M, A, F>(model: &M, params: &EvaluationConfig, make_agent: F) -> Result<EvaluationReport>
+where
+    M: GenerativePomdp + ?Sized,
+    A: Agent,
+    F: Fn() -> A + Sync,
+{
+    let draw = |rng: &mut dyn RngCore| model.initial_state(rng);
+    evaluate_agent_from(model, params, &draw, make_agent)
+}
+
+/// [`evaluate_agent`] with each episode's state drawn by `initial` (a fixed
+/// state, or another distribution than the model's) instead of the model's
+/// start distribution.
+pub fn evaluate_agent_from<M, A, F>(
+    model: &M,
+    params: &EvaluationConfig,
+    initial: &(dyn Fn(&mut dyn RngCore) -> M::State + Sync),
+    make_agent: F,
+) -> Result<EvaluationReport>
+where
+    M: GenerativePomdp + ?Sized,
+    A: Agent,
+    F: Fn() -> A + Sync,
+{
+    let name = make_agent().name();
+    let sim = Simulator::new(model);
     let returns: Vec<f64> = (0..params.episodes as u64)
         .into_par_iter()
-        .map_init(
-            || BeliefUpdater::new(model),
-            |updater, e| {
-                let mut rng = episode_rng(params.seed, e);
-                run_episode(model, policy, updater, params.horizon, &mut rng)
-            },
-        )
+        .map_init(&make_agent, |agent, e| {
+            let mut rng = episode_rng(params.seed, e);
+            let state = initial(&mut rng);
+            sim.run(agent, state, params.horizon, &mut rng)
+        })
         .collect::<Result<_>>()?;
-    let n = returns.len() as f64;
-    let mean = returns.iter().sum::<f64>() / n;
-    let var = returns.iter().map(|r| (r - mean) * (r - mean)).sum::<f64>() / (n - 1.0);
-    let std_dev = var.sqrt();
-    let stderr = std_dev / n.sqrt();
-    Ok(EvaluationReport {
-        policy: policy.name(),
-        episodes: params.episodes,
-        horizon: params.horizon,
-        seed: params.seed,
-        mean,
-        stderr,
-        ci95: (mean - Z95 * stderr, mean + Z95 * stderr),
-        std_dev,
-        returns,
-    })
+    Ok(EvaluationReport::from_returns(name, params, returns))
+}
+
+impl EvaluationReport {
+    /// The summary of `returns`, the episodes' discounted returns in
+    /// episode order (at least two).
+    fn from_returns(policy: String, params: &EvaluationConfig, returns: Vec<f64>) -> Self {
+        let n = returns.len() as f64;
+        let mean = returns.iter().sum::<f64>() / n;
+        let var = returns.iter().map(|r| (r - mean) * (r - mean)).sum::<f64>() / (n - 1.0);
+        let std_dev = var.sqrt();
+        let stderr = std_dev / n.sqrt();
+        EvaluationReport {
+            policy,
+            episodes: params.episodes,
+            horizon: params.horizon,
+            seed: params.seed,
+            mean,
+            stderr,
+            ci95: (mean - Z95 * stderr, mean + Z95 * stderr),
+            std_dev,
+            returns,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -508,7 +702,7 @@ mod tests {
         let sim = Simulator::new(&m);
         let mut rng = episode_rng(3, 0);
         let n = 20_000;
-        let heard_left = (0..n).filter(|_| sim.step(0, 0, &mut rng).observation == 0).count();
+        let heard_left = (0..n).filter(|_| sim.step(&0, 0, &mut rng).observation == 0).count();
         let f = heard_left as f64 / n as f64;
         // Binomial(20000, 0.85): standard deviation 0.0025.
         assert!((f - 0.85).abs() < 0.0125, "{f}");

@@ -130,7 +130,7 @@ pub(crate) fn sample_successor(
     rng: &mut dyn RngCore,
 ) -> Result<Belief> {
     let s = sample_state(belief, rng);
-    let step = Simulator::new(model).step(s, action, rng);
+    let step = Simulator::new(model).step(&s, action, rng);
     Ok(updater.update(belief, action, step.observation)?.belief)
 }
 

@@ -1,0 +1,377 @@
+//! Belief filters: the exact sparse update and a bootstrap particle filter,
+//! behind one trait.
+//!
+//! [`BeliefFilter`] is what an agent uses to track its belief: an initial
+//! belief, and the posterior after an action and an observation. The exact
+//! [`BeliefUpdater`] implements it for explicit models; [`ParticleFilter`]
+//! implements it for any [`GenerativePomdp`].
+//!
+//! The particle filter is the bootstrap (sampling-importance-resampling)
+//! filter of Gordon, Salmond & Smith, "Novel approach to
+//! nonlinear/non-Gaussian Bayesian state estimation", IEE Proc. F 140(2),
+//! 1993: each particle is propagated through the simulator, weighted by the
+//! observation likelihood ([`GenerativePomdp::observation_likelihood`]), or
+//! kept only if its simulated observation equals the real one when the
+//! domain has no likelihood (the rejection update of POMCP, Silver &
+//! Veness, NIPS 2010), and the set is resampled to its size by systematic
+//! resampling.
+//!
+//! **Particle depletion.** When no particle explains the observation the
+//! posterior is empty. A [`Reinvigoration`] hook, called after every
+//! update, may then (or at any step) add or replace particles, for example
+//! states consistent with the observation, or perturbed copies of the
+//! survivors. Without one, an empty posterior is
+//! [`Error::ParticleDepletion`].
+//!
+//! # Examples
+//!
+//! ```
+//! use pomdp_core::{BeliefFilter, ParticleFilter, parse_pomdp};
+//! use pomdp_core::seeded::stream;
+//!
+//! let text = "discount: 0.95\nvalues: reward\nstates: left right\nactions: listen\n\
+//!             observations: left right\nstart: uniform\nT: listen identity\n\
+//!             O: listen\n0.85 0.15\n0.15 0.85\nR: listen : * : * : * -1\n";
+//! let model = parse_pomdp(text, "tiger.pomdp")?.model;
+//! let mut filter = ParticleFilter::new(10_000)?;
+//! let mut rng = stream(3, 0, 0);
+//! let prior = filter.initial_belief(&model, &mut rng)?;
+//! // Hearing the tiger on the left makes `left` 0.85 likely.
+//! let posterior = filter.update(&model, &prior, 0, 0, &mut rng)?;
+//! let left = posterior.fraction(|&s| s == 0);
+//! assert!((left - 0.85).abs() < 0.02, "{left}");
+//! # Ok::<(), pomdp_core::Error>(())
+//! ```
+
+use rand::{Rng, RngCore};
+
+use crate::belief::{Belief, BeliefUpdater};
+use crate::error::{Error, InvalidParameter, Result};
+use crate::generative::GenerativePomdp;
+use crate::model::Pomdp;
+
+/// Tracks a belief: an initial belief and Bayes' update after an action
+/// and an observation.
+pub trait BeliefFilter<M: GenerativePomdp + ?Sized> {
+    /// The belief's representation: a [`Belief`] vector, a particle set.
+    type Belief: Clone + Send;
+
+    /// The belief before any step.
+    fn initial_belief(&mut self, model: &M, rng: &mut dyn RngCore) -> Result<Self::Belief>;
+
+    /// The posterior after `action` and `observation` from `belief`.
+    fn update(
+        &mut self,
+        model: &M,
+        belief: &Self::Belief,
+        action: usize,
+        observation: usize,
+        rng: &mut dyn RngCore,
+    ) -> Result<Self::Belief>;
+}
+
+/// The exact update `p' = p Q(a) B(a, o) / N` on the updater's model (the
+/// `model` argument is the same model and is not consulted again).
+impl BeliefFilter<Pomdp> for BeliefUpdater<'_> {
+    type Belief = Belief;
+
+    fn initial_belief(&mut self, _model: &Pomdp, _rng: &mut dyn RngCore) -> Result<Belief> {
+        Ok(self.model().start_belief())
+    }
+
+    fn update(
+        &mut self,
+        _model: &Pomdp,
+        belief: &Belief,
+        action: usize,
+        observation: usize,
+        _rng: &mut dyn RngCore,
+    ) -> Result<Belief> {
+        BeliefUpdater::update(self, belief, action, observation).map(|u| u.belief)
+    }
+}
+
+/// A belief as a set of equally weighted states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParticleBelief<S> {
+    particles: Vec<S>,
+}
+
+impl<S> ParticleBelief<S> {
+    /// A belief from its particles; [`Error::Belief`] if there are none.
+    pub fn new(particles: Vec<S>) -> Result<Self> {
+        if particles.is_empty() {
+            return Err(Error::Belief("a particle belief needs at least one particle".into()));
+        }
+        Ok(Self { particles })
+    }
+
+    /// The particles, each of weight `1 / len`.
+    pub fn particles(&self) -> &[S] {
+        &self.particles
+    }
+
+    /// Number of particles, at least 1.
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+
+    /// Always false: a particle belief holds at least one particle.
+    pub fn is_empty(&self) -> bool {
+        self.particles.is_empty()
+    }
+
+    /// A particle drawn uniformly.
+    pub fn sample(&self, rng: &mut dyn RngCore) -> &S {
+        &self.particles[rng.random_range(0..self.particles.len())]
+    }
+
+    /// The fraction of particles for which `pred` holds: the belief's
+    /// probability of that event.
+    pub fn fraction(&self, pred: impl Fn(&S) -> bool) -> f64 {
+        self.particles.iter().filter(|s| pred(s)).count() as f64 / self.particles.len() as f64
+    }
+}
+
+impl ParticleBelief<usize> {
+    /// The particles' histogram over `num_states` states as a [`Belief`];
+    /// [`Error::Belief`] if a particle is not below `num_states`.
+    pub fn to_belief(&self, num_states: usize) -> Result<Belief> {
+        let mut counts = vec![0.0; num_states];
+        for &s in &self.particles {
+            match counts.get_mut(s) {
+                Some(c) => *c += 1.0,
+                None => return Err(Error::Belief(format!("particle {s} is not below {num_states} states"))),
+            }
+        }
+        let n = self.particles.len() as f64;
+        counts.iter_mut().for_each(|c| *c /= n);
+        Belief::from_dense(&counts)
+    }
+}
+
+/// A remedy for particle depletion, called after every update with the
+/// resampled posterior (empty when no particle explained the observation).
+/// It may add, remove or replace particles; `target` is the filter's size.
+pub trait Reinvigoration<M: GenerativePomdp + ?Sized> {
+    /// Adjusts `particles`, the posterior after `action` and `observation`.
+    fn reinvigorate(
+        &self,
+        model: &M,
+        action: usize,
+        observation: usize,
+        particles: &mut Vec<M::State>,
+        target: usize,
+        rng: &mut dyn RngCore,
+    );
+}
+
+/// No remedy: an empty posterior is [`Error::ParticleDepletion`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoReinvigoration;
+
+impl<M: GenerativePomdp + ?Sized> Reinvigoration<M> for NoReinvigoration {
+    fn reinvigorate(&self, _: &M, _: usize, _: usize, _: &mut Vec<M::State>, _: usize, _: &mut dyn RngCore) {}
+}
+
+/// Any closure with [`Reinvigoration::reinvigorate`]'s arguments is a
+/// remedy.
+impl<M, F> Reinvigoration<M> for F
+where
+    M: GenerativePomdp + ?Sized,
+    F: Fn(&M, usize, usize, &mut Vec<M::State>, usize, &mut dyn RngCore),
+{
+    fn reinvigorate(
+        &self,
+        model: &M,
+        action: usize,
+        observation: usize,
+        particles: &mut Vec<M::State>,
+        target: usize,
+        rng: &mut dyn RngCore,
+    ) {
+        self(model, action, observation, particles, target, rng)
+    }
+}
+
+/// The bootstrap particle filter (see the module docs) with a fixed
+/// number of particles and a depletion remedy.
+#[derive(Debug, Clone)]
+pub struct ParticleFilter<R = NoReinvigoration> {
+    particles: usize,
+    reinvigoration: R,
+    weights: Vec<f64>,
+}
+
+impl ParticleFilter {
+    /// A filter of `particles` particles (at least 1) without a depletion
+    /// remedy.
+    pub fn new(particles: usize) -> Result<Self> {
+        if particles == 0 {
+            return Err(Error::InvalidParameter(InvalidParameter {
+                name: "particles",
+                message: "must be at least 1".into(),
+            }));
+        }
+        Ok(Self {
+            particles,
+            reinvigoration: NoReinvigoration,
+            weights: Vec::new(),
+        })
+    }
+}
+
+impl<R> ParticleFilter<R> {
+    /// The same filter with `remedy` called after every update.
+    pub fn with_reinvigoration<R2>(self, remedy: R2) -> ParticleFilter<R2> {
+        ParticleFilter {
+            particles: self.particles,
+            reinvigoration: remedy,
+            weights: self.weights,
+        }
+    }
+
+    /// The number of particles the filter keeps.
+    pub fn num_particles(&self) -> usize {
+        self.particles
+    }
+}
+
+impl<M, R> BeliefFilter<M> for ParticleFilter<R>
+where
+    M: GenerativePomdp + ?Sized,
+    R: Reinvigoration<M>,
+{
+    type Belief = ParticleBelief<M::State>;
+
+    fn initial_belief(&mut self, model: &M, rng: &mut dyn RngCore) -> Result<Self::Belief> {
+        ParticleBelief::new((0..self.particles).map(|_| model.initial_state(rng)).collect())
+    }
+
+    fn update(
+        &mut self,
+        model: &M,
+        belief: &Self::Belief,
+        action: usize,
+        observation: usize,
+        rng: &mut dyn RngCore,
+    ) -> Result<Self::Belief> {
+        let n = self.particles;
+        let mut proposed = Vec::with_capacity(n);
+        self.weights.clear();
+        for i in 0..n {
+            // Cycle through the prior's particles, so that a prior smaller
+            // than the filter (after reinvigoration) still fills it.
+            let s = &belief.particles[i % belief.particles.len()];
+            let step = model.step(s, action, rng);
+            let w = match model.observation_likelihood(action, &step.next_state, observation) {
+                Some(p) if p.is_finite() && p > 0.0 => p,
+                Some(_) => 0.0,
+                None if step.observation == observation => 1.0,
+                None => 0.0,
+            };
+            if w > 0.0 {
+                proposed.push(step.next_state);
+                self.weights.push(w);
+            }
+        }
+        let mut posterior = systematic_resample(&proposed, &self.weights, n, rng);
+        self.reinvigoration
+            .reinvigorate(model, action, observation, &mut posterior, n, rng);
+        if posterior.is_empty() {
+            return Err(Error::ParticleDepletion { action, observation });
+        }
+        ParticleBelief::new(posterior)
+    }
+}
+
+/// `n` draws from `states` in proportion to `weights` by systematic
+/// resampling (one uniform offset, `n` evenly spaced pointers), which
+/// keeps every state of weight at least `total / n`. Empty if `states` is.
+fn systematic_resample<S: Clone>(states: &[S], weights: &[f64], n: usize, rng: &mut dyn RngCore) -> Vec<S> {
+    let total: f64 = weights.iter().sum();
+    if states.is_empty() || total <= 0.0 {
+        return Vec::new();
+    }
+    let step = total / n as f64;
+    let mut pointer = rng.random::<f64>() * step;
+    let mut out = Vec::with_capacity(n);
+    let mut cumulative = weights[0];
+    let mut i = 0;
+    for _ in 0..n {
+        while pointer > cumulative && i + 1 < states.len() {
+            i += 1;
+            cumulative += weights[i];
+        }
+        out.push(states[i].clone());
+        pointer += step;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::tests::tiger;
+    use crate::seeded::stream;
+
+    #[test]
+    fn systematic_resampling_keeps_proportions_to_one_particle() {
+        let mut rng = stream(1, 0, 0);
+        let out = systematic_resample(&[0, 1, 2], &[0.5, 0.25, 0.25], 100, &mut rng);
+        let count = |k| out.iter().filter(|&&s| s == k).count() as i64;
+        // Systematic resampling gives each state floor or ceil of n * w.
+        assert!((count(0) - 50).abs() <= 1 && (count(1) - 25).abs() <= 1 && (count(2) - 25).abs() <= 1);
+        assert_eq!(out.len(), 100);
+    }
+
+    #[test]
+    fn the_filter_tracks_the_exact_tiger_belief() {
+        let m = tiger();
+        let mut exact = BeliefUpdater::new(&m);
+        let mut filter = ParticleFilter::new(20_000).unwrap();
+        let mut rng = stream(2, 0, 0);
+        let mut b = BeliefFilter::initial_belief(&mut exact, &m, &mut rng).unwrap();
+        let mut p = filter.initial_belief(&m, &mut rng).unwrap();
+        // Hear left, left, right: exact 0.85^2*0.15 / (... ) on the left.
+        for o in [0, 0, 1] {
+            b = BeliefFilter::update(&mut exact, &m, &b, 0, o, &mut rng).unwrap();
+            p = filter.update(&m, &p, 0, o, &mut rng).unwrap();
+        }
+        let left = p.fraction(|&s| s == 0);
+        assert!((left - 0.85).abs() < 0.015, "{left} vs {}", b.get(0));
+        assert!((b.get(0) - 0.85).abs() < 1e-12);
+    }
+
+    #[test]
+    fn depletion_is_an_error_unless_a_remedy_refills() {
+        // A model where observation 1 never occurs in state 0.
+        let m = crate::PomdpBuilder::new(["a", "b"], ["stay"], ["see-a", "see-b"])
+            .transitions_from(|s, _| [(s, 1.0)])
+            .shared_observations_from(|s| [(s, 1.0)])
+            .start([(0, 1.0)])
+            .discount(0.9)
+            .build()
+            .unwrap()
+            .model;
+        let mut rng = stream(4, 0, 0);
+        let mut filter = ParticleFilter::new(10).unwrap();
+        let prior = filter.initial_belief(&m, &mut rng).unwrap();
+        assert!(matches!(
+            filter.update(&m, &prior, 0, 1, &mut rng),
+            Err(Error::ParticleDepletion {
+                action: 0,
+                observation: 1
+            })
+        ));
+        let mut refilled = ParticleFilter::new(10).unwrap().with_reinvigoration(
+            |_: &Pomdp, _, o, ps: &mut Vec<usize>, n, _: &mut dyn RngCore| {
+                if ps.is_empty() {
+                    ps.extend(std::iter::repeat_n(o, n));
+                }
+            },
+        );
+        let b = refilled.update(&m, &prior, 0, 1, &mut rng).unwrap();
+        assert_eq!(b.fraction(|&s| s == 1), 1.0);
+    }
+}
