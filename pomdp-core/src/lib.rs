@@ -76,7 +76,7 @@ pub use format::{
 };
 pub use generative::{GenerativePomdp, Step};
 pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
-pub use particle::{BeliefFilter, NoReinvigoration, ParticleBelief, ParticleFilter, Reinvigoration};
+pub use particle::{BeliefFilter, NoReinvigoration, ParticleBelief, ParticleFilter, Reinvigoration, SampleBelief};
 pub use simulate::{
     Episode, EvaluationConfig, EvaluationParams, EvaluationReport, FixedActionPolicy, FnPolicy, History, Policy,
     RandomPolicy, Simulator, StepRecord, evaluate, evaluate_agent, evaluate_agent_from, evaluate_from, run_episode,

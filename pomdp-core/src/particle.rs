@@ -91,6 +91,27 @@ impl BeliefFilter<Pomdp> for BeliefUpdater<'_> {
     }
 }
 
+/// A belief that can be sampled: what online planners need to draw the
+/// states they simulate from.
+pub trait SampleBelief<S> {
+    /// A state drawn from the belief.
+    fn sample_state(&self, rng: &mut dyn RngCore) -> S;
+}
+
+impl<S: Clone> SampleBelief<S> for ParticleBelief<S> {
+    fn sample_state(&self, rng: &mut dyn RngCore) -> S {
+        self.sample(rng).clone()
+    }
+}
+
+/// Draws by inverse transform over the belief's support (O(support) per
+/// draw).
+impl SampleBelief<usize> for Belief {
+    fn sample_state(&self, rng: &mut dyn RngCore) -> usize {
+        crate::generative::sample_index(self.iter(), self.probs().iter().sum(), rng)
+    }
+}
+
 /// A belief as a set of equally weighted states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParticleBelief<S> {
