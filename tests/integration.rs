@@ -5,3 +5,4 @@ mod builder;
 mod cli;
 mod examples;
 mod generated_vs_corpus;
+mod generative;

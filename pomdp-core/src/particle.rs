@@ -13,12 +13,16 @@
 //! observation likelihood ([`GenerativePomdp::observation_likelihood`]), or
 //! kept only if its simulated observation equals the real one when the
 //! domain has no likelihood (the rejection update of POMCP, Silver &
-//! Veness, NIPS 2010), and the set is resampled to its size by systematic
-//! resampling.
+//! Veness, NIPS 2010). The weights are kept from step to step, and the set
+//! is resampled to its size by systematic resampling only when its
+//! effective size `1 / sum w^2` falls below half the filter's: resampling
+//! at every step would lose states to drift alone (Doucet, Godsill &
+//! Andrieu, "On sequential Monte Carlo sampling methods for Bayesian
+//! filtering", Statistics and Computing 10, 2000).
 //!
 //! **Particle depletion.** When no particle explains the observation the
-//! posterior is empty. A [`Reinvigoration`] hook, called after every
-//! update, may then (or at any step) add or replace particles, for example
+//! posterior is empty. A [`Reinvigoration`] hook, called at every
+//! resampling, may then add or replace particles, for example
 //! states consistent with the observation, or perturbed copies of the
 //! survivors. Without one, an empty posterior is
 //! [`Error::ParticleDepletion`].
@@ -112,24 +116,85 @@ impl SampleBelief<usize> for Belief {
     }
 }
 
-/// A belief as a set of equally weighted states.
+/// A belief as a set of weighted states (weights that sum to one).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParticleBelief<S> {
     particles: Vec<S>,
+    /// Cumulative weights, the last one 1; empty when all weights are
+    /// equal, which makes a draw O(1).
+    cumulative: Vec<f64>,
 }
 
 impl<S> ParticleBelief<S> {
-    /// A belief from its particles; [`Error::Belief`] if there are none.
+    /// An equally weighted belief from its particles; [`Error::Belief`]
+    /// if there are none.
     pub fn new(particles: Vec<S>) -> Result<Self> {
         if particles.is_empty() {
             return Err(Error::Belief("a particle belief needs at least one particle".into()));
         }
-        Ok(Self { particles })
+        Ok(Self {
+            particles,
+            cumulative: Vec::new(),
+        })
     }
 
-    /// The particles, each of weight `1 / len`.
+    /// A belief from particles and their weights (any positive scale);
+    /// [`Error::Belief`] if there are no particles, the lengths differ, a
+    /// weight is negative or not finite, or all are zero.
+    pub fn weighted(particles: Vec<S>, weights: &[f64]) -> Result<Self> {
+        if particles.len() != weights.len() {
+            return Err(Error::Belief(format!(
+                "{} particles but {} weights",
+                particles.len(),
+                weights.len()
+            )));
+        }
+        if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+            return Err(Error::Belief(format!(
+                "particle weight {w} is not a finite non-negative number"
+            )));
+        }
+        let total: f64 = weights.iter().sum();
+        if !(total > 0.0 && total.is_finite()) {
+            return Err(Error::Belief("particle weights sum to zero".into()));
+        }
+        let mut acc = 0.0;
+        let mut cumulative: Vec<f64> = weights
+            .iter()
+            .map(|w| {
+                acc += w / total;
+                acc
+            })
+            .collect();
+        if let Some(last) = cumulative.last_mut() {
+            *last = 1.0;
+        }
+        let mut b = Self::new(particles)?;
+        b.cumulative = cumulative;
+        Ok(b)
+    }
+
+    /// The particles; their weights are [`ParticleBelief::weight`].
     pub fn particles(&self) -> &[S] {
         &self.particles
+    }
+
+    /// The weight of particle `i` (the weights sum to one).
+    pub fn weight(&self, i: usize) -> f64 {
+        if self.cumulative.is_empty() {
+            return 1.0 / self.particles.len() as f64;
+        }
+        let before = if i == 0 { 0.0 } else { self.cumulative[i - 1] };
+        self.cumulative[i] - before
+    }
+
+    /// The effective number of particles, `1 / sum_i w_i^2`: the number
+    /// itself when the weights are equal.
+    pub fn effective_size(&self) -> f64 {
+        if self.cumulative.is_empty() {
+            return self.particles.len() as f64;
+        }
+        1.0 / (0..self.particles.len()).map(|i| self.weight(i).powi(2)).sum::<f64>()
     }
 
     /// Number of particles, at least 1.
@@ -142,37 +207,46 @@ impl<S> ParticleBelief<S> {
         self.particles.is_empty()
     }
 
-    /// A particle drawn uniformly.
+    /// A particle drawn by weight.
     pub fn sample(&self, rng: &mut dyn RngCore) -> &S {
-        &self.particles[rng.random_range(0..self.particles.len())]
+        if self.cumulative.is_empty() {
+            return &self.particles[rng.random_range(0..self.particles.len())];
+        }
+        let u: f64 = rng.random();
+        let i = self.cumulative.partition_point(|&c| c <= u);
+        &self.particles[i.min(self.particles.len() - 1)]
     }
 
-    /// The fraction of particles for which `pred` holds: the belief's
-    /// probability of that event.
+    /// The belief's probability of the event `pred`: the weight of the
+    /// particles for which it holds.
     pub fn fraction(&self, pred: impl Fn(&S) -> bool) -> f64 {
-        self.particles.iter().filter(|s| pred(s)).count() as f64 / self.particles.len() as f64
+        (0..self.particles.len())
+            .filter(|&i| pred(&self.particles[i]))
+            .map(|i| self.weight(i))
+            .sum()
     }
 }
 
 impl ParticleBelief<usize> {
-    /// The particles' histogram over `num_states` states as a [`Belief`];
+    /// The particles' weighted histogram over `num_states` states as a
+    /// [`Belief`];
     /// [`Error::Belief`] if a particle is not below `num_states`.
     pub fn to_belief(&self, num_states: usize) -> Result<Belief> {
-        let mut counts = vec![0.0; num_states];
-        for &s in &self.particles {
-            match counts.get_mut(s) {
-                Some(c) => *c += 1.0,
+        let mut mass = vec![0.0; num_states];
+        for (i, &s) in self.particles.iter().enumerate() {
+            match mass.get_mut(s) {
+                Some(c) => *c += self.weight(i),
                 None => return Err(Error::Belief(format!("particle {s} is not below {num_states} states"))),
             }
         }
-        let n = self.particles.len() as f64;
-        counts.iter_mut().for_each(|c| *c /= n);
-        Belief::from_dense(&counts)
+        Belief::from_dense(&mass)
     }
 }
 
-/// A remedy for particle depletion, called after every update with the
-/// resampled posterior (empty when no particle explained the observation).
+/// A remedy for particle depletion, called whenever the filter resamples
+/// (when the weights have degenerated to an effective size below half the
+/// filter's, or no particle explained the observation, in which case
+/// `particles` is empty), with the equally weighted resampled posterior.
 /// It may add, remove or replace particles; `target` is the filter's size.
 pub trait Reinvigoration<M: GenerativePomdp + ?Sized> {
     /// Adjusts `particles`, the posterior after `action` and `observation`.
@@ -278,23 +352,30 @@ where
         rng: &mut dyn RngCore,
     ) -> Result<Self::Belief> {
         let n = self.particles;
-        let mut proposed = Vec::with_capacity(n);
+        let mut proposed = Vec::with_capacity(belief.len());
         self.weights.clear();
-        for i in 0..n {
-            // Cycle through the prior's particles, so that a prior smaller
-            // than the filter (after reinvigoration) still fills it.
-            let s = &belief.particles[i % belief.particles.len()];
+        for (i, s) in belief.particles.iter().enumerate() {
             let step = model.step(s, action, rng);
-            let w = match model.observation_likelihood(action, &step.next_state, observation) {
+            let likelihood = match model.observation_likelihood(action, &step.next_state, observation) {
                 Some(p) if p.is_finite() && p > 0.0 => p,
                 Some(_) => 0.0,
                 None if step.observation == observation => 1.0,
                 None => 0.0,
             };
+            let w = belief.weight(i) * likelihood;
             if w > 0.0 {
                 proposed.push(step.next_state);
                 self.weights.push(w);
             }
+        }
+        // Resample only when the weights have degenerated (effective size
+        // below half the filter) or the set is not the filter's size:
+        // resampling at every step would lose states to drift alone.
+        let total: f64 = self.weights.iter().sum();
+        let squares: f64 = self.weights.iter().map(|w| (w / total).powi(2)).sum();
+        let degenerate = proposed.is_empty() || 1.0 / squares < 0.5 * n as f64;
+        if !degenerate && proposed.len() == n {
+            return ParticleBelief::weighted(proposed, &self.weights);
         }
         let mut posterior = systematic_resample(&proposed, &self.weights, n, rng);
         self.reinvigoration

@@ -48,6 +48,7 @@ pub mod catalog;
 pub mod error;
 pub mod horizon;
 pub mod hsvi;
+pub mod online;
 pub mod pbvi;
 pub mod perseus;
 mod point_based;

@@ -39,3 +39,35 @@ pub fn reference_corpus() -> Option<(PathBuf, Vec<ReferenceBounds>)> {
         }
     }
 }
+
+/// The expected discounted return over `horizon` steps of Tiger's optimal
+/// (infinite-horizon, discount 0.95) policy from the uniform belief:
+/// listen until two more readings point to one side than to the other,
+/// then open the other door (the belief is then 0.97; the policy read off
+/// the exact value function, 19.3714 at the uniform belief). Worked by
+/// recursion over the tiger's side and the count difference.
+pub fn tiger_optimal_return(horizon: usize) -> f64 {
+    let gamma = 0.95;
+    // value[side][diff + 2] with `t` steps to go, side 0 = tiger left,
+    // diff = readings left minus readings right, in -2..=2.
+    let mut value = [[0.0f64; 5]; 2];
+    for _ in 0..horizon {
+        let reset = 0.5 * (value[0][2] + value[1][2]);
+        let mut next = [[0.0f64; 5]; 2];
+        for side in 0..2 {
+            for d in 0..5 {
+                let diff = d as i32 - 2;
+                next[side][d] = if diff.abs() >= 2 {
+                    // Open the door away from the side the readings point to.
+                    let safe = (diff > 0) == (side == 0);
+                    (if safe { 10.0 } else { -100.0 }) + gamma * reset
+                } else {
+                    let hear_left = if side == 0 { 0.85 } else { 0.15 };
+                    -1.0 + gamma * (hear_left * value[side][d + 1] + (1.0 - hear_left) * value[side][d - 1])
+                };
+            }
+        }
+        value = next;
+    }
+    0.5 * (value[0][2] + value[1][2])
+}

@@ -7,7 +7,9 @@
 mod common;
 
 mod corpus_bounds;
+mod examples;
 mod hsvi;
+mod online;
 mod properties;
 mod reference_runs;
 mod tiger;

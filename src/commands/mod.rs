@@ -8,5 +8,6 @@ pub mod generate;
 pub mod grasp;
 pub mod grasp_pipeline;
 pub mod info;
+pub mod online;
 pub mod simulate;
 pub mod solve;

@@ -1,0 +1,109 @@
+//! Online planners: POMCP plays Tiger as its optimal policy does, at a
+//! fixed simulation count, and seeded runs do not depend on the thread
+//! count.
+
+use pomdp_classic::tiger::TigerParams;
+use pomdp_core::{BeliefUpdater, Check, EvaluationParams, ParticleFilter, evaluate_agent};
+use pomdp_solvers::online::{PlanningAgent, Pomcp, PomcpParams, StepBudget};
+
+use crate::common::tiger_optimal_return;
+
+#[test]
+fn tiger_optimal_return_is_the_exact_values_limit() {
+    // Over a long horizon the optimal policy earns Tiger's optimal value,
+    // 19.3714, less the discounted tail (0.95^300 * 19.37 < 1e-5).
+    assert!((tiger_optimal_return(300) - 19.3714).abs() < 1e-3);
+    // One step: listen, -1.
+    assert_eq!(tiger_optimal_return(1), -1.0);
+}
+
+fn pomcp_config(simulations: usize) -> pomdp_solvers::online::PomcpConfig {
+    PomcpParams {
+        budget: StepBudget::simulations(simulations).unwrap(),
+        // Value new nodes at 0: random rollouts in Tiger (opening doors at
+        // random, -45 a step) would make listening look good only because
+        // it delays them.
+        rollout_depth: Some(0),
+        ..PomcpParams::default()
+    }
+    .check()
+    .unwrap()
+}
+
+#[test]
+fn pomcp_earns_tigers_optimal_return_at_a_fixed_simulation_count() {
+    let model = TigerParams::default().build().unwrap();
+    let horizon = 20;
+    let optimal = tiger_optimal_return(horizon);
+    let params = EvaluationParams {
+        episodes: 100,
+        horizon,
+        seed: 3,
+    }
+    .check()
+    .unwrap();
+    let config = pomcp_config(3000);
+    let report = evaluate_agent(&model, &params, || {
+        PlanningAgent::new(&model, BeliefUpdater::new(&model), Pomcp::new(&model, config.clone()))
+    })
+    .unwrap();
+    assert!(
+        report.ci95.0 <= optimal && optimal <= report.ci95.1,
+        "optimal {optimal}, POMCP {report:?}"
+    );
+    // Always listening earns -(1 - 0.95^20) / 0.05 = -12.83: far outside.
+    assert!(report.ci95.0 > -12.83, "{report:?}");
+}
+
+#[test]
+fn seeded_pomcp_gives_the_same_returns_on_one_and_two_threads() {
+    let model = TigerParams::default().build().unwrap();
+    let params = EvaluationParams {
+        episodes: 8,
+        horizon: 6,
+        seed: 9,
+    }
+    .check()
+    .unwrap();
+    let config = pomcp_config(200);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                evaluate_agent(&model, &params, || {
+                    PlanningAgent::new(
+                        &model,
+                        ParticleFilter::new(300).unwrap(),
+                        Pomcp::new(&model, config.clone()),
+                    )
+                })
+                .unwrap()
+            })
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.returns, two.returns);
+    assert!(one.std_dev > 0.0, "{one:?}");
+}
+
+#[test]
+fn pomcp_parameters_are_checked() {
+    let bad = |p: PomcpParams| p.check().is_err();
+    assert!(bad(PomcpParams {
+        exploration: Some(f64::NAN),
+        ..PomcpParams::default()
+    }));
+    assert!(bad(PomcpParams {
+        max_depth: 0,
+        ..PomcpParams::default()
+    }));
+    assert!(bad(PomcpParams {
+        discount_epsilon: 1.0,
+        ..PomcpParams::default()
+    }));
+    assert!(bad(PomcpParams {
+        budget: StepBudget::Simulations(0),
+        ..PomcpParams::default()
+    }));
+}

@@ -1,0 +1,258 @@
+//! `pomdp evaluate MODEL --online PLANNER`: Monte Carlo evaluation of an
+//! online planner, which plans at every step from its belief.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use indicatif::ProgressBar;
+use pomdp_core::{Agent, BeliefUpdater, Check, EvaluationConfig, EvaluationReport, ParticleFilter, Pomdp, RngCore};
+use pomdp_solvers::online::{MdpValues, PlanTotals, PlanningAgent, Pomcp, PomcpParams, StepBudget};
+
+/// The online planners `--online` names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OnlinePlanner {
+    /// POMCP (Silver & Veness 2010).
+    Pomcp,
+}
+
+/// How the planner's belief is tracked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BeliefKind {
+    /// The exact sparse belief update.
+    Exact,
+    /// A bootstrap particle filter (`--particles`).
+    Particles,
+}
+
+/// The rollout (default) policy of the planners' simulations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RolloutKind {
+    /// Uniformly random actions.
+    Random,
+    /// The best action of the underlying MDP in the simulated state.
+    Mdp,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct OnlineArgs {
+    /// Plan online at every step with this planner instead of reading a
+    /// policy file.
+    #[arg(long, value_enum)]
+    pub online: Option<OnlinePlanner>,
+    /// Planning time per step, in seconds.
+    #[arg(long, default_value_t = 1.0, conflicts_with = "simulations")]
+    pub per_step: f64,
+    /// A fixed number of simulations (POMCP) or trials (DESPOT) per step
+    /// instead of a time: the same result on any machine.
+    #[arg(long)]
+    pub simulations: Option<usize>,
+    /// How the planner tracks its belief.
+    #[arg(long, value_enum, default_value_t = BeliefKind::Exact)]
+    pub belief: BeliefKind,
+    /// Particles of the particle filter (`--belief particles`).
+    #[arg(long, default_value_t = 1000)]
+    pub particles: usize,
+    /// Rollout policy.
+    #[arg(long, value_enum, default_value_t = RolloutKind::Random)]
+    pub rollout: RolloutKind,
+}
+
+/// What an online evaluation found: the returns and the planning cost.
+pub struct OnlineOutcome {
+    pub report: EvaluationReport,
+    pub totals: PlanTotals,
+}
+
+impl OnlineArgs {
+    /// The per-step budget the flags give.
+    pub fn budget(&self) -> Result<StepBudget> {
+        Ok(match self.simulations {
+            Some(n) => StepBudget::simulations(n)?,
+            None => StepBudget::seconds(self.per_step).context("--per-step")?,
+        })
+    }
+}
+
+/// An agent that counts finished episodes for a progress bar and adds its
+/// planning totals to a shared sum when dropped.
+struct Counted<'a, A> {
+    inner: A,
+    bar: &'a ProgressBar,
+    started: bool,
+}
+
+impl<A: Agent> Agent for Counted<'_, A> {
+    type Belief = A::Belief;
+
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+
+    fn reset(&mut self, rng: &mut dyn RngCore) -> pomdp_core::Result<()> {
+        if self.started {
+            self.bar.inc(1);
+        }
+        self.started = true;
+        self.inner.reset(rng)
+    }
+
+    fn act(&mut self, rng: &mut dyn RngCore) -> pomdp_core::Result<usize> {
+        self.inner.act(rng)
+    }
+
+    fn observe(&mut self, action: usize, observation: usize, rng: &mut dyn RngCore) -> pomdp_core::Result<()> {
+        self.inner.observe(action, observation, rng)
+    }
+
+    fn belief(&self) -> &A::Belief {
+        self.inner.belief()
+    }
+}
+
+/// Sums of the planning totals of every agent, gathered as agents finish.
+#[derive(Default)]
+struct SharedTotals {
+    decisions: AtomicU64,
+    simulations: AtomicU64,
+    nanos: AtomicU64,
+}
+
+impl SharedTotals {
+    fn add(&self, t: PlanTotals) {
+        self.decisions.fetch_add(t.decisions, Ordering::Relaxed);
+        self.simulations.fetch_add(t.simulations, Ordering::Relaxed);
+        let nanos = u64::try_from(t.elapsed.as_nanos()).unwrap_or(u64::MAX);
+        self.nanos.fetch_add(nanos, Ordering::Relaxed);
+    }
+
+    fn get(&self) -> PlanTotals {
+        PlanTotals {
+            decisions: self.decisions.load(Ordering::Relaxed),
+            simulations: self.simulations.load(Ordering::Relaxed),
+            elapsed: std::time::Duration::from_nanos(self.nanos.load(Ordering::Relaxed)),
+        }
+    }
+}
+
+/// A planning agent that reports its totals when dropped (at the end of
+/// its worker thread's share of the episodes).
+struct Reporting<'a, A: TotalsOf> {
+    inner: A,
+    sink: &'a SharedTotals,
+}
+
+trait TotalsOf: Agent {
+    fn totals_of(&self) -> PlanTotals;
+}
+
+impl<M, F, P> TotalsOf for PlanningAgent<'_, M, F, P>
+where
+    M: pomdp_core::GenerativePomdp + ?Sized,
+    F: pomdp_core::BeliefFilter<M>,
+    P: pomdp_solvers::online::Planner<F::Belief>,
+{
+    fn totals_of(&self) -> PlanTotals {
+        self.totals()
+    }
+}
+
+impl<A: TotalsOf> Drop for Reporting<'_, A> {
+    fn drop(&mut self) {
+        self.sink.add(self.inner.totals_of());
+    }
+}
+
+impl<A: TotalsOf> Agent for Reporting<'_, A> {
+    type Belief = A::Belief;
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+    fn reset(&mut self, rng: &mut dyn RngCore) -> pomdp_core::Result<()> {
+        self.inner.reset(rng)
+    }
+    fn act(&mut self, rng: &mut dyn RngCore) -> pomdp_core::Result<usize> {
+        self.inner.act(rng)
+    }
+    fn observe(&mut self, action: usize, observation: usize, rng: &mut dyn RngCore) -> pomdp_core::Result<()> {
+        self.inner.observe(action, observation, rng)
+    }
+    fn belief(&self) -> &A::Belief {
+        self.inner.belief()
+    }
+}
+
+/// Evaluates `agent()` on `model` under `params`, with a progress bar and
+/// the planners' totals.
+fn run_agents<A: TotalsOf>(
+    model: &Pomdp,
+    params: &EvaluationConfig,
+    agent: impl Fn() -> A + Sync,
+) -> Result<OnlineOutcome> {
+    let bar = crate::cli::progress_bar(params.episodes as u64, "episodes");
+    let sink = SharedTotals::default();
+    let report = pomdp_core::evaluate_agent(model, params, || Counted {
+        inner: Reporting {
+            inner: agent(),
+            sink: &sink,
+        },
+        bar: &bar,
+        started: false,
+    })?;
+    bar.finish_and_clear();
+    Ok(OnlineOutcome {
+        report,
+        totals: sink.get(),
+    })
+}
+
+/// Evaluates the planner the flags name on `model`.
+pub fn evaluate_online(
+    model: &Pomdp,
+    planner: OnlinePlanner,
+    args: &OnlineArgs,
+    params: &EvaluationConfig,
+) -> Result<OnlineOutcome> {
+    let budget = args.budget()?;
+    let mdp = match args.rollout {
+        RolloutKind::Mdp => Some(MdpValues::new(model, 1e-6).context("the MDP rollout policy")?),
+        RolloutKind::Random => None,
+    };
+    match planner {
+        OnlinePlanner::Pomcp => {
+            let config = PomcpParams {
+                budget,
+                ..PomcpParams::default()
+            }
+            .check()?;
+            let pomcp = || match &mdp {
+                Some(m) => Pomcp::with_rollout(model, config.clone(), Rollouts::Mdp(m)),
+                None => Pomcp::with_rollout(model, config.clone(), Rollouts::Random),
+            };
+            match args.belief {
+                BeliefKind::Exact => run_agents(model, params, || {
+                    PlanningAgent::new(model, BeliefUpdater::new(model), pomcp())
+                }),
+                BeliefKind::Particles => {
+                    let filter = ParticleFilter::new(args.particles).context("--particles")?;
+                    run_agents(model, params, || PlanningAgent::new(model, filter.clone(), pomcp()))
+                }
+            }
+        }
+    }
+}
+
+/// The rollout policies the CLI offers, as one type.
+enum Rollouts<'a> {
+    Random,
+    Mdp(&'a MdpValues),
+}
+
+impl pomdp_solvers::online::Rollout<Pomdp> for Rollouts<'_> {
+    fn action(&self, model: &Pomdp, state: &usize, depth: usize, rng: &mut dyn RngCore) -> usize {
+        match self {
+            Rollouts::Random => pomdp_solvers::online::RandomRollout.action(model, state, depth, rng),
+            Rollouts::Mdp(m) => m.action(model, state, depth, rng),
+        }
+    }
+}
