@@ -200,12 +200,101 @@ fn solve_tiger_writes_policies_that_evaluate_near_their_bound() {
         ]));
         let (mean, stderr) = (e["mean"].as_f64().unwrap(), e["stderr"].as_f64().unwrap());
         assert_eq!(e["episodes"], 3000);
+        // `.policy` and `.ron` keep the lower bound; `.alpha` has no room
+        // to say what its vectors bound.
+        if ext == "alpha" {
+            assert_eq!(e["bound"], "unknown");
+            assert!(e["lower_bound"].is_null() && e["upper_bound"].is_null(), "{e}");
+        } else {
+            assert_eq!(e["bound"], "lower", "{ext}");
+            let own = e["lower_bound"].as_f64().unwrap();
+            assert!((own - lower).abs() < 1e-6, "{ext}: {own} vs {lower}");
+        }
         // Within a 99% interval of the bound, or above it.
         assert!(
             mean + 2.576 * stderr >= lower - 0.95f64.powi(150) * 200.0,
             "{ext}: {mean} ± {stderr} vs {lower}"
         );
     }
+}
+
+#[test]
+fn evaluate_reports_a_qmdp_policy_as_an_upper_bound_never_a_lower_one() {
+    let dir = scratch("qmdp-bound");
+    let evaluate = |file: &str, extra: &[&str]| {
+        let mut args = vec![
+            "evaluate",
+            "gen:tiger",
+            file,
+            "--episodes",
+            "200",
+            "--horizon",
+            "60",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        pomdp(&args)
+    };
+    for ext in ["policy", "alpha", "ron"] {
+        let out = dir.join(format!("tiger-qmdp.{ext}")).display().to_string();
+        let solved = json(&pomdp(&[
+            "solve",
+            "gen:tiger",
+            "--solver",
+            "qmdp",
+            "--out",
+            &out,
+            "--json",
+        ]));
+        // Listening, then acting on the fully observed MDP: -1 + 0.95 * 200.
+        assert!(
+            (solved["upper_bound"].as_f64().unwrap() - 189.0).abs() < 1e-2,
+            "{solved}"
+        );
+        let e = json(&evaluate(&out, &[]));
+        assert!(e["lower_bound"].is_null(), "{ext}: {e}");
+        assert!(e["mean"].as_f64().unwrap() < 100.0, "{ext}: {e}");
+        if ext == "alpha" {
+            // pomdp-solve's format has no room for the mark: no bound at all.
+            assert_eq!(e["bound"], "unknown");
+            assert!(e["upper_bound"].is_null(), "{e}");
+            assert_eq!(e["policy"], "file");
+        } else {
+            assert_eq!(e["bound"], "upper", "{ext}");
+            assert_eq!(e["policy"], "qmdp", "{ext}");
+            assert!((e["upper_bound"].as_f64().unwrap() - 189.0).abs() < 1e-2, "{ext}: {e}");
+        }
+        // The caller may say what a file does not; never against the file.
+        let told = evaluate(&out, &["--bound", "upper"]);
+        assert!(
+            (json(&told)["upper_bound"].as_f64().unwrap() - 189.0).abs() < 1e-2,
+            "{ext}"
+        );
+        let wrong = evaluate(&out, &["--bound", "lower"]);
+        if ext == "alpha" {
+            assert_eq!(json(&wrong)["bound"], "lower");
+        } else {
+            assert!(!wrong.status.success(), "{ext}");
+            assert!(
+                stderr(&wrong).contains("marks its vectors' bound as `upper`, not `lower`"),
+                "{ext}: {}",
+                stderr(&wrong)
+            );
+        }
+    }
+    // The text report names the bound's side.
+    let out = dir.join("tiger-qmdp.policy").display().to_string();
+    let o = pomdp(&["evaluate", "gen:tiger", &out, "--episodes", "50", "--horizon", "20"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("upper bound 189.0"), "{}", stdout(&o));
+    assert!(!stdout(&o).contains("lower bound"), "{}", stdout(&o));
+    let o = pomdp(&["evaluate", "gen:tiger", &out, "--bound", "sideways"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("`sideways` is not lower, upper, none or unknown"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

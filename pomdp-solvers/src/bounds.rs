@@ -209,7 +209,7 @@ impl VectorIteration {
         let (lower, upper) = match self.bound {
             BoundKind::Lower => (value, None),
             BoundKind::Upper => (None, value),
-            BoundKind::None => (None, None),
+            BoundKind::None | BoundKind::Unknown => (None, None),
         };
         Status {
             lower,

@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use pomdp_core::{SourcePos, UnsupportedExtension};
 
+use crate::policy::BoundKind;
+
 /// Everything that can go wrong in a solver or a policy file.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -27,6 +29,16 @@ pub enum Error {
     /// A policy whose vectors do not fit the model.
     #[error("policy does not fit the model: {0}")]
     PolicyMismatch(String),
+
+    /// A policy was assumed to bound its value one way
+    /// ([`crate::AlphaVectorPolicy::assuming`]) but records another.
+    #[error("the policy marks its vectors' bound as `{recorded}`, not `{assumed}`")]
+    BoundConflict {
+        /// What the policy records.
+        recorded: BoundKind,
+        /// What the caller assumed.
+        assumed: BoundKind,
+    },
 
     /// A file name whose extension names no policy format.
     #[error("{}: unsupported policy extension; expected {}", .0.path.display(), .0.expected())]

@@ -10,16 +10,70 @@ use crate::alpha::AlphaSet;
 use crate::error::{Error, Result};
 
 /// What the value `max_k b . alpha_k` of a policy's vectors means.
+///
+/// Policy files keep it where their format has room (see
+/// [`crate::policy_file`]); a file that does not say reads as
+/// [`BoundKind::Unknown`], and [`AlphaVectorPolicy::assuming`] supplies what
+/// the caller knows. Written in files and on the command line as `lower`,
+/// `upper`, `none` and `unknown` ([`BoundKind::name`], [`str::parse`]).
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_solvers::BoundKind;
+///
+/// assert_eq!("upper".parse::<BoundKind>()?, BoundKind::Upper);
+/// assert_eq!(BoundKind::Lower.name(), "lower");
+/// assert!("sideways".parse::<BoundKind>().is_err());
+/// # Ok::<(), pomdp_solvers::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BoundKind {
     /// A lower bound on the optimal value (and the value of the policy the
-    /// vectors describe): PBVI, Perseus, HSVI, blind policies, and the
-    /// vectors of `.alpha` and `.policy` files.
+    /// vectors describe): PBVI, Perseus, HSVI, blind policies.
     Lower,
     /// An upper bound on the optimal value: QMDP, FIB.
     Upper,
     /// Neither: the greedy rule's immediate rewards.
     None,
+    /// Not known: the vectors of a policy file that does not say what they
+    /// bound, such as pomdp-solve's `.alpha` files and the `.policy` files
+    /// SARSOP writes. Reported as no bound, like [`BoundKind::None`].
+    Unknown,
+}
+
+impl BoundKind {
+    /// Every kind, in declaration order.
+    pub const ALL: [Self; 4] = [Self::Lower, Self::Upper, Self::None, Self::Unknown];
+
+    /// The kind's name in policy files and on the command line: `lower`,
+    /// `upper`, `none` or `unknown`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Lower => "lower",
+            Self::Upper => "upper",
+            Self::None => "none",
+            Self::Unknown => "unknown",
+        }
+    }
+}
+
+impl std::fmt::Display for BoundKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for BoundKind {
+    type Err = Error;
+
+    /// The kind [`BoundKind::name`] names; an
+    /// [`Error::InvalidParameter`] for any other word.
+    fn from_str(s: &str) -> Result<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| {
+            pomdp_core::InvalidParameter::new("bound", format!("`{s}` is not lower, upper, none or unknown")).into()
+        })
+    }
 }
 
 /// Acts by `argmax_k b . alpha_k` and takes the action of the best vector.
@@ -44,8 +98,8 @@ pub enum BoundKind {
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AlphaVectorPolicy {
-    /// Name of the solver that made it (`file` for a policy read from an
-    /// `.alpha` or `.policy` file).
+    /// Name of the solver that made it (`file` for a policy read from a
+    /// file that does not name one).
     pub solver: String,
     /// What the vectors' value `max_k b . alpha_k` bounds; only a lower
     /// bound is reported as the policy's value ([`Policy::value`]).
@@ -63,6 +117,39 @@ impl AlphaVectorPolicy {
             bound,
             alphas,
         }
+    }
+
+    /// The policy with `bound` as what its vectors bound where it does not
+    /// know ([`BoundKind::Unknown`]): what the caller knows of a file that
+    /// does not say, such as a `.policy` file of SARSOP's (lower bounds).
+    /// A policy that knows keeps its kind if it is `bound`, and is an error
+    /// ([`Error::BoundConflict`]) otherwise; assuming
+    /// [`BoundKind::Unknown`] changes nothing.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_solvers::policy_file::parse_alpha;
+    /// use pomdp_solvers::BoundKind;
+    ///
+    /// // pomdp-solve's `.alpha` format has no room to say what the vectors bound.
+    /// let read = parse_alpha("0\n-81.5975 3.01448\n", "tiger.alpha")?;
+    /// assert_eq!(read.bound, BoundKind::Unknown);
+    /// let lower = read.assuming(BoundKind::Lower)?;
+    /// assert_eq!(lower.bound, BoundKind::Lower);
+    /// // Once known, the kind is not overridden.
+    /// assert!(lower.clone().assuming(BoundKind::Upper).is_err());
+    /// assert_eq!(lower.assuming(BoundKind::Unknown)?.bound, BoundKind::Lower);
+    /// # Ok::<(), pomdp_solvers::Error>(())
+    /// ```
+    pub fn assuming(mut self, bound: BoundKind) -> Result<Self> {
+        match (self.bound, bound) {
+            (BoundKind::Unknown, _) => self.bound = bound,
+            (_, BoundKind::Unknown) => {}
+            (recorded, assumed) if recorded != assumed => return Err(Error::BoundConflict { recorded, assumed }),
+            _ => {}
+        }
+        Ok(self)
     }
 
     /// The action of the best vector at `belief` (action 0 for an empty set).
@@ -109,7 +196,8 @@ impl Policy for AlphaVectorPolicy {
     }
 
     /// The vectors' value where it is a lower bound, so that an evaluation
-    /// can be checked against it; `None` otherwise.
+    /// can be checked against it; `None` otherwise (an upper bound, no
+    /// bound, or a file's vectors of unknown kind).
     fn value(&self, belief: &Belief) -> Option<f64> {
         (self.bound == BoundKind::Lower).then(|| self.vector_value(belief))
     }

@@ -6,11 +6,41 @@
 //!   `<Policy version="0.1" type="value">`, one
 //!   `<AlphaVector vectorLength=.. numObsValue="1" numVectors=..>`, and a
 //!   `<Vector action=.. obsValue="0">v1 v2 ...</Vector>` per vector;
-//! - `.ron`, the native form, which also keeps the solver name and what the
-//!   vectors bound.
+//! - `.ron`, the native form.
 //!
-//! Vectors read from `.alpha` and `.policy` files are taken as lower bounds,
-//! which is what pomdp-solve and SARSOP write.
+//! # What the vectors bound, and who made them
+//!
+//! A policy's [`BoundKind`] and solver name are kept where the format has
+//! room for them without upsetting other readers:
+//!
+//! - `.ron` has fields for both;
+//! - `.policy` carries them as two attributes of `<Policy>`,
+//!   `solver=".."` and `bound="lower|upper|none"` (no `bound` for a policy
+//!   of unknown kind), which readers of SARSOP's format skip;
+//! - `.alpha` cannot: pomdp-solve's reader takes the file as a bare stream
+//!   of numbers and does not allow comments.
+//!
+//! A file that does not say, as an `.alpha` file or a `.policy` file of
+//! SARSOP's, reads as [`BoundKind::Unknown`] from a solver named `file`:
+//! its vectors' value is then no bound ([`pomdp_core::Policy::value`] is
+//! `None`), and [`AlphaVectorPolicy::assuming`] supplies what the caller
+//! knows (SARSOP's and pomdp-solve's vectors are lower bounds).
+//!
+//! ```
+//! use pomdp_solvers::policy_file::{parse_alpha, parse_sarsop_policy, write_alpha, write_sarsop_policy};
+//! use pomdp_solvers::{AlphaSet, AlphaVectorPolicy, BoundKind};
+//!
+//! let alphas = AlphaSet::from_vectors(2, [(0, vec![19.4, 19.4]), (1, vec![-90.0, 10.0])])?;
+//! let qmdp = AlphaVectorPolicy::new("qmdp", BoundKind::Upper, alphas);
+//! // SARSOP's XML keeps the solver and the bound kind...
+//! assert_eq!(parse_sarsop_policy(&write_sarsop_policy(&qmdp), "q.policy")?, qmdp);
+//! // ...pomdp-solve's format keeps the vectors only.
+//! let back = parse_alpha(&write_alpha(&qmdp), "q.alpha")?;
+//! assert_eq!((back.solver.as_str(), back.bound), ("file", BoundKind::Unknown));
+//! assert_eq!(back.alphas, qmdp.alphas);
+//! assert_eq!(back.assuming(BoundKind::Upper)?.bound, BoundKind::Upper);
+//! # Ok::<(), pomdp_solvers::Error>(())
+//! ```
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -56,8 +86,10 @@ fn position(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// Reads pomdp-solve `.alpha` text; `file` names it in error positions.
-/// Lines starting with `#` are skipped. The vectors are taken as a lower
-/// bound, from a solver named `file`.
+/// Lines starting with `#` are skipped. The format does not say what the
+/// vectors bound nor who made them: the policy's bound is
+/// [`BoundKind::Unknown`] and its solver `file` (see the
+/// [module documentation](self)).
 ///
 /// # Examples
 ///
@@ -130,14 +162,18 @@ pub fn parse_alpha(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
         return Err(file_error(file, 1, 1, "no vectors in the file"));
     };
     Ok(AlphaVectorPolicy::new(
-        "file",
-        BoundKind::Lower,
+        UNNAMED_SOLVER,
+        BoundKind::Unknown,
         AlphaSet::from_vectors(width, vectors)?,
     ))
 }
 
+/// The solver name of a policy read from a file that does not name one.
+const UNNAMED_SOLVER: &str = "file";
+
 /// Writes pomdp-solve `.alpha` text, each entry printed so that it reads
-/// back to the same `f64`.
+/// back to the same `f64`. The text is the vectors alone, as pomdp-solve
+/// reads them: the solver name and the bound kind are left out.
 pub fn write_alpha(policy: &AlphaVectorPolicy) -> String {
     let mut out = String::new();
     for (a, v) in policy.alphas.iter() {
@@ -156,11 +192,55 @@ fn attribute(e: &quick_xml::events::BytesStart<'_>, name: &str) -> Option<String
     })
 }
 
+/// `text` as the value of an XML attribute in double quotes: the markup
+/// characters as entities, and every character outside printable ASCII as a
+/// character reference, which the file's ISO-8859-1 declaration cannot
+/// garble and attribute normalisation leaves alone (a literal tab or line
+/// break would read back as a space).
+fn xml_attribute(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            '"' => out.push_str("&quot;"),
+            ' '..='~' => out.push(c),
+            _ => {
+                let _ = write!(out, "&#{};", u32::from(c));
+            }
+        }
+    }
+    out
+}
+
 /// Reads SARSOP `.policy` XML; `file` names it in error positions. The
-/// vectors are taken as a lower bound, from a solver named `file`, and
-/// their count must match `numVectors` where the file gives it.
+/// count of vectors must match `numVectors` where the file gives it. The
+/// solver and the bound kind are those of the `solver` and `bound`
+/// attributes of `<Policy>` ([`write_sarsop_policy`] writes them); a file
+/// without them, as SARSOP writes, gives solver `file` and
+/// [`BoundKind::Unknown`] (see the [module documentation](self)).
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_solvers::BoundKind;
+/// use pomdp_solvers::policy_file::parse_sarsop_policy;
+///
+/// let vectors = "<AlphaVector vectorLength=\"1\" numObsValue=\"1\" numVectors=\"1\">\
+///     <Vector action=\"0\" obsValue=\"0\">2.5</Vector></AlphaVector></Policy>";
+/// let marked = format!("<Policy version=\"0.1\" type=\"value\" solver=\"fib\" bound=\"upper\">{vectors}");
+/// let p = parse_sarsop_policy(&marked, "fib.policy")?;
+/// assert_eq!((p.solver.as_str(), p.bound), ("fib", BoundKind::Upper));
+/// let sarsop = format!("<Policy version=\"0.1\" type=\"value\" model=\"m.pomdp\">{vectors}");
+/// let p = parse_sarsop_policy(&sarsop, "sarsop.policy")?;
+/// assert_eq!((p.solver.as_str(), p.bound), ("file", BoundKind::Unknown));
+/// # Ok::<(), pomdp_solvers::Error>(())
+/// ```
 pub fn parse_sarsop_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     let mut reader = quick_xml::Reader::from_str(text);
+    let mut solver: Option<String> = None;
+    let mut bound = BoundKind::Unknown;
     let mut vectors: Vec<(usize, Vec<f64>)> = Vec::new();
     let mut width: Option<usize> = None;
     let mut declared: Option<usize> = None;
@@ -175,7 +255,20 @@ pub fn parse_sarsop_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> 
         let (line, column) = position(text, offset);
         match event {
             Event::Start(e) | Event::Empty(e) => match e.name().as_ref() {
-                "Policy" => saw_policy = true,
+                "Policy" => {
+                    saw_policy = true;
+                    solver = attribute(&e, "solver");
+                    if let Some(word) = attribute(&e, "bound") {
+                        bound = word.parse().map_err(|_| {
+                            file_error(
+                                file,
+                                line,
+                                column,
+                                format!("bound=\"{word}\" is not lower, upper, none or unknown"),
+                            )
+                        })?;
+                    }
+                }
                 "AlphaVector" => {
                     width = attribute(&e, "vectorLength").and_then(|v| v.parse().ok());
                     declared = attribute(&e, "numVectors").and_then(|v| v.parse().ok());
@@ -247,16 +340,26 @@ pub fn parse_sarsop_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> 
         ));
     }
     Ok(AlphaVectorPolicy::new(
-        "file",
-        BoundKind::Lower,
+        solver.unwrap_or_else(|| UNNAMED_SOLVER.to_string()),
+        bound,
         AlphaSet::from_vectors(width, vectors)?,
     ))
 }
 
-/// Writes SARSOP `.policy` XML.
+/// Writes SARSOP `.policy` XML, with the solver name and the bound kind as
+/// the `solver` and `bound` attributes of `<Policy>` (no `bound` for
+/// [`BoundKind::Unknown`]); readers of SARSOP's format skip them.
 pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n");
-    let _ = writeln!(out, "<Policy version=\"0.1\" type=\"value\" model=\"pomdp-toolkit\">");
+    let _ = write!(
+        out,
+        "<Policy version=\"0.1\" type=\"value\" model=\"pomdp-toolkit\" solver=\"{}\"",
+        xml_attribute(&policy.solver)
+    );
+    if policy.bound != BoundKind::Unknown {
+        let _ = write!(out, " bound=\"{}\"", policy.bound.name());
+    }
+    out.push_str(">\n");
     let _ = writeln!(
         out,
         "<AlphaVector vectorLength=\"{}\" numObsValue=\"1\" numVectors=\"{}\">",
@@ -286,7 +389,10 @@ pub fn write_ron_policy(policy: &AlphaVectorPolicy) -> Result<String> {
         .map_err(|e| file_error("<ron>", 1, 1, e.to_string()))
 }
 
-/// Reads a policy file, choosing the format by extension.
+/// Reads a policy file, choosing the format by extension. A file that does
+/// not record what its vectors bound (any `.alpha` file, a `.policy` file
+/// of SARSOP's) reads as [`BoundKind::Unknown`]; see the
+/// [module documentation](self) and [`AlphaVectorPolicy::assuming`].
 pub fn read_policy(path: impl AsRef<Path>) -> Result<AlphaVectorPolicy> {
     let path = path.as_ref();
     let format = PolicyFormat::from_path(path)?;
@@ -302,7 +408,9 @@ pub fn read_policy(path: impl AsRef<Path>) -> Result<AlphaVectorPolicy> {
     }
 }
 
-/// Writes a policy file, choosing the format by extension.
+/// Writes a policy file, choosing the format by extension. `.ron` and
+/// `.policy` keep the solver name and the bound kind, `.alpha` the vectors
+/// only (see the [module documentation](self)).
 pub fn write_policy(policy: &AlphaVectorPolicy, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let text = match PolicyFormat::from_path(path)? {
@@ -340,10 +448,21 @@ mod tests {
     }
 
     #[test]
+    fn alpha_text_is_numbers_only_and_reads_as_unknown() {
+        let text = write_alpha(&policy());
+        assert_eq!(text, "0\n-81.5975 3.01448 1e-7\n\n2\n0.1 -25000000000.0 19.3714\n\n");
+        let back = parse_alpha(&text, "p.alpha").unwrap();
+        assert_eq!((back.solver.as_str(), back.bound), ("file", BoundKind::Unknown));
+    }
+
+    #[test]
     fn sarsop_round_trip_and_hand_written_file() {
-        let p = policy();
-        let back = parse_sarsop_policy(&write_sarsop_policy(&p), "p.policy").unwrap();
-        assert_eq!(back.alphas, p.alphas);
+        for bound in BoundKind::ALL {
+            let p = AlphaVectorPolicy { bound, ..policy() };
+            let text = write_sarsop_policy(&p);
+            assert_eq!(text.contains("bound="), bound != BoundKind::Unknown, "{text}");
+            assert_eq!(parse_sarsop_policy(&text, "p.policy").unwrap(), p);
+        }
         let text = "<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n\
             <Policy version=\"0.1\" type=\"value\" model=\"tiger.pomdp\" >\n\
             <AlphaVector vectorLength=\"2\" numObsValue=\"1\" numVectors=\"2\">\n\
@@ -351,9 +470,31 @@ mod tests {
             <Vector action=\"1\" obsValue=\"0\">3.01448 -81.5975 </Vector>\n\
             </AlphaVector> </Policy>\n";
         let p = parse_sarsop_policy(text, "t.policy").unwrap();
+        assert_eq!((p.solver.as_str(), p.bound), ("file", BoundKind::Unknown));
         assert_eq!(p.alphas.len(), 2);
         assert_eq!(p.alphas.action(1), 1);
         assert_eq!(p.alphas.vector(0), &[-81.5975, 3.01448]);
+    }
+
+    #[test]
+    fn solver_names_survive_xml_escaping() {
+        let name = "a<b> & \"c\" 'd'\té\n";
+        let p = AlphaVectorPolicy::new(name, BoundKind::Upper, policy().alphas);
+        let text = write_sarsop_policy(&p);
+        assert!(text.is_ascii(), "{text}");
+        assert!(
+            text.contains("solver=\"a&lt;b&gt; &amp; &quot;c&quot; 'd'&#9;&#233;&#10;\""),
+            "{text}"
+        );
+        assert_eq!(parse_sarsop_policy(&text, "p.policy").unwrap().solver, name);
+    }
+
+    #[test]
+    fn an_unknown_bound_word_is_an_error_at_the_policy_element() {
+        let text = "<?xml version=\"1.0\"?>\n<Policy bound=\"sideways\">\n<AlphaVector vectorLength=\"1\">\n\
+            <Vector action=\"0\">1</Vector></AlphaVector></Policy>";
+        let e = parse_sarsop_policy(text, "p.policy").unwrap_err();
+        assert!(e.to_string().starts_with("p.policy:2:1: bound=\"sideways\""), "{e}");
     }
 
     #[test]

@@ -10,6 +10,7 @@ mod corpus_bounds;
 mod examples;
 mod hsvi;
 mod online;
+mod policy_files;
 mod properties;
 mod reference_runs;
 mod tiger;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use pomdp_core::{Policy, evaluate};
-use pomdp_solvers::{LookaheadPolicy, read_policy};
+use pomdp_solvers::{BoundKind, LookaheadPolicy, read_policy};
 
 use super::online::{OnlinePlanner, evaluate_online};
 use crate::model_source::{load, print_warnings};
@@ -25,6 +25,11 @@ pub struct EvaluateArgs {
     /// Act by one-step lookahead on the policy's value function.
     #[arg(long)]
     pub lookahead: bool,
+    /// What the policy's vectors bound (lower, upper or none), for a file
+    /// that does not say: an `.alpha` file, or a `.policy` file of
+    /// SARSOP's (lower bounds). An error if the file says otherwise.
+    #[arg(long, value_name = "KIND")]
+    pub bound: Option<BoundKind>,
     #[arg(long)]
     pub json: bool,
 }
@@ -38,25 +43,47 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         (Some(p), None) => p,
         (None, None) => anyhow::bail!("give a policy file, or --online PLANNER"),
     };
-    let policy = read_policy(policy_path).with_context(|| format!("cannot read policy {}", policy_path.display()))?;
+    let mut policy =
+        read_policy(policy_path).with_context(|| format!("cannot read policy {}", policy_path.display()))?;
+    if let Some(bound) = args.bound {
+        policy = policy
+            .assuming(bound)
+            .with_context(|| format!("--bound {bound} for {}", policy_path.display()))?;
+    }
     policy
         .check_fits(model)
         .with_context(|| format!("{} does not fit {}", policy_path.display(), loaded.label))?;
     let params = args.run.params(model)?;
-    let lookahead;
-    let acting: &dyn Policy = if args.lookahead {
-        lookahead = LookaheadPolicy::new(model, policy.clone())?;
-        &lookahead
+    let lookahead = if args.lookahead {
+        Some(LookaheadPolicy::new(model, policy.clone())?)
     } else {
-        &policy
+        None
     };
-    let bound = acting.value(&model.start_belief());
+    let acting: &dyn Policy = match &lookahead {
+        Some(l) => l,
+        None => &policy,
+    };
+    // The vectors' value at b0, as a lower or an upper bound where the
+    // policy says which; with lookahead, the one-step backup of that
+    // value, which bounds the optimum on the same side.
+    let b0 = model.start_belief();
+    let own = match &lookahead {
+        Some(l) => l.action_values(&b0).into_iter().fold(f64::NEG_INFINITY, f64::max),
+        None => policy.vector_value(&b0),
+    };
+    let (lower, upper) = match policy.bound {
+        BoundKind::Lower => (Some(own), None),
+        BoundKind::Upper => (None, Some(own)),
+        BoundKind::None | BoundKind::Unknown => (None, None),
+    };
     let report = evaluate(model, acting, &params)?;
     if args.json {
         let mut value = serde_json::to_value(&report)?;
         value["model"] = loaded.label.into();
         value["policy_file"] = policy_path.display().to_string().into();
-        value["lower_bound"] = bound.into();
+        value["bound"] = policy.bound.name().into();
+        value["lower_bound"] = lower.into();
+        value["upper_bound"] = upper.into();
         println!("{}", serde_json::to_string(&value)?);
     } else {
         println!("model       {}", loaded.label);
@@ -72,8 +99,12 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         println!("mean        {:.6}", report.mean);
         println!("stderr      {:.6}", report.stderr);
         println!("95% CI      [{:.6}, {:.6}]", report.ci95.0, report.ci95.1);
-        if let Some(b) = bound {
+        println!("bound       {} (solver {})", policy.bound, policy.solver);
+        if let Some(b) = lower {
             println!("lower bound {b:.6} (the policy's own value at b0)");
+        }
+        if let Some(b) = upper {
+            println!("upper bound {b:.6} (on the optimal value at b0)");
         }
     }
     Ok(())
