@@ -223,7 +223,8 @@ pub enum Error {
     #[error("{}: unsupported extension; expected {}", .0.path.display(), .0.expected())]
     UnsupportedExtension(UnsupportedExtension),
 
-    /// Reading or writing a file failed.
+    /// Reading or writing a file failed: what the crate's own file
+    /// functions ([`crate::load_model`], [`crate::save_model`]) report.
     #[error("{path}: {source}")]
     Io {
         /// The file being read or written.
@@ -232,6 +233,32 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+
+    /// An I/O error that names no file: what `?` makes of a
+    /// [`std::io::Error`] in a function returning this crate's errors.
+    /// Displayed as the I/O error itself.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::{Error, Result, parse_pomdp};
+    ///
+    /// fn read_and_parse(text: &mut dyn std::io::Read) -> Result<usize> {
+    ///     let mut buffer = String::new();
+    ///     text.read_to_string(&mut buffer)?;
+    ///     Ok(parse_pomdp(&buffer, "<stdin>")?.model.num_states())
+    /// }
+    ///
+    /// let states = "discount: 0.9\nvalues: reward\nstates: 3\nactions: 1\nobservations: 1\n\
+    ///               T: * identity\nO: * uniform\n";
+    /// assert_eq!(read_and_parse(&mut states.as_bytes())?, 3);
+    /// // Bytes that are not UTF-8: the reader's error, without a path.
+    /// let e = read_and_parse(&mut &b"\xff\xfe"[..]).unwrap_err();
+    /// assert!(matches!(&e, Error::IoWithoutPath(io) if io.kind() == std::io::ErrorKind::InvalidData));
+    /// # Ok::<(), Error>(())
+    /// ```
+    #[error(transparent)]
+    IoWithoutPath(#[from] std::io::Error),
 
     /// Serialising to RON failed.
     #[error("cannot serialise to RON: {0}")]
@@ -308,6 +335,29 @@ mod tests {
         let pos = SourcePos::new("m.pomdp", 12, 7);
         assert_eq!(pos.to_string(), "m.pomdp:12:7");
         assert_eq!(Error::parse(pos, "bad").to_string(), "m.pomdp:12:7: bad");
+    }
+
+    #[test]
+    fn question_mark_turns_an_io_error_into_one_without_a_path() {
+        fn read(path: &std::path::Path) -> Result<String> {
+            Ok(std::fs::read_to_string(path)?)
+        }
+        let missing = std::env::temp_dir().join(format!("pomdp-core-{}-absent", std::process::id()));
+        let e = read(&missing.join("m.pomdp")).unwrap_err();
+        assert!(
+            matches!(&e, Error::IoWithoutPath(io) if io.kind() == std::io::ErrorKind::NotFound),
+            "{e:?}"
+        );
+        // Shown as the I/O error alone, which is also its source.
+        let io = std::io::Error::new(std::io::ErrorKind::InvalidData, "bad bytes");
+        let e: Error = io.into();
+        assert_eq!(e.to_string(), "bad bytes");
+        // The library's own readers keep the path.
+        let e = crate::load_model(missing.join("m.pomdp")).unwrap_err();
+        assert!(
+            matches!(&e, Error::Io { path, .. } if path.ends_with("m.pomdp")),
+            "{e:?}"
+        );
     }
 
     #[test]

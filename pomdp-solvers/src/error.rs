@@ -44,7 +44,8 @@ pub enum Error {
     #[error("{}: unsupported policy extension; expected {}", .0.path.display(), .0.expected())]
     UnsupportedExtension(UnsupportedExtension),
 
-    /// Reading or writing a file failed.
+    /// Reading or writing a file failed: what the crate's own file
+    /// functions ([`crate::read_policy`], [`crate::write_policy`]) report.
     #[error("{path}: {source}")]
     Io {
         /// The file being read or written.
@@ -54,6 +55,12 @@ pub enum Error {
         source: std::io::Error,
     },
 
+    /// An I/O error that names no file: what `?` makes of a
+    /// [`std::io::Error`] in a function returning this crate's errors.
+    /// Displayed as the I/O error itself.
+    #[error(transparent)]
+    IoWithoutPath(#[from] std::io::Error),
+
     /// An error from the model layer (for example a belief update).
     #[error(transparent)]
     Core(#[from] pomdp_core::Error),
@@ -61,3 +68,32 @@ pub enum Error {
 
 /// Result alias for `pomdp-solvers`.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn question_mark_turns_an_io_error_into_one_without_a_path() {
+        fn read_vectors(text: &mut dyn std::io::Read) -> Result<usize> {
+            let mut buffer = String::new();
+            text.read_to_string(&mut buffer)?;
+            Ok(crate::policy_file::parse_alpha(&buffer, "<stdin>")?.alphas.len())
+        }
+        assert_eq!(read_vectors(&mut "0\n1 2\n\n1\n2 1\n".as_bytes()).unwrap(), 2);
+        let e = read_vectors(&mut &b"0\n\xff"[..]).unwrap_err();
+        assert!(
+            matches!(&e, Error::IoWithoutPath(io) if io.kind() == std::io::ErrorKind::InvalidData),
+            "{e:?}"
+        );
+        let e: Error = std::io::Error::other("disk on fire").into();
+        assert_eq!(e.to_string(), "disk on fire");
+        // The crate's own file functions keep the path.
+        let absent = std::env::temp_dir().join(format!("pomdp-solvers-{}-absent", std::process::id()));
+        let e = crate::read_policy(absent.join("p.alpha")).unwrap_err();
+        assert!(
+            matches!(&e, Error::Io { path, .. } if path.ends_with("p.alpha")),
+            "{e:?}"
+        );
+    }
+}
