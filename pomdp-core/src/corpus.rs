@@ -4,6 +4,10 @@
 //! benchmarks look them up at run time: the folder named by the environment
 //! variable `POMDP_CORPUS`, or else `../shared/pomdp-files` beside the
 //! workspace root.
+//!
+//! A helper of the workspace's own tests and benchmarks, compiled only with
+//! the `corpus` feature, which they enable as a dev-dependency; it is not
+//! part of the library's API.
 
 use std::path::PathBuf;
 

@@ -54,6 +54,9 @@ pub mod belief;
 pub mod builder;
 pub mod capabilities;
 pub mod check;
+// Only with the `corpus` feature, which the workspace's own tests and
+// benchmarks enable: not part of the library's API.
+#[cfg(feature = "corpus")]
 pub mod corpus;
 pub mod error;
 pub mod format;
