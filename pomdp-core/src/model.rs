@@ -203,11 +203,6 @@ impl ObservationMatrix {
             .map(|o| self.column(o).iter().filter(|&&p| p != 0.0).count())
             .sum()
     }
-
-    /// The underlying `states x observations` faer matrix, for dense kernels.
-    pub fn as_faer(&self) -> &Mat<f64> {
-        &self.mat
-    }
 }
 
 /// The parts of a model before validation.

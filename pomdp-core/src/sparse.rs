@@ -1,8 +1,9 @@
 //! Compressed sparse row storage for the transition matrices.
 //!
-//! The matrices are stored in faer's [`SparseRowMat`] so that the solvers can
-//! hand them to faer's sparse kernels; this wrapper adds the row-slice access
-//! that the belief update and the simulator need on their hot paths.
+//! [`SparseMatrix`] gives the rows as slices, which the belief update and
+//! the simulator read on their hot paths, and the three CSR arrays whole
+//! ([`SparseMatrix::row_offsets`], [`SparseMatrix::column_indices`],
+//! [`SparseMatrix::values`]) for a caller's own sparse kernels.
 
 use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
 
@@ -144,9 +145,35 @@ impl SparseMatrix {
         (0..self.nrows()).map(move |i| self.row(i))
     }
 
-    /// The faer matrix, for the solvers' sparse kernels.
-    pub fn as_faer(&self) -> &SparseRowMat<u32, f64> {
-        &self.inner
+    /// The CSR row offsets, `nrows + 1` of them: row `i`'s entries are
+    /// those at positions `row_offsets()[i]..row_offsets()[i + 1]` of
+    /// [`SparseMatrix::column_indices`] and [`SparseMatrix::values`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::SparseMatrix;
+    ///
+    /// let m = SparseMatrix::from_rows(3, [vec![(2, 0.5), (0, 0.5)], vec![], vec![(1, 1.0)]])?;
+    /// assert_eq!(m.row_offsets(), &[0, 2, 2, 3]);
+    /// assert_eq!(m.column_indices(), &[0, 2, 1]);
+    /// assert_eq!(m.values(), &[0.5, 0.5, 1.0]);
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
+    pub fn row_offsets(&self) -> &[u32] {
+        self.inner.symbolic().row_ptr()
+    }
+
+    /// The column index of every stored entry, row after row, increasing
+    /// within each row (see [`SparseMatrix::row_offsets`]).
+    pub fn column_indices(&self) -> &[u32] {
+        self.inner.symbolic().col_idx()
+    }
+
+    /// The value of every stored entry, in the order of
+    /// [`SparseMatrix::column_indices`].
+    pub fn values(&self) -> &[f64] {
+        self.inner.val()
     }
 }
 
@@ -173,6 +200,12 @@ mod tests {
         assert_eq!(m.nnz(), 2);
         assert_eq!(m.get(0, 2), 0.75);
         assert_eq!(m.get(0, 1), 0.0);
+        // The CSR arrays hold the same rows.
+        assert_eq!(m.row_offsets(), &[0, 2, 2, 2]);
+        assert_eq!((m.column_indices(), m.values()), (&[0u32, 2][..], &[0.25, 0.75][..]));
+        let identity = SparseMatrix::identity(3);
+        assert_eq!(identity.row_offsets(), &[0, 1, 2, 3]);
+        assert_eq!(identity.column_indices(), &[0, 1, 2]);
     }
 
     #[test]

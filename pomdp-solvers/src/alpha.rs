@@ -135,7 +135,7 @@ impl AlphaSet {
     ///
     /// Beliefs are taken in fixed chunks, whatever the thread count, so
     /// the figures do not depend on it. A chunk of dense beliefs goes
-    /// through one sequential faer matrix product with all vectors; a chunk
+    /// through one sequential dense matrix product with all vectors; a chunk
     /// of sparse ones through sparse dot products.
     pub fn best_at_many(&self, beliefs: &[Belief]) -> Vec<Option<(usize, f64)>> {
         const CHUNK: usize = 64;
