@@ -25,6 +25,10 @@ pub const GENERATED: &[(&str, &str)] = &[
         "RockSample[N, K] (Smith, Simmons 2004), e.g. gen:rocksample-7-8; seeded layout for non-standard sizes",
     ),
     (
+        "rocksample-N-K-D",
+        "RockSample[N, K] with the sensor's half-efficiency distance D, e.g. gen:rocksample-7-8-20 (the published instance)",
+    ),
+    (
         "random-S-A-O",
         "a seeded random model with S states, A actions, O observations (5 successors, 3 observations per state, seed 0)",
     ),
@@ -77,6 +81,13 @@ fn numbers(name: &str, prefix: &str, count: usize) -> Option<Vec<usize>> {
 fn generate(name: &str) -> Result<Pomdp> {
     if let Some(v) = numbers(name, "rocksample", 2) {
         return Ok(pomdp_classic::rocksample::RockSampleParams::new(v[0], v[1]).build()?);
+    }
+    if let Some(v) = numbers(name, "rocksample", 3) {
+        return Ok(pomdp_classic::rocksample::RockSampleParams {
+            half_efficiency_distance: Some(v[2] as f64),
+            ..pomdp_classic::rocksample::RockSampleParams::new(v[0], v[1])
+        }
+        .build()?);
     }
     if let Some(v) = numbers(name, "random", 3) {
         let p = pomdp_classic::random::RandomParams {

@@ -31,7 +31,7 @@ pub enum GeneratedModel {
     /// observations.
     Tag(TagParams),
     /// RockSample[n, k] (Smith, Simmons 2004): standard rock layouts for
-    /// [4,4], [5,5], [5,7] and [7,8], a seeded one otherwise.
+    /// [4,4], [5,5], [5,7], [7,8] and [11,11], a seeded one otherwise.
     // The text is also the subcommand's --help, which would show escaping
     // backslashes as they are: the sizes stay as written.
     #[allow(rustdoc::broken_intra_doc_links)]

@@ -45,11 +45,30 @@ use pomdp_core::InvalidParameter;
 type Cell = (usize, usize);
 
 /// The standard rock layouts, `(n, k, [(x, y)])`.
-const STANDARD_LAYOUTS: [(usize, usize, &[Cell]); 4] = [
+const STANDARD_LAYOUTS: [(usize, usize, &[Cell]); 5] = [
     (4, 4, &[(3, 1), (2, 1), (1, 3), (1, 0)]),
     (5, 5, &[(2, 4), (0, 4), (3, 3), (2, 2), (4, 1)]),
     (5, 7, &[(1, 0), (2, 1), (1, 2), (2, 2), (4, 2), (0, 3), (3, 4)]),
     (7, 8, &[(2, 0), (0, 1), (3, 1), (6, 3), (2, 4), (3, 4), (5, 5), (1, 6)]),
+    // The layout of the online-planning literature's RockSample[11,11]
+    // (Somani et al., NIPS 2013; Silver & Veness, NIPS 2010).
+    (
+        11,
+        11,
+        &[
+            (0, 3),
+            (0, 7),
+            (1, 8),
+            (2, 4),
+            (3, 3),
+            (3, 8),
+            (4, 3),
+            (5, 8),
+            (6, 1),
+            (9, 3),
+            (9, 9),
+        ],
+    ),
 ];
 
 /// Parameters of RockSample.
@@ -96,7 +115,7 @@ const WEST: usize = 3;
 
 impl RockSampleParams {
     /// RockSample[n, k] with the other parameters at their defaults: the
-    /// standard problem for `[4,4]`, `[5,5]`, `[5,7]` and `[7,8]`, a layout drawn
+    /// standard problem for `[4,4]`, `[5,5]`, `[5,7]`, `[7,8]` and `[11,11]`, a layout drawn
     /// with seed 0 for other sizes.
     pub fn new(n: usize, k: usize) -> Self {
         Self {
@@ -160,7 +179,7 @@ impl Check for RockSampleParams {
 
 impl RockSample {
     /// The rock positions `(x, y)`, rock `i` at index `i`: the standard
-    /// layout for `[4,4]`, `[5,5]`, `[5,7]` and `[7,8]`, else `k` distinct cells
+    /// layout for `[4,4]`, `[5,5]`, `[5,7]`, `[7,8]` and `[11,11]`, else `k` distinct cells
     /// drawn with `seed`.
     ///
     /// # Examples
@@ -199,7 +218,8 @@ impl RockSample {
     /// and has index `(x n + y) 2^k + mask`, bit `i` of `mask` set when rock
     /// `i` is good; the terminal state, `terminal`, comes last. Actions are
     /// named `north`, `east`, `south`, `west`, `check-0` ... `check-{k-1}`,
-    /// `sample`; observations `none` and `good`.
+    /// `sample`; observations `none` and `good`. The terminal state is
+    /// marked ([`Pomdp::is_terminal`]).
     ///
     /// # Examples
     ///
@@ -303,7 +323,7 @@ impl RockSample {
         let mut actions: Vec<String> = ["north", "east", "south", "west"].map(String::from).to_vec();
         actions.extend((0..k).map(|i| format!("check-{i}")));
         actions.push("sample".into());
-        Ok(Pomdp::new(ModelParts {
+        let model = Pomdp::new(ModelParts {
             states,
             actions,
             observations: vec!["none".into(), "good".into()],
@@ -312,7 +332,9 @@ impl RockSample {
             transitions,
             observation_probs,
             rewards,
-        })?)
+        })?;
+        // Marked, so that simulated episodes end when the rover leaves.
+        Ok(model.with_terminal_states(&[terminal])?)
     }
 }
 
