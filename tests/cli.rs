@@ -807,3 +807,48 @@ fn bench_quick_completes_and_every_bound_pair_is_ordered() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("unknown solver"), "{}", stderr(&o));
 }
+
+#[test]
+fn evaluate_online_plans_tiger_and_reports_its_planning_cost() {
+    // Small budgets: the binary's own code is built unoptimised for tests.
+    for (planner, sims) in [("pomcp", "200"), ("despot", "20")] {
+        let args = [
+            "evaluate",
+            "gen:tiger",
+            "--online",
+            planner,
+            "--simulations",
+            sims,
+            "--bounds",
+            "mdp-blind",
+            "--scenarios",
+            "100",
+            "--episodes",
+            "10",
+            "--horizon",
+            "8",
+            "--seed",
+            "4",
+            "--json",
+        ];
+        let out = pomdp(&args);
+        assert!(out.status.success(), "{planner}: {}", stderr(&out));
+        let v = json(&out);
+        assert_eq!(v["planner"], planner);
+        assert_eq!(v["decisions"].as_u64(), Some(80), "{v}");
+        let per_decision = v["simulations_per_decision"].as_f64().unwrap();
+        // DESPOT may stop early once its bounds meet; POMCP never does.
+        assert!(
+            per_decision <= sims.parse::<f64>().unwrap() && per_decision >= 1.0,
+            "{v}"
+        );
+        // Listening first beats opening a door blindly (-45 a step).
+        assert!(v["mean"].as_f64().unwrap() > -10.0, "{v}");
+        // The same seed and budget give the same figures.
+        assert_eq!(json(&pomdp(&args))["mean"], v["mean"]);
+    }
+    // A policy file and --online are exclusive; a bad time is refused.
+    let out = pomdp(&["evaluate", "gen:tiger", "--online", "pomcp", "--per-step", "inf"]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("per-step"), "{}", stderr(&out));
+}

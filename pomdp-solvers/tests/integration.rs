@@ -7,6 +7,7 @@
 mod common;
 
 mod corpus_bounds;
+mod despot;
 mod examples;
 mod hsvi;
 mod online;

@@ -7,13 +7,31 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::ProgressBar;
 use pomdp_core::{Agent, BeliefUpdater, Check, EvaluationConfig, EvaluationReport, ParticleFilter, Pomdp, RngCore};
-use pomdp_solvers::online::{MdpValues, PlanTotals, PlanningAgent, Pomcp, PomcpParams, StepBudget};
+use pomdp_solvers::online::despot::{
+    BlindLowerBound, MdpUpperBound, PolicyLowerBound, ScenarioLowerBound, ScenarioUpperBound, TrivialUpperBound,
+};
+use pomdp_solvers::online::{
+    Despot, DespotParams, MdpValues, PlanTotals, Planner, PlanningAgent, Pomcp, PomcpParams, StepBudget,
+};
 
 /// The online planners `--online` names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum OnlinePlanner {
     /// POMCP (Silver & Veness 2010).
     Pomcp,
+    /// AR-DESPOT (Somani et al. 2013; Ye et al. 2017).
+    Despot,
+}
+
+/// DESPOT's bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DespotBounds {
+    /// The MDP's values above; the rollout policy's value below.
+    Mdp,
+    /// `R_max / (1 - gamma)` above; the rollout policy's value below.
+    Trivial,
+    /// The MDP's values above; the best blind (fixed-action) policy below.
+    MdpBlind,
 }
 
 /// How the planner's belief is tracked.
@@ -53,9 +71,15 @@ pub struct OnlineArgs {
     /// Particles of the particle filter (`--belief particles`).
     #[arg(long, default_value_t = 1000)]
     pub particles: usize,
-    /// Rollout policy.
+    /// Rollout policy (POMCP's rollouts, DESPOT's default policy).
     #[arg(long, value_enum, default_value_t = RolloutKind::Random)]
     pub rollout: RolloutKind,
+    /// DESPOT's upper and lower bounds.
+    #[arg(long, value_enum, default_value_t = DespotBounds::Mdp)]
+    pub bounds: DespotBounds,
+    /// DESPOT's number of scenarios `K`.
+    #[arg(long, default_value_t = 500)]
+    pub scenarios: usize,
 }
 
 /// What an online evaluation found: the returns and the planning cost.
@@ -218,6 +242,10 @@ pub fn evaluate_online(
         RolloutKind::Mdp => Some(MdpValues::new(model, 1e-6).context("the MDP rollout policy")?),
         RolloutKind::Random => None,
     };
+    let rollouts = || match &mdp {
+        Some(m) => Rollouts::Mdp(m),
+        None => Rollouts::Random,
+    };
     match planner {
         OnlinePlanner::Pomcp => {
             let config = PomcpParams {
@@ -225,19 +253,54 @@ pub fn evaluate_online(
                 ..PomcpParams::default()
             }
             .check()?;
-            let pomcp = || match &mdp {
-                Some(m) => Pomcp::with_rollout(model, config.clone(), Rollouts::Mdp(m)),
-                None => Pomcp::with_rollout(model, config.clone(), Rollouts::Random),
-            };
-            match args.belief {
-                BeliefKind::Exact => run_agents(model, params, || {
-                    PlanningAgent::new(model, BeliefUpdater::new(model), pomcp())
-                }),
-                BeliefKind::Particles => {
-                    let filter = ParticleFilter::new(args.particles).context("--particles")?;
-                    run_agents(model, params, || PlanningAgent::new(model, filter.clone(), pomcp()))
-                }
+            with_filter(model, args, params, || {
+                Pomcp::with_rollout(model, config.clone(), rollouts())
+            })
+        }
+        OnlinePlanner::Despot => {
+            let config = DespotParams {
+                budget,
+                scenarios: args.scenarios,
+                ..DespotParams::default()
             }
+            .check()?;
+            let upper: Box<dyn ScenarioUpperBound<Pomdp> + Sync> = match args.bounds {
+                DespotBounds::Mdp | DespotBounds::MdpBlind => {
+                    Box::new(MdpUpperBound::new(model).context("the MDP upper bound")?)
+                }
+                DespotBounds::Trivial => Box::new(TrivialUpperBound::new(model, &config)?),
+            };
+            let lower: Box<dyn ScenarioLowerBound<Pomdp> + Sync> = match args.bounds {
+                DespotBounds::MdpBlind => Box::new(BlindLowerBound::new(model).context("the blind lower bound")?),
+                _ => Box::new(PolicyLowerBound::new(rollouts(), &config)),
+            };
+            // Checked once here, so that the agents' construction cannot fail.
+            Despot::with_bounds(model, config.clone(), &*upper, &*lower)?;
+            with_filter(model, args, params, || {
+                Despot::with_bounds(model, config.clone(), &*upper, &*lower)
+                    .unwrap_or_else(|e| unreachable!("checked above: {e}"))
+            })
+        }
+    }
+}
+
+/// Runs `planner()` with the belief filter the flags name.
+fn with_filter<P>(
+    model: &Pomdp,
+    args: &OnlineArgs,
+    params: &EvaluationConfig,
+    planner: impl Fn() -> P + Sync,
+) -> Result<OnlineOutcome>
+where
+    P: Planner<pomdp_core::Belief> + Planner<pomdp_core::ParticleBelief<usize>>,
+{
+    match args.belief {
+        BeliefKind::Exact => run_agents(model, params, || {
+            PlanningAgent::new(model, BeliefUpdater::new(model), planner())
+        }),
+        BeliefKind::Particles => {
+            let filter = ParticleFilter::new(args.particles).context("--particles")?;
+            run_agents(model, params, || PlanningAgent::new(model, filter.clone(), planner()))
         }
     }
 }

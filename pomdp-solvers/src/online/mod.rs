@@ -4,7 +4,7 @@
 //! | planner | algorithm |
 //! |---|---|
 //! | [`Pomcp`] | POMCP: UCT over histories with particle beliefs (Silver & Veness, "Monte-Carlo Planning in Large POMDPs", NIPS 2010) |
-//! | `Despot` | AR-DESPOT: anytime regularised search over K sampled scenarios (Somani, Ye, Hsu & Lee, NIPS 2013; Ye, Somani, Hsu & Lee, JAIR 58, 2017) |
+//! | [`Despot`] | AR-DESPOT: anytime regularised search over K sampled scenarios (Somani, Ye, Hsu & Lee, NIPS 2013; Ye, Somani, Hsu & Lee, JAIR 58, 2017) |
 //!
 //! A planner implements [`Planner`]: from a belief it returns an action
 //! within a [`StepBudget`], a number of simulations or a time per step.
@@ -23,10 +23,10 @@ use rand::Rng;
 
 use crate::error::{Error, Result};
 
-// DESPOTPLACEHOLDER pub mod despot;
+pub mod despot;
 pub mod pomcp;
 
-// DESPOTPLACEHOLDER pub use despot::{Despot, DespotConfig, DespotParams};
+pub use despot::{Despot, DespotConfig, DespotParams};
 pub use pomcp::{Pomcp, PomcpConfig, PomcpParams};
 
 /// How much planning each decision gets.
@@ -189,9 +189,8 @@ impl MdpValues {
     /// QMDP's vectors for `model`, iterated until within `precision` of
     /// the fixed point; [`Error::NeedsHorizon`] for an undiscounted model.
     pub fn new(model: &pomdp_core::Pomdp, precision: f64) -> Result<Self> {
-        use crate::run::{Budget, Solver, StepOutcome};
         let mut qmdp = crate::Qmdp::new(model, model.start_belief(), crate::Horizon::Infinite, precision)?;
-        while qmdp.step(&Budget::unlimited())? == StepOutcome::Continue {}
+        crate::bounds::run_within(&mut qmdp, &crate::run::Budget::unlimited())?;
         Ok(Self {
             q: qmdp.q_vectors().to_vec(),
         })

@@ -30,7 +30,14 @@
 //! use pomdp_solvers::online::{Planner, Pomcp, PomcpParams, StepBudget};
 //!
 //! let model = TigerParams::default().build()?;
-//! let config = PomcpParams { budget: StepBudget::simulations(5_000)?, ..PomcpParams::default() }.check()?;
+//! // New nodes valued at 0 rather than by random rollouts, which in Tiger
+//! // open doors at random (-45 a step).
+//! let config = PomcpParams {
+//!     budget: StepBudget::simulations(5_000)?,
+//!     rollout_depth: Some(0),
+//!     ..PomcpParams::default()
+//! }
+//! .check()?;
 //! let mut pomcp = Pomcp::new(&model, config);
 //! let mut rng = pomdp_core::seeded::stream(0, 0, 0);
 //! // At the uniform belief opening a door is worth -45 at once: listen.
