@@ -98,15 +98,63 @@ impl OnlineArgs {
     }
 }
 
-/// An agent that counts finished episodes for a progress bar and adds its
-/// planning totals to a shared sum when dropped.
-struct Counted<'a, A> {
+/// Sums of the planning totals of every agent, gathered as agents finish.
+#[derive(Default)]
+struct SharedTotals {
+    decisions: AtomicU64,
+    simulations: AtomicU64,
+    nanos: AtomicU64,
+}
+
+impl SharedTotals {
+    fn add(&self, t: PlanTotals) {
+        self.decisions.fetch_add(t.decisions, Ordering::Relaxed);
+        self.simulations.fetch_add(t.simulations, Ordering::Relaxed);
+        let nanos = u64::try_from(t.elapsed.as_nanos()).unwrap_or(u64::MAX);
+        self.nanos.fetch_add(nanos, Ordering::Relaxed);
+    }
+
+    fn get(&self) -> PlanTotals {
+        PlanTotals {
+            decisions: self.decisions.load(Ordering::Relaxed),
+            simulations: self.simulations.load(Ordering::Relaxed),
+            elapsed: std::time::Duration::from_nanos(self.nanos.load(Ordering::Relaxed)),
+        }
+    }
+}
+
+/// A planning agent that ticks a progress bar at each finished episode and
+/// adds its planning totals to a shared sum when dropped (at the end of its
+/// worker thread's share of the episodes).
+struct Tracked<'a, A: TotalsOf> {
     inner: A,
     bar: &'a ProgressBar,
+    sink: &'a SharedTotals,
     started: bool,
 }
 
-impl<A: Agent> Agent for Counted<'_, A> {
+trait TotalsOf: Agent {
+    fn totals_of(&self) -> PlanTotals;
+}
+
+impl<M, F, P> TotalsOf for PlanningAgent<'_, M, F, P>
+where
+    M: pomdp_core::GenerativePomdp + ?Sized,
+    F: pomdp_core::BeliefFilter<M>,
+    P: Planner<F::Belief>,
+{
+    fn totals_of(&self) -> PlanTotals {
+        self.totals()
+    }
+}
+
+impl<A: TotalsOf> Drop for Tracked<'_, A> {
+    fn drop(&mut self) {
+        self.sink.add(self.inner.totals_of());
+    }
+}
+
+impl<A: TotalsOf> Agent for Tracked<'_, A> {
     type Belief = A::Belief;
 
     fn name(&self) -> String {
@@ -134,78 +182,6 @@ impl<A: Agent> Agent for Counted<'_, A> {
     }
 }
 
-/// Sums of the planning totals of every agent, gathered as agents finish.
-#[derive(Default)]
-struct SharedTotals {
-    decisions: AtomicU64,
-    simulations: AtomicU64,
-    nanos: AtomicU64,
-}
-
-impl SharedTotals {
-    fn add(&self, t: PlanTotals) {
-        self.decisions.fetch_add(t.decisions, Ordering::Relaxed);
-        self.simulations.fetch_add(t.simulations, Ordering::Relaxed);
-        let nanos = u64::try_from(t.elapsed.as_nanos()).unwrap_or(u64::MAX);
-        self.nanos.fetch_add(nanos, Ordering::Relaxed);
-    }
-
-    fn get(&self) -> PlanTotals {
-        PlanTotals {
-            decisions: self.decisions.load(Ordering::Relaxed),
-            simulations: self.simulations.load(Ordering::Relaxed),
-            elapsed: std::time::Duration::from_nanos(self.nanos.load(Ordering::Relaxed)),
-        }
-    }
-}
-
-/// A planning agent that reports its totals when dropped (at the end of
-/// its worker thread's share of the episodes).
-struct Reporting<'a, A: TotalsOf> {
-    inner: A,
-    sink: &'a SharedTotals,
-}
-
-trait TotalsOf: Agent {
-    fn totals_of(&self) -> PlanTotals;
-}
-
-impl<M, F, P> TotalsOf for PlanningAgent<'_, M, F, P>
-where
-    M: pomdp_core::GenerativePomdp + ?Sized,
-    F: pomdp_core::BeliefFilter<M>,
-    P: pomdp_solvers::online::Planner<F::Belief>,
-{
-    fn totals_of(&self) -> PlanTotals {
-        self.totals()
-    }
-}
-
-impl<A: TotalsOf> Drop for Reporting<'_, A> {
-    fn drop(&mut self) {
-        self.sink.add(self.inner.totals_of());
-    }
-}
-
-impl<A: TotalsOf> Agent for Reporting<'_, A> {
-    type Belief = A::Belief;
-    fn name(&self) -> String {
-        self.inner.name()
-    }
-    fn reset(&mut self, rng: &mut dyn RngCore) -> pomdp_core::Result<()> {
-        self.inner.reset(rng)
-    }
-    fn act(&mut self, rng: &mut dyn RngCore) -> pomdp_core::Result<usize> {
-        self.inner.act(rng)
-    }
-    fn observe(&mut self, action: usize, observation: usize, rng: &mut dyn RngCore) -> pomdp_core::Result<()> {
-        self.inner.observe(action, observation, rng)
-    }
-    fn belief(&self) -> &A::Belief {
-        self.inner.belief()
-    }
-}
-
 /// Evaluates `agent()` on `model` under `params`, with a progress bar and
 /// the planners' totals.
 fn run_agents<A: TotalsOf>(
@@ -215,12 +191,10 @@ fn run_agents<A: TotalsOf>(
 ) -> Result<OnlineOutcome> {
     let bar = crate::cli::progress_bar(params.episodes as u64, "episodes");
     let sink = SharedTotals::default();
-    let report = pomdp_core::evaluate_agent(model, params, || Counted {
-        inner: Reporting {
-            inner: agent(),
-            sink: &sink,
-        },
+    let report = pomdp_core::evaluate_agent(model, params, || Tracked {
+        inner: agent(),
         bar: &bar,
+        sink: &sink,
         started: false,
     })?;
     bar.finish_and_clear();
