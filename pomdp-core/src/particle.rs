@@ -474,6 +474,6 @@ mod tests {
             },
         );
         let b = refilled.update(&m, &prior, 0, 1, &mut rng).unwrap();
-        assert_eq!(b.fraction(|&s| s == 1), 1.0);
+        assert!((b.fraction(|&s| s == 1) - 1.0).abs() < 1e-12);
     }
 }
