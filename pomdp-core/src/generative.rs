@@ -173,7 +173,23 @@ impl GenerativePomdp for Pomdp {
     }
 
     fn reward_range(&self) -> Option<(f64, f64)> {
-        let s = self.summary();
-        Some((s.reward_min, s.reward_max))
+        // Only the rewards: `summary` would also compare every observation
+        // matrix, and planners ask for this once per agent.
+        let (lo, hi) = (0..Pomdp::num_actions(self))
+            .flat_map(|a| self.reward_column(a).iter().copied())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(r), hi.max(r)));
+        Some((lo, hi))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::tests::tiger;
+
+    #[test]
+    fn an_explicit_models_reward_range_is_its_lowest_and_highest_reward() {
+        // Tiger: -100 for the tiger's door, 10 for the other, -1 to listen.
+        assert_eq!(GenerativePomdp::reward_range(&tiger()), Some((-100.0, 10.0)));
     }
 }
