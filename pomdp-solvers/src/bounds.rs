@@ -90,6 +90,29 @@ pub struct Greedy {
 impl Greedy {
     /// The rule for `model`: vector `a` is `R(., a)`, so the policy takes
     /// `argmax_a b . R(., a)`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_core::Belief;
+    /// use pomdp_solvers::{Budget, Greedy, Solver, StepOutcome};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let mut greedy = Greedy::new(&model);
+    /// assert_eq!(greedy.step(&Budget::unlimited())?, StepOutcome::Converged);
+    /// assert_eq!((greedy.status().lower, greedy.status().upper), (None, None));
+    /// let policy = greedy.policy();
+    /// // Unsure where the tiger is, listening (-1) beats either door
+    /// // (0.5 * 10 - 0.5 * 100 = -45)...
+    /// assert_eq!(policy.best_action(&model.start_belief()), model.action_index("listen")?);
+    /// // ...but where the tiger is on the left with probability 0.95, the
+    /// // right door is worth 0.95 * 10 - 0.05 * 100 = 4.5.
+    /// let left = Belief::from_dense(&[0.95, 0.05])?;
+    /// assert_eq!(policy.best_action(&left), model.action_index("open-right")?);
+    /// assert!((policy.vector_value(&left) - 4.5).abs() < 1e-12);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &impl Rewards) -> Self {
         let vectors: Vec<Vec<f64>> = (0..model.num_actions())
             .map(|a| model.reward_column(a).to_vec())
@@ -276,6 +299,28 @@ impl<'m, M: Rewards + Transitions> Qmdp<'m, M> {
     /// in every state and stops once within `precision` of the fixed
     /// point; a finite horizon `H` starts from zero and stops after `H`
     /// steps. An error if `precision` is not a positive number.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{Check, Error, Horizon, Qmdp, Solver, Termination, solve};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let mut qmdp = Qmdp::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+    /// solve(&mut qmdp, &Termination::default().check()?, &mut [])?;
+    /// // QMDP knows the state after one step: listening (-1), then opening
+    /// // the door without the tiger forever (10 / (1 - 0.95) = 200) gives
+    /// // -1 + 0.95 * 200 = 189, far above Tiger's optimum of 19.3714.
+    /// let upper = qmdp.status().upper.unwrap();
+    /// assert!((upper - 189.0).abs() < 1e-9);
+    /// assert!(Qmdp::new(&model, model.start_belief(), Horizon::Infinite, 0.0).is_err());
+    /// // Without a discount, the infinite horizon has no finite start.
+    /// let undiscounted = TigerParams { discount: 1.0, ..TigerParams::default() }.build()?;
+    /// let start = undiscounted.start_belief();
+    /// assert!(matches!(Qmdp::new(&undiscounted, start, Horizon::Infinite, 1e-3), Err(Error::NeedsHorizon)));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let state = VectorIteration::optimistic(SolverKind::Qmdp, model, start, horizon, precision)?;
         Ok(Self { model, state })
@@ -323,6 +368,28 @@ impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     /// The fast informed bound on `model`, read at `start`, with the same
     /// start and stopping rule as [`Qmdp::new`]. An error if `precision` is
     /// not a positive number.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{Check, Fib, Horizon, Qmdp, Solver, Termination, solve};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let rule = Termination::default().check()?;
+    /// let mut fib = Fib::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+    /// solve(&mut fib, &rule, &mut [])?;
+    /// let mut qmdp = Qmdp::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+    /// solve(&mut qmdp, &rule, &mut [])?;
+    /// let (fib, qmdp) = (fib.status().upper.unwrap(), qmdp.status().upper.unwrap());
+    /// // FIB knows the state only until a door resets it: listen (-1), open
+    /// // the door without the tiger (+10), and start over from the uniform
+    /// // belief, so x = -1 + 0.95 (10 + 0.95 x), x = 8.5 / 0.0975.
+    /// assert!((fib - 8.5 / 0.0975).abs() < 1e-3);
+    /// // Above Tiger's optimum, and no looser than QMDP's 189.
+    /// assert!(19.3714 <= fib && fib <= qmdp);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let state = VectorIteration::optimistic(SolverKind::Fib, model, start, horizon, precision)?;
         Ok(Self {
@@ -437,6 +504,27 @@ impl<'m, M: Rewards + Transitions> Blind<'m, M> {
     /// at `min_s R(s, a) / (1 - gamma)` and stops once within `precision` of
     /// the fixed point; a finite horizon `H` starts from zero and stops
     /// after `H` steps. An error if `precision` is not a positive number.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{Blind, Check, Horizon, Solver, Termination, solve};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let mut blind = Blind::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+    /// solve(&mut blind, &Termination::default().check()?, &mut [])?;
+    /// // The best blind policy listens forever: -1 / (1 - 0.95) = -20, below
+    /// // Tiger's optimum of 19.3714.
+    /// let lower = blind.status().lower.unwrap();
+    /// assert!((lower + 20.0).abs() < 1e-9);
+    /// // Opening the left door forever earns -45 a step on average from the
+    /// // uniform belief it resets to, -45 / (1 - 0.95) = -900 in all.
+    /// let open_left = &blind.vectors()[model.action_index("open-left")?];
+    /// assert!((open_left[0] - (-100.0 - 0.95 * 900.0)).abs() < 1e-3);
+    /// assert!((open_left[1] - (10.0 - 0.95 * 900.0)).abs() < 1e-3);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let gamma = model.discount();
         let state = VectorIteration::new(

@@ -264,6 +264,24 @@ pub enum SolverSettings {
 
 impl SolverSettings {
     /// The solver with its default parameters.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{BoundParams, Check, SolverKind, SolverSettings, Termination, solve};
+    ///
+    /// let settings = SolverSettings::new(SolverKind::Blind);
+    /// assert_eq!(settings, SolverSettings::Blind(BoundParams { precision: 1e-3 }));
+    /// assert_eq!(settings.kind(), SolverKind::Blind);
+    /// let model = TigerParams::default().build()?;
+    /// let mut blind = settings.check()?.build(&model, None)?;
+    /// let report = solve(blind.as_mut(), &Termination::default().check()?, &mut [])?.report;
+    /// // Listening forever, -1 / (1 - 0.95): a lower bound, and no upper one.
+    /// assert!((report.lower_bound.unwrap() + 20.0).abs() < 1e-9);
+    /// assert_eq!(report.upper_bound, None);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(kind: SolverKind) -> Self {
         match kind {
             SolverKind::Greedy => Self::Greedy,
@@ -339,6 +357,34 @@ impl SolverSettings {
 /// is not listed keeps nothing (so one set of assignments serves any
 /// choice of solvers), but its key must exist; an unnamed key must belong
 /// to a listed solver.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::{BoundParams, Check, SolverKind, SolverSettings, Termination, configure, solve};
+///
+/// let kinds = [SolverKind::Fib, SolverKind::Pbvi];
+/// // `hsvi.max_depth` names a solver that is not listed: checked, then dropped.
+/// let settings = configure(&kinds, ["precision=1e-4", "pbvi.expansions=4", "hsvi.max_depth=50"])?;
+/// assert_eq!(settings.len(), 2);
+/// assert_eq!(settings[0], SolverSettings::Fib(BoundParams { precision: 1e-4 }));
+/// let SolverSettings::Pbvi(pbvi) = &settings[1] else { panic!("{:?}", settings[1]) };
+/// assert_eq!((pbvi.precision, pbvi.expansions), (1e-4, 4));
+/// // Each solver of the list brackets Tiger's optimum of 19.3714.
+/// let model = TigerParams::default().build()?;
+/// let rule = Termination { max_iterations: Some(100), ..Termination::default() }.check()?;
+/// let mut bounds = Vec::new();
+/// for s in settings {
+///     let mut solver = s.check()?.build(&model, None)?;
+///     bounds.push(solve(solver.as_mut(), &rule, &mut [])?.report);
+/// }
+/// let (upper, lower) = (bounds[0].upper_bound.unwrap(), bounds[1].lower_bound.unwrap());
+/// assert!(lower <= 19.3714 + 1e-4 && 19.3714 <= upper);
+/// // A key that no listed solver has is an error.
+/// assert!(configure(&[SolverKind::Fib], ["expansions=4"]).is_err());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn configure<'a>(
     kinds: &[SolverKind],
     assignments: impl IntoIterator<Item = &'a str>,

@@ -142,6 +142,29 @@ impl<'m> Pbvi<'m> {
     /// [`Solver::init`]: until then its lower bound is one vector of
     /// `min R / (1 - gamma)` (zero for a finite horizon) and its upper bound
     /// `max R / (1 - gamma)` (infinite for a finite horizon).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{Check, Horizon, Pbvi, PbviParams, Solver, Termination, solve};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let config = PbviParams::default().check()?;
+    /// let mut pbvi = Pbvi::new(&model, config, Horizon::Infinite)?;
+    /// // Before the set-up: -100 / (1 - 0.95) below, 10 / (1 - 0.95) above.
+    /// let (lower, upper) = (pbvi.status().lower.unwrap(), pbvi.status().upper.unwrap());
+    /// assert!((lower + 2000.0).abs() < 1e-9 && (upper - 200.0).abs() < 1e-9);
+    /// let rule = Termination { max_iterations: Some(400), ..Termination::default() }.check()?;
+    /// let report = solve(&mut pbvi, &rule, &mut [])?.report;
+    /// let (lower, upper) = (report.lower_bound.unwrap(), report.upper_bound.unwrap());
+    /// // The lower bound rises from the blind policies' -20 to near Tiger's
+    /// // optimum of 19.3714; the upper bound is FIB's, 8.5 / 0.0975.
+    /// assert!(lower > 19.3 && lower <= 19.3714 + 1e-4, "{lower}");
+    /// assert!((upper - 8.5 / 0.0975).abs() < 1e-3);
+    /// assert!(pbvi.beliefs().len() > 1);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &'m Pomdp, config: PbviConfig, horizon: Horizon) -> Result<Self> {
         horizon.require_discount(model)?;
         let config = config.into_params();

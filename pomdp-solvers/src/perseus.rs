@@ -140,6 +140,29 @@ fn sample_beliefs(model: &Pomdp, config: &PerseusParams, budget: &Budget) -> Res
 impl<'m> Perseus<'m> {
     /// The solver, with its belief set and upper bound still to build in
     /// [`Solver::init`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{Check, Horizon, Perseus, PerseusParams, Solver, Termination, solve};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let config = PerseusParams { beliefs: 100, ..PerseusParams::default() }.check()?;
+    /// let mut perseus = Perseus::new(&model, config, Horizon::Infinite)?;
+    /// // Only b0, and the one vector -100 / (1 - 0.95), until the set-up.
+    /// assert_eq!(perseus.beliefs().len(), 1);
+    /// assert!((perseus.status().lower.unwrap() + 2000.0).abs() < 1e-9);
+    /// let rule = Termination { max_iterations: Some(1000), ..Termination::default() }.check()?;
+    /// let report = solve(&mut perseus, &rule, &mut [])?.report;
+    /// let (lower, upper) = (report.lower_bound.unwrap(), report.upper_bound.unwrap());
+    /// // The stages lift it to near Tiger's optimum of 19.3714, below FIB's
+    /// // upper bound of 8.5 / 0.0975.
+    /// assert!(lower > 19.3 && lower <= 19.3714 + 1e-4, "{lower}");
+    /// assert!((upper - 8.5 / 0.0975).abs() < 1e-3);
+    /// assert!(perseus.beliefs().len() > 1 && perseus.beliefs().len() <= 100);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &'m Pomdp, config: PerseusConfig, horizon: Horizon) -> Result<Self> {
         horizon.require_discount(model)?;
         let config = config.into_params();

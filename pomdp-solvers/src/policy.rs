@@ -111,6 +111,29 @@ pub struct AlphaVectorPolicy {
 impl AlphaVectorPolicy {
     /// A policy from the name of the solver that made it, what its vectors
     /// bound, and the vectors.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_core::Policy;
+    /// use pomdp_solvers::{AlphaVectorPolicy, Blind, BoundKind, Check, Horizon, Termination, solve};
+    ///
+    /// let model = TigerParams::default().build()?;
+    /// let b0 = model.start_belief();
+    /// let mut blind = Blind::new(&model, b0.clone(), Horizon::Infinite, 1e-3)?;
+    /// solve(&mut blind, &Termination::default().check()?, &mut [])?;
+    /// let policy = AlphaVectorPolicy::new("blind", BoundKind::Lower, blind.alpha_set());
+    /// policy.check_fits(&model)?;
+    /// // A lower bound is the policy's value: listening forever, -1 / (1 - 0.95).
+    /// assert_eq!(policy.best_action(&b0), model.action_index("listen")?);
+    /// assert!((policy.value(&b0).unwrap() + 20.0).abs() < 1e-9);
+    /// // The same vectors, not known to bound anything, report no value.
+    /// let unknown = AlphaVectorPolicy::new("blind", BoundKind::Unknown, blind.alpha_set());
+    /// assert_eq!(unknown.value(&b0), None);
+    /// assert_eq!(unknown.vector_value(&b0), policy.vector_value(&b0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(solver: impl Into<String>, bound: BoundKind, alphas: AlphaSet) -> Self {
         Self {
             solver: solver.into(),

@@ -311,6 +311,32 @@ pub struct Solution {
 /// Runs `solver`'s set-up, then its iterations until a termination rule
 /// fires, reporting to `observers`. When time runs out or the stop flag is
 /// set, the best policy so far is returned.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::{Check, Horizon, Qmdp, StopReason, Termination, solve};
+///
+/// let model = TigerParams::default().build()?;
+/// let b0 = model.start_belief();
+/// let mut qmdp = Qmdp::new(&model, b0.clone(), Horizon::Infinite, 1e-3)?;
+/// let solution = solve(&mut qmdp, &Termination::default().check()?, &mut [])?;
+/// let report = &solution.report;
+/// // QMDP on Tiger reaches its fixed point in one sweep (-1 + 0.95 * 200
+/// // at b0: listen, then the MDP's value) and sees no change in the next.
+/// assert_eq!((report.stop_reason, report.iterations), (StopReason::Converged, 2));
+/// assert_eq!(report.history.len(), 3);
+/// let upper = report.upper_bound.unwrap();
+/// assert!((upper - 189.0).abs() < 1e-9);
+/// assert!((solution.policy.vector_value(&b0) - upper).abs() < 1e-12);
+/// // A limit of one iteration stops the run before it converges.
+/// let mut qmdp = Qmdp::new(&model, b0, Horizon::Infinite, 1e-3)?;
+/// let once = Termination { max_iterations: Some(1), ..Termination::default() }.check()?;
+/// let report = solve(&mut qmdp, &once, &mut [])?.report;
+/// assert_eq!((report.stop_reason, report.iterations), (StopReason::IterationLimit, 1));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn solve(
     solver: &mut dyn Solver,
     termination: &TerminationRule,
