@@ -174,6 +174,31 @@ const UNNAMED_SOLVER: &str = "file";
 /// Writes pomdp-solve `.alpha` text, each entry printed so that it reads
 /// back to the same `f64`. The text is the vectors alone, as pomdp-solve
 /// reads them: the solver name and the bound kind are left out.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_core::Policy;
+/// use pomdp_solvers::policy_file::{parse_alpha, write_alpha};
+/// use pomdp_solvers::{Blind, BoundKind, Check, Horizon, Termination, solve};
+///
+/// let model = TigerParams::default().build()?;
+/// let mut blind = Blind::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+/// let policy = solve(&mut blind, &Termination::default().check()?, &mut [])?.policy;
+/// let text = write_alpha(&policy);
+/// // One vector per action: an action line, a vector line, a blank line.
+/// assert_eq!(text.lines().count(), 3 * 3);
+/// assert_eq!(text.lines().next(), Some("0"));
+/// let back = parse_alpha(&text, "blind.alpha")?;
+/// assert_eq!(back.alphas, policy.alphas);
+/// // The file does not say that the vectors are a lower bound.
+/// let b0 = model.start_belief();
+/// assert!((policy.value(&b0).unwrap() + 20.0).abs() < 1e-9);
+/// assert_eq!((back.bound, back.value(&b0)), (BoundKind::Unknown, None));
+/// assert_eq!(back.assuming(BoundKind::Lower)?.value(&b0), policy.value(&b0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn write_alpha(policy: &AlphaVectorPolicy) -> String {
     let mut out = String::new();
     for (a, v) in policy.alphas.iter() {
@@ -349,6 +374,26 @@ pub fn parse_sarsop_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> 
 /// Writes SARSOP `.policy` XML, with the solver name and the bound kind as
 /// the `solver` and `bound` attributes of `<Policy>` (no `bound` for
 /// [`BoundKind::Unknown`]); readers of SARSOP's format skip them.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::policy_file::{parse_sarsop_policy, write_sarsop_policy};
+/// use pomdp_solvers::{BoundKind, Check, Horizon, Qmdp, Termination, solve};
+///
+/// let model = TigerParams::default().build()?;
+/// let mut qmdp = Qmdp::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+/// let policy = solve(&mut qmdp, &Termination::default().check()?, &mut [])?.policy;
+/// let text = write_sarsop_policy(&policy);
+/// assert!(text.contains("solver=\"qmdp\" bound=\"upper\""), "{text}");
+/// assert!(text.contains("vectorLength=\"2\" numObsValue=\"1\" numVectors=\"3\""), "{text}");
+/// let back = parse_sarsop_policy(&text, "qmdp.policy")?;
+/// assert_eq!(back, policy);
+/// // QMDP's 189 at b0: listen, then the MDP's -1 + 0.95 * 200.
+/// assert!((back.vector_value(&model.start_belief()) - 189.0).abs() < 1e-9);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n");
     let _ = write!(
@@ -376,6 +421,26 @@ pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
 
 /// Reads a native `.ron` policy, solver name and bound kind included;
 /// `file` names it in error positions.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_core::Policy;
+/// use pomdp_solvers::policy_file::{parse_ron_policy, write_ron_policy};
+/// use pomdp_solvers::{Blind, BoundKind, Check, Horizon, Termination, solve};
+///
+/// let model = TigerParams::default().build()?;
+/// let mut blind = Blind::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+/// let policy = solve(&mut blind, &Termination::default().check()?, &mut [])?.policy;
+/// let back = parse_ron_policy(&write_ron_policy(&policy)?, "blind.ron")?;
+/// assert_eq!((back.solver.as_str(), back.bound), ("blind", BoundKind::Lower));
+/// assert_eq!(back.value(&model.start_belief()), policy.value(&model.start_belief()));
+/// // A malformed file is an error at its position.
+/// let error = parse_ron_policy("(solver: 1)", "bad.ron").unwrap_err();
+/// assert!(error.to_string().starts_with("bad.ron:1:"), "{error}");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn parse_ron_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     ron::from_str(text).map_err(|e| Error::PolicyFile {
         pos: SourcePos::of_ron(file, &e),
@@ -384,6 +449,26 @@ pub fn parse_ron_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
 }
 
 /// Writes a native `.ron` policy.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::policy_file::{parse_ron_policy, write_ron_policy};
+/// use pomdp_solvers::{Check, Fib, Horizon, Termination, solve};
+///
+/// let model = TigerParams::default().build()?;
+/// let mut fib = Fib::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+/// let policy = solve(&mut fib, &Termination::default().check()?, &mut [])?.policy;
+/// let text = write_ron_policy(&policy)?;
+/// assert!(text.contains("solver: \"fib\"") && text.contains("bound: Upper"), "{text}");
+/// // Every entry reads back to the same `f64`.
+/// let back = parse_ron_policy(&text, "fib.ron")?;
+/// assert_eq!(back, policy);
+/// // FIB's upper bound at b0, 8.5 / 0.0975, above Tiger's optimum of 19.3714.
+/// assert!((back.vector_value(&model.start_belief()) - 8.5 / 0.0975).abs() < 1e-3);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn write_ron_policy(policy: &AlphaVectorPolicy) -> Result<String> {
     ron::ser::to_string_pretty(policy, ron::ser::PrettyConfig::new().depth_limit(2))
         .map_err(|e| file_error("<ron>", 1, 1, e.to_string()))
@@ -393,6 +478,31 @@ pub fn write_ron_policy(policy: &AlphaVectorPolicy) -> Result<String> {
 /// not record what its vectors bound (any `.alpha` file, a `.policy` file
 /// of SARSOP's) reads as [`BoundKind::Unknown`]; see the
 /// [module documentation](self) and [`AlphaVectorPolicy::assuming`].
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::{
+///     AlphaVectorPolicy, BoundKind, Check, Error, Horizon, Qmdp, Termination, read_policy, solve, write_policy,
+/// };
+///
+/// let model = TigerParams::default().build()?;
+/// let mut qmdp = Qmdp::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+/// let policy = solve(&mut qmdp, &Termination::default().check()?, &mut [])?.policy;
+/// let path = std::env::temp_dir().join(format!("read-policy-{}.alpha", std::process::id()));
+/// write_policy(&policy, &path)?;
+/// let back = read_policy(&path);
+/// std::fs::remove_file(&path)?;
+/// // An `.alpha` file keeps the vectors, not what they bound.
+/// let back = back?;
+/// assert_eq!((back.solver.as_str(), back.bound), ("file", BoundKind::Unknown));
+/// assert_eq!(back.alphas, policy.alphas);
+/// assert_eq!(back.assuming(BoundKind::Upper)?, AlphaVectorPolicy { solver: "file".into(), ..policy });
+/// // A file that is not there is an error that names it.
+/// assert!(matches!(read_policy(&path), Err(Error::Io { path: p, .. }) if p == path));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn read_policy(path: impl AsRef<Path>) -> Result<AlphaVectorPolicy> {
     let path = path.as_ref();
     let format = PolicyFormat::from_path(path)?;
@@ -411,6 +521,30 @@ pub fn read_policy(path: impl AsRef<Path>) -> Result<AlphaVectorPolicy> {
 /// Writes a policy file, choosing the format by extension. `.ron` and
 /// `.policy` keep the solver name and the bound kind, `.alpha` the vectors
 /// only (see the [module documentation](self)).
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::{Check, Error, Horizon, Qmdp, Termination, read_policy, solve, write_policy};
+///
+/// let model = TigerParams::default().build()?;
+/// let mut qmdp = Qmdp::new(&model, model.start_belief(), Horizon::Infinite, 1e-3)?;
+/// let policy = solve(&mut qmdp, &Termination::default().check()?, &mut [])?.policy;
+/// // `.ron` and `.policy` files read back as the same policy.
+/// for extension in ["ron", "policy"] {
+///     let path = std::env::temp_dir().join(format!("write-policy-{}.{extension}", std::process::id()));
+///     write_policy(&policy, &path)?;
+///     let back = read_policy(&path);
+///     std::fs::remove_file(&path)?;
+///     assert_eq!(back?, policy);
+/// }
+/// // An extension that names no policy format is an error, before any file is written.
+/// let path = std::env::temp_dir().join(format!("write-policy-{}.txt", std::process::id()));
+/// assert!(matches!(write_policy(&policy, &path), Err(Error::UnsupportedExtension(_))));
+/// assert!(!path.exists());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn write_policy(policy: &AlphaVectorPolicy, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let text = match PolicyFormat::from_path(path)? {
