@@ -31,7 +31,7 @@ fn total_variation(p: &[f64], q: &[f64]) -> f64 {
 fn a_thousand_particles_track_the_exact_rocksample_belief_after_20_steps() {
     let model = rocksample_7_8();
     let k = 8;
-    let episodes = 10;
+    let episodes = 100;
     let mut distances = Vec::new();
     let mut marginal = Vec::new();
     let mut unfiltered = Vec::new();
@@ -77,15 +77,15 @@ fn a_thousand_particles_track_the_exact_rocksample_belief_after_20_steps() {
     eprintln!(
         "joint TV {mean} {distances:?}; worst marginal {mean_marginal} {marginal:?}; without updates {mean_unfiltered}"
     );
-    // Measured: 0.16 on average (0.005 to 0.18, and 0.92 in the episode
-    // whose true rock configuration none of the 1000 start particles
-    // held), against 0.98 for the particles left un-updated.
-    assert!(mean <= 0.25, "mean total variation {mean} over {distances:?}");
+    // Measured: 0.036 on average, against 0.97 for the particles left
+    // un-updated (the module docs of `pomdp_core::particle` give the other
+    // resampling thresholds).
+    assert!(mean <= 0.05, "mean total variation {mean} over {distances:?}");
     assert!(
         mean <= 0.5 * mean_unfiltered,
         "{mean} vs {mean_unfiltered} without updates"
     );
-    assert!(mean_marginal <= 0.2, "{marginal:?}");
+    assert!(mean_marginal <= 0.05, "{marginal:?}");
 }
 
 /// RockSample as a simulator, from the rules of Smith & Simmons (UAI 2004):

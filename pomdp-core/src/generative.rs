@@ -81,6 +81,16 @@ pub trait GenerativePomdp: Sync {
     /// A state drawn from the start distribution.
     fn initial_state(&self, rng: &mut dyn RngCore) -> Self::State;
 
+    /// `n` states to start a particle filter with: by default `n`
+    /// independent draws of [`GenerativePomdp::initial_state`]. A domain
+    /// that knows its start distribution can draw with less variance; the
+    /// explicit [`Pomdp`] samples it systematically, so that a state of
+    /// probability `p` gets `floor(n p)` or `ceil(n p)` particles and none
+    /// of weight at least `1 / n` is missed.
+    fn initial_states(&self, n: usize, rng: &mut dyn RngCore) -> Vec<Self::State> {
+        (0..n).map(|_| self.initial_state(rng)).collect()
+    }
+
     /// Takes `action` (below [`GenerativePomdp::num_actions`]) in `state`:
     /// draws the end state, the observation and the reward.
     fn step(&self, state: &Self::State, action: usize, rng: &mut dyn RngCore) -> Step<Self::State>;
@@ -149,6 +159,17 @@ impl GenerativePomdp for Pomdp {
         sample_index(start.iter().copied().enumerate(), total, rng)
     }
 
+    fn initial_states(&self, n: usize, rng: &mut dyn RngCore) -> Vec<usize> {
+        let (states, weights): (Vec<usize>, Vec<f64>) = self
+            .start()
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|&(_, p)| p > 0.0)
+            .unzip();
+        crate::particle::systematic_resample(&states, &weights, n, rng)
+    }
+
     fn step(&self, state: &usize, action: usize, rng: &mut dyn RngCore) -> Step {
         let (cols, vals) = self.transition(action).row(*state);
         let total = vals.iter().sum();
@@ -186,6 +207,17 @@ impl GenerativePomdp for Pomdp {
 mod tests {
     use super::*;
     use crate::model::tests::tiger;
+
+    #[test]
+    fn an_explicit_models_start_particles_are_systematic_draws() {
+        let m = tiger();
+        let mut rng = crate::seeded::stream(5, 0, 0);
+        // Tiger starts at (1/2, 1/2): 101 draws give 50 or 51 of each.
+        let states = m.initial_states(101, &mut rng);
+        let left = states.iter().filter(|&&s| s == 0).count();
+        assert_eq!(states.len(), 101);
+        assert!(left == 50 || left == 51, "{left}");
+    }
 
     #[test]
     fn an_explicit_models_reward_range_is_its_lowest_and_highest_reward() {

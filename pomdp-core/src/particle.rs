@@ -15,10 +15,21 @@
 //! domain has no likelihood (the rejection update of POMCP, Silver &
 //! Veness, NIPS 2010). The weights are kept from step to step, and the set
 //! is resampled to its size by systematic resampling only when its
-//! effective size `1 / sum w^2` falls below half the filter's: resampling
-//! at every step would lose states to drift alone (Doucet, Godsill &
-//! Andrieu, "On sequential Monte Carlo sampling methods for Bayesian
-//! filtering", Statistics and Computing 10, 2000).
+//! effective size `1 / sum w^2` falls below a quarter of the filter's:
+//! resampling at every step would lose states to drift alone (Doucet,
+//! Godsill & Andrieu, "On sequential Monte Carlo sampling methods for
+//! Bayesian filtering", Statistics and Computing 10, 2000). The start
+//! particles come from [`GenerativePomdp::initial_states`], which an
+//! explicit model samples systematically.
+//!
+//! Departures and measurements: Doucet et al. resample below half the
+//! size; this filter defaults to a quarter. On RockSample[7,8] (whose
+//! rocks never change), tracking 20 sensor readings with 1000 particles
+//! over 100 episodes (the `generative` integration test), the mean total
+//! variation from the exact belief was 0.072 at a half, 0.036 at a
+//! quarter, 0.025 at a tenth and 0.006 never resampling; with independent
+//! rather than systematic start draws it was 0.16 at a half (over 10
+//! episodes).
 //!
 //! **Particle depletion.** When no particle explains the observation the
 //! posterior is empty. A [`Reinvigoration`] hook, called at every
@@ -289,11 +300,15 @@ where
     }
 }
 
+/// The default [`ParticleFilter::with_resampling_threshold`].
+const DEFAULT_RESAMPLE_BELOW: f64 = 0.25;
+
 /// The bootstrap particle filter (see the module docs) with a fixed
 /// number of particles and a depletion remedy.
 #[derive(Debug, Clone)]
 pub struct ParticleFilter<R = NoReinvigoration> {
     particles: usize,
+    resample_below: f64,
     reinvigoration: R,
     weights: Vec<f64>,
 }
@@ -310,6 +325,7 @@ impl ParticleFilter {
         }
         Ok(Self {
             particles,
+            resample_below: DEFAULT_RESAMPLE_BELOW,
             reinvigoration: NoReinvigoration,
             weights: Vec::new(),
         })
@@ -321,9 +337,36 @@ impl<R> ParticleFilter<R> {
     pub fn with_reinvigoration<R2>(self, remedy: R2) -> ParticleFilter<R2> {
         ParticleFilter {
             particles: self.particles,
+            resample_below: self.resample_below,
             reinvigoration: remedy,
             weights: self.weights,
         }
+    }
+
+    /// The same filter resampling when the effective size falls below
+    /// `fraction` of its particles (default 1/4), in `[0, 1]`: 0 resamples
+    /// only when the set has lost particles (no particle explained the
+    /// observation, or the rejection update dropped some), 1 at every
+    /// step. [`Error::InvalidParameter`] outside `[0, 1]`.
+    ///
+    /// Where states do not change much between steps, each resampling
+    /// only adds sampling error; where they spread, resampling keeps the
+    /// particles where the mass is. See the module docs for measurements.
+    pub fn with_resampling_threshold(mut self, fraction: f64) -> Result<Self> {
+        if !(0.0..=1.0).contains(&fraction) {
+            return Err(Error::InvalidParameter(InvalidParameter {
+                name: "resampling threshold",
+                message: format!("{fraction} is not a fraction in [0, 1]"),
+            }));
+        }
+        self.resample_below = fraction;
+        Ok(self)
+    }
+
+    /// The fraction of the particles below which the effective size
+    /// triggers a resampling.
+    pub fn resampling_threshold(&self) -> f64 {
+        self.resample_below
     }
 
     /// The number of particles the filter keeps.
@@ -340,7 +383,7 @@ where
     type Belief = ParticleBelief<M::State>;
 
     fn initial_belief(&mut self, model: &M, rng: &mut dyn RngCore) -> Result<Self::Belief> {
-        ParticleBelief::new((0..self.particles).map(|_| model.initial_state(rng)).collect())
+        ParticleBelief::new(model.initial_states(self.particles, rng))
     }
 
     fn update(
@@ -368,12 +411,12 @@ where
                 self.weights.push(w);
             }
         }
-        // Resample only when the weights have degenerated (effective size
-        // below half the filter) or the set is not the filter's size:
-        // resampling at every step would lose states to drift alone.
+        // Resample only when the weights have degenerated or the set is
+        // not the filter's size: resampling at every step would lose
+        // states to drift alone.
         let total: f64 = self.weights.iter().sum();
         let squares: f64 = self.weights.iter().map(|w| (w / total).powi(2)).sum();
-        let degenerate = proposed.is_empty() || 1.0 / squares < 0.5 * n as f64;
+        let degenerate = proposed.is_empty() || 1.0 / squares < self.resample_below * n as f64;
         if !degenerate && proposed.len() == n {
             return ParticleBelief::weighted(proposed, &self.weights);
         }
@@ -390,7 +433,7 @@ where
 /// `n` draws from `states` in proportion to `weights` by systematic
 /// resampling (one uniform offset, `n` evenly spaced pointers), which
 /// keeps every state of weight at least `total / n`. Empty if `states` is.
-fn systematic_resample<S: Clone>(states: &[S], weights: &[f64], n: usize, rng: &mut dyn RngCore) -> Vec<S> {
+pub(crate) fn systematic_resample<S: Clone>(states: &[S], weights: &[f64], n: usize, rng: &mut dyn RngCore) -> Vec<S> {
     let total: f64 = weights.iter().sum();
     if states.is_empty() || total <= 0.0 {
         return Vec::new();
@@ -443,6 +486,36 @@ mod tests {
         let left = p.fraction(|&s| s == 0);
         assert!((left - 0.85).abs() < 0.015, "{left} vs {}", b.get(0));
         assert!((b.get(0) - 0.85).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_resampling_threshold_is_a_fraction_and_one_resamples_every_step() {
+        for bad in [-0.1, 1.5, f64::NAN] {
+            assert!(ParticleFilter::new(10).unwrap().with_resampling_threshold(bad).is_err());
+        }
+        let m = tiger();
+        let mut rng = stream(6, 0, 0);
+        let mut always = ParticleFilter::new(100)
+            .unwrap()
+            .with_resampling_threshold(1.0)
+            .unwrap();
+        let mut never = ParticleFilter::new(100)
+            .unwrap()
+            .with_resampling_threshold(0.0)
+            .unwrap();
+        let prior = always.initial_belief(&m, &mut rng).unwrap();
+        // One reading of 0.85 leaves weights 0.85 and 0.15 on 50 particles
+        // each: effective size 100 / (0.85^2 + 0.15^2) * (0.85 + 0.15)^2 / 2.
+        let kept = never.update(&m, &prior, 0, 0, &mut rng).unwrap();
+        let expected = 100.0 / (2.0 * (0.85f64.powi(2) + 0.15f64.powi(2)));
+        assert!(
+            (kept.effective_size() - expected).abs() < 1e-9,
+            "{}",
+            kept.effective_size()
+        );
+        let resampled = always.update(&m, &prior, 0, 0, &mut rng).unwrap();
+        assert_eq!(resampled.effective_size(), 100.0);
+        assert_eq!(resampled.particles().iter().filter(|&&s| s == 0).count(), 85);
     }
 
     #[test]

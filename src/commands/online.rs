@@ -80,6 +80,14 @@ pub struct OnlineArgs {
     /// DESPOT's number of scenarios `K`.
     #[arg(long, default_value_t = 500)]
     pub scenarios: usize,
+    /// POMCP's UCB1 exploration constant `c`; by default the range of
+    /// discounted returns the model's rewards allow over the search depth.
+    #[arg(long)]
+    pub exploration: Option<f64>,
+    /// POMCP's longest rollout below the tree, in steps (0 values new
+    /// nodes at 0); unlimited by default.
+    #[arg(long)]
+    pub rollout_depth: Option<usize>,
 }
 
 /// What an online evaluation found: the returns and the planning cost.
@@ -224,6 +232,8 @@ pub fn evaluate_online(
         OnlinePlanner::Pomcp => {
             let config = PomcpParams {
                 budget,
+                exploration: args.exploration,
+                rollout_depth: args.rollout_depth,
                 ..PomcpParams::default()
             }
             .check()?;
