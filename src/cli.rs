@@ -171,6 +171,17 @@ impl PipelineProgress for Bars {
     }
 }
 
+/// Sets the global thread pool's size from `--threads` (none: rayon's
+/// default, one thread per core).
+pub fn use_threads(threads: Option<usize>) -> Result<()> {
+    let Some(n) = threads else { return Ok(()) };
+    anyhow::ensure!(n >= 1, "--threads must be at least 1");
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+        .context("--threads: cannot start the thread pool")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -781,18 +781,19 @@ fn bench_quick_completes_and_every_bound_pair_is_ordered() {
     assert_eq!(
         lines.next(),
         Some(
-            "problem,solver,lower_bound,upper_bound,seconds,return_mean,return_ci_low,return_ci_high,alpha_vectors,peak_memory_mb"
+            "problem,solver,per_step,lower_bound,upper_bound,seconds,return_mean,return_ci_low,return_ci_high,alpha_vectors,peak_memory_mb"
         )
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     // Tiger and RockSample[4,4], all seven solvers.
     assert_eq!(rows.len(), 2 * 7, "{csv}");
     for r in &rows {
-        assert_eq!(r.len(), 10, "{r:?}");
-        if let (Ok(lo), Ok(hi)) = (r[2].parse::<f64>(), r[3].parse::<f64>()) {
+        assert_eq!(r.len(), 11, "{r:?}");
+        assert_eq!(r[2], "", "an offline solver has no per-step budget: {r:?}");
+        if let (Ok(lo), Ok(hi)) = (r[3].parse::<f64>(), r[4].parse::<f64>()) {
             assert!(lo <= hi + 1e-9, "{r:?}");
         }
-        let (mean, low, high): (f64, f64, f64) = (r[5].parse().unwrap(), r[6].parse().unwrap(), r[7].parse().unwrap());
+        let (mean, low, high): (f64, f64, f64) = (r[6].parse().unwrap(), r[7].parse().unwrap(), r[8].parse().unwrap());
         assert!(low <= mean && mean <= high, "{r:?}");
     }
     assert!(out.join("results.md").is_file() && out.join("bounds.svg").is_file());
@@ -806,6 +807,48 @@ fn bench_quick_completes_and_every_bound_pair_is_ordered() {
     ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("unknown solver"), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_adds_online_rows_with_their_budget_and_return_interval() {
+    let dir = scratch("bench-online");
+    let out = dir.join("online");
+    let o = pomdp(&[
+        "bench",
+        "--problems",
+        "tiger",
+        "--solvers",
+        "qmdp",
+        "--time-limit",
+        "1",
+        "--episodes",
+        "20",
+        "--online",
+        "pomcp,despot",
+        "--simulations",
+        "100",
+        "--scenarios",
+        "50",
+        "--online-episodes",
+        "5",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let solvers: Vec<&str> = rows.iter().map(|r| r[1]).collect();
+    assert_eq!(solvers, ["qmdp", "pomcp", "despot"], "{csv}");
+    for r in &rows[1..] {
+        assert_eq!(r[2], "100 simulations", "{r:?}");
+        assert_eq!((r[3], r[4], r[9]), ("", "", ""), "no bounds or vectors online: {r:?}");
+        let (mean, low, high): (f64, f64, f64) = (r[6].parse().unwrap(), r[7].parse().unwrap(), r[8].parse().unwrap());
+        // No planner beats Tiger's optimum, 19.3714 over an infinite
+        // horizon (less over the benchmark's 90 steps).
+        assert!(low <= mean && mean <= high && low <= 19.3714, "{r:?}");
+    }
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("| tiger | despot | 100 simulations |"), "{md}");
 }
 
 #[test]
@@ -844,9 +887,14 @@ fn evaluate_online_plans_tiger_and_reports_its_planning_cost() {
         );
         // Listening first beats opening a door blindly (-45 a step).
         assert!(v["mean"].as_f64().unwrap() > -10.0, "{v}");
-        // The same seed and budget give the same figures.
+        // The same seed and budget give the same figures, on one thread too.
         assert_eq!(json(&pomdp(&args))["mean"], v["mean"]);
+        let one_thread: Vec<&str> = args.iter().copied().chain(["--threads", "1"]).collect();
+        assert_eq!(json(&pomdp(&one_thread))["mean"], v["mean"]);
     }
+    let out = pomdp(&["evaluate", "gen:tiger", "--online", "pomcp", "--threads", "0"]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("--threads"), "{}", stderr(&out));
     // A policy file and --online are exclusive; a bad time is refused.
     let out = pomdp(&["evaluate", "gen:tiger", "--online", "pomcp", "--per-step", "inf"]);
     assert!(!out.status.success());

@@ -11,6 +11,7 @@ use pomdp_core::{EvaluationParams, Pomdp, evaluate};
 use pomdp_solvers::{Check, Progress, SolverConfig, SolverKind, Termination, solve};
 use serde::Serialize;
 
+use super::online::{OnlineArgs, OnlinePlanner, evaluate_online};
 use crate::cli::{SetArgs, fmt_opt, interrupt_flag, load_grasp_params, seed_grasp_params, time_limit};
 use crate::model_source::load;
 use crate::plots::{BoundSeries, bounds_against_time};
@@ -51,6 +52,17 @@ pub struct BenchArgs {
     #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long)]
     pub quick: bool,
+    /// Online planners to add as rows (comma-separated: pomcp, despot),
+    /// each planning `--per-step` seconds (or `--simulations`) at every
+    /// step of `--online-episodes` episodes.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub online: Vec<OnlinePlanner>,
+    /// Episodes per online planner and problem [default: 100; 20 with
+    /// --quick].
+    #[arg(long)]
+    pub online_episodes: Option<usize>,
+    #[command(flatten)]
+    pub planner: OnlineArgs,
 }
 
 /// One (problem, solver) row of the results.
@@ -58,6 +70,8 @@ pub struct BenchArgs {
 pub struct BenchRow {
     pub problem: String,
     pub solver: String,
+    /// An online planner's budget per step (`0.1 s`, `1000 simulations`).
+    pub per_step: Option<String>,
     pub lower_bound: Option<f64>,
     pub upper_bound: Option<f64>,
     pub seconds: f64,
@@ -132,6 +146,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .collect::<Result<Vec<SolverConfig>, _>>()?;
     let time_limit = time_limit(Some(args.time_limit.unwrap_or(if args.quick { 2.0 } else { 20.0 })))?;
     let episodes = args.episodes.unwrap_or(if args.quick { 100 } else { 500 });
+    let online_episodes = args.online_episodes.unwrap_or(if args.quick { 20 } else { 100 });
+    args.planner.budget()?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let stop = interrupt_flag();
     let mut rows = Vec::new();
@@ -175,6 +191,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 return_mean: Some(evaluation.mean),
                 return_ci_low: Some(evaluation.ci95.0),
                 return_ci_high: Some(evaluation.ci95.1),
+                per_step: None,
                 alpha_vectors: (report.alpha_vectors > 0).then_some(report.alpha_vectors),
                 peak_memory_mb: peak,
             });
@@ -188,19 +205,50 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             });
         }
         series.push((name.to_string(), curves));
+        let online = EvaluationParams {
+            episodes: online_episodes,
+            ..*mc
+        }
+        .check()?;
+        for &planner in &args.online {
+            if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                break;
+            }
+            eprintln!(
+                "{name}: {planner:?} online, {} a step, {online_episodes} episodes",
+                args.planner.budget_label()
+            );
+            reset_peak_memory();
+            let outcome = evaluate_online(&model, planner, &args.planner, &online)?;
+            let report = &outcome.report;
+            rows.push(BenchRow {
+                problem: name.to_string(),
+                solver: report.policy.clone(),
+                per_step: Some(args.planner.budget_label()),
+                lower_bound: None,
+                upper_bound: None,
+                seconds: outcome.totals.elapsed.as_secs_f64(),
+                return_mean: Some(report.mean),
+                return_ci_low: Some(report.ci95.0),
+                return_ci_high: Some(report.ci95.1),
+                alpha_vectors: None,
+                peak_memory_mb: peak_memory_mb(),
+            });
+        }
     }
     let mut csv = String::from(
-        "problem,solver,lower_bound,upper_bound,seconds,return_mean,return_ci_low,return_ci_high,alpha_vectors,peak_memory_mb\n",
+        "problem,solver,per_step,lower_bound,upper_bound,seconds,return_mean,return_ci_low,return_ci_high,alpha_vectors,peak_memory_mb\n",
     );
     let mut md = String::from(
-        "| problem | solver | lower | upper | seconds | return (95% CI) | alpha vectors | peak MB |\n|---|---|---|---|---|---|---|---|\n",
+        "| problem | solver | per step | lower | upper | seconds | return (95% CI) | alpha vectors | peak MB |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{}",
             r.problem,
             r.solver,
+            r.per_step.as_deref().unwrap_or(""),
             fmt(r.lower_bound),
             fmt(r.upper_bound),
             r.seconds,
@@ -212,9 +260,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         );
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.2} | {} [{}, {}] | {} | {} |",
+            "| {} | {} | {} | {} | {} | {:.2} | {} [{}, {}] | {} | {} |",
             r.problem,
             r.solver,
+            r.per_step.as_deref().unwrap_or("-"),
             fmt_opt(r.lower_bound, 4),
             fmt_opt(r.upper_bound, 4),
             r.seconds,

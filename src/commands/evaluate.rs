@@ -20,6 +20,10 @@ pub struct EvaluateArgs {
     pub policy: Option<PathBuf>,
     #[command(flatten)]
     pub run: super::episodes::EpisodeArgs,
+    /// Plan online at every step with this planner instead of reading a
+    /// policy file.
+    #[arg(long, value_enum)]
+    pub online: Option<OnlinePlanner>,
     #[command(flatten)]
     pub planner: super::online::OnlineArgs,
     /// Act by one-step lookahead on the policy's value function.
@@ -38,7 +42,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     let loaded = load(&args.model)?;
     print_warnings(&loaded.warnings);
     let model = &loaded.model;
-    let policy_path = match (&args.policy, args.planner.online) {
+    let policy_path = match (&args.policy, args.online) {
         (_, Some(planner)) => return run_online(args, &loaded.label, model, planner),
         (Some(p), None) => p,
         (None, None) => anyhow::bail!("give a policy file, or --online PLANNER"),
@@ -139,13 +143,11 @@ fn run_online(args: &EvaluateArgs, label: &str, model: &pomdp_core::Pomdp, plann
         println!("{}", serde_json::to_string(&value)?);
     } else {
         println!("model       {label}");
-        match args.planner.simulations {
-            Some(n) => println!("planner     {} online, {n} simulations per step", report.policy),
-            None => println!(
-                "planner     {} online, {} s per step",
-                report.policy, args.planner.per_step
-            ),
-        }
+        println!(
+            "planner     {} online, {} per step",
+            report.policy,
+            args.planner.budget_label()
+        );
         println!(
             "episodes    {} x up to {} steps, seed {}",
             report.episodes, report.horizon, report.seed

@@ -52,12 +52,10 @@ pub enum RolloutKind {
     Mdp,
 }
 
+/// The online planners' settings, shared by `evaluate --online` and
+/// `bench --online`.
 #[derive(Args, Debug, Clone)]
 pub struct OnlineArgs {
-    /// Plan online at every step with this planner instead of reading a
-    /// policy file.
-    #[arg(long, value_enum)]
-    pub online: Option<OnlinePlanner>,
     /// Planning time per step, in seconds.
     #[arg(long, default_value_t = 1.0, conflicts_with = "simulations")]
     pub per_step: f64,
@@ -75,7 +73,7 @@ pub struct OnlineArgs {
     #[arg(long, value_enum, default_value_t = RolloutKind::Random)]
     pub rollout: RolloutKind,
     /// DESPOT's upper and lower bounds.
-    #[arg(long, value_enum, default_value_t = DespotBounds::Mdp)]
+    #[arg(long, value_enum, default_value_t = DespotBounds::MdpBlind)]
     pub bounds: DespotBounds,
     /// DESPOT's number of scenarios `K`.
     #[arg(long, default_value_t = 500)]
@@ -97,6 +95,14 @@ pub struct OnlineOutcome {
 }
 
 impl OnlineArgs {
+    /// The per-step budget as text: `0.1 s` or `1000 simulations`.
+    pub fn budget_label(&self) -> String {
+        match self.simulations {
+            Some(n) => format!("{n} simulations"),
+            None => format!("{} s", self.per_step),
+        }
+    }
+
     /// The per-step budget the flags give.
     pub fn budget(&self) -> Result<StepBudget> {
         Ok(match self.simulations {

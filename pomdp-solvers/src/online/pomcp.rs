@@ -18,7 +18,16 @@
 //!   the paper's particle reinvigoration;
 //! - the exploration constant defaults to the range of returns the
 //!   rewards allow over the search depth; the paper takes the range of
-//!   returns seen in preliminary runs. It can be set;
+//!   returns seen in preliminary runs. It can be set, and the best value
+//!   depends on the domain. With random rollouts (200 episodes of Tiger,
+//!   20 of RockSample[7,8], up to 90 steps):
+//!
+//!   | `c` | Tiger, 2 000 simulations | RockSample[7,8], 20 000 |
+//!   |---|---|---|
+//!   | 20 | -245.4 ± 9.2 | 9.7 ± 1.1 |
+//!   | 110 (one step's range in both) | -63.1 ± 5.1 | 8.8 ± 0.9 |
+//!   | 500 | -9.5 ± 0.4 | |
+//!   | 2 178 (the default in both) | 10.3 ± 1.9 | 4.5 ± 0.9 |
 //! - the search depth stops where `gamma^d` falls below
 //!   [`PomcpParams::discount_epsilon`], capped at [`PomcpParams::max_depth`].
 //!
