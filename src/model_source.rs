@@ -29,6 +29,10 @@ pub const GENERATED: &[(&str, &str)] = &[
         "RockSample[N, K] with the sensor's half-efficiency distance D, e.g. gen:rocksample-7-8-20 (the published instance)",
     ),
     (
+        "rocksample-N-K-D-stay",
+        "the same, where an illegal move or sample costs -100 and leaves the rover in place instead of ending the episode (the DESPOT authors' C++ rules)",
+    ),
+    (
         "random-S-A-O",
         "a seeded random model with S states, A actions, O observations (5 successors, 3 observations per state, seed 0)",
     ),
@@ -82,9 +86,14 @@ fn generate(name: &str) -> Result<Pomdp> {
     if let Some(v) = numbers(name, "rocksample", 2) {
         return Ok(pomdp_classic::rocksample::RockSampleParams::new(v[0], v[1]).build()?);
     }
-    if let Some(v) = numbers(name, "rocksample", 3) {
+    let (base, stay) = match name.strip_suffix("-stay") {
+        Some(base) => (base, true),
+        None => (name, false),
+    };
+    if let Some(v) = numbers(base, "rocksample", 3) {
         return Ok(pomdp_classic::rocksample::RockSampleParams {
             half_efficiency_distance: Some(v[2] as f64),
+            illegal_actions_stay: stay,
             ..pomdp_classic::rocksample::RockSampleParams::new(v[0], v[1])
         }
         .build()?);

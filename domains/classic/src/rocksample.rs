@@ -8,7 +8,9 @@
 //!
 //! - Moving east off the grid gives +10 and ends in an absorbing terminal
 //!   state; moving off any other edge, or sampling where there is no rock,
-//!   gives -100 and ends there too.
+//!   gives -100 and ends there too (or, with
+//!   [`RockSampleParams::illegal_actions_stay`], leaves the state as it
+//!   was).
 //! - Sampling a rock gives +10 if it is good and -10 if it is bad, and the
 //!   rock becomes bad.
 //! - `check-i` reads rock `i` correctly with probability `(1 + e^-d) / 2`,
@@ -94,6 +96,13 @@ pub struct RockSampleParams {
     /// benchmark form `(1 + e^-d) / 2`. Must be positive and finite.
     #[cfg_attr(feature = "cli", arg(long = "half-efficiency"))]
     pub half_efficiency_distance: Option<f64>,
+    /// When true, a move off the north, south or west edge, or a sample
+    /// where there is no rock, costs -100 and leaves the rover where it
+    /// was, as in the DESPOT authors' C++ RockSample (Somani et al., NIPS
+    /// 2013), instead of ending the episode as in the zmdp encoding. The
+    /// optimal policies of both avoid such actions.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub illegal_actions_stay: bool,
 }
 
 impl Default for RockSampleParams {
@@ -104,6 +113,7 @@ impl Default for RockSampleParams {
             seed: 0,
             discount: 0.95,
             half_efficiency_distance: None,
+            illegal_actions_stay: false,
         }
     }
 }
@@ -258,10 +268,12 @@ impl RockSample {
                         (SOUTH, y.checked_sub(1).map(|y| (x, y))),
                         (WEST, x.checked_sub(1).map(|x| (x, y))),
                     ];
+                    let illegal = if self.illegal_actions_stay { s } else { terminal };
                     for (a, to) in moves {
                         match to {
                             Some((x2, y2)) => next[a][s] = index(x2, y2, mask),
-                            None => rewards[a][s] = if a == EAST { 10.0 } else { -100.0 },
+                            None if a == EAST => rewards[a][s] = 10.0,
+                            None => (next[a][s], rewards[a][s]) = (illegal, -100.0),
                         }
                     }
                     for i in 0..k {
@@ -273,7 +285,7 @@ impl RockSample {
                             rewards[sample][s] = if good { 10.0 } else { -10.0 };
                             next[sample][s] = index(x, y, mask & !(1 << i));
                         }
-                        None => rewards[sample][s] = -100.0,
+                        None => (next[sample][s], rewards[sample][s]) = (illegal, -100.0),
                     }
                 }
             }
@@ -385,6 +397,36 @@ mod tests {
             assert_eq!(m.transition(act).row(terminal).0, &[terminal as u32]);
             assert_eq!(m.reward(terminal, act), 0.0);
         }
+    }
+
+    #[test]
+    fn illegal_actions_can_cost_without_ending_the_episode() {
+        let m = RockSampleParams {
+            illegal_actions_stay: true,
+            ..RockSampleParams::new(4, 4)
+        }
+        .build()
+        .unwrap();
+        let s = |name: &str| m.state_index(name).unwrap();
+        let a = |name: &str| m.action_index(name).unwrap();
+        let terminal = m.state_index("terminal").unwrap();
+        for (state, action) in [
+            ("x0y0-BBBB", "west"),
+            ("x0y3-BBBB", "north"),
+            ("x2y0-GBGB", "south"),
+            ("x0y2-GGGG", "sample"),
+        ] {
+            assert_eq!(m.reward(s(state), a(action)), -100.0, "{state} {action}");
+            assert_eq!(
+                m.transition(a(action)).row(s(state)).0,
+                &[s(state) as u32],
+                "{state} {action}"
+            );
+        }
+        // The exit is unchanged: +10 and the end.
+        assert_eq!(m.reward(s("x3y0-BBBB"), a("east")), 10.0);
+        assert_eq!(m.transition(a("east")).row(s("x3y0-BBBB")).0, &[terminal as u32]);
+        assert!(m.is_terminal(terminal));
     }
 
     #[test]
