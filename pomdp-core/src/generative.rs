@@ -171,13 +171,32 @@ impl GenerativePomdp for Pomdp {
     }
 
     fn step(&self, state: &usize, action: usize, rng: &mut dyn RngCore) -> Step {
+        // A row with one outcome (deterministic moves, an observation that
+        // is certain) takes no draw: simulators spend most of their steps
+        // on such rows.
         let (cols, vals) = self.transition(action).row(*state);
-        let total = vals.iter().sum();
-        let next_state = sample_index(cols.iter().map(|&c| c as usize).zip(vals.iter().copied()), total, rng);
+        let next_state = match cols {
+            [only] => *only as usize,
+            _ => sample_index(
+                cols.iter().map(|&c| c as usize).zip(vals.iter().copied()),
+                vals.iter().sum(),
+                rng,
+            ),
+        };
         let b = self.observation(action);
         let no = self.num_observations();
-        let total = (0..no).map(|o| b.get(next_state, o)).sum();
-        let observation = sample_index((0..no).map(|o| (o, b.get(next_state, o))), total, rng);
+        let (mut total, mut outcomes, mut last) = (0.0, 0, 0);
+        for o in 0..no {
+            let p = b.get(next_state, o);
+            if p > 0.0 {
+                (total, outcomes, last) = (total + p, outcomes + 1, o);
+            }
+        }
+        let observation = if outcomes == 1 {
+            last
+        } else {
+            sample_index((0..no).map(|o| (o, b.get(next_state, o))), total, rng)
+        };
         Step {
             next_state,
             observation,

@@ -111,6 +111,14 @@ impl BeliefFilter<Pomdp> for BeliefUpdater<'_> {
 pub trait SampleBelief<S> {
     /// A state drawn from the belief.
     fn sample_state(&self, rng: &mut dyn RngCore) -> S;
+
+    /// A sampler for many draws from the same belief, such as a planner's
+    /// simulations at one decision: by default
+    /// [`SampleBelief::sample_state`]; a belief whose single draw is
+    /// costly builds a table once instead.
+    fn sampler(&self) -> impl Fn(&mut dyn RngCore) -> S + '_ {
+        move |rng| self.sample_state(rng)
+    }
 }
 
 impl<S: Clone> SampleBelief<S> for ParticleBelief<S> {
@@ -124,6 +132,26 @@ impl<S: Clone> SampleBelief<S> for ParticleBelief<S> {
 impl SampleBelief<usize> for Belief {
     fn sample_state(&self, rng: &mut dyn RngCore) -> usize {
         crate::generative::sample_index(self.iter(), self.probs().iter().sum(), rng)
+    }
+
+    /// Cumulative probabilities over the support, searched by bisection:
+    /// O(log support) per draw.
+    fn sampler(&self) -> impl Fn(&mut dyn RngCore) -> usize + '_ {
+        let mut acc = 0.0;
+        let cumulative: Vec<f64> = self
+            .probs()
+            .iter()
+            .map(|p| {
+                acc += p;
+                acc
+            })
+            .collect();
+        let states = self.indices();
+        move |rng| {
+            let u = rng.random::<f64>() * acc;
+            let i = cumulative.partition_point(|&c| c <= u);
+            states.get(i).or(states.last()).map_or(0, |&s| s as usize)
+        }
     }
 }
 

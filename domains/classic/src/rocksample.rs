@@ -223,6 +223,74 @@ impl RockSample {
         rocks
     }
 
+    /// The probability that checking the rock at `rock` from `cell` reads
+    /// it right: `(1 + eta) / 2` with `eta = 2^(-d / d0)`, or `e^-d`
+    /// without a half-efficiency distance.
+    fn check_accuracy(&self, cell: Cell, rock: Cell) -> f64 {
+        let d = ((cell.0 as f64 - rock.0 as f64).powi(2) + (cell.1 as f64 - rock.1 as f64).powi(2)).sqrt();
+        let efficiency = match self.half_efficiency_distance {
+            Some(d0) => (-d / d0).exp2(),
+            None => (-d).exp(),
+        };
+        0.5 * (1.0 + efficiency)
+    }
+
+    /// The same problem as a simulator ([`RockSampleSim`]), with the
+    /// state indices, actions and observations of [`RockSample::build`]'s
+    /// model but no tables over the states: what online planners step
+    /// through millions of times.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::rocksample::RockSampleParams;
+    /// use pomdp_core::{Check, GenerativePomdp};
+    /// use pomdp_core::seeded::stream;
+    ///
+    /// let problem = RockSampleParams::new(4, 4).check()?;
+    /// let (model, sim) = (problem.build()?, problem.simulator());
+    /// // Sampling rock 0 at (3, 1) while it is good, in both forms.
+    /// let on_good = model.state_index("x3y1-GBBB")?;
+    /// let sample = model.action_index("sample")?;
+    /// let step = sim.step(&on_good, sample, &mut stream(0, 0, 0));
+    /// assert_eq!((step.reward, step.next_state), (10.0, model.state_index("x3y1-BBBB")?));
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
+    pub fn simulator(&self) -> RockSampleSim {
+        let (n, k) = (self.n, self.k);
+        let rocks = self.layout();
+        let cells = n * n;
+        let mut moves = vec![None; cells * 4];
+        let mut rock_at = vec![None; cells];
+        let mut accuracy = vec![0.0; cells * k];
+        for x in 0..n {
+            for y in 0..n {
+                let cell = x * n + y;
+                let to = [
+                    (y + 1 < n).then(|| x * n + y + 1),
+                    (x + 1 < n).then(|| (x + 1) * n + y),
+                    y.checked_sub(1).map(|y| x * n + y),
+                    x.checked_sub(1).map(|x| x * n + y),
+                ];
+                moves[cell * 4..cell * 4 + 4].copy_from_slice(&to);
+                rock_at[cell] = rocks.iter().position(|&r| r == (x, y));
+                for (i, &rock) in rocks.iter().enumerate() {
+                    accuracy[cell * k + i] = self.check_accuracy((x, y), rock);
+                }
+            }
+        }
+        RockSampleSim {
+            k,
+            start_cell: n / 2,
+            terminal: cells << k,
+            discount: self.discount,
+            illegal_actions_stay: self.illegal_actions_stay,
+            moves,
+            rock_at,
+            accuracy,
+        }
+    }
+
     /// Builds the model. State `(x, y, rocks)` is named `x{x}y{y}-{rocks}`,
     /// `rocks` one letter per rock, `G` (good) or `B` (bad), rock 0 first,
     /// and has index `(x n + y) 2^k + mask`, bit `i` of `mask` set when rock
@@ -304,13 +372,7 @@ impl RockSample {
                     return if o == 0 { 1.0 } else { 0.0 };
                 }
                 let (cell, mask) = (s / masks, s % masks);
-                let (x, y) = (cell / n, cell % n);
-                let d = ((x as f64 - rx as f64).powi(2) + (y as f64 - ry as f64).powi(2)).sqrt();
-                let efficiency = match self.half_efficiency_distance {
-                    Some(d0) => (-d / d0).exp2(),
-                    None => (-d).exp(),
-                };
-                let correct = 0.5 * (1.0 + efficiency);
+                let correct = self.check_accuracy((cell / n, cell % n), (rx, ry));
                 let good = mask >> i & 1 == 1;
                 let p_good = if good { correct } else { 1.0 - correct };
                 if o == 1 { p_good } else { 1.0 - p_good }
@@ -347,6 +409,114 @@ impl RockSample {
         })?;
         // Marked, so that simulated episodes end when the rover leaves.
         Ok(model.with_terminal_states(&[terminal])?)
+    }
+}
+
+/// RockSample as a simulator ([`RockSample::simulator`]): states are the
+/// explicit model's indices, `(x n + y) 2^k + mask` and the terminal state
+/// `n^2 2^k`, and a step decodes them with a few small tables (moves, rock
+/// cells, check accuracies) instead of reading `|S| x |A|` tables.
+#[derive(Debug, Clone)]
+pub struct RockSampleSim {
+    k: usize,
+    start_cell: usize,
+    terminal: usize,
+    discount: f64,
+    illegal_actions_stay: bool,
+    /// The cell north, east, south and west of each cell, where there is
+    /// one.
+    moves: Vec<Option<usize>>,
+    rock_at: Vec<Option<usize>>,
+    /// `accuracy[cell k + i]`: the probability that checking rock `i` from
+    /// `cell` reads it right.
+    accuracy: Vec<f64>,
+}
+
+impl RockSampleSim {
+    /// The rover's cell `x n + y` and the good rocks' mask of a
+    /// non-terminal state.
+    fn decode(&self, state: usize) -> (usize, usize) {
+        (state >> self.k, state & ((1 << self.k) - 1))
+    }
+
+    /// The state an illegal move or sample leads to: the same state, or
+    /// the end.
+    fn after_illegal(&self, state: usize) -> usize {
+        if self.illegal_actions_stay {
+            state
+        } else {
+            self.terminal
+        }
+    }
+}
+
+impl pomdp_core::GenerativePomdp for RockSampleSim {
+    type State = usize;
+
+    fn num_actions(&self) -> usize {
+        self.k + 5
+    }
+
+    fn discount(&self) -> f64 {
+        self.discount
+    }
+
+    fn initial_state(&self, rng: &mut dyn rand::RngCore) -> usize {
+        let mask = rng.random_range(0..1usize << self.k);
+        (self.start_cell << self.k) | mask
+    }
+
+    fn step(&self, state: &usize, action: usize, rng: &mut dyn rand::RngCore) -> pomdp_core::Step {
+        let s = *state;
+        let step = |next_state, observation, reward| pomdp_core::Step {
+            next_state,
+            observation,
+            reward,
+        };
+        if s >= self.terminal {
+            return step(self.terminal, 0, 0.0);
+        }
+        let (cell, mask) = self.decode(s);
+        let k = self.k;
+        match action {
+            EAST if self.moves[cell * 4 + EAST].is_none() => step(self.terminal, 0, 10.0),
+            NORTH..=WEST => match self.moves[cell * 4 + action] {
+                Some(to) => step((to << k) | mask, 0, 0.0),
+                None => step(self.after_illegal(s), 0, -100.0),
+            },
+            a if a >= 4 && a < 4 + k => {
+                let i = a - 4;
+                let good = mask >> i & 1 == 1;
+                let right = rng.random::<f64>() < self.accuracy[cell * k + i];
+                step(s, usize::from(good == right), 0.0)
+            }
+            _ => match self.rock_at[cell] {
+                Some(i) if mask >> i & 1 == 1 => step(s & !(1 << i), 0, 10.0),
+                Some(_) => step(s, 0, -10.0),
+                None => step(self.after_illegal(s), 0, -100.0),
+            },
+        }
+    }
+
+    fn is_terminal(&self, state: &usize) -> bool {
+        *state >= self.terminal
+    }
+
+    fn observation_likelihood(&self, action: usize, next_state: &usize, observation: usize) -> Option<f64> {
+        let check = action.checked_sub(4).filter(|&i| i < self.k);
+        Some(match check {
+            Some(i) if *next_state < self.terminal => {
+                let (cell, mask) = self.decode(*next_state);
+                let p_right = self.accuracy[cell * self.k + i];
+                let p_good = if mask >> i & 1 == 1 { p_right } else { 1.0 - p_right };
+                if observation == 1 { p_good } else { 1.0 - p_good }
+            }
+            _ => f64::from(u8::from(observation == 0)),
+        })
+    }
+
+    fn reward_range(&self) -> Option<(f64, f64)> {
+        Some((-100.0, 10.0))
     }
 }
 
@@ -396,6 +566,44 @@ mod tests {
         for act in 0..m.num_actions() {
             assert_eq!(m.transition(act).row(terminal).0, &[terminal as u32]);
             assert_eq!(m.reward(terminal, act), 0.0);
+        }
+    }
+
+    #[test]
+    fn the_simulator_steps_as_the_explicit_model_does() {
+        use pomdp_core::GenerativePomdp;
+        for stay in [false, true] {
+            for (n, k, d0) in [(4, 4, None), (5, 7, Some(20.0)), (3, 2, Some(4.0))] {
+                let problem = RockSampleParams {
+                    half_efficiency_distance: d0,
+                    illegal_actions_stay: stay,
+                    ..RockSampleParams::new(n, k)
+                }
+                .check()
+                .unwrap();
+                let (m, sim) = (problem.build().unwrap(), problem.simulator());
+                let mut rng = pomdp_core::seeded::stream(1, 0, 0);
+                assert_eq!(GenerativePomdp::num_actions(&sim), m.num_actions());
+                for s in 0..m.num_states() {
+                    assert_eq!(GenerativePomdp::is_terminal(&sim, &s), m.is_terminal(s), "{s}");
+                    if m.is_terminal(s) {
+                        continue;
+                    }
+                    for a in 0..m.num_actions() {
+                        // Every transition is deterministic.
+                        let step = sim.step(&s, a, &mut rng);
+                        assert_eq!(m.transition(a).row(s).0, &[step.next_state as u32], "{s} {a}");
+                        assert_eq!(step.reward, m.reward(s, a), "{s} {a}");
+                        for o in 0..2 {
+                            let p = sim.observation_likelihood(a, &step.next_state, o).unwrap();
+                            let q = m.observation(a).get(step.next_state, o);
+                            assert!((p - q).abs() < 1e-15, "{s} {a} {o}: {p} vs {q}");
+                        }
+                    }
+                }
+                let start = sim.initial_state(&mut rng);
+                assert!(m.start()[start] > 0.0);
+            }
         }
     }
 

@@ -361,8 +361,9 @@ where
         let root = self.new_node();
         self.expand(root);
         let mut done = 0;
+        let draw = belief.sampler();
         while !deadline.exhausted(done) && self.nodes.len() < (NONE - 1) as usize {
-            let s = belief.sample_state(rng);
+            let s = draw(rng);
             self.simulate(&s, root, 0, rng);
             done += 1;
         }
