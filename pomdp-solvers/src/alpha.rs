@@ -219,6 +219,44 @@ impl AlphaSet {
         }
     }
 
+    /// Adds `other`'s vectors, keeping the set free of pointwise-dominated
+    /// vectors: a new vector that a kept one dominates is left out, and kept
+    /// vectors that a new one dominates leave. The value at every belief
+    /// becomes the larger of the two sets' values.
+    ///
+    /// Point-based solvers keep the union of every stage's vectors this
+    /// way, so that each vector's continuations, the vectors of the stage
+    /// before, stay in the policy (or are replaced by vectors at least as
+    /// large everywhere): the greedy policy on the union then earns at least
+    /// the union's value at every belief.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_solvers::AlphaSet;
+    ///
+    /// let mut kept = AlphaSet::from_vectors(2, [(0, vec![1.0, 0.0]), (1, vec![0.0, 1.0])])?;
+    /// let stage = AlphaSet::from_vectors(2, [(2, vec![0.5, 0.5]), (0, vec![2.0, 0.0])])?;
+    /// kept.absorb(&stage);
+    /// // (2, 0) replaces (1, 0); (0.5, 0.5) is dominated by nothing and stays.
+    /// let vectors: Vec<(usize, Vec<f64>)> = kept.iter().map(|(a, v)| (a, v.to_vec())).collect();
+    /// assert_eq!(vectors, [(1, vec![0.0, 1.0]), (2, vec![0.5, 0.5]), (0, vec![2.0, 0.0])]);
+    /// # Ok::<(), pomdp_solvers::Error>(())
+    /// ```
+    pub fn absorb(&mut self, other: &AlphaSet) {
+        let dominates = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
+        for (action, v) in other.iter() {
+            if (0..self.len()).any(|k| dominates(self.vector(k), v)) {
+                continue;
+            }
+            let dominated: Vec<bool> = (0..self.len()).map(|k| dominates(v, self.vector(k))).collect();
+            if dominated.contains(&true) {
+                self.retain_indices(|k| !dominated[k]);
+            }
+            self.push(action, v);
+        }
+    }
+
     /// Removes every vector that another vector dominates pointwise (at
     /// least as large in every state). Of equal vectors the first stays.
     /// Quadratic in the set size, so meant for sets of modest size.

@@ -12,6 +12,16 @@
 //! so the lower bound never falls; and the backups of a sweep run in
 //! parallel over beliefs, each with its own work, so the result does not
 //! depend on the thread count.
+//!
+//! The policy handed out, and the lower bound reported at `b0`, are the
+//! union of every iteration's vectors for the infinite horizon, pruned of
+//! pointwise-dominated ones ([`AlphaSet::absorb`]), not the last
+//! iteration's alone: a vector's plan continues with the vectors it was
+//! backed up from, and only a policy that keeps them (or vectors at least
+//! as large everywhere) is sure to earn the vector's value. With the last
+//! iteration's vectors alone, a policy could earn far less than its
+//! bound (RockSample[4,4]: a bound of 17.23, 4.29 earned; the integration
+//! test `bounds_earned` checks every solver on the corpus).
 
 use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 use rayon::prelude::*;
@@ -93,6 +103,10 @@ pub struct Pbvi<'m> {
     /// The current value at each belief.
     values: Vec<f64>,
     alphas: AlphaSet,
+    /// The policy's vectors: for the infinite horizon, every stage's
+    /// vectors, pruned ([`AlphaSet::absorb`]); for a finite one, the last
+    /// stage's.
+    kept: AlphaSet,
     upper: f64,
     sweeps: usize,
     expansions: usize,
@@ -178,6 +192,7 @@ impl<'m> Pbvi<'m> {
             beliefs: vec![start.clone()],
             start,
             values,
+            kept: alphas.clone(),
             alphas,
             upper: optimistic_value(model, horizon),
             sweeps: 0,
@@ -254,6 +269,7 @@ impl Solver for Pbvi<'_> {
         let model = self.backup.model();
         let precision = self.config.precision;
         self.alphas = initial_lower_bound(model, self.horizon, precision, &budget.share(SETUP_SHARE))?;
+        self.kept = self.alphas.clone();
         self.upper = reference_upper_bound(model, self.horizon, precision, &budget.share(SETUP_SHARE))?;
         self.values = vec![self.alphas.value(&self.start)];
         Ok(())
@@ -263,6 +279,10 @@ impl Solver for Pbvi<'_> {
         let keep_old = self.horizon == Horizon::Infinite;
         let (alphas, values) = sweep(&self.backup, &self.beliefs, &self.alphas, keep_old, budget);
         let improvement = max_improvement(&values, &self.values);
+        match self.horizon {
+            Horizon::Infinite => self.kept.absorb(&alphas),
+            Horizon::Finite(_) => self.kept = alphas.clone(),
+        }
         self.alphas = alphas;
         self.values = values;
         self.sweeps += 1;
@@ -286,15 +306,15 @@ impl Solver for Pbvi<'_> {
 
     fn status(&self) -> Status {
         Status {
-            lower: Some(self.alphas.value(&self.start)),
+            lower: Some(self.kept.value(&self.start)),
             upper: Some(self.upper),
-            alpha_vectors: self.alphas.len(),
+            alpha_vectors: self.kept.len(),
             belief_points: self.beliefs.len(),
             upper_points: 0,
         }
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.alphas.clone())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.clone())
     }
 }

@@ -19,6 +19,16 @@
 //! every belief, because values of different horizons are not comparable;
 //! when time runs out inside a stage, the beliefs not yet improved keep
 //! their old vectors, so the bound stays valid.
+//!
+//! The policy handed out, and the lower bound reported at `b0`, are the
+//! union of every iteration's vectors for the infinite horizon, pruned of
+//! pointwise-dominated ones ([`AlphaSet::absorb`]), not the last
+//! iteration's alone: a vector's plan continues with the vectors it was
+//! backed up from, and only a policy that keeps them (or vectors at least
+//! as large everywhere) is sure to earn the vector's value. With the last
+//! iteration's vectors alone, a policy could earn far less than its
+//! bound (RockSample[4,4]: a bound of 17.23, 4.29 earned; the integration
+//! test `bounds_earned` checks every solver on the corpus).
 
 use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 use rand::Rng;
@@ -101,6 +111,10 @@ pub struct Perseus<'m> {
     beliefs: Vec<Belief>,
     values: Vec<f64>,
     alphas: AlphaSet,
+    /// The policy's vectors: for the infinite horizon, every stage's
+    /// vectors, pruned ([`AlphaSet::absorb`]); for a finite one, the last
+    /// stage's.
+    kept: AlphaSet,
     upper: f64,
     stages: usize,
     stalled: usize,
@@ -176,6 +190,7 @@ impl<'m> Perseus<'m> {
             beliefs: vec![start.clone()],
             start,
             values,
+            kept: alphas.clone(),
             alphas,
             upper: optimistic_value(model, horizon),
             stages: 0,
@@ -268,6 +283,10 @@ impl Solver for Perseus<'_> {
             Horizon::Finite(_) => sweep(&self.backup, &self.beliefs, &self.alphas, false, budget),
         };
         let improvement = max_improvement(&values, &self.values);
+        match self.horizon {
+            Horizon::Infinite => self.kept.absorb(&alphas),
+            Horizon::Finite(_) => self.kept = alphas.clone(),
+        }
         self.alphas = alphas;
         self.values = values;
         self.stages += 1;
@@ -286,15 +305,15 @@ impl Solver for Perseus<'_> {
 
     fn status(&self) -> Status {
         Status {
-            lower: Some(self.alphas.value(&self.start)),
+            lower: Some(self.kept.value(&self.start)),
             upper: Some(self.upper),
-            alpha_vectors: self.alphas.len(),
+            alpha_vectors: self.kept.len(),
             belief_points: self.beliefs.len(),
             upper_points: 0,
         }
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.alphas.clone())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.clone())
     }
 }

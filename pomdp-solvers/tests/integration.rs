@@ -6,6 +6,7 @@
 
 mod common;
 
+mod bounds_earned;
 mod corpus_bounds;
 mod despot;
 mod examples;

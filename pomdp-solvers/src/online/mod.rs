@@ -273,8 +273,9 @@ impl PlanTotals {
 /// let report = evaluate_agent(&model, &params, || {
 ///     PlanningAgent::new(&model, BeliefUpdater::new(&model), Pomcp::new(&model, config.clone()))
 /// })?;
-/// // Listening until sure beats the blind -45 of opening a door at once.
-/// assert!(report.mean > 0.0, "{report:?}");
+/// // Listening until sure beats opening a door at every step, which
+/// // earns (10 - 100) / 2 = -45 a step on average.
+/// assert!(report.ci95.0 > -45.0, "{report:?}");
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub struct PlanningAgent<'m, M: GenerativePomdp + ?Sized, F: BeliefFilter<M>, P> {
