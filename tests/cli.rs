@@ -892,6 +892,25 @@ fn evaluate_online_plans_tiger_and_reports_its_planning_cost() {
         let one_thread: Vec<&str> = args.iter().copied().chain(["--threads", "1"]).collect();
         assert_eq!(json(&pomdp(&one_thread))["mean"], v["mean"]);
     }
+    let cpu = pomdp(&[
+        "evaluate",
+        "gen:tiger",
+        "--online",
+        "pomcp",
+        "--clock",
+        "cpu",
+        "--per-step",
+        "0.005",
+        "--episodes",
+        "2",
+        "--horizon",
+        "2",
+        "--json",
+    ]);
+    assert!(cpu.status.success(), "{}", stderr(&cpu));
+    let v = json(&cpu);
+    assert_eq!(v["budget"]["clock"], "cpu", "{v}");
+    assert!(v["seconds_per_decision"].as_f64().unwrap() >= 0.005, "{v}");
     let out = pomdp(&["evaluate", "gen:tiger", "--online", "pomcp", "--threads", "0"]);
     assert!(!out.status.success());
     assert!(stderr(&out).contains("--threads"), "{}", stderr(&out));

@@ -107,3 +107,31 @@ fn pomcp_parameters_are_checked() {
         ..PomcpParams::default()
     }));
 }
+
+#[test]
+fn a_cpu_time_budget_plans_until_the_thread_has_spent_it() {
+    use pomdp_solvers::online::{Despot, DespotParams, Planner};
+    let model = TigerParams::default().build().unwrap();
+    let budget = StepBudget::cpu_seconds(0.02).unwrap();
+    assert_eq!(budget.time(), Some(std::time::Duration::from_millis(20)));
+    let mut rng = pomdp_core::seeded::stream(8, 0, 0);
+    let b0 = model.start_belief();
+    let pomcp = PomcpParams {
+        budget,
+        ..PomcpParams::default()
+    };
+    let plan = Pomcp::new(&model, pomcp.check().unwrap()).plan(&b0, &mut rng).unwrap();
+    // The loop stops only once the thread's CPU clock has passed the
+    // budget, and Tiger's POMCP never stops early.
+    assert!(plan.elapsed >= std::time::Duration::from_millis(20), "{plan:?}");
+    assert!(plan.simulations > 1, "{plan:?}");
+    let despot = DespotParams {
+        budget,
+        ..DespotParams::default()
+    };
+    let plan = Despot::new(&model, despot.check().unwrap())
+        .unwrap()
+        .plan(&b0, &mut rng)
+        .unwrap();
+    assert!(plan.simulations >= 1, "{plan:?}");
+}

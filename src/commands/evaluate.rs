@@ -134,7 +134,10 @@ fn run_online(args: &EvaluateArgs, label: &str, model: &pomdp_core::Pomdp, plann
         value["planner"] = report.policy.clone().into();
         value["budget"] = match args.planner.simulations {
             Some(n) => serde_json::json!({ "simulations": n }),
-            None => serde_json::json!({ "seconds": args.planner.per_step }),
+            None => serde_json::json!({
+                "seconds": args.planner.per_step,
+                "clock": format!("{:?}", args.planner.clock).to_lowercase(),
+            }),
         };
         value["decisions"] = totals.decisions.into();
         value["simulations_per_decision"] = per_decision(totals.simulations as f64).into();

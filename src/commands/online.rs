@@ -43,6 +43,16 @@ pub enum BeliefKind {
     Particles,
 }
 
+/// The clock a time per step is measured on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlanningClock {
+    /// Wall-clock time.
+    Wall,
+    /// The planning thread's CPU time, which other work on the machine
+    /// does not shorten.
+    Cpu,
+}
+
 /// The rollout (default) policy of the planners' simulations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum RolloutKind {
@@ -59,6 +69,9 @@ pub struct OnlineArgs {
     /// Planning time per step, in seconds.
     #[arg(long, default_value_t = 1.0, conflicts_with = "simulations")]
     pub per_step: f64,
+    /// The clock `--per-step` is measured on.
+    #[arg(long, value_enum, default_value_t = PlanningClock::Wall)]
+    pub clock: PlanningClock,
     /// A fixed number of simulations (POMCP) or trials (DESPOT) per step
     /// instead of a time: the same result on any machine.
     #[arg(long)]
@@ -99,6 +112,7 @@ impl OnlineArgs {
     pub fn budget_label(&self) -> String {
         match self.simulations {
             Some(n) => format!("{n} simulations"),
+            None if self.clock == PlanningClock::Cpu => format!("{} CPU s", self.per_step),
             None => format!("{} s", self.per_step),
         }
     }
@@ -107,6 +121,7 @@ impl OnlineArgs {
     pub fn budget(&self) -> Result<StepBudget> {
         Ok(match self.simulations {
             Some(n) => StepBudget::simulations(n)?,
+            None if self.clock == PlanningClock::Cpu => StepBudget::cpu_seconds(self.per_step).context("--per-step")?,
             None => StepBudget::seconds(self.per_step).context("--per-step")?,
         })
     }

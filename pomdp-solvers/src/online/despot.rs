@@ -202,7 +202,7 @@ impl Check for DespotParams {
             StepBudget::Simulations(0) => {
                 return Err(bad("budget", "needs at least one trial per step".into()));
             }
-            StepBudget::Time(t) if t.is_zero() || t > Duration::from_secs(86_400) => {
+            StepBudget::Time(t) | StepBudget::CpuTime(t) if t.is_zero() || t > Duration::from_secs(86_400) => {
                 return Err(bad("budget", format!("{t:?} is not a time per step in (0, 86400 s]")));
             }
             _ => {}

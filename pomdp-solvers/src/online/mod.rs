@@ -37,6 +37,11 @@ pub enum StepBudget {
     Simulations(usize),
     /// A wall-clock time per decision.
     Time(Duration),
+    /// A CPU time of the planning thread per decision: unlike
+    /// [`StepBudget::Time`], it is not shortened when other work shares
+    /// the machine, which makes comparisons with planners that budget CPU
+    /// time fair.
+    CpuTime(Duration),
 }
 
 impl StepBudget {
@@ -69,10 +74,37 @@ impl StepBudget {
         Ok(Self::Time(Duration::from_secs_f64(seconds)))
     }
 
+    /// A budget of `seconds` of the planning thread's CPU time per step:
+    /// finite, positive, at most a day.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_solvers::online::StepBudget;
+    ///
+    /// assert!(matches!(StepBudget::cpu_seconds(0.1), Ok(StepBudget::CpuTime(_))));
+    /// assert!(StepBudget::cpu_seconds(-1.0).is_err());
+    /// ```
+    pub fn cpu_seconds(seconds: f64) -> Result<Self> {
+        match Self::seconds(seconds)? {
+            Self::Time(t) => Ok(Self::CpuTime(t)),
+            other => Ok(other),
+        }
+    }
+
+    /// The time a time budget allows, `None` for a simulation count.
+    pub fn time(&self) -> Option<Duration> {
+        match self {
+            Self::Simulations(_) => None,
+            Self::Time(t) | Self::CpuTime(t) => Some(*t),
+        }
+    }
+
     /// A clock for one decision under this budget.
     pub(crate) fn start(&self) -> Deadline {
         Deadline {
             started: Instant::now(),
+            cpu_started: matches!(self, Self::CpuTime(_)).then(cpu_time::ThreadTime::now),
             budget: *self,
         }
     }
@@ -81,6 +113,8 @@ impl StepBudget {
 /// The budget of one decision, started.
 pub(crate) struct Deadline {
     started: Instant,
+    /// The thread's CPU clock at the start, for a CPU-time budget.
+    cpu_started: Option<cpu_time::ThreadTime>,
     budget: StepBudget,
 }
 
@@ -91,13 +125,17 @@ impl Deadline {
     pub(crate) fn exhausted(&self, done: usize) -> bool {
         match self.budget {
             StepBudget::Simulations(n) => done >= n,
-            StepBudget::Time(t) => done > 0 && self.started.elapsed() >= t,
+            StepBudget::Time(t) | StepBudget::CpuTime(t) => done > 0 && self.elapsed() >= t,
         }
     }
 
-    /// Time since the decision started.
+    /// Time since the decision started: the thread's CPU time under a
+    /// CPU-time budget, wall-clock time otherwise.
     pub(crate) fn elapsed(&self) -> Duration {
-        self.started.elapsed()
+        match &self.cpu_started {
+            Some(cpu) => cpu.elapsed(),
+            None => self.started.elapsed(),
+        }
     }
 }
 

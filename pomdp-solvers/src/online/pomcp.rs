@@ -128,7 +128,9 @@ impl Check for PomcpParams {
         }
         match self.budget {
             StepBudget::Simulations(0) => return Err(bad("budget", "needs at least one simulation".into())),
-            StepBudget::Time(t) if t.is_zero() => return Err(bad("budget", "needs a positive time".into())),
+            StepBudget::Time(t) | StepBudget::CpuTime(t) if t.is_zero() => {
+                return Err(bad("budget", "needs a positive time".into()));
+            }
             _ => {}
         }
         Ok(PomcpConfig::from_checked(self))
