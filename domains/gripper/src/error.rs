@@ -48,6 +48,35 @@ pub enum Error {
     Solver(#[from] pomdp_solvers::Error),
 }
 
+/// A number for an error message: as Rust prints it when that takes at
+/// most ten characters, else in scientific notation, so that a value such as `1e300` read from a
+/// file is echoed as `1e300` and not as 301 digits.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::error::Number;
+///
+/// assert_eq!(Number(0.005).to_string(), "0.005");
+/// assert_eq!(Number(1e300).to_string(), "1e300");
+/// assert_eq!(Number(-1.4e-8).to_string(), "-1.4e-8");
+/// assert_eq!(Number(-86400.0).to_string(), "-86400");
+/// assert_eq!(Number(f64::NAN).to_string(), "NaN");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Number(pub f64);
+
+impl std::fmt::Display for Number {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let plain = self.0.to_string();
+        if plain.len() <= 10 {
+            f.write_str(&plain)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 /// Reads any of the crate's RON files into `T`; `file` names the source in
 /// errors, which carry the file, line and column of a syntax error
 /// ([`Error::Parse`]).

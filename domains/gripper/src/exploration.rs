@@ -143,6 +143,16 @@ pub struct MarkovCheck {
 /// Smallest part of a row, in samples, that the Markov check compares.
 pub const MARKOV_MIN_PART: u32 = 5;
 
+// Episode streams pack the round (16 bits), the cell (28) and the episode
+// within its cell (20): the checked ranges of `max_rounds`, the grid's
+// cells, and the episodes a cell may ask for in a round (at most
+// `min_samples / 0.25`, or `give_up_after`) fit them.
+const _STREAM_BITS: () = {
+    use crate::config::sections::{MAX_CELLS, MOST_EXPLORATION_COUNT, MOST_ROW_SAMPLES};
+    assert!(MOST_EXPLORATION_COUNT < 1 << 16 && MAX_CELLS < 1 << 28);
+    assert!(4 * MOST_ROW_SAMPLES < 1 << 20 && MOST_EXPLORATION_COUNT < 1 << 20);
+};
+
 /// The start of an episode at its landing cell, without a motion before.
 const DIRECT: u8 = u8::MAX;
 
@@ -488,6 +498,8 @@ pub fn explore(
             } else {
                 wanted
             };
+            // Round, cell and episode packed in one stream number: the
+            // configuration's bounds keep each in its bits (`_STREAM_BITS`).
             for k in 0..wanted {
                 jobs.push((cell, ((round as u64) << 48) | ((cell as u64) << 20) | k as u64));
             }

@@ -68,15 +68,64 @@ struct Axis {
     noise: DMatrix<f64>,
 }
 
+/// One axis's fine grid, as `(step, below, above)`: the spacing (radians)
+/// and how many points extend it below `lo` and above `hi`, so that it
+/// holds every deflection up to `deflection` from `rest` plus `5 sigma`.
+/// The counts are whole numbers as `f64`, to be checked before they are
+/// converted.
+fn fine_extent(lo: f64, hi: f64, cells: usize, rest: f64, deflection: f64, sigma: f64) -> (f64, f64, f64) {
+    let h = (hi - lo) / cells as f64;
+    let step = h / SUPERSAMPLE as f64;
+    let from = lo.min(rest - deflection) - 5.0 * sigma;
+    let to = hi.max(rest + deflection) + 5.0 * sigma;
+    (step, ((lo - from) / step).ceil(), ((to - hi) / step).ceil())
+}
+
+/// The largest deflections of J1 and J2 (radians): `Fmax` at the tip, over
+/// the lever arms `l1 + l2` and `l2`, divided by the stiffnesses.
+fn deflections(config: &GripperConfig) -> (f64, f64) {
+    let p = &config.params;
+    (p.f_max * (p.l1 + p.l2) / p.k1, p.f_max * p.l2 / p.k2)
+}
+
+/// How many fine points, along `theta1` and along `theta2`, the
+/// observation model evaluates each state's density at: [`SUPERSAMPLE`] per
+/// cell, and more beyond the grid to hold every deflection up to `Fmax` and
+/// five standard deviations of the noise. [`ObservationModel::build`]
+/// evaluates a state at their product; [`GripperParams::check`] bounds it.
+/// As `f64`, so that a configuration far out of range gives a large number
+/// rather than an overflow.
+///
+/// [`GripperParams::check`]: crate::config::GripperParams::check
+///
+/// # Examples
+///
+/// ```
+/// let config = pomdp_gripper::GripperConfig::default_config()?;
+/// // 30 cells of 8 points, and 20 more on each side of each axis: theta1
+/// // deflects to 25 - 27.5 deg, 10 deg (5 sigma) below the grid's -5 deg.
+/// assert_eq!(pomdp_gripper::observation::fine_grid_points(&config), (280.0, 280.0));
+/// # Ok::<(), pomdp_gripper::Error>(())
+/// ```
+pub fn fine_grid_points(config: &GripperConfig) -> (f64, f64) {
+    let (d1, d2) = deflections(config);
+    let count = |(lo, hi): (f64, f64), cells: usize, rest: f64, deflection: f64| {
+        let (_, below, above) = fine_extent(lo, hi, cells, rest, deflection, config.sigma);
+        (cells * SUPERSAMPLE) as f64 + below + above
+    };
+    (
+        count(config.theta1_range, config.n1, config.phi1, d1),
+        count(config.theta2_range, config.n2, config.phi2, d2),
+    )
+}
+
 impl Axis {
     fn new(lo: f64, hi: f64, cells: usize, rest: f64, deflection: f64, sigma: f64) -> Self {
         let h = (hi - lo) / cells as f64;
-        let step = h / SUPERSAMPLE as f64;
-        let from = lo.min(rest - deflection) - 5.0 * sigma;
-        let to = hi.max(rest + deflection) + 5.0 * sigma;
-        // Fine points aligned with the cells, extended both ways.
-        let below = ((lo - from) / step).ceil() as i64;
-        let above = ((to - hi) / step).ceil() as i64;
+        // Fine points aligned with the cells, extended both ways; a checked
+        // configuration keeps the counts far below `i64::MAX`.
+        let (step, below, above) = fine_extent(lo, hi, cells, rest, deflection, sigma);
+        let (below, above) = (below as i64, above as i64);
         let points: Vec<f64> = (-below..(cells * SUPERSAMPLE) as i64 + above)
             .map(|k| lo + (k as f64 + 0.5) * step)
             .collect();
@@ -143,8 +192,7 @@ impl ObservationModel {
     pub fn build(config: &GripperConfig) -> Self {
         let p = &config.params;
         let sigma = config.sigma;
-        let d1 = p.f_max * (p.l1 + p.l2) / p.k1;
-        let d2 = p.f_max * p.l2 / p.k2;
+        let (d1, d2) = deflections(config);
         let a1 = Axis::new(
             config.theta1_range.0,
             config.theta1_range.1,

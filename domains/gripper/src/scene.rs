@@ -34,7 +34,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::config::GripperConfig;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, in_section};
 use crate::geometry::Shape;
 use crate::kinematics::{Finger, FingerPose};
 
@@ -184,8 +184,11 @@ impl HandPose {
 ///
 /// # Errors
 ///
-/// [`Error::Simulation`] when 1000 draws in a row touch the resting hand.
+/// [`Error::InvalidSection`] naming `scenes.field` when `params` are out of
+/// the ranges of [`SceneParams::check`], and [`Error::Simulation`] when
+/// 1000 draws in a row touch the resting hand.
 pub fn draw_scene(config: &GripperConfig, params: &SceneParams, seed: u64, index: u64) -> Result<Scene> {
+    params.validate().map_err(in_section("scenes"))?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(index);
     let rest = HandPose::new(
@@ -271,6 +274,32 @@ mod tests {
             draw_scene(&c, &params, 7, 0).unwrap(),
             draw_scene(&c, &params, 8, 0).unwrap()
         );
+    }
+
+    #[test]
+    fn drawing_from_unchecked_parameters_is_an_error_not_a_panic() {
+        let c = config();
+        // Polygons only with no side count to choose from, and a side count
+        // that no polygon can have.
+        for (circle_probability, polygon_sides) in [(0.0, Vec::new()), (0.5, vec![usize::MAX])] {
+            let params = SceneParams {
+                circle_probability,
+                polygon_sides,
+                ..SceneParams::default()
+            };
+            let e = draw_scene(&c, &params, 7, 0).unwrap_err();
+            assert!(
+                matches!(
+                    &e,
+                    Error::InvalidSection {
+                        section: "scenes",
+                        field: "polygon_sides",
+                        ..
+                    }
+                ),
+                "{e:?}"
+            );
+        }
     }
 
     #[test]

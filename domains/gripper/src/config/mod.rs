@@ -37,8 +37,23 @@ pub use sections::{
     TrialParams,
 };
 
-use crate::error::{Error, Result, in_section};
-use pomdp_core::InvalidParameter;
+use crate::error::{Error, Number, Result, in_section};
+use sections::{invalid, positive_up_to, product_up_to, within};
+
+/// Most cells of the joint-angle observation grid, `n1 * n2` (the default
+/// has 900).
+pub const MAX_GRID_CELLS: usize = 40_000;
+
+/// Most fine-grid points at which the observation model evaluates the
+/// states' densities, over all states (the default evaluates 14 x 280 x 280,
+/// about 1.1 million; see [`crate::observation::fine_grid_points`]).
+pub const MAX_FINE_POINTS: usize = 100_000_000;
+
+/// Most entries of the largest observation matrix a configuration leads
+/// to: the joint angles and the pads' 32 readings, for the refined states
+/// and No Contact between the fingers (the default has
+/// 15 x 900 x 32 = 432 000).
+pub const MAX_OBSERVATION_ENTRIES: usize = 50_000_000;
 
 /// The text of the default configuration, `domains/gripper/configs/default.ron`,
 /// embedded in the crate (`docs/grasp-domain.md`, "Configuration"). Read it
@@ -55,16 +70,22 @@ pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.ron");
 /// number of cells and contain the rest angle of its joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObservationGrid {
-    /// Lower edge of the `theta1` range, in degrees (-5 by default).
+    /// Lower edge of the `theta1` range, in degrees, in [-180, 180] and
+    /// below the upper edge (-5 by default).
     pub theta1_min_deg: f64,
-    /// Upper edge of the `theta1` range, in degrees (55 by default).
+    /// Upper edge of the `theta1` range, in degrees, in [-180, 180] (55 by
+    /// default).
     pub theta1_max_deg: f64,
-    /// Lower edge of the `theta2` range, in degrees (15 by default).
+    /// Lower edge of the `theta2` range, in degrees, in [-180, 180] and
+    /// below the upper edge (15 by default).
     pub theta2_min_deg: f64,
-    /// Upper edge of the `theta2` range, in degrees (75 by default).
+    /// Upper edge of the `theta2` range, in degrees, in [-180, 180] (75 by
+    /// default).
     pub theta2_max_deg: f64,
-    /// Width of the square cells, in degrees, positive (2 by default,
-    /// giving 30 x 30 = 900 observations).
+    /// Width of the square cells, in degrees, in (0, 360] (2 by default,
+    /// giving 30 x 30 = 900 observations). Each range must hold a whole
+    /// number of cells, at most [`MAX_GRID_CELLS`] in all, and the
+    /// observation model's fine grid at most [`MAX_FINE_POINTS`] points.
     pub cell_deg: f64,
 }
 
@@ -80,10 +101,10 @@ pub struct ObservationGrid {
 /// embedded file, [`DEFAULT_CONFIG`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GripperParams {
-    /// Length of the base (proximal) link, J1 to J2, in metres; positive
-    /// (0.070).
+    /// Length of the base (proximal) link, J1 to J2, in metres; in
+    /// [0.001, 1] (0.070).
     pub l1: f64,
-    /// Length of the distal link, J2 to the tip, in metres; positive
+    /// Length of the distal link, J2 to the tip, in metres; in [0.001, 1]
     /// (0.050).
     pub l2: f64,
     /// Rest angle of J1, `phi1`: the base link's angle from the palm normal
@@ -94,30 +115,31 @@ pub struct GripperParams {
     /// base link with no contact force, in degrees; in (0, 180) and inside
     /// the grid's `theta2` range (45).
     pub phi2_deg: f64,
-    /// Stiffness of J1, in N m/rad: `tau1 = k1 (theta1 - phi1)`; positive
-    /// (0.5).
+    /// Stiffness of J1, in N m/rad: `tau1 = k1 (theta1 - phi1)`; in
+    /// [0.001, 1e6] (0.5).
     pub k1: f64,
-    /// Stiffness of J2, in N m/rad: `tau2 = k2 (theta2 - phi2)`; positive
-    /// (0.2).
+    /// Stiffness of J2, in N m/rad: `tau2 = k2 (theta2 - phi2)`; in
+    /// [0.001, 1e6] (0.2).
     pub k2: f64,
     /// Smallest kinetic friction coefficient of a slipping contact,
     /// non-negative and at most `mu_max` (0.2). The scenes' friction is
     /// drawn from `[mu_min, mu_max]`.
     pub mu_min: f64,
-    /// Largest friction coefficient, positive (1.0): it bounds a rolling or
-    /// sticking contact's `|Ft / N|` and a slipping one's kinetic `mu`.
+    /// Largest friction coefficient, in (0, 10] (1.0): it bounds a rolling
+    /// or sticking contact's `|Ft / N|` and a slipping one's kinetic `mu`.
     pub mu_max: f64,
-    /// `Fmax`, the largest contact force, in newtons; positive (2.0). Every
-    /// contact state's feasible set requires `|F| <= Fmax`, and a motion
-    /// stops once a contact force exceeds it.
+    /// `Fmax`, the largest contact force, in newtons; in [0.001, 100]
+    /// (2.0). Every contact state's feasible set requires `|F| <= Fmax`,
+    /// and a motion stops once a contact force exceeds it.
     pub f_max: f64,
     /// The optional geometry prior: objects are round with radius at least
     /// this, in metres, so an inside link-2 contact needs
     /// `s >= r_min tan(theta2 / 2)` ([`GripperConfig::l_low`]). `None` (the
-    /// default, the paper's general case) turns it off; positive when given.
+    /// default, the paper's general case) turns it off; in (0, 1] when
+    /// given.
     pub r_min: Option<f64>,
     /// Standard deviation `sigma` of the Gaussian joint-angle sensor noise,
-    /// in degrees; positive (1.0).
+    /// in degrees; in [1e-6, 30] (1.0).
     pub sigma_deg: f64,
     /// The joint-angle observation grid (30 x 30 cells of 2 degrees).
     pub grid: ObservationGrid,
@@ -125,14 +147,16 @@ pub struct GripperParams {
     /// `(1 - eta) P(o | s) + eta / |O|`, so no observation is impossible in
     /// every state; in [0, 1) (1e-3).
     pub eta: f64,
-    /// Distance `w` between the two J1 joints, in metres; positive (0.190,
-    /// 37 mm between the resting tips). The left finger is the mirror image
+    /// Distance `w` between the two J1 joints, in metres; in [0.001, 2]
+    /// (0.190, 37 mm between the resting tips). The left finger is the mirror image
     /// of the right one in the centreline `x = -w / 2`; the observation
     /// model does not depend on it.
     pub palm_width: f64,
     /// Sub-regions of equal contact length that each link-2 state is split
     /// into (the paper's proposed refinement), 1 to 16; 1 (the default)
-    /// keeps the paper's states.
+    /// keeps the paper's states. The refined states times the grid's cells
+    /// must keep the observation model within [`MAX_FINE_POINTS`] and
+    /// [`MAX_OBSERVATION_ENTRIES`].
     #[serde(default = "one")]
     pub refine_link2: usize,
     /// Sub-regions of equal contact length that each link-1 state is split
@@ -213,29 +237,6 @@ pub struct GripperConfig {
     pub warnings: Vec<String>,
 }
 
-fn invalid(field: &'static str, message: impl Into<String>) -> Error {
-    Error::InvalidConfig(InvalidParameter {
-        name: field,
-        message: message.into(),
-    })
-}
-
-fn positive(field: &'static str, v: f64) -> Result<()> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("{v} must be a positive number")))
-    }
-}
-
-fn finite(field: &'static str, v: f64) -> Result<()> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("{v} is not a finite number")))
-    }
-}
-
 impl GripperParams {
     /// Reads parameters from RON text; `file` names the source in errors.
     pub fn from_ron(text: &str, file: &str) -> Result<Self> {
@@ -248,13 +249,16 @@ impl GripperParams {
         Self::from_ron(DEFAULT_CONFIG, "configs/default.ron").unwrap_or_else(|e| panic!("embedded default: {e}"))
     }
 
-    /// Checks every parameter and derives the grid: each section's fields
-    /// (errors name `section.field`), the discount, the trials' seed against
-    /// both estimates', the gripper's lengths, stiffnesses, friction bounds,
-    /// noise, floor and refinements, and the grid (non-empty ranges holding
-    /// a whole number of cells, at most a million cells, the rest pose
-    /// inside). Deflections that can leave the grid are
-    /// [`GripperConfig::warnings`], not errors.
+    /// Checks every parameter against the range in its doc and derives the
+    /// grid: each section's fields (errors name `section.field`), the
+    /// discount, the trials' seed against both estimates', the visits that
+    /// the exploring-start estimate plans on the position grid, the
+    /// gripper's lengths, stiffnesses, friction bounds, noise, floor and
+    /// refinements, and the grid (ranges holding a whole number of cells,
+    /// at most [`MAX_GRID_CELLS`], the rest pose inside), and the sizes of
+    /// the observation models these lead to ([`MAX_FINE_POINTS`],
+    /// [`MAX_OBSERVATION_ENTRIES`]). Deflections that can leave the grid
+    /// are [`GripperConfig::warnings`], not errors.
     pub fn check(mut self) -> Result<GripperConfig> {
         self.scenes = std::mem::take(&mut self.scenes).check().map_err(in_section("scenes"))?;
         self.actions = self.actions.check().map_err(in_section("actions"))?;
@@ -265,11 +269,20 @@ impl GripperParams {
         self.exploration = std::mem::take(&mut self.exploration)
             .check()
             .map_err(in_section("exploration"))?;
-        self.position.cells(self.actions.step).map_err(in_section("position"))?;
+        let (columns, rows) = self.position.cells(self.actions.step).map_err(in_section("position"))?;
+        let classes = self.position.size_bounds.len().saturating_add(1);
+        // `cells` has checked the product against MAX_CELLS.
+        let cells = columns.saturating_mul(rows).saturating_mul(classes);
+        self.exploration
+            .check_visits(cells)
+            .map_err(in_section("exploration"))?;
         self.solve.validate().map_err(in_section("solve"))?;
         self.pads = self.pads.check().map_err(in_section("pads"))?;
         if !(self.discount > 0.0 && self.discount < 1.0) {
-            return Err(invalid("discount", format!("{} is outside (0, 1)", self.discount)));
+            return Err(invalid(
+                "discount",
+                format!("{} is outside (0, 1)", Number(self.discount)),
+            ));
         }
         if self.trials.seed == self.estimation.seed || self.trials.seed == self.exploration.seed {
             return Err(Error::InvalidSection {
@@ -281,33 +294,32 @@ impl GripperParams {
                 ),
             });
         }
-        positive("l1", self.l1)?;
-        positive("l2", self.l2)?;
-        positive("k1", self.k1)?;
-        positive("k2", self.k2)?;
-        positive("f_max", self.f_max)?;
-        positive("sigma_deg", self.sigma_deg)?;
-        positive("palm_width", self.palm_width)?;
-        finite("phi1_deg", self.phi1_deg)?;
-        finite("phi2_deg", self.phi2_deg)?;
+        within("l1", self.l1, (1e-3, 1.0), " m")?;
+        within("l2", self.l2, (1e-3, 1.0), " m")?;
+        within("k1", self.k1, (1e-3, 1e6), " N m/rad")?;
+        within("k2", self.k2, (1e-3, 1e6), " N m/rad")?;
+        within("f_max", self.f_max, (1e-3, 100.0), " N")?;
+        within("sigma_deg", self.sigma_deg, (1e-6, 30.0), " degrees")?;
+        within("palm_width", self.palm_width, (1e-3, 2.0), " m")?;
+        within("phi1_deg", self.phi1_deg, (-180.0, 180.0), " degrees")?;
         if !(self.mu_min >= 0.0 && self.mu_min.is_finite()) {
             return Err(invalid(
                 "mu_min",
-                format!("{} must be a non-negative number", self.mu_min),
+                format!("{} must be a non-negative number", Number(self.mu_min)),
             ));
         }
-        positive("mu_max", self.mu_max)?;
+        positive_up_to("mu_max", self.mu_max, 10.0, "")?;
         if self.mu_min > self.mu_max {
             return Err(invalid(
                 "mu_min",
-                format!("mu_min {} is above mu_max {}", self.mu_min, self.mu_max),
+                format!("mu_min {} is above mu_max {}", Number(self.mu_min), Number(self.mu_max)),
             ));
         }
         if !(self.eta >= 0.0 && self.eta < 1.0) {
-            return Err(invalid("eta", format!("{} is outside [0, 1)", self.eta)));
+            return Err(invalid("eta", format!("{} is outside [0, 1)", Number(self.eta))));
         }
         if let Some(r) = self.r_min {
-            positive("r_min", r)?;
+            positive_up_to("r_min", r, 1.0, " m")?;
         }
         for (field, k) in [("refine_link2", self.refine_link2), ("refine_link1", self.refine_link1)] {
             if !(1..=16).contains(&k) {
@@ -318,38 +330,52 @@ impl GripperParams {
             return Err(invalid("phi2_deg", "the rest angle of J2 must be in (0, 180) degrees"));
         }
         let g = &self.grid;
-        positive("grid.cell_deg", g.cell_deg)?;
+        positive_up_to("grid.cell_deg", g.cell_deg, 360.0, " degrees")?;
         for (field, lo, hi) in [
             ("grid.theta1", g.theta1_min_deg, g.theta1_max_deg),
             ("grid.theta2", g.theta2_min_deg, g.theta2_max_deg),
         ] {
-            finite(field, lo)?;
-            finite(field, hi)?;
+            within(field, lo, (-180.0, 180.0), " degrees")?;
+            within(field, hi, (-180.0, 180.0), " degrees")?;
             if lo >= hi {
-                return Err(invalid(field, format!("empty range [{lo}, {hi}]")));
+                return Err(invalid(field, format!("empty range [{}, {}]", Number(lo), Number(hi))));
             }
         }
-        let cells = |lo: f64, hi: f64| ((hi - lo) / g.cell_deg).round() as usize;
-        let (n1, n2) = (
-            cells(g.theta1_min_deg, g.theta1_max_deg),
-            cells(g.theta2_min_deg, g.theta2_max_deg),
-        );
-        for (field, lo, hi, n) in [
-            ("grid.theta1", g.theta1_min_deg, g.theta1_max_deg, n1),
-            ("grid.theta2", g.theta2_min_deg, g.theta2_max_deg, n2),
-        ] {
-            if n == 0 || ((hi - lo) - n as f64 * g.cell_deg).abs() > 1e-9 * (hi - lo).abs().max(1.0) {
+        // Counted in floating point and compared with the bound before any
+        // conversion, so that a tiny cell cannot overflow the count.
+        let cells = |field: &'static str, lo: f64, hi: f64| -> Result<usize> {
+            let n = ((hi - lo) / g.cell_deg).round();
+            if n > MAX_GRID_CELLS as f64 {
                 return Err(invalid(
-                    field,
+                    "grid",
                     format!(
-                        "the range [{lo}, {hi}] is not a whole number of {} degree cells",
-                        g.cell_deg
+                        "{} degree cells make {} cells along {field}, more than the {MAX_GRID_CELLS} the grid may have",
+                        Number(g.cell_deg),
+                        Number(n)
                     ),
                 ));
             }
-        }
-        if n1 * n2 > 1_000_000 {
-            return Err(invalid("grid", format!("{n1} x {n2} cells is too many")));
+            if n < 1.0 || ((hi - lo) - n * g.cell_deg).abs() > 1e-9 * (hi - lo).abs().max(1.0) {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "the range [{}, {}] is not a whole number of {} degree cells",
+                        Number(lo),
+                        Number(hi),
+                        Number(g.cell_deg)
+                    ),
+                ));
+            }
+            // In 1..=MAX_GRID_CELLS, so the conversion is exact.
+            Ok(n as usize)
+        };
+        let n1 = cells("grid.theta1", g.theta1_min_deg, g.theta1_max_deg)?;
+        let n2 = cells("grid.theta2", g.theta2_min_deg, g.theta2_max_deg)?;
+        if product_up_to(&[n1, n2], MAX_GRID_CELLS).is_none() {
+            return Err(invalid(
+                "grid",
+                format!("{n1} x {n2} cells is more than the {MAX_GRID_CELLS} the grid may have"),
+            ));
         }
         let inside = |v: f64, lo: f64, hi: f64| v >= lo && v <= hi;
         if !inside(self.phi1_deg, g.theta1_min_deg, g.theta1_max_deg)
@@ -359,7 +385,8 @@ impl GripperParams {
                 "grid",
                 format!(
                     "the rest pose ({}, {}) deg lies outside the grid",
-                    self.phi1_deg, self.phi2_deg
+                    Number(self.phi1_deg),
+                    Number(self.phi2_deg)
                 ),
             ));
         }
@@ -382,7 +409,7 @@ impl GripperParams {
                 g.theta2_min_deg, g.theta2_max_deg
             ));
         }
-        Ok(GripperConfig {
+        let config = GripperConfig {
             phi1: self.phi1_deg.to_radians(),
             phi2: self.phi2_deg.to_radians(),
             sigma: self.sigma_deg.to_radians(),
@@ -393,11 +420,48 @@ impl GripperParams {
             n2,
             warnings,
             params: self,
-        })
+        };
+        config.check_model_sizes()?;
+        Ok(config)
     }
 }
 
 impl GripperConfig {
+    /// Checks the sizes of the observation models that the configuration
+    /// leads to: the fine-grid points over all states (at most
+    /// [`MAX_FINE_POINTS`]) and the entries of the joint-and-pad
+    /// observation matrix over the refined states and No Contact between
+    /// the fingers (at most [`MAX_OBSERVATION_ENTRIES`]), naming `grid`.
+    fn check_model_sizes(&self) -> Result<()> {
+        // One more state: No Contact between the fingers, in split models.
+        let states = self.states().len().saturating_add(1);
+        let (p1, p2) = crate::observation::fine_grid_points(self);
+        let fine = states as f64 * p1 * p2;
+        if fine.is_nan() || fine > MAX_FINE_POINTS as f64 {
+            return Err(invalid(
+                "grid",
+                format!(
+                    "the observation model would evaluate {states} states at {} x {} fine points, more than {MAX_FINE_POINTS}: \
+                     use larger cells, fewer sub-regions, or less deflection (Fmax times the lever arm over the stiffness) or noise",
+                    Number(p1),
+                    Number(p2)
+                ),
+            ));
+        }
+        let readings = 1usize << crate::sensors::PADS.len();
+        if product_up_to(&[states, self.n1, self.n2, readings], MAX_OBSERVATION_ENTRIES).is_none() {
+            return Err(invalid(
+                "grid",
+                format!(
+                    "{states} states x {} x {} cells x {readings} pad readings is more than {MAX_OBSERVATION_ENTRIES} observation probabilities: \
+                     use larger cells or fewer sub-regions",
+                    self.n1, self.n2
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The embedded default configuration, [`DEFAULT_CONFIG`], checked.
     pub fn default_config() -> Result<Self> {
         GripperParams::default_params().check()
@@ -452,6 +516,7 @@ impl GripperConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pomdp_core::InvalidParameter;
 
     #[test]
     fn default_is_section_five() {
