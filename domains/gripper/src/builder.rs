@@ -15,6 +15,7 @@ use pomdp_core::InvalidParameter;
 /// order of [`GraspAction::ALL`]; states are indexed in the order of the
 /// state list given to [`build_pomdp`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GraspDynamics {
     /// The POMDP's discount factor, in (0, 1] (the configuration's
     /// `discount`, 0.95 by default).

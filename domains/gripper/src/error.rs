@@ -96,8 +96,53 @@ impl std::fmt::Display for Number {
 pub fn from_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T> {
     ron::from_str(text).map_err(|e| Error::Parse {
         pos: SourcePos::of_ron(file, &e),
-        message: e.code.to_string(),
+        message: tidy(&e.code.to_string()),
     })
+}
+
+/// Longest token, in characters, that a message quotes whole (see
+/// [`tidy`]).
+const LONGEST_TOKEN: usize = 40;
+
+/// A message that quotes what a user wrote, made safe to print: control
+/// characters escaped (as `\u{7}`), and every token between backticks
+/// longer than 40 characters cut to its first 40, with its length after it.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_gripper::error::tidy;
+///
+/// assert_eq!(tidy("unknown field `l3`"), "unknown field `l3`");
+/// assert_eq!(tidy("found `a\u{7}b`"), "found `a\\u{7}b`");
+/// let long = format!("unknown field `{}`, expected `l2`", "x".repeat(100));
+/// let cut = format!("unknown field `{}...` (100 characters), expected `l2`", "x".repeat(40));
+/// assert_eq!(tidy(&long), cut);
+/// ```
+pub fn tidy(message: &str) -> String {
+    let mut out = String::new();
+    let mut note: Option<String> = None;
+    for (k, part) in message.split('`').enumerate() {
+        if k > 0 {
+            out.push('`');
+            out.extend(note.take());
+        }
+        let length = part.chars().count();
+        let cut = k % 2 == 1 && length > LONGEST_TOKEN;
+        for c in part.chars().take(if cut { LONGEST_TOKEN } else { length }) {
+            if c.is_control() {
+                out.extend(c.escape_default());
+            } else {
+                out.push(c);
+            }
+        }
+        if cut {
+            out.push_str("...");
+            note = Some(format!(" ({length} characters)"));
+        }
+    }
+    out.extend(note);
+    out
 }
 
 /// Names the configuration section of a field error: maps

@@ -29,6 +29,7 @@ use pomdp_core::InvalidParameter;
 /// files. [`Shape::check`] validates it; [`Shape::prepare`] turns it into
 /// the form that many proximity queries use.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Shape {
     /// A disc.
     Circle {

@@ -42,6 +42,7 @@ pub use crate::config::sections::SceneParams;
 
 /// One drawn scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Scene {
     /// The object, fixed in the scene frame: the palm frame of the hand at
     /// its start, its right J1 at the origin.

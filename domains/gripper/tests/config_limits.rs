@@ -1,6 +1,6 @@
 //! The configuration's ranges: every numeric field out of its documented
-//! range and every size derived from several fields past its bound is an
-//! error that names the field, never a panic, a hang
+//! range, every size derived from several fields past its bound, and every
+//! misspelt field is an error that names the field, never a panic, a hang
 //! or an allocation that the machine cannot make.
 
 use pomdp_gripper::config::{MAX_FINE_POINTS, MAX_GRID_CELLS};
@@ -263,4 +263,62 @@ fn sizes_that_fields_multiply_are_bounded_without_overflow() {
         field_of(with(|p| p.exploration.min_samples = 993)),
         "exploration.min_samples"
     );
+}
+
+#[test]
+fn solver_names_are_echoed_with_control_characters_escaped() {
+    let (field, message) = named(with(|p| p.solve.solvers = vec!["hs\u{7}vi\n".into()]));
+    assert_eq!(field, "solve.solvers");
+    assert!(message.contains(r"hs\u{7}vi\n"), "{message}");
+    assert!(!message.chars().any(char::is_control), "{message:?}");
+}
+
+#[test]
+fn a_misspelt_field_is_an_error_naming_it() {
+    let text = pomdp_gripper::DEFAULT_CONFIG.replace("circle_probability: 0.5", "circle_probabilty: 7.0");
+    let e = GripperParams::from_ron(&text, "typo.ron").unwrap_err();
+    match &e {
+        Error::Parse { pos, message } => {
+            let line = text.lines().position(|l| l.contains("circle_probabilty")).unwrap() + 1;
+            assert_eq!((pos.file.as_str(), pos.line), ("typo.ron", line));
+            assert!(message.contains("circle_probabilty"), "{message}");
+        }
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    // A long misspelt name is quoted cut short.
+    let long = "x".repeat(5000);
+    let text = pomdp_gripper::DEFAULT_CONFIG.replace("circle_probability: 0.5", &format!("{long}: 0.5"));
+    let e = GripperParams::from_ron(&text, "typo.ron").unwrap_err();
+    let shown = e.to_string();
+    assert!(
+        shown.contains(&format!("`{}...` (5000 characters)", "x".repeat(40))),
+        "{shown}"
+    );
+    assert!(shown.len() < 400, "{} characters", shown.len());
+    // The same at the top level, in the grid and in every section.
+    for (from, to) in [
+        ("    l2: 0.050,", "    l2: 0.050,\n    l3: 0.1,"),
+        ("cell_deg: 2.0", "cell_degs: 2.0"),
+        ("step: 0.005", "stepp: 0.005"),
+        ("scenes: 2000", "scenes: 2000, scene: 3"),
+        ("episodes: 300", "episode: 300"),
+        ("size_bounds: []", "size_bound: []"),
+        ("time_limit: 30.0", "timelimit: 30.0"),
+        ("walk_length: 1", "walk_lenght: 1"),
+        ("false_positive: 0.05", "false_positives: 0.05"),
+    ] {
+        assert!(pomdp_gripper::DEFAULT_CONFIG.contains(from), "{from}");
+        let text = pomdp_gripper::DEFAULT_CONFIG.replacen(from, to, 1);
+        let wrong = to
+            .split([',', '\n'])
+            .map(str::trim)
+            .find(|part| !from.contains(part))
+            .and_then(|part| part.split(':').next())
+            .unwrap();
+        let e = GripperParams::from_ron(&text, "typo.ron").unwrap_err();
+        assert!(
+            matches!(&e, Error::Parse { message, .. } if message.contains(wrong)),
+            "{to}: {e}"
+        );
+    }
 }

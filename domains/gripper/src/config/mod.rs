@@ -69,6 +69,7 @@ pub const DEFAULT_CONFIG: &str = include_str!("../../configs/default.ron");
 /// them), so every reading lies on the grid. Each range must hold a whole
 /// number of cells and contain the rest angle of its joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ObservationGrid {
     /// Lower edge of the `theta1` range, in degrees, in [-180, 180] and
     /// below the upper edge (-5 by default).
@@ -100,6 +101,7 @@ pub struct ObservationGrid {
 /// [`TrialParams::max_steps`]). The defaults quoted here are those of the
 /// embedded file, [`DEFAULT_CONFIG`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GripperParams {
     /// Length of the base (proximal) link, J1 to J2, in metres; in
     /// [0.001, 1] (0.070).
@@ -239,6 +241,8 @@ pub struct GripperConfig {
 
 impl GripperParams {
     /// Reads parameters from RON text; `file` names the source in errors.
+    /// A field that the configuration does not have (a misspelt name) is an
+    /// error naming it.
     pub fn from_ron(text: &str, file: &str) -> Result<Self> {
         crate::error::from_ron(text, file)
     }

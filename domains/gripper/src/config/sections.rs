@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Number, Result};
+use crate::error::{Error, Number, Result, tidy};
 use pomdp_core::InvalidParameter;
 
 /// Largest number of cells of the position grid, over all size classes
@@ -118,7 +118,7 @@ pub(crate) fn product_up_to(factors: &[usize], most: usize) -> Option<usize> {
 /// drawn from uniformly; the friction coefficient is drawn from
 /// `[mu_min, mu_max]` of the gripper's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SceneParams {
     /// Probability that an object is a circle, else a regular polygon at a
     /// uniform orientation; in [0, 1] (0.5).
@@ -251,7 +251,7 @@ fn range(field: &'static str, (lo, hi): (f64, f64), positive: bool) -> Result<()
 /// actions of `gripper-model.md`, section 6, and the rewards of section 7.
 /// Every motion stops early once a contact force exceeds `Fmax`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ActionParams {
     /// Length of each of the four straight motions (right, left, up, down)
     /// of the base, in metres; in [0.1 mm, 100 mm] (5 mm). It is also the
@@ -324,7 +324,7 @@ impl ActionParams {
 /// the smoothing and the seed. "Without contact" and "in contact" refer to
 /// the right finger's true contact state, which the data policy sees.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EstimationParams {
     /// Scenes simulated, one episode each; 1 to 1 000 000, and
     /// `scenes * episode_length` at most [`MAX_ACTIONS`] (2000).
@@ -429,7 +429,7 @@ fn show_all(values: &[f64]) -> String {
 /// ([`crate::exploration`]), as written in RON, with its defaults in
 /// parentheses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ExplorationParams {
     /// Samples wanted in every `(state, action)` row, 1 to 100 000 (20).
     /// With the position grid's cells and `walk_length` it sets the visits
@@ -522,7 +522,7 @@ impl ExplorationParams {
 /// of [`crate::position_grid`]); its cells' side is the motion step,
 /// [`ActionParams::step`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PositionGridParams {
     /// Range of the object centre's `x` relative to the hand's centreline,
     /// in metres, positive to the right: `-1 <= low < high <= 1` and a
@@ -612,7 +612,7 @@ impl PositionGridParams {
 /// Error rates of the five binary contact pads of a finger, each reading
 /// independent of the others and of the joint angles given the state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PadNoise {
     /// Probability that a pad the state does not press reads "touched", in
     /// [0, 1) (0.05).
@@ -650,7 +650,7 @@ impl PadNoise {
 /// Settings of the closed-loop trials ([`crate::trials`]), as written in
 /// RON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrialParams {
     /// Episodes (scenes) per controller, 1 to 1 000 000, and
     /// `episodes * max_steps` at most [`MAX_ACTIONS`] (300).
@@ -691,7 +691,7 @@ impl TrialParams {
 /// The grasp pipeline's offline solves, as written in RON (read by
 /// [`crate::pipeline::PipelineOptions::from_config`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SolveParams {
     /// Solver names, each giving one policy row; at least one
     /// (`["greedy", "qmdp", "hsvi"]`).
@@ -725,7 +725,7 @@ impl SolveParams {
             .map_err(|e| {
                 Error::InvalidConfig(InvalidParameter {
                     name: "solvers",
-                    message: e.to_string(),
+                    message: tidy(&e.to_string()),
                 })
             })?;
         if kinds.is_empty() {
@@ -743,7 +743,7 @@ impl SolveParams {
         pomdp_solvers::configure(&kinds, self.set.iter().map(String::as_str)).map_err(|e| {
             Error::InvalidConfig(InvalidParameter {
                 name: "set",
-                message: e.to_string(),
+                message: tidy(&e.to_string()),
             })
         })?;
         if !(self.time_limit > 0.0 && self.time_limit <= 86_400.0) {
