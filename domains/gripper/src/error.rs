@@ -37,6 +37,26 @@ pub enum Error {
     #[error("simulation failed: {0}")]
     Simulation(String),
 
+    /// A Monte Carlo estimate whose simulations failed too often for its
+    /// counts to mean anything: more than [`MAX_FAILED_FRACTION`] of its
+    /// scenes failed before their first action, or of its simulated actions
+    /// failed. `reason` is the first failure's message, in scene order.
+    #[error(
+        "the estimate is meaningless: {failed} of {attempted} {what} failed (more than {}%); the first failure: {reason}",
+        MAX_FAILED_FRACTION * 100.0
+    )]
+    FailedEstimate {
+        /// What failed: `"scenes"` (before their first action) or
+        /// `"simulated actions"`.
+        what: &'static str,
+        /// How many of them failed.
+        failed: u64,
+        /// How many were attempted.
+        attempted: u64,
+        /// The first failure's message.
+        reason: String,
+    },
+
     /// An error from the model layer (`pomdp-core`): an invalid POMDP, a
     /// belief update or an evaluation.
     #[error(transparent)]
@@ -47,6 +67,11 @@ pub enum Error {
     #[error(transparent)]
     Solver(#[from] pomdp_solvers::Error),
 }
+
+/// The largest fraction of an estimate's scenes, or of its simulated
+/// actions, that may fail before the estimate is an error
+/// ([`Error::FailedEstimate`]): one half.
+pub const MAX_FAILED_FRACTION: f64 = 0.5;
 
 /// A number for an error message: as Rust prints it when that takes at
 /// most ten characters, else in scientific notation, so that a value such as `1e300` read from a

@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actions::{ActionParams, perform};
 use crate::config::GripperConfig;
-use crate::error::Result;
+use crate::error::{Error, MAX_FAILED_FRACTION, Result, in_section};
 use crate::hand::HandSim;
 use crate::scene::{HandPose, SceneParams, draw_scene};
 use crate::sensors::sample_joint_cell;
@@ -235,31 +235,70 @@ pub fn observation_validation(
     out
 }
 
+/// What one scene's episode gave: its counts, its readings `(label,
+/// cell)`, and the first failure's message, if any (a scene that could not
+/// be set up has no samples).
+struct SceneRecord {
+    counts: Counts,
+    readings: Vec<(usize, usize)>,
+    failure: Option<String>,
+}
+
+/// The data policy's two samplers, built once from checked weights.
+struct DataPolicy {
+    free: WeightedIndex<f64>,
+    contact: WeightedIndex<f64>,
+}
+
+impl DataPolicy {
+    fn new(params: &EstimationParams) -> Result<Self> {
+        let sampler = |field: &'static str, weights: [f64; 6]| {
+            WeightedIndex::new(weights).map_err(|e| Error::InvalidSection {
+                section: "estimation",
+                field,
+                message: e.to_string(),
+            })
+        };
+        Ok(Self {
+            free: sampler("free_weights", params.free_weights)?,
+            contact: sampler("contact_weights", params.contact_weights)?,
+        })
+    }
+}
+
 fn one_scene(
     config: &GripperConfig,
     scenes: &SceneParams,
     actions: &ActionParams,
     params: &EstimationParams,
+    policy: &DataPolicy,
     index: u64,
-) -> (Counts, Vec<(usize, usize)>) {
-    let mut counts = Counts::zero();
-    let mut readings = Vec::new();
-    let Ok(scene) = draw_scene(config, scenes, params.seed, index) else {
-        counts.failures += 1;
-        return (counts, readings);
+) -> SceneRecord {
+    let mut record = SceneRecord {
+        counts: Counts::zero(),
+        readings: Vec::new(),
+        failure: None,
     };
-    let Ok(mut hand) = HandSim::new(config, scene.shape.clone(), scene.mu, Point2::origin()) else {
-        counts.failures += 1;
-        return (counts, readings);
+    let setup = draw_scene(config, scenes, params.seed, index).and_then(|scene| {
+        let hand = HandSim::new(config, scene.shape.clone(), scene.mu, Point2::origin())?;
+        Ok((scene, hand))
+    });
+    let (scene, mut hand) = match setup {
+        Ok(setup) => setup,
+        Err(e) => {
+            record.counts.failures += 1;
+            record.failure = Some(format!("scene {index}: {e}"));
+            return record;
+        }
     };
+    let SceneRecord {
+        counts,
+        readings,
+        failure,
+    } = &mut record;
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed ^ 0x5eed);
     rng.set_stream(index);
-    let free = WeightedIndex::new(params.free_weights).map_err(|e| e.to_string());
-    let contact = WeightedIndex::new(params.contact_weights).map_err(|e| e.to_string());
-    let (Ok(free), Ok(contact)) = (free, contact) else {
-        counts.failures += 1;
-        return (counts, readings);
-    };
+    let (free, contact) = (&policy.free, &policy.contact);
     let approach = rng.random_range(0..=params.approach_steps);
     let label_of = |hand: &HandSim| {
         let state = hand.label().state;
@@ -285,9 +324,9 @@ fn one_scene(
         let reading = (s, sample_joint_cell(config, hand.right().equilibrium().theta, &mut rng));
         let touching = hand.label().state != ContactState::NoContact;
         let (grasp_probability, weights) = if touching {
-            (params.grasp_probability_contact, &contact)
+            (params.grasp_probability_contact, contact)
         } else {
-            (params.grasp_probability_free, &free)
+            (params.grasp_probability_free, free)
         };
         let action = if step < approach {
             GraspAction::Down
@@ -315,20 +354,34 @@ fn one_scene(
                 }
                 counts.transitions[a][s][s2] += 1;
             }
-            Err(_) => {
+            Err(e) => {
                 counts.failures += 1;
+                *failure = Some(format!("scene {index}, step {step}, {}: {e}", action.name()));
                 break;
             }
         }
     }
-    (counts, readings)
+    record
 }
+
+/// Scenes simulated in parallel at a time, their counts then summed in
+/// scene order: this bounds the memory that per-scene counts hold.
+const SCENE_CHUNK: u64 = 256;
 
 /// Simulates `params.scenes` scenes, one episode each, and estimates `Q(a)`
 /// and `R(s, a)` as the module describes. A seed gives the same estimate on
 /// any number of threads. `progress` is called with the number of scenes
 /// done (from any thread). A simulation failure cuts its episode and is
-/// counted, not returned.
+/// counted.
+///
+/// # Errors
+///
+/// [`Error::InvalidSection`] when `scenes`, `actions` or `params` are out
+/// of the ranges that their `check` enforces (they are checked here, as
+/// they need not come from the configuration), and
+/// [`Error::FailedEstimate`] when more than [`MAX_FAILED_FRACTION`] of the
+/// scenes failed before their first action, or of the simulated actions
+/// failed: the message gives the first failure.
 pub fn estimate(
     config: &GripperConfig,
     scenes: &SceneParams,
@@ -336,21 +389,59 @@ pub fn estimate(
     params: &EstimationParams,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<GraspEstimate> {
+    let scenes = &scenes.clone().check().map_err(in_section("scenes"))?;
+    let actions = &actions.check().map_err(in_section("actions"))?;
+    let params = &params.clone().check().map_err(in_section("estimation"))?;
+    let policy = DataPolicy::new(params)?;
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let per_scene: Vec<(Counts, Vec<(usize, usize)>)> = (0..params.scenes as u64)
-        .into_par_iter()
-        .map(|i| {
-            let c = one_scene(config, scenes, actions, params, i);
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-            c
-        })
-        .collect();
     let mut counts = Counts::zero();
-    for (c, r) in &per_scene {
-        counts.add(c);
-        counts.add_readings(r, config.num_observations());
+    let (mut unstarted, mut first_failure) = (0u64, None);
+    let total = params.scenes as u64;
+    for chunk in (0..total).step_by(SCENE_CHUNK as usize) {
+        let records: Vec<SceneRecord> = (chunk..total.min(chunk + SCENE_CHUNK))
+            .into_par_iter()
+            .map(|i| {
+                let r = one_scene(config, scenes, actions, params, &policy, i);
+                progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                r
+            })
+            .collect();
+        for r in records {
+            let samples: u64 = r.counts.samples.iter().flatten().sum();
+            unstarted += u64::from(samples == 0 && r.failure.is_some());
+            if first_failure.is_none() {
+                first_failure = r.failure;
+            }
+            counts.add(&r.counts);
+            counts.add_readings(&r.readings, config.num_observations());
+        }
     }
+    let samples: u64 = counts.samples.iter().flatten().sum();
+    judge_failures(
+        (unstarted, total),
+        (counts.failures, samples.saturating_add(counts.failures)),
+        first_failure.as_deref(),
+    )?;
     Ok(finish(scenes.clone(), params.clone(), actions, counts))
+}
+
+/// The estimate's verdict on its failures: `(failed, attempted)` scenes
+/// (failed before their first action) and simulated actions (a scene that
+/// could not be set up counting as one failed action), and the first
+/// failure's message. More than [`MAX_FAILED_FRACTION`] of either is
+/// [`Error::FailedEstimate`].
+fn judge_failures(scenes: (u64, u64), actions: (u64, u64), first: Option<&str>) -> Result<()> {
+    for (what, (failed, attempted)) in [("scenes", scenes), ("simulated actions", actions)] {
+        if failed as f64 > MAX_FAILED_FRACTION * attempted as f64 {
+            return Err(Error::FailedEstimate {
+                what,
+                failed,
+                attempted,
+                reason: first.unwrap_or("none recorded").to_string(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Smoothed transitions and mean rewards from counts over any number of
@@ -437,6 +528,36 @@ mod tests {
         .check()
         .unwrap();
         estimate(&c, &SceneParams::default(), &ActionParams::default(), &params, &|_| {}).unwrap()
+    }
+
+    #[test]
+    fn more_than_half_failed_is_an_error_that_says_why() {
+        // Half is still an estimate; one more is not.
+        assert!(judge_failures((5, 10), (50, 100), Some("x")).is_ok());
+        let e = judge_failures((6, 10), (0, 100), Some("scene 3: no scene")).unwrap_err();
+        assert!(
+            matches!(&e, Error::FailedEstimate { what: "scenes", failed: 6, attempted: 10, reason } if reason == "scene 3: no scene"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "the estimate is meaningless: 6 of 10 scenes failed (more than 50%); the first failure: scene 3: no scene"
+        );
+        let e = judge_failures((0, 10), (51, 100), None).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                Error::FailedEstimate {
+                    what: "simulated actions",
+                    failed: 51,
+                    attempted: 100,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        // No scene at all attempted: nothing failed.
+        assert!(judge_failures((0, 0), (0, 0), None).is_ok());
     }
 
     #[test]

@@ -1,9 +1,11 @@
 //! The configuration's ranges: every numeric field out of its documented
 //! range, every size derived from several fields past its bound, and every
 //! misspelt field is an error that names the field, never a panic, a hang
-//! or an allocation that the machine cannot make.
+//! or an allocation that the machine cannot make; and an estimate whose
+//! scenes all fail is an error that says why.
 
 use pomdp_gripper::config::{MAX_FINE_POINTS, MAX_GRID_CELLS};
+use pomdp_gripper::estimation::estimate;
 use pomdp_gripper::{Error, GripperConfig, GripperParams};
 
 /// The default parameters with one change, checked.
@@ -321,4 +323,75 @@ fn a_misspelt_field_is_an_error_naming_it() {
             "{to}: {e}"
         );
     }
+}
+
+#[test]
+fn the_estimate_checks_its_parameters_and_an_estimate_whose_scenes_all_fail_is_an_error() {
+    // The estimate checks what it is given, as its parameters need not come
+    // from a checked configuration: weights with an infinite sum panicked
+    // in the sampler, and offsets of 1e308 failed every scene.
+    let c = GripperConfig::default_config().unwrap();
+    let p = &c.params;
+    let small = pomdp_gripper::estimation::EstimationParams {
+        scenes: 4,
+        ..p.estimation.clone()
+    };
+    let mut params = small.clone();
+    params.free_weights = [1e308, 1e308, 0.2, 6.0, 0.3, 0.3];
+    let e = estimate(&c, &p.scenes, &p.actions, &params, &|_| {}).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            Error::InvalidSection {
+                section: "estimation",
+                field: "free_weights",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let mut scenes = p.scenes.clone();
+    scenes.offset_x = (-1e308, 1e308);
+    let e = estimate(&c, &scenes, &p.actions, &small, &|_| {}).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            Error::InvalidSection {
+                section: "scenes",
+                field: "offset_x",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    // A valid configuration in which no scene can be drawn: fingers that
+    // point up (J1 at 135 degrees), and objects half a metre across whose
+    // top lies just below the raised tips, so that the palm is inside
+    // every one of them.
+    let c = with(|p| {
+        p.phi1_deg = 135.0;
+        p.grid.theta1_min_deg = 105.0;
+        p.grid.theta1_max_deg = 165.0;
+        p.scenes.size = (0.5, 0.6);
+        p.scenes.circle_probability = 1.0;
+    })
+    .unwrap();
+    let p = &c.params;
+    let e = estimate(&c, &p.scenes, &p.actions, &small, &|_| {}).unwrap_err();
+    match &e {
+        Error::FailedEstimate {
+            what,
+            failed,
+            attempted,
+            reason,
+        } => {
+            assert_eq!((*what, *failed, *attempted), ("scenes", 4, 4));
+            assert!(
+                reason.starts_with("scene 0: simulation failed: no scene without initial contact"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected a failed estimate, got {other:?}"),
+    }
+    assert!(e.to_string().contains("4 of 4 scenes failed"), "{e}");
 }
