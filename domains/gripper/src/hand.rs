@@ -35,7 +35,7 @@ use crate::config::GripperConfig;
 use crate::error::Result;
 use crate::geometry::{PreparedShape, Shape};
 use crate::scene::HandPose;
-use crate::sim::{FingerSim, Label, MAX_INCREMENT};
+use crate::sim::{FingerSim, Label, increments};
 
 /// The whole hand (palm and both fingers) in a scene with one fixed
 /// object: the base's position and each finger's simulated equilibrium.
@@ -165,7 +165,7 @@ impl HandSim {
     }
 
     /// Moves the base by `delta` (m) in increments of at most
-    /// [`MAX_INCREMENT`], stopping early once a contact force exceeds `Fmax`
+    /// [`crate::sim::MAX_INCREMENT`], stopping early once a contact force exceeds `Fmax`
     /// (see [`HandSim::move_until`]).
     ///
     /// # Errors
@@ -196,15 +196,17 @@ impl HandSim {
     ///
     /// # Errors
     ///
-    /// [`crate::Error::Simulation`] when an increment's equilibrium solve
-    /// fails even subdivided ([`FingerSim::step`]); the hand is then left
-    /// where the failure happened.
+    /// [`crate::Error::Simulation`] when `delta` is not finite or longer
+    /// than [`crate::sim::MAX_MOTION`], or when an increment's equilibrium
+    /// solve fails even subdivided ([`FingerSim::step`]); the hand is then
+    /// left after the last increment that succeeded, both fingers and the
+    /// base together.
     pub fn move_until(
         &mut self,
         delta: Vector2<f64>,
         mut done: impl FnMut(&HandSim, f64) -> bool,
     ) -> Result<MotionOutcome> {
-        let steps = (delta.norm() / MAX_INCREMENT).ceil().max(1.0) as usize;
+        let steps = increments(delta)?;
         let step = delta / steps as f64;
         let mut outcome = MotionOutcome {
             travelled: 0.0,
@@ -282,10 +284,15 @@ impl HandSim {
     }
 
     /// Moves the base by one increment (the left finger in its mirrored
-    /// scene).
+    /// scene). When either finger fails, both are left as they were, so the
+    /// hand stays whole.
     fn advance(&mut self, step: Vector2<f64>) -> Result<()> {
+        let right = self.right.snapshot();
         self.right.step(step)?;
-        self.left.step(Vector2::new(-step.x, step.y))?;
+        if let Err(e) = self.left.step(Vector2::new(-step.x, step.y)) {
+            self.right.restore(right);
+            return Err(e);
+        }
         self.base += step;
         Ok(())
     }
@@ -391,6 +398,28 @@ pub(crate) mod tests {
             vertices: vec![(-0.3, top - 0.1), (0.3, top - 0.1), (0.3, top), (-0.3, top)],
             corner_radius: 0.0,
         }
+    }
+
+    #[test]
+    fn a_failed_increment_leaves_both_fingers_and_the_base_together() {
+        let c = config();
+        let block = block_below_the_tips(&c);
+        let mut hand = HandSim::new(&c, block, 0.5, Point2::origin()).unwrap();
+        // Both tips press on the block.
+        hand.move_base(Vector2::new(0.0, -0.002)).unwrap();
+        assert!(!hand.right().equilibrium().contacts.is_empty());
+        assert!(!hand.left().equilibrium().contacts.is_empty());
+        let before = (hand.base(), hand.right().clone(), hand.left().equilibrium().clone());
+        // Only the left finger's solves fail: the right one's increment
+        // succeeds first and must be undone.
+        hand.left.set_contact_stiffness(f64::NAN);
+        let e = hand.move_base(Vector2::new(0.001, 0.0)).unwrap_err();
+        assert!(matches!(e, crate::Error::Simulation(_)), "{e}");
+        assert_eq!(hand.base(), before.0);
+        assert_eq!(hand.right().base(), before.1.base());
+        assert_eq!(hand.right().equilibrium(), before.1.equilibrium());
+        assert_eq!(hand.left().equilibrium(), &before.2);
+        assert_eq!(hand.right().base(), hand.base());
     }
 
     #[test]

@@ -41,6 +41,30 @@ use crate::states::ContactState;
 /// quasi-static increment of `gripper-model.md`, section 7.
 pub const MAX_INCREMENT: f64 = 0.25e-3;
 
+/// Longest base motion of one call (m), [`FingerSim::move_base`] or
+/// [`crate::hand::HandSim::move_until`]: 1 m, 4000 increments. The
+/// configuration's motions are at most 0.5 m.
+pub const MAX_MOTION: f64 = 1.0;
+
+/// The number of increments of at most [`MAX_INCREMENT`] that a base
+/// motion `delta` (m) takes: at least one.
+///
+/// # Errors
+///
+/// [`Error::Simulation`] when `delta` is not finite or longer than
+/// [`MAX_MOTION`].
+pub(crate) fn increments(delta: Vector2<f64>) -> Result<usize> {
+    let length = delta.norm();
+    if !length.is_finite() || length > MAX_MOTION {
+        return Err(Error::Simulation(format!(
+            "a base motion of {} m is not a finite length of at most {MAX_MOTION} m",
+            crate::error::Number(length)
+        )));
+    }
+    // At most MAX_MOTION / MAX_INCREMENT, so the conversion is exact.
+    Ok((length / MAX_INCREMENT).ceil().max(1.0) as usize)
+}
+
 /// How many times a failed increment is halved before its friction anchors
 /// are reset (and, if that fails too, the failure counts): down to a
 /// sixteenth of the increment.
@@ -148,6 +172,9 @@ pub fn classify(finger: &Finger, eq: &Equilibrium) -> Label {
 /// current equilibrium and the friction state carried from one increment to
 /// the next. The left finger is simulated as one of these in the mirrored
 /// scene ([`crate::hand::HandSim`]).
+///
+/// A step or a change of rest angles that fails leaves the finger as it was
+/// before it ([`FingerSim::step`], [`FingerSim::set_rest`]).
 #[derive(Debug, Clone)]
 pub struct FingerSim {
     finger: Finger,
@@ -162,7 +189,48 @@ pub struct FingerSim {
     friction_resets: u64,
 }
 
+/// What a step or a change of rest angles changes in a [`FingerSim`], to
+/// put back when it fails.
+#[derive(Debug, Clone)]
+pub(crate) struct Snapshot {
+    rest: (f64, f64),
+    base: Point2<f64>,
+    memory: ContactMemory,
+    equilibrium: Equilibrium,
+    friction_resets: u64,
+}
+
 impl FingerSim {
+    /// The state that [`FingerSim::restore`] puts back.
+    pub(crate) fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            rest: (self.finger.phi1, self.finger.phi2),
+            base: self.base,
+            memory: self.memory.clone(),
+            equilibrium: self.equilibrium.clone(),
+            friction_resets: self.friction_resets,
+        }
+    }
+
+    /// Puts back the state of a [`FingerSim::snapshot`].
+    pub(crate) fn restore(&mut self, saved: Snapshot) {
+        (self.finger.phi1, self.finger.phi2) = saved.rest;
+        self.base = saved.base;
+        self.memory = saved.memory;
+        self.equilibrium = saved.equilibrium;
+        self.friction_resets = saved.friction_resets;
+    }
+
+    /// Runs `change`, and puts the finger back as it was when it fails.
+    fn atomically(&mut self, change: impl FnOnce(&mut Self) -> Result<()>) -> Result<()> {
+        let saved = self.snapshot();
+        let outcome = change(self);
+        if outcome.is_err() {
+            self.restore(saved);
+        }
+        outcome
+    }
+
     /// Starts with J1 at `base` (scene frame, m) and the finger settled
     /// against the object from its rest angles, with Coulomb friction `mu`
     /// between them. The shape is not checked here ([`HandSim::new`] checks
@@ -231,12 +299,14 @@ impl FingerSim {
     /// # Errors
     ///
     /// [`Error::Simulation`] when the increment is not finite or when a
-    /// smallest piece fails even with fresh anchors.
+    /// smallest piece fails even with fresh anchors. The finger is then as
+    /// it was before the step: its base, equilibrium, friction state and
+    /// [`FingerSim::friction_resets`] unchanged.
     pub fn step(&mut self, increment: Vector2<f64>) -> Result<()> {
         if !(increment.x.is_finite() && increment.y.is_finite()) {
             return Err(Error::Simulation("the base motion is not finite".into()));
         }
-        self.step_subdivided(increment, MAX_SUBDIVISIONS)
+        self.atomically(|finger| finger.step_subdivided(increment, MAX_SUBDIVISIONS))
     }
 
     /// A failed solve is retried as two half increments, down to
@@ -281,6 +351,13 @@ impl FingerSim {
         Ok(())
     }
 
+    /// Sets the penalty contacts' stiffness, for tests that need every
+    /// solve in contact to fail (a stiffness that is not a number).
+    #[cfg(test)]
+    pub(crate) fn set_contact_stiffness(&mut self, stiffness: f64) {
+        self.model.stiffness = stiffness;
+    }
+
     /// The joints' rest angles `(phi1, phi2)` (radians), raised by
     /// [`FingerSim::set_rest`] while the hand closes.
     pub fn rest(&self) -> (f64, f64) {
@@ -292,11 +369,18 @@ impl FingerSim {
     ///
     /// # Errors
     ///
-    /// [`Error::Simulation`] when the equilibrium solve fails.
+    /// [`Error::Simulation`] when an angle is not finite or the equilibrium
+    /// solve fails; the finger then keeps its rest angles, equilibrium and
+    /// friction state.
     pub fn set_rest(&mut self, phi1: f64, phi2: f64) -> Result<()> {
-        self.finger.phi1 = phi1;
-        self.finger.phi2 = phi2;
-        self.resolve()
+        if !(phi1.is_finite() && phi2.is_finite()) {
+            return Err(Error::Simulation("the rest angles are not finite".into()));
+        }
+        self.atomically(|finger| {
+            finger.finger.phi1 = phi1;
+            finger.finger.phi2 = phi2;
+            finger.resolve()
+        })
     }
 
     /// Moves the base by `delta` (m) in equal increments of at most
@@ -305,13 +389,11 @@ impl FingerSim {
     ///
     /// # Errors
     ///
-    /// [`Error::Simulation`] when `delta` is not finite or an increment
-    /// fails ([`FingerSim::step`]).
+    /// [`Error::Simulation`] when `delta` is not finite or longer than
+    /// [`MAX_MOTION`], or when an increment fails ([`FingerSim::step`]); the
+    /// finger is then where the last increment that succeeded left it.
     pub fn move_base(&mut self, delta: Vector2<f64>, mut each: impl FnMut(&FingerSim)) -> Result<()> {
-        if !(delta.x.is_finite() && delta.y.is_finite()) {
-            return Err(Error::Simulation("the base motion is not finite".into()));
-        }
-        let steps = (delta.norm() / MAX_INCREMENT).ceil().max(1.0) as usize;
+        let steps = increments(delta)?;
         let step = delta / steps as f64;
         for _ in 0..steps {
             self.step(step)?;
@@ -343,13 +425,18 @@ mod tests {
         GripperConfig::default_config().unwrap()
     }
 
+    /// A disc that the finger never reaches.
+    fn far_disc() -> Shape {
+        Shape::Circle {
+            centre: (0.3, -0.3),
+            radius: 0.01,
+        }
+    }
+
     #[test]
     fn no_contact_is_state_14_at_rest() {
         let c = config();
-        let far = Shape::Circle {
-            centre: (0.3, -0.3),
-            radius: 0.01,
-        };
+        let far = far_disc();
         let sim = FingerSim::new(&c, far, 0.5, Point2::origin()).unwrap();
         let label = sim.label();
         assert_eq!(label.state, ContactState::NoContact);
@@ -436,6 +523,70 @@ mod tests {
         assert!(matches!(e, Error::Simulation(_)), "{e}");
         let (th1, th2) = sim.equilibrium().theta;
         assert!(th1.is_finite() && th2.is_finite());
+    }
+
+    /// Everything that a step may change, to compare before and after.
+    fn state(sim: &FingerSim) -> (Point2<f64>, Equilibrium, ContactMemory, u64, (f64, f64)) {
+        (
+            sim.base(),
+            sim.equilibrium().clone(),
+            sim.memory.clone(),
+            sim.friction_resets(),
+            sim.rest(),
+        )
+    }
+
+    #[test]
+    fn a_failed_step_or_rest_change_leaves_the_finger_as_it_was() {
+        let c = config();
+        let (disc, t2) = disc_on_link2_outside(&c);
+        let mut sim = FingerSim::new(&c, disc, 0.3, Point2::origin()).unwrap();
+        // Slide a little, so that the contact carries a friction spring.
+        sim.move_base(0.001 * t2, |_| {}).unwrap();
+        assert!(!sim.equilibrium().contacts.is_empty());
+        let untouched = sim.clone();
+        let before = state(&sim);
+        // With a contact stiffness that is not a number every solve in
+        // contact fails, down to the smallest piece with fresh anchors.
+        sim.set_contact_stiffness(f64::NAN);
+        let e = sim.step(0.0002 * t2).unwrap_err();
+        assert!(matches!(&e, Error::Simulation(m) if m.contains("equilibrium")), "{e}");
+        assert_eq!(state(&sim), before);
+        let e = sim.set_rest(c.phi1 + 0.01, c.phi2).unwrap_err();
+        assert!(matches!(e, Error::Simulation(_)), "{e}");
+        assert_eq!(state(&sim), before);
+        let e = sim.set_rest(f64::NAN, c.phi2).unwrap_err();
+        assert!(matches!(&e, Error::Simulation(m) if m.contains("not finite")), "{e}");
+        assert_eq!(state(&sim), before);
+        // Repaired, it goes on exactly as a finger that never failed.
+        sim.set_contact_stiffness(ContactModel::default().stiffness);
+        let mut reference = untouched;
+        sim.step(0.0002 * t2).unwrap();
+        reference.step(0.0002 * t2).unwrap();
+        assert_eq!(state(&sim), state(&reference));
+    }
+
+    #[test]
+    fn motions_longer_than_a_metre_are_errors_not_hangs() {
+        let c = config();
+        let far = far_disc();
+        let mut sim = FingerSim::new(&c, far, 0.5, Point2::origin()).unwrap();
+        for delta in [
+            Vector2::new(0.0, -1e300),
+            Vector2::new(1.5, 0.0),
+            Vector2::new(f64::INFINITY, 0.0),
+        ] {
+            let e = sim.move_base(delta, |_| {}).unwrap_err();
+            assert!(
+                matches!(&e, Error::Simulation(m) if m.contains("at most 1 m") && m.len() < 120),
+                "{e}"
+            );
+            assert_eq!(sim.base(), Point2::origin());
+        }
+        // A metre is allowed: 4000 increments.
+        let mut count = 0;
+        sim.move_base(Vector2::new(0.0, MAX_MOTION), |_| count += 1).unwrap();
+        assert_eq!(count, 4000);
     }
 
     #[test]
