@@ -103,7 +103,9 @@ pub struct ContactForce {
     pub slipping: bool,
 }
 
-/// The friction state of one sample in contact.
+/// The friction state of one sample in contact: a regularised spring,
+/// which also models sliding (it saturates at `mu N`, see
+/// [`solve_with_friction`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Friction {
     /// Held by a spring along `tangent` (the object's tangent when the
@@ -117,9 +119,6 @@ pub enum Friction {
         /// The finger's material point that the spring holds.
         material: ContactPoint,
     },
-    /// Sliding: friction `mu N` opposes the tangential direction `sign`
-    /// (+1 along the object's tangent `(-n_y, n_x)`).
-    Slip(f64),
 }
 
 /// The friction state of the samples, carried from one increment to the
@@ -319,7 +318,6 @@ fn evaluate(
     for (sample, at, p, prox) in found {
         let depth = -prox.signed_distance;
         let n = prox.normal;
-        let tangent = Vector2::new(-n.y, n.x);
         let jac = frame.jacobian(at);
         let jn = jac.transpose() * n;
         let normal_force = kc * depth * n;
@@ -328,41 +326,30 @@ fn evaluate(
         hessian += kc * jn * jn.transpose();
         let mut force = normal_force;
         let mut slipping = false;
-        match friction.get(sample).copied().flatten() {
-            Some(Friction::Stick {
-                anchor,
-                tangent: fixed,
-                material,
-            }) => {
-                // The spring holds a material point, so it has an exact
-                // potential; over one small increment that point stays at
-                // the contact.
-                let q = frame.point(material);
-                let u = (q - anchor).dot(&fixed);
-                // Regularised Coulomb friction: a spring of stiffness k_c for
-                // small u that saturates smoothly at mu N (tanh), so that the
-                // stick/slip boundary has no kink for Newton to stall on.
-                let scale = (mu * depth).max(1e-12);
-                let x = u / scale;
-                let spring = -mu * kc * depth * x.tanh() * fixed;
-                let sech2 = 1.0 - x.tanh() * x.tanh();
-                let jm = frame.jacobian(material);
-                let jf = jm.transpose() * fixed;
-                gradient -= jm.transpose() * spring;
-                hessian += kc * sech2 * jf * jf.transpose();
-                force += spring;
-                slipping = x.abs() >= SATURATION;
-            }
-            Some(Friction::Slip(sign)) => {
-                // F_t = -sign mu kc depth tangent; depth falls as the point
-                // moves along n.
-                let sliding = -sign * mu * kc * depth * tangent;
-                gradient -= jac.transpose() * sliding;
-                hessian -= sign * mu * kc * (jac.transpose() * tangent) * jn.transpose();
-                force += sliding;
-                slipping = true;
-            }
-            None => {}
+        if let Some(Friction::Stick {
+            anchor,
+            tangent: fixed,
+            material,
+        }) = friction.get(sample).copied().flatten()
+        {
+            // The spring holds a material point, so it has an exact
+            // potential; over one small increment that point stays at
+            // the contact.
+            let q = frame.point(material);
+            let u = (q - anchor).dot(&fixed);
+            // Regularised Coulomb friction: a spring of stiffness k_c for
+            // small u that saturates smoothly at mu N (tanh), so that the
+            // stick/slip boundary has no kink for Newton to stall on.
+            let scale = (mu * depth).max(1e-12);
+            let x = u / scale;
+            let spring = -mu * kc * depth * x.tanh() * fixed;
+            let sech2 = 1.0 - x.tanh() * x.tanh();
+            let jm = frame.jacobian(material);
+            let jf = jm.transpose() * fixed;
+            gradient -= jm.transpose() * spring;
+            hessian += kc * sech2 * jf * jf.transpose();
+            force += spring;
+            slipping = x.abs() >= SATURATION;
         }
         contacts.push(ContactForce {
             sample,
@@ -504,7 +491,7 @@ pub fn solve_with_friction(
         let slot = &mut memory.friction[c.sample];
         *slot = match *slot {
             // A new contact sticks where it touched.
-            None | Some(Friction::Slip(_)) => Some(Friction::Stick {
+            None => Some(Friction::Stick {
                 anchor: c.point,
                 tangent,
                 material: c.at,
