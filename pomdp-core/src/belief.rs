@@ -69,7 +69,7 @@ impl Belief {
                 probs.push(p);
             }
         }
-        let sum: f64 = probs.iter().sum();
+        let sum = crate::model::row_sum(probs.iter().copied());
         if (sum - 1.0).abs() > PROBABILITY_TOLERANCE {
             return Err(Error::Belief(format!(
                 "probabilities sum to {sum}, expected 1 (within {PROBABILITY_TOLERANCE:e})"

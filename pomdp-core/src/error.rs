@@ -4,8 +4,59 @@
 //! ([`UnsupportedExtension`]). Sharing them keeps every reader's messages in
 //! one form, `FILE:LINE:COLUMN: message`.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::path::PathBuf;
+
+/// The most characters of a user's token that a message repeats; a longer
+/// token is cut there and ends in `…`.
+pub const ECHO_CHARS: usize = 40;
+
+/// A token of user input as a message repeats it: at most [`ECHO_CHARS`]
+/// characters (then `…`), control and other invisible characters escaped
+/// as Rust escapes them (`\n`, `\u{b}`), so that a message stays one short
+/// line whatever the input holds. Every error of the toolkit that echoes a
+/// name, a number or another piece of a file goes through it.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::echo;
+///
+/// assert_eq!(echo("tiger-left"), "tiger-left");
+/// assert_eq!(echo("1\u{b}5"), "1\\u{b}5");
+/// assert_eq!(echo("é'\"\\"), "é'\"\\"); // printable characters stay as they are
+/// let long = "x".repeat(500_000);
+/// assert_eq!(echo(&long), format!("{}…", "x".repeat(40)));
+/// ```
+pub fn echo(token: &str) -> Cow<'_, str> {
+    echo_at_most(token, ECHO_CHARS)
+}
+
+/// [`echo`] with another limit: `max_chars` characters of `text`, then `…`.
+/// For text that is longer than a token but still comes from the input,
+/// such as another library's message that quotes it.
+pub fn echo_at_most(text: &str, max_chars: usize) -> Cow<'_, str> {
+    let plain = |c: char| matches!(c, '\\' | '\'' | '"') || c.escape_debug().len() == 1;
+    let mut chars = text.char_indices();
+    let cut = chars.nth(max_chars).map(|(i, _)| i);
+    let kept = &text[..cut.unwrap_or(text.len())];
+    if cut.is_none() && kept.chars().all(plain) {
+        return Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(kept.len() + 4);
+    for c in kept.chars() {
+        if plain(c) {
+            out.push(c);
+        } else {
+            out.extend(c.escape_debug());
+        }
+    }
+    if cut.is_some() {
+        out.push('…');
+    }
+    Cow::Owned(out)
+}
 
 /// A place in a text file: the file's name as given to the reader, and the
 /// 1-based line and column. Columns count characters, not bytes, so that an
@@ -114,7 +165,11 @@ pub enum Error {
     },
 
     /// A row of a stochastic matrix does not sum to one within tolerance.
-    #[error("{matrix} for action `{action}`, {row_kind} `{row}` sums to {sum}, expected 1 (within {tolerance:e})")]
+    #[error(
+        "{matrix} for action `{}`, {row_kind} `{}` sums to {sum}, expected 1 (within {tolerance:e})",
+        echo(.action),
+        echo(.row)
+    )]
     RowSum {
         /// The matrix: `"T"` (transitions) or `"O"` (observations).
         matrix: &'static str,
@@ -183,7 +238,7 @@ pub enum Error {
     },
 
     /// A state, action or observation name or index that the model lacks.
-    #[error("unknown {kind} `{name}`")]
+    #[error("unknown {kind} `{}`", echo(.name))]
     UnknownName {
         /// What was looked up: `"state"`, `"action"` or `"observation"`.
         kind: &'static str,
@@ -225,7 +280,11 @@ pub enum Error {
 
     /// Reading or writing a file failed: what the crate's own file
     /// functions ([`crate::load_model`], [`crate::save_model`]) report.
-    #[error("{path}: {source}")]
+    /// Displayed as the path alone; the operating system's error is its
+    /// [`source`](std::error::Error::source), so that a chain of causes
+    /// (`{:#}` of `anyhow`) shows each once: `m.pomdp: No such file or
+    /// directory (os error 2)`.
+    #[error("{}", .path.display())]
     Io {
         /// The file being read or written.
         path: PathBuf,

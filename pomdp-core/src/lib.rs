@@ -73,7 +73,7 @@ pub use agent::{Agent, FilterAgent};
 pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
 pub use builder::{Built, PomdpBuilder};
 pub use check::Check;
-pub use error::{Error, InvalidParameter, Result, SourcePos, UnsupportedExtension};
+pub use error::{ECHO_CHARS, Error, InvalidParameter, Result, SourcePos, UnsupportedExtension, echo, echo_at_most};
 pub use format::{
     ModelFormat, Parsed, Warning, load_model, parse_pomdp, parse_ron, save_model, write_pomdp, write_ron,
 };

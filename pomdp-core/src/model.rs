@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use faer::Mat;
 
-use crate::error::{Error, InvalidParameter, Result};
+use crate::error::{Error, InvalidParameter, Result, echo};
 use crate::sparse::SparseMatrix;
 
 /// Rows of stochastic matrices and the start belief must sum to one within
@@ -60,13 +60,13 @@ impl Names {
             if name.is_empty() || name.chars().any(char::is_whitespace) {
                 return Err(Error::Names {
                     kind,
-                    message: format!("name {i} `{name}` is empty or contains white space"),
+                    message: format!("name {i} `{}` is empty or contains white space", echo(name)),
                 });
             }
             if let Some(first) = index.insert(name.clone(), i) {
                 return Err(Error::Names {
                     kind,
-                    message: format!("`{name}` is given twice (positions {first} and {i})"),
+                    message: format!("`{}` is given twice (positions {first} and {i})", echo(name)),
                 });
             }
         }
@@ -298,6 +298,12 @@ fn check_sum(sum: f64) -> bool {
     (sum - 1.0).abs() <= PROBABILITY_TOLERANCE
 }
 
+/// The sum of a row's probabilities as messages show it: from `+0`, so that
+/// an empty row sums to `0` (`Iterator::sum` of no `f64` gives `-0`).
+pub(crate) fn row_sum(values: impl IntoIterator<Item = f64>) -> f64 {
+    values.into_iter().fold(0.0, |sum, p| sum + p)
+}
+
 impl Pomdp {
     /// Validates the parts and builds the model.
     ///
@@ -364,9 +370,9 @@ impl Pomdp {
         size("reward list (one per action)", na, parts.rewards.len())?;
 
         for (s, &p) in parts.start.iter().enumerate() {
-            check_probability(|| format!("start probability of state `{}`", states.name(s)), p)?;
+            check_probability(|| format!("start probability of state `{}`", echo(states.name(s))), p)?;
         }
-        let sum: f64 = parts.start.iter().sum();
+        let sum = row_sum(parts.start.iter().copied());
         if !check_sum(sum) {
             return Err(Error::StartBelief {
                 sum,
@@ -375,21 +381,21 @@ impl Pomdp {
         }
 
         for (a, t) in parts.transitions.iter().enumerate() {
-            let an = actions.name(a);
+            let an = echo(actions.name(a));
             size(&format!("rows of T({an})"), ns, t.nrows())?;
             size(&format!("columns of T({an})"), ns, t.ncols())?;
             for (s, (cols, vals)) in t.rows().enumerate() {
                 for (&c, &p) in cols.iter().zip(vals) {
                     check_probability(
-                        || format!("T({an}, {}, {})", states.name(s), states.name(c as usize)),
+                        || format!("T({an}, {}, {})", echo(states.name(s)), echo(states.name(c as usize))),
                         p,
                     )?;
                 }
-                let sum: f64 = vals.iter().sum();
+                let sum = row_sum(vals.iter().copied());
                 if !check_sum(sum) {
                     return Err(Error::RowSum {
                         matrix: "T",
-                        action: an.to_string(),
+                        action: actions.name(a).to_string(),
                         row_kind: "start state",
                         row: states.name(s).to_string(),
                         sum,
@@ -400,20 +406,23 @@ impl Pomdp {
         }
 
         for (a, b) in parts.observation_probs.iter().enumerate() {
-            let an = actions.name(a);
+            let an = echo(actions.name(a));
             size(&format!("rows of O({an})"), ns, b.states())?;
             size(&format!("columns of O({an})"), no, b.observations())?;
             for s in 0..ns {
                 let mut sum = 0.0;
                 for o in 0..no {
                     let p = b.get(s, o);
-                    check_probability(|| format!("O({an}, {}, {})", states.name(s), observations.name(o)), p)?;
+                    check_probability(
+                        || format!("O({an}, {}, {})", echo(states.name(s)), echo(observations.name(o))),
+                        p,
+                    )?;
                     sum += p;
                 }
                 if !check_sum(sum) {
                     return Err(Error::RowSum {
                         matrix: "O",
-                        action: an.to_string(),
+                        action: actions.name(a).to_string(),
                         row_kind: "end state",
                         row: states.name(s).to_string(),
                         sum,
@@ -424,10 +433,10 @@ impl Pomdp {
         }
 
         for (a, r) in parts.rewards.iter().enumerate() {
-            size(&format!("rewards of action `{}`", actions.name(a)), ns, r.len())?;
+            size(&format!("rewards of action `{}`", echo(actions.name(a))), ns, r.len())?;
             if let Some((s, &v)) = r.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Err(Error::NotFinite {
-                    what: format!("R({}, {})", states.name(s), actions.name(a)),
+                    what: format!("R({}, {})", echo(states.name(s)), echo(actions.name(a))),
                     value: v,
                 });
             }
@@ -488,8 +497,8 @@ impl Pomdp {
                         name: "terminal states",
                         message: format!(
                             "state `{}` must go to itself with probability 1 and reward 0 under every action to be terminal, but not under `{}`",
-                            self.states.name(s),
-                            self.actions.name(a)
+                            echo(self.states.name(s)),
+                            echo(self.actions.name(a))
                         ),
                     }));
                 }

@@ -345,3 +345,77 @@ fn bad_ron_gives_position_and_validation_errors() {
     let e = pomdp_core::parse_ron(&text, "m.ron").unwrap_err();
     assert!(e.to_string().contains("column index 3"), "{e}");
 }
+
+/// The message of an error with its causes, as `anyhow` prints `{:#}`.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(&format!(": {c}"));
+        cause = c.source();
+    }
+    text
+}
+
+#[test]
+fn an_io_error_shows_the_path_and_the_os_error_once() {
+    let dir = std::env::temp_dir().join(format!("pomdp-core-io-{}", std::process::id()));
+    let path = dir.join("absent.pomdp");
+    let e = load_model(&path).unwrap_err();
+    assert!(matches!(&e, Error::Io { .. }), "{e:?}");
+    let os = std::io::Error::from_raw_os_error(2).to_string();
+    assert_eq!(chain(&e), format!("{}: {os}", path.display()));
+}
+
+#[test]
+fn an_empty_row_sums_to_zero_not_minus_zero() {
+    let e = parse_pomdp(&format!("{PREAMBLE}T: x identity\nO: * uniform\n"), "m.pomdp").unwrap_err();
+    assert!(e.to_string().contains("state `a` sums to 0, expected 1"), "{e}");
+    let text = r#"(states: ["a"], actions: ["x"], observations: ["o"], discount: 0.9, start: [1.0],
+        transitions: [[[]]], observation_probs: [[[1.0]]], rewards: [[0.0]])"#;
+    let e = pomdp_core::parse_ron(text, "m.ron").unwrap_err();
+    assert!(e.to_string().contains("sums to 0, expected 1"), "{e}");
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped_by_both_readers() {
+    let text = valid_then("");
+    let plain = parse_pomdp(&text, "m.pomdp").unwrap().model;
+    let marked = parse_pomdp(&format!("\u{feff}{text}"), "m.pomdp").unwrap().model;
+    assert_eq!(marked, plain);
+    // Columns count from the character after the mark, as editors show them.
+    let e = parse_pomdp("\u{feff}discount: 2\n", "m.pomdp").unwrap_err();
+    assert_eq!(e.to_string(), "m.pomdp:1:11: discount 2 is outside (0, 1]");
+    let ron = pomdp_core::write_ron(&plain).unwrap();
+    let back = pomdp_core::parse_ron(&format!("\u{feff}{ron}"), "m.ron").unwrap().model;
+    assert_eq!(back, plain);
+}
+
+#[test]
+fn echoed_tokens_are_shortened_and_escaped() {
+    // A name of 500 000 characters: the message quotes 40 and `…`, in the
+    // error and in the list of the names it might have meant.
+    let long = "y".repeat(500_000);
+    let text = format!("states: {long} b\nactions: x\nobservations: o\nT: x : {long}z 1\n");
+    let e = parse_pomdp(&text, "m.pomdp").unwrap_err().to_string();
+    let shown = format!("{}…", "y".repeat(40));
+    assert!(
+        e.starts_with(&format!("m.pomdp:4:8: unknown state `{shown}`")),
+        "{e:.300}"
+    );
+    assert!(e.contains(&format!("expected one of: {shown}, b")), "{e:.300}");
+    assert!(e.len() < 200, "{} bytes", e.len());
+    // A control character inside a number is escaped; a vertical tab
+    // separates tokens as any white space does.
+    let e = parse_pomdp(&valid_then("T: x : a : a 1\u{1}5\n"), "m.pomdp").unwrap_err();
+    assert_eq!(e.to_string(), "m.pomdp:8:14: malformed number `1\\u{1}5`");
+    let e = parse_pomdp(&valid_then("T: x : a : a 1\u{b}5\n"), "m.pomdp").unwrap_err();
+    let message = e.to_string();
+    assert!(message.starts_with("m.pomdp:8:16: unexpected number `5`"), "{message}");
+    assert!(!message.contains('\u{b}'), "{message:?}");
+    // RON quotes input too: an unknown struct name, shortened.
+    let e = pomdp_core::parse_ron(&format!("{long}(states: [])"), "m.ron").unwrap_err();
+    let message = e.to_string();
+    assert!(message.len() < 200, "{message:.300}");
+    assert!(message.contains(&format!("`{shown}`")), "{message:.300}");
+}

@@ -63,6 +63,13 @@ impl ModelFormat {
     }
 }
 
+/// `text` without a leading UTF-8 byte-order mark, which some editors
+/// write and which is no part of either format's grammar. Positions are
+/// then counted from the character after it, as the editor shows them.
+pub(crate) fn without_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
 fn read_text(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result, SourcePos};
+use crate::error::{Error, Result, SourcePos, echo, echo_at_most};
 use crate::format::Parsed;
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
 use crate::sparse::SparseMatrix;
@@ -150,8 +150,9 @@ impl<'de> Deserialize<'de> for Pomdp {
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
 pub fn parse_ron(text: &str, file: &str) -> Result<Parsed> {
+    let text = super::without_bom(text);
     let data: ModelData =
-        ron::from_str(text).map_err(|e| Error::parse(SourcePos::of_ron(file, &e), e.code.to_string()))?;
+        ron::from_str(text).map_err(|e| Error::parse(SourcePos::of_ron(file, &e), ron_message(&e.code)))?;
     // A model that is well-formed RON but invalid has no one position; the
     // message names the matrix and row.
     let model =
@@ -168,4 +169,39 @@ pub fn parse_ron(text: &str, file: &str) -> Result<Parsed> {
 pub fn write_ron(model: &Pomdp) -> Result<String> {
     let config = ron::ser::PrettyConfig::new().depth_limit(3).struct_names(true);
     ron::ser::to_string_pretty(&ModelData::from(model), config).map_err(|e| Error::RonWrite(e.to_string()))
+}
+
+/// The most characters of a RON error message repeated as it is: messages
+/// of serde and RON may quote a whole string of the input.
+const MAX_RON_MESSAGE_CHARS: usize = 200;
+
+/// The message of a RON error, with every piece of the input it quotes
+/// shortened and escaped by [`echo`].
+fn ron_message(code: &ron::Error) -> String {
+    use ron::Error as E;
+    let one_of = |expected: &[&str]| {
+        let quoted: Vec<String> = expected.iter().map(|e| format!("`{e}`")).collect();
+        quoted.join(", ")
+    };
+    let inside = |outer: &Option<String>| outer.as_ref().map_or(String::new(), |o| format!(" in `{}`", echo(o)));
+    match code {
+        E::NoSuchStructField { expected, found, outer } => format!(
+            "unknown field `{}`{}; expected one of {}",
+            echo(found),
+            inside(outer),
+            one_of(expected)
+        ),
+        E::NoSuchEnumVariant { expected, found, outer } => format!(
+            "unknown variant `{}`{}; expected one of {}",
+            echo(found),
+            inside(outer),
+            one_of(expected)
+        ),
+        E::ExpectedDifferentStructName { expected, found } => {
+            format!("expected struct `{expected}`, found `{}`", echo(found))
+        }
+        E::InvalidIdentifier(name) | E::SuggestRawIdentifier(name) => format!("invalid identifier `{}`", echo(name)),
+        E::NoSuchExtension(name) => format!("no RON extension named `{}`", echo(name)),
+        other => echo_at_most(&other.to_string(), MAX_RON_MESSAGE_CHARS).into_owned(),
+    }
 }

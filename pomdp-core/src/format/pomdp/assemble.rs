@@ -13,8 +13,8 @@ use super::body::{Body, Row, Values};
 use super::lexer::{Pos, Tokens};
 use super::preamble::Preamble;
 use super::{Parsed, Sel};
-use crate::error::Result;
-use crate::model::{ModelParts, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
+use crate::error::{Result, echo};
+use crate::model::{ModelParts, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp, row_sum};
 use crate::sparse::SparseMatrix;
 
 /// An `R:` statement: the end states and observations it covers, and its
@@ -59,7 +59,7 @@ pub(super) fn assemble(pre: Preamble, mut body: Body, mut tokens: Tokens<'_>) ->
     });
     let start = match pre.settings.start {
         Some(start) => {
-            let sum: f64 = start.belief.iter().sum();
+            let sum = row_sum(start.belief.iter().copied());
             if !sums_to_one(sum) {
                 return Err(tokens.error_at(
                     start.pos,
@@ -84,8 +84,8 @@ pub(super) fn assemble(pre: Preamble, mut body: Body, mut tokens: Tokens<'_>) ->
             origin.unwrap_or(eof),
             format!(
                 "{matrix} row for action `{}` and state `{}` sums to {sum}, expected 1 (within {PROBABILITY_TOLERANCE:e}){never}",
-                pre.actions.name(a),
-                pre.states.name(s),
+                echo(pre.actions.name(a)),
+                echo(pre.states.name(s)),
             ),
         )
     };
@@ -95,7 +95,7 @@ pub(super) fn assemble(pre: Preamble, mut body: Body, mut tokens: Tokens<'_>) ->
         for s in 0..ns {
             let r = a * ns + s;
             let entries = body.trans[r].entries();
-            let sum: f64 = entries.iter().map(|e| e.1).sum();
+            let sum = row_sum(entries.iter().map(|e| e.1));
             if !sums_to_one(sum) {
                 return Err(row_error("T", body.trans_origin[r], a, s, sum));
             }
@@ -110,7 +110,7 @@ pub(super) fn assemble(pre: Preamble, mut body: Body, mut tokens: Tokens<'_>) ->
     for a in 0..na {
         for s in 0..ns {
             let base = (a * ns + s) * no;
-            let sum: f64 = body.obs[base..base + no].iter().sum();
+            let sum = row_sum(body.obs[base..base + no].iter().copied());
             if !sums_to_one(sum) {
                 return Err(row_error("O", body.obs_origin[a * ns + s], a, s, sum));
             }

@@ -10,7 +10,7 @@
 use std::fmt;
 
 use super::Warning;
-use crate::error::{Error, Result, SourcePos};
+use crate::error::{Error, Result, SourcePos, echo};
 
 /// A 1-based line and column; the file's name is added only when a message
 /// is made, so that positions stay small in the per-row records.
@@ -63,8 +63,8 @@ impl fmt::Display for TokenKind<'_> {
         match self {
             TokenKind::Colon => write!(f, "`:`"),
             TokenKind::Star => write!(f, "`*`"),
-            TokenKind::Number { text, .. } => write!(f, "number `{text}`"),
-            TokenKind::Word(w) => write!(f, "`{w}`"),
+            TokenKind::Number { text, .. } => write!(f, "number `{}`", echo(text)),
+            TokenKind::Word(w) => write!(f, "`{}`", echo(w)),
             TokenKind::Eof => write!(f, "end of file"),
         }
     }
@@ -93,8 +93,14 @@ fn is_word_char(b: u8) -> bool {
     b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.' | b'\'' | b'/' | b'+')
 }
 
+/// White space: what separates tokens. It includes the vertical tab
+/// (`\x0b`), which [`u8::is_ascii_whitespace`] leaves out.
+fn is_space(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\n' | b'\r' | b'\x0c' | b'\x0b')
+}
+
 fn is_delimiter(b: u8) -> bool {
-    b.is_ascii_whitespace() || b == b':' || b == b'#'
+    is_space(b) || b == b':' || b == b'#'
 }
 
 impl<'a> Lexer<'a> {
@@ -130,7 +136,7 @@ impl<'a> Lexer<'a> {
                     self.line += 1;
                     self.line_start = self.pos;
                 }
-                b' ' | b'\t' | b'\r' | b'\x0c' | b'\x0b' => self.pos += 1,
+                b if is_space(b) => self.pos += 1,
                 b'#' => {
                     while self.pos < bytes.len() && bytes[self.pos] != b'\n' {
                         self.pos += 1;
@@ -187,19 +193,23 @@ impl<'a> Lexer<'a> {
         if digits.starts_with('.') {
             return Err(self.error(
                 start,
-                format!("malformed number `{text}`: a digit must come before the decimal point (write `0{digits}`)"),
+                format!(
+                    "malformed number `{}`: a digit must come before the decimal point (write `0{}`)",
+                    echo(text),
+                    echo(digits)
+                ),
             ));
         }
         if !digits.starts_with(|c: char| c.is_ascii_digit()) || digits.len() + 1 < text.len() {
-            return Err(self.error(start, format!("malformed number `{text}`")));
+            return Err(self.error(start, format!("malformed number `{}`", echo(text))));
         }
         // Rust's float grammar is a superset of the format's except for
         // `inf` and `nan`, which the digit check above already excludes.
         let Ok(value) = text.parse::<f64>() else {
-            return Err(self.error(start, format!("malformed number `{text}`")));
+            return Err(self.error(start, format!("malformed number `{}`", echo(text))));
         };
         if !value.is_finite() {
-            return Err(self.error(start, format!("number `{text}` is out of range")));
+            return Err(self.error(start, format!("number `{}` is out of range", echo(text))));
         }
         let integer = if text.bytes().all(|b| b.is_ascii_digit()) {
             text.parse::<u64>().ok()
@@ -302,9 +312,10 @@ impl<'a> Tokens<'a> {
         let t = self.next()?;
         match t.kind {
             TokenKind::Number { value, .. } if (0.0..=1.0).contains(&value) => Ok(value),
-            TokenKind::Number { text, .. } => {
-                Err(self.error(&t, format!("probability `{text}` is outside [0, 1] ({})", what())))
-            }
+            TokenKind::Number { text, .. } => Err(self.error(
+                &t,
+                format!("probability `{}` is outside [0, 1] ({})", echo(text), what()),
+            )),
             _ => Err(self.error(&t, format!("expected a probability for {}, found {}", what(), t.kind))),
         }
     }

@@ -95,6 +95,7 @@ pub struct Parsed {
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
 pub fn parse_pomdp(text: &str, file: &str) -> Result<Parsed> {
+    let text = super::without_bom(text);
     let mut tokens = Tokens::new(text, file);
     let mut preamble = preamble::Preamble::parse(&mut tokens)?;
     let body = body::Body::parse(&mut tokens, &mut preamble)?;

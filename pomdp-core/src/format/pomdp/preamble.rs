@@ -9,7 +9,7 @@
 
 use super::lexer::{Pos, Token, TokenKind, Tokens};
 use super::{is_keyword, not_a_statement};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, echo};
 use crate::model::Names;
 
 /// Largest count a `states:`, `actions:` or `observations:` line may give;
@@ -227,7 +227,7 @@ fn read_names(tokens: &mut Tokens<'_>, kind: &'static str) -> Result<Names> {
                 if let Some(first) = seen.insert(w, name.line) {
                     return Err(tokens.error(
                         &name,
-                        format!("duplicate name `{w}` in `{kind}:` (first at line {first})"),
+                        format!("duplicate name `{}` in `{kind}:` (first at line {first})", echo(w)),
                     ));
                 }
                 list.push(w.to_string());
@@ -256,7 +256,7 @@ pub(super) fn element(tokens: &Tokens<'_>, t: &Token<'_>, names: &Names, space: 
         }
         TokenKind::Word(w) => match names.index_of(w) {
             Some(i) => Ok(i as u32),
-            None => Err(tokens.error(t, format!("unknown {noun} `{w}`{}", suggestions(names)))),
+            None => Err(tokens.error(t, format!("unknown {noun} `{}`{}", echo(w), suggestions(names)))),
         },
         _ => Err(tokens.error(
             t,
@@ -273,10 +273,11 @@ pub(super) fn element(tokens: &Tokens<'_>, t: &Token<'_>, names: &Names, space: 
 /// first few of a long one.
 fn suggestions(names: &Names) -> String {
     let list = names.as_slice();
+    let shown = |names: &[String]| names.iter().map(|n| echo(n)).collect::<Vec<_>>().join(", ");
     if list.len() <= 12 {
-        format!(" (expected one of: {})", list.join(", "))
+        format!(" (expected one of: {})", shown(list))
     } else {
-        format!(" ({} names, e.g. {}, ...)", list.len(), list[..5].join(", "))
+        format!(" ({} names, e.g. {}, ...)", list.len(), shown(&list[..5]))
     }
 }
 
