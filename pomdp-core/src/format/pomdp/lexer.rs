@@ -83,6 +83,16 @@ pub(crate) struct Lexer<'a> {
     pos: usize,
     line: u32,
     line_start: usize,
+    /// A byte offset on the current line whose column is known, and that
+    /// column less one: columns are counted on from the last token, not
+    /// from the line's start, so that a file on one line lexes in linear
+    /// time.
+    counted_to: usize,
+    counted: u32,
+    /// How many bytes the column counts have read, for the test that
+    /// lexing stays linear on a long line.
+    #[cfg(test)]
+    scanned: std::cell::Cell<usize>,
 }
 
 fn is_word_start(b: u8) -> bool {
@@ -110,19 +120,47 @@ impl<'a> Lexer<'a> {
             pos: 0,
             line: 1,
             line_start: 0,
+            counted_to: 0,
+            counted: 0,
+            #[cfg(test)]
+            scanned: std::cell::Cell::new(0),
         }
     }
 
-    fn column_at(&self, pos: usize) -> u32 {
+    /// The number of characters on the current line before byte `to`,
+    /// counted on from the last counted offset when `to` lies at or after
+    /// it, from the line's start otherwise.
+    fn characters_before(&self, to: usize) -> u32 {
+        let (from, before) = if self.counted_to >= self.line_start && self.counted_to <= to {
+            (self.counted_to, self.counted)
+        } else {
+            (self.line_start, 0)
+        };
         // Columns count characters, so that a non-ASCII comment earlier on
-        // the line does not shift them.
-        self.src[self.line_start..pos].chars().count() as u32 + 1
+        // the line does not shift them: every byte but UTF-8's continuation
+        // bytes starts one.
+        let starts = self.src.as_bytes()[from..to]
+            .iter()
+            .filter(|&&b| b & 0xC0 != 0x80)
+            .count();
+        #[cfg(test)]
+        self.scanned.set(self.scanned.get() + (to - from));
+        before.saturating_add(u32::try_from(starts).unwrap_or(u32::MAX))
+    }
+
+    /// The column of byte `pos` of the current line, remembered so that
+    /// the next token's column is counted from here.
+    fn column_at(&mut self, pos: usize) -> u32 {
+        let before = self.characters_before(pos);
+        self.counted_to = pos;
+        self.counted = before;
+        before.saturating_add(1)
     }
 
     fn error(&self, pos: usize, message: String) -> LexError {
         LexError {
             line: self.line,
-            column: self.column_at(pos),
+            column: self.characters_before(pos).saturating_add(1),
             message,
         }
     }
@@ -133,7 +171,7 @@ impl<'a> Lexer<'a> {
             match bytes[self.pos] {
                 b'\n' => {
                     self.pos += 1;
-                    self.line += 1;
+                    self.line = self.line.saturating_add(1);
                     self.line_start = self.pos;
                 }
                 b if is_space(b) => self.pos += 1,
@@ -365,6 +403,61 @@ mod tests {
         lx.next_token().unwrap();
         let t = lx.next_token().unwrap();
         assert_eq!((t.line, t.column), (2, 3));
+    }
+
+    #[test]
+    fn columns_count_characters_on_from_the_last_token() {
+        // Many tokens on one line, then a second line: each column as the
+        // token's character offset in its line says.
+        let first: Vec<String> = (0..300).map(|i| format!("w{i}")).collect();
+        let first = first.join(" ");
+        let src = format!("{first}\n  x :y # é€ comment\n  z é");
+        let mut expected = Vec::new();
+        for (l, line) in src.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("");
+            let mut prev = ' ';
+            for (c, ch) in line.chars().enumerate() {
+                if ch != ' ' && (prev == ' ' || ch == ':' || prev == ':') {
+                    expected.push((l as u32 + 1, c as u32 + 1));
+                }
+                prev = ch;
+            }
+        }
+        let mut lx = Lexer::new(&src);
+        let mut at = Vec::new();
+        loop {
+            match lx.next_token() {
+                Ok(t) if t.kind == TokenKind::Eof => break,
+                Ok(t) => at.push((t.line, t.column)),
+                Err(e) => {
+                    // `é` at line 3, column 5: one column, not two bytes.
+                    at.push((e.line, e.column));
+                    break;
+                }
+            }
+        }
+        assert_eq!(at.len(), 300 + 3 + 2);
+        assert_eq!(at, expected);
+        assert_eq!(at.last(), Some(&(3, 5)));
+    }
+
+    #[test]
+    fn a_model_on_one_line_is_lexed_in_linear_time() {
+        // 20 000 tokens on one line: the columns read each byte once, not
+        // once per token after it.
+        let src = "1 ".repeat(20_000);
+        let mut lx = Lexer::new(&src);
+        let mut tokens = 0;
+        while lx.next_token().map(|t| t.kind != TokenKind::Eof) == Ok(true) {
+            tokens += 1;
+        }
+        assert_eq!(tokens, 20_000);
+        assert!(
+            lx.scanned.get() <= src.len(),
+            "{} bytes read for {}",
+            lx.scanned.get(),
+            src.len()
+        );
     }
 
     #[test]
