@@ -70,9 +70,6 @@ pub(super) fn assemble(pre: Preamble, mut body: Body, mut tokens: Tokens<'_>) ->
         }
         None => vec![1.0 / ns as f64; ns],
     };
-    for &(a, s) in &body.resets {
-        body.trans[a * ns + s].assign(&start);
-    }
 
     let row_error = |matrix: &str, origin: Option<Pos>, a: usize, s: usize, sum: f64| {
         let never = if origin.is_none() {
@@ -94,7 +91,7 @@ pub(super) fn assemble(pre: Preamble, mut body: Body, mut tokens: Tokens<'_>) ->
         let mut rows = Vec::with_capacity(ns);
         for s in 0..ns {
             let r = a * ns + s;
-            let entries = body.trans[r].entries();
+            let entries = body.trans[r].entries(&start);
             let sum = row_sum(entries.iter().map(|e| e.1));
             if !sums_to_one(sum) {
                 return Err(row_error("T", body.trans_origin[r], a, s, sum));

@@ -301,17 +301,30 @@ fn number<K>(tokens: &mut Tokens<'_>, shape: &Shape<K>, what: impl FnOnce() -> S
     }
 }
 
-/// A transition row while parsing: sparse until it fills up.
+/// A transition row while parsing: sparse until it fills up, or the start
+/// belief (`reset`), known only at the end, with the cells that later
+/// statements set.
 #[derive(Clone)]
 pub(super) enum Row {
     Sparse(Vec<(u32, f64)>),
     Dense(Vec<f64>),
+    /// The start belief, except in the cells listed (sorted, zeros kept).
+    Reset(Vec<(u32, f64)>),
+}
+
+/// Sets cell `j` of the sorted `entries` to `p`.
+fn set_sorted(entries: &mut Vec<(u32, f64)>, j: u32, p: f64) {
+    match entries.binary_search_by_key(&j, |&(c, _)| c) {
+        Ok(k) => entries[k].1 = p,
+        Err(k) => entries.insert(k, (j, p)),
+    }
 }
 
 impl Row {
     fn set(&mut self, j: u32, p: f64, n: usize) {
         match self {
             Row::Dense(v) => v[j as usize] = p,
+            Row::Reset(cells) => set_sorted(cells, j, p),
             Row::Sparse(e) => {
                 match e.binary_search_by_key(&j, |&(c, _)| c) {
                     Ok(k) if p == 0.0 => {
@@ -358,9 +371,18 @@ impl Row {
         };
     }
 
-    pub fn entries(&self) -> Vec<(u32, f64)> {
+    /// The row's nonzero entries in column order; a `reset` row's are
+    /// those of `start` with its cells set.
+    pub fn entries(&self, start: &[f64]) -> Vec<(u32, f64)> {
         match self {
             Row::Sparse(e) => e.clone(),
+            Row::Reset(cells) => {
+                let mut row = start.to_vec();
+                for &(j, p) in cells {
+                    row[j as usize] = p;
+                }
+                Row::Dense(row).entries(start)
+            }
             Row::Dense(d) => d
                 .iter()
                 .enumerate()
@@ -383,8 +405,6 @@ pub(super) struct Body {
     pub rewards: Vec<RewardSpec>,
     /// Indices into `rewards` by `(action, start state)`, `None` for `*`.
     pub reward_index: HashMap<(Option<u32>, Option<u32>), Vec<u32>>,
-    /// The `(action, state)` rows that become the start belief.
-    pub resets: Vec<(usize, usize)>,
     /// The end of the file, where errors without a statement point.
     pub eof: Pos,
 }
@@ -401,7 +421,6 @@ impl Body {
             obs_origin: vec![None; na * ns],
             rewards: Vec::new(),
             reward_index: HashMap::new(),
-            resets: Vec::new(),
             eof: Pos { line: 1, column: 1 },
         };
         loop {
@@ -436,7 +455,7 @@ impl Body {
                     Values::Row(v) => row.assign(v),
                     Values::Matrix { values, cols, .. } => row.assign(&values[s * cols..(s + 1) * cols]),
                     Values::Special(TWord::Identity) => *row = Row::Sparse(vec![(s as u32, 1.0)]),
-                    Values::Special(TWord::Reset) => self.resets.push((a, s)),
+                    Values::Special(TWord::Reset) => *row = Row::Reset(Vec::new()),
                 }
             }
         }

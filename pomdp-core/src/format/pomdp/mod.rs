@@ -224,6 +224,26 @@ mod tests {
     }
 
     #[test]
+    fn later_statements_override_a_reset_row() {
+        let start = "start: 0.2 0.3 0.5\n";
+        // A whole row after `reset` replaces it.
+        let m = model(&format!("{start}T: * identity\nT: x : a reset\nT: x : a 0 1 0\n{OBS}"));
+        assert_eq!(m.transition(0).row(0), (&[1u32][..], &[1.0][..]));
+        // Single cells override the start belief's, the others stay.
+        let m = model(&format!(
+            "{start}T: * identity\nT: y : c reset\nT: y : c : a 0.7\nT: y : c : c 0.0\n{OBS}"
+        ));
+        assert_eq!(m.transition(1).row(2), (&[0u32, 1][..], &[0.7, 0.3][..]));
+        // `reset` over a row given before it, and the start given last.
+        let m = model(&format!(
+            "T: * identity\nT: x : * reset\nT: x : b uniform\n{OBS}{start}"
+        ));
+        assert_eq!(m.transition(0).row(0).1, &[0.2, 0.3, 0.5]);
+        assert_eq!(m.transition(0).row(1).1, &[1.0 / 3.0; 3]);
+        assert_eq!(m.transition(0).row(2).1, &[0.2, 0.3, 0.5]);
+    }
+
+    #[test]
     fn start_forms() {
         let body = format!("T: * identity\n{OBS}");
         assert_eq!(model(&body).start(), &[1.0 / 3.0; 3]);
