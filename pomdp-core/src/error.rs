@@ -274,6 +274,28 @@ pub enum Error {
     #[error(transparent)]
     InvalidParameter(#[from] InvalidParameter),
 
+    /// Reading a model would take more memory than the reader's budget
+    /// ([`crate::ReadOptions::memory_budget`]) allows. The reader estimates
+    /// the memory from the sizes that the file declares or that a statement
+    /// implies, and refuses before it allocates any of it.
+    #[error(
+        "{pos}: {what} would need about {}, more than the memory budget of {}",
+        crate::format::footprint::show_bytes(*.estimated),
+        crate::format::footprint::show_bytes(*.budget)
+    )]
+    MemoryBudget {
+        /// Where the reader stopped: the declaration or statement that
+        /// implies the memory.
+        pos: SourcePos,
+        /// What needs it, e.g. ``the model declared (1000000 states, 1
+        /// action, 1 observation)``.
+        what: String,
+        /// The reader's estimate of its peak memory, in bytes.
+        estimated: u64,
+        /// The budget, in bytes.
+        budget: u64,
+    },
+
     /// A file name whose extension names no supported format.
     #[error("{}: unsupported extension; expected {}", .0.path.display(), .0.expected())]
     UnsupportedExtension(UnsupportedExtension),

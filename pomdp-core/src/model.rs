@@ -116,6 +116,12 @@ impl Names {
     pub fn as_slice(&self) -> &[String] {
         &self.names
     }
+
+    /// The names in position order, without the index (for a reader that
+    /// hands them on to [`Pomdp::new`], which builds its own).
+    pub(crate) fn into_vec(self) -> Vec<String> {
+        self.names
+    }
 }
 
 impl PartialEq for Names {

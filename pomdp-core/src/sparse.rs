@@ -45,9 +45,22 @@ impl SparseMatrix {
         R: IntoIterator<Item = I>,
         I: IntoIterator<Item = (u32, f64)>,
     {
-        let mut row_ptr = vec![0u32];
-        let mut col_idx = Vec::new();
-        let mut val = Vec::new();
+        Self::from_rows_reserving(ncols, 0, rows)
+    }
+
+    /// [`SparseMatrix::from_rows`] with room for `nnz` entries reserved,
+    /// for a reader that has counted them: the arrays are then allocated
+    /// once, not grown.
+    pub(crate) fn from_rows_reserving<R, I>(ncols: usize, nnz: usize, rows: R) -> Result<Self>
+    where
+        R: IntoIterator<Item = I>,
+        I: IntoIterator<Item = (u32, f64)>,
+    {
+        let rows = rows.into_iter();
+        let mut row_ptr = Vec::with_capacity(rows.size_hint().0 + 1);
+        row_ptr.push(0u32);
+        let mut col_idx = Vec::with_capacity(nnz);
+        let mut val = Vec::with_capacity(nnz);
         let mut scratch: Vec<(u32, f64)> = Vec::new();
         for row in rows {
             scratch.clear();

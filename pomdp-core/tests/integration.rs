@@ -3,3 +3,4 @@
 mod bad_input;
 mod belief_props;
 mod corpus;
+mod memory_budget;

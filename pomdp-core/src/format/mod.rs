@@ -2,6 +2,7 @@
 //! by file extension; and [`by_extension`], which every crate of the toolkit
 //! uses to choose a file format from a name.
 
+pub(crate) mod footprint;
 pub mod pomdp;
 pub mod ron_file;
 
@@ -10,8 +11,8 @@ use std::path::Path;
 /// The `.POMDP` module's name before it was split by concern; kept so that
 /// paths into it still resolve.
 pub use self::pomdp as pomdp_file;
-pub use self::pomdp::{Parsed, Warning, parse_pomdp, write_pomdp};
-pub use ron_file::{parse_ron, write_ron};
+pub use self::pomdp::{Parsed, Warning, parse_pomdp, parse_pomdp_with, write_pomdp};
+pub use ron_file::{parse_ron, parse_ron_with, write_ron};
 
 use crate::error::{Error, Result, SourcePos, UnsupportedExtension};
 use crate::model::Pomdp;
@@ -38,6 +39,88 @@ pub fn by_extension<T: Copy>(path: &Path, choices: &[(&'static str, T)]) -> Resu
             path: path.to_path_buf(),
             accepted: choices.iter().map(|&(name, _)| name).collect(),
         })
+}
+
+/// How the model readers may use the machine: the memory a read may take.
+///
+/// [`ReadOptions::default`] gives [`system_memory_budget`]; tests and
+/// callers that read untrusted files may set a smaller budget.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{Error, ReadOptions, parse_pomdp_with};
+///
+/// // A short file that declares ten million (state, action) rows: its
+/// // transition and observation tables would take far more than 16 MiB.
+/// let text = "states: 10000\nactions: 1000\nobservations: 1\nT: * identity\n";
+/// let e = parse_pomdp_with(text, "big.pomdp", &ReadOptions::with_memory_budget(16 << 20)).unwrap_err();
+/// assert!(matches!(e, Error::MemoryBudget { budget: 16777216, .. }), "{e}");
+/// assert!(
+///     e.to_string()
+///         .starts_with("big.pomdp:4:1: the model declared (10000 states, 1000 actions, 1 observation) would need about"),
+///     "{e}"
+/// );
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// The most memory, in bytes, that reading one model may take by the
+    /// reader's estimate: the text, the model and the reader's working
+    /// storage together. A file whose declared sizes, statements or length
+    /// imply more is refused with [`Error::MemoryBudget`] before the memory
+    /// is allocated.
+    pub memory_budget: u64,
+}
+
+impl Default for ReadOptions {
+    /// The [`system_memory_budget`].
+    fn default() -> Self {
+        Self {
+            memory_budget: system_memory_budget(),
+        }
+    }
+}
+
+impl ReadOptions {
+    /// Options with a memory budget of `bytes`.
+    pub fn with_memory_budget(bytes: u64) -> Self {
+        Self { memory_budget: bytes }
+    }
+}
+
+/// The physical memory assumed where the system does not say
+/// (`/proc/meminfo` is Linux's): 8 GiB, so a 4 GiB budget.
+const ASSUMED_MEMORY: u64 = 8 << 30;
+
+/// The default memory budget of the model readers: half of the memory
+/// this process may use, the least of the physical memory (`MemTotal` of
+/// `/proc/meminfo`), the address-space limit (`ulimit -v`) and the memory
+/// limit of its control group, where the system gives them; half of 8 GiB
+/// where it gives none. Read once per process.
+pub fn system_memory_budget() -> u64 {
+    static BUDGET: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *BUDGET.get_or_init(|| {
+        let read = |path: &str| std::fs::read_to_string(path).ok();
+        let physical = read("/proc/meminfo").and_then(|text| {
+            let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            kib.checked_mul(1024)
+        });
+        // `Max address space  <soft> <hard> bytes`; `unlimited` parses as none.
+        let address_space = read("/proc/self/limits").and_then(|text| {
+            let line = text.lines().find(|l| l.starts_with("Max address space"))?;
+            line.split_whitespace().nth(3)?.parse::<u64>().ok()
+        });
+        // cgroup v2, then v1; `max` or a huge number when there is no limit.
+        let group = [
+            "/sys/fs/cgroup/memory.max",
+            "/sys/fs/cgroup/memory/memory.limit_in_bytes",
+        ]
+        .into_iter()
+        .find_map(|path| read(path)?.trim().parse::<u64>().ok());
+        let least = [physical, address_space, group].into_iter().flatten().min();
+        least.unwrap_or(ASSUMED_MEMORY) / 2
+    })
 }
 
 /// The model file formats.
@@ -70,11 +153,34 @@ pub(crate) fn without_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
-fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+/// The text of the file at `path`, refused with [`Error::MemoryBudget`]
+/// when it is longer than `budget` bytes, before more than that is read.
+fn read_text(path: &Path, budget: u64) -> Result<String> {
+    use std::io::Read as _;
+    let io = |source| Error::Io {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let too_long = |length: u64| Error::MemoryBudget {
+        pos: SourcePos::new(path.display().to_string(), 1, 1),
+        what: "the file".to_string(),
+        estimated: length,
+        budget,
+    };
+    let length = file.metadata().map_err(io)?.len();
+    if length > budget {
+        return Err(too_long(length));
+    }
+    // The length may change, and a pipe has none: read at most one byte
+    // more than the budget allows.
+    let mut bytes = Vec::with_capacity(usize::try_from(length).unwrap_or(0));
+    file.take(budget.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > budget {
+        return Err(too_long(bytes.len() as u64));
+    }
     String::from_utf8(bytes).map_err(|e| {
         let valid_up_to = e.utf8_error().valid_up_to();
         // Lossless: the bytes up to `valid_up_to` are valid UTF-8.
@@ -115,13 +221,21 @@ fn read_text(path: &Path) -> Result<String> {
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
 pub fn load_model(path: impl AsRef<Path>) -> Result<Parsed> {
+    load_model_with(path, &ReadOptions::default())
+}
+
+/// [`load_model`] with `options`: a file longer than
+/// [`ReadOptions::memory_budget`], or whose model would take more memory,
+/// is refused with [`Error::MemoryBudget`] (see [`parse_pomdp_with`] and
+/// [`parse_ron_with`]).
+pub fn load_model_with(path: impl AsRef<Path>, options: &ReadOptions) -> Result<Parsed> {
     let path = path.as_ref();
     let format = ModelFormat::from_path(path)?;
-    let text = read_text(path)?;
+    let text = read_text(path, options.memory_budget)?;
     let name = path.display().to_string();
     match format {
-        ModelFormat::Cassandra => parse_pomdp(&text, &name),
-        ModelFormat::Ron => parse_ron(&text, &name),
+        ModelFormat::Cassandra => parse_pomdp_with(&text, &name, options),
+        ModelFormat::Ron => parse_ron_with(&text, &name, options),
     }
 }
 

@@ -8,7 +8,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, SourcePos, echo, echo_at_most};
-use crate::format::Parsed;
+use crate::format::footprint::{self, Footprint};
+use crate::format::{Parsed, ReadOptions};
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
 use crate::sparse::SparseMatrix;
 
@@ -95,10 +96,11 @@ impl TryFrom<ModelData> for Pomdp {
                 SparseMatrix::from_rows(ns, rows)
             })
             .collect::<Result<Vec<_>>>()?;
+        // Each action's rows are freed once its matrix is built.
         let observation_probs = d
             .observation_probs
-            .iter()
-            .map(|rows| ObservationMatrix::from_rows(rows))
+            .into_iter()
+            .map(|rows| ObservationMatrix::from_rows(&rows))
             .collect::<Result<Vec<_>>>()?;
         Pomdp::new(ModelParts {
             states: d.states,
@@ -150,9 +152,31 @@ impl<'de> Deserialize<'de> for Pomdp {
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
 pub fn parse_ron(text: &str, file: &str) -> Result<Parsed> {
+    parse_ron_with(text, file, &ReadOptions::default())
+}
+
+/// [`parse_ron`] with `options`: a model that would take more memory than
+/// [`ReadOptions::memory_budget`] once built is refused with
+/// [`Error::MemoryBudget`] before it is built. (The RON text declares no
+/// sizes: what it gives is read as it comes.)
+pub fn parse_ron_with(text: &str, file: &str, options: &ReadOptions) -> Result<Parsed> {
     let text = super::without_bom(text);
     let data: ModelData =
         ron::from_str(text).map_err(|e| Error::parse(SourcePos::of_ron(file, &e), ron_message(&e.code)))?;
+    let footprint = data.footprint(text.len() as u64);
+    let estimated = footprint.bytes();
+    if estimated > options.memory_budget {
+        return Err(Error::MemoryBudget {
+            pos: SourcePos::new(file, 1, 1),
+            what: format!(
+                "the model read ({}, {})",
+                footprint.sizes(),
+                footprint::count(footprint.entries, "transition probability", "transition probabilities"),
+            ),
+            estimated,
+            budget: options.memory_budget,
+        });
+    }
     // A model that is well-formed RON but invalid has no one position; the
     // message names the matrix and row.
     let model =
@@ -161,6 +185,35 @@ pub fn parse_ron(text: &str, file: &str) -> Result<Parsed> {
         model,
         warnings: Vec::new(),
     })
+}
+
+impl ModelData {
+    /// The memory of building the model from this data, with the data
+    /// itself (read from `text` bytes) held meanwhile.
+    fn footprint(&self, text: u64) -> Footprint {
+        let len = |n: usize| n as u64;
+        let names = [&self.states, &self.actions, &self.observations];
+        // A vector's header and its elements.
+        let vec = |n: usize, each: u64| 24 + len(n) * each;
+        let transitions: u64 = self.transitions.iter().flatten().map(|row| vec(row.len(), 16)).sum();
+        let observations: u64 = self
+            .observation_probs
+            .iter()
+            .flatten()
+            .map(|row| vec(row.len(), 8))
+            .sum();
+        let rewards: u64 = self.rewards.iter().map(|row| vec(row.len(), 8)).sum();
+        Footprint {
+            text,
+            names: names.iter().map(|n| len(n.len())).sum(),
+            name_chars: names.iter().flat_map(|n| n.iter()).map(|n| len(n.len())).sum(),
+            states: len(self.states.len()),
+            actions: len(self.actions.len()),
+            observations: len(self.observations.len()),
+            entries: self.transitions.iter().flatten().map(|row| len(row.len())).sum(),
+            reader: transitions + observations + rewards,
+        }
+    }
 }
 
 /// Writes a model as RON text: a pretty-printed [`ModelData`], which

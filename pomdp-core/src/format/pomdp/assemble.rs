@@ -9,11 +9,12 @@
 
 use std::convert::Infallible;
 
-use super::body::{Body, Row, Values};
+use super::body::{Body, Values};
 use super::lexer::{Pos, Tokens};
 use super::preamble::Preamble;
 use super::{Parsed, Sel};
 use crate::error::{Result, echo};
+use crate::format::footprint::Footprint;
 use crate::model::{ModelParts, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp, row_sum};
 use crate::sparse::SparseMatrix;
 
@@ -81,47 +82,77 @@ pub(super) fn assemble(pre: Preamble, mut body: Body, mut tokens: Tokens<'_>) ->
             origin.unwrap_or(eof),
             format!(
                 "{matrix} row for action `{}` and state `{}` sums to {sum}, expected 1 (within {PROBABILITY_TOLERANCE:e}){never}",
-                echo(pre.actions.name(a)),
-                echo(pre.states.name(s)),
+                echo(&pre.actions.name(a)),
+                echo(&pre.states.name(s)),
             ),
         )
     };
-    let mut transitions = Vec::with_capacity(na);
-    for a in 0..na {
-        let mut rows = Vec::with_capacity(ns);
+    // Every row is checked before any matrix is built, and the entries of
+    // the transition matrices counted, so that the memory they take is
+    // checked against the budget before it is allocated.
+    let start_sum = row_sum(start.iter().copied());
+    let start_nonzeros = start.iter().filter(|&&p| p != 0.0).count();
+    let mut entries = vec![0usize; na];
+    for (a, entries) in entries.iter_mut().enumerate() {
         for s in 0..ns {
             let r = a * ns + s;
-            let entries = body.trans[r].entries(&start);
-            let sum = row_sum(entries.iter().map(|e| e.1));
+            let Some(row) = body.trans.get(r) else {
+                return Err(row_error("T", None, a, s, 0.0));
+            };
+            let sum = row.sum(&start, start_sum);
             if !sums_to_one(sum) {
                 return Err(row_error("T", body.trans_origin[r], a, s, sum));
             }
-            rows.push(entries);
-            // The entries are copied out; free the row as we go, so that a
-            // large model is not held twice.
-            body.trans[r] = Row::Sparse(Vec::new());
+            *entries += row.nonzeros(start_nonzeros, &start);
         }
-        transitions.push(SparseMatrix::from_rows(ns, rows).map_err(|e| tokens.error_at(eof, e.to_string()))?);
     }
-    let mut observation_probs = Vec::with_capacity(na);
     for a in 0..na {
         for s in 0..ns {
             let base = (a * ns + s) * no;
-            let sum = row_sum(body.obs[base..base + no].iter().copied());
+            let Some(row) = body.obs.get(base..base + no) else {
+                return Err(row_error("O", None, a, s, 0.0));
+            };
+            let sum = row_sum(row.iter().copied());
             if !sums_to_one(sum) {
                 return Err(row_error("O", body.obs_origin[a * ns + s], a, s, sum));
             }
         }
-        let obs = &body.obs;
-        observation_probs.push(ObservationMatrix::from_fn(ns, no, |s, o| obs[(a * ns + s) * no + o]));
     }
+    let total: usize = entries.iter().sum();
+    let footprint = Footprint {
+        entries: total as u64,
+        ..Body::footprint(pre.footprint, body.trans_size, 0)
+    };
+    tokens.check_budget(eof, &footprint, || {
+        format!("the model with its {total} transition probabilities")
+    })?;
+
+    let mut transitions = Vec::with_capacity(na);
+    for (a, &nnz) in entries.iter().enumerate() {
+        // Each row is freed once its entries are in the matrix, so that a
+        // large model is not held twice.
+        let rows = body.trans[a * ns..(a + 1) * ns]
+            .iter_mut()
+            .map(|row| std::mem::take(row).into_entries(&start));
+        let matrix =
+            SparseMatrix::from_rows_reserving(ns, nnz, rows).map_err(|e| tokens.error_at(eof, e.to_string()))?;
+        transitions.push(matrix);
+    }
+    drop(std::mem::take(&mut body.trans));
+    let observation_probs: Vec<ObservationMatrix> = (0..na)
+        .map(|a| {
+            let obs = &body.obs;
+            ObservationMatrix::from_fn(ns, no, |s, o| obs[(a * ns + s) * no + o])
+        })
+        .collect();
+    drop(std::mem::take(&mut body.obs));
     let sign = if cost { -1.0 } else { 1.0 };
     let rewards = expected_rewards(&body, ns, &transitions, &observation_probs, sign);
 
     let model = Pomdp::new(ModelParts {
-        states: pre.states.as_slice().to_vec(),
-        actions: pre.actions.as_slice().to_vec(),
-        observations: pre.observations.as_slice().to_vec(),
+        states: pre.states.into_names(),
+        actions: pre.actions.into_names(),
+        observations: pre.observations.into_names(),
         discount,
         start,
         transitions,

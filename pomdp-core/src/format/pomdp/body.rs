@@ -17,8 +17,10 @@ use std::convert::Infallible;
 use super::assemble::RewardSpec;
 use super::lexer::{Pos, Token, TokenKind, Tokens};
 use super::preamble::{Preamble, Space, element};
+use super::rows::{self, Row, RowOp, Size};
 use super::{Sel, not_a_statement};
 use crate::error::Result;
+use crate::format::footprint::Footprint;
 
 /// What a word that stands in place of the numbers means.
 #[derive(Clone, Copy)]
@@ -301,105 +303,31 @@ fn number<K>(tokens: &mut Tokens<'_>, shape: &Shape<K>, what: impl FnOnce() -> S
     }
 }
 
-/// A transition row while parsing: sparse until it fills up, or the start
-/// belief (`reset`), known only at the end, with the cells that later
-/// statements set.
-#[derive(Clone)]
-pub(super) enum Row {
-    Sparse(Vec<(u32, f64)>),
-    Dense(Vec<f64>),
-    /// The start belief, except in the cells listed (sorted, zeros kept).
-    Reset(Vec<(u32, f64)>),
+/// Bytes the reader keeps per (action, state) pair besides the row's own
+/// entries: the row ([`Row`]) and where its `T` and `O` rows were last set.
+const STORAGE_PER_ROW: u64 = 56;
+
+/// The reader's storage for the statements of a model of these sizes,
+/// besides the transition rows' entries: one [`Row`] and two origins per
+/// (action, state) pair, and the dense `O` table.
+pub(super) fn storage_bytes(ns: usize, na: usize, no: usize) -> u64 {
+    let rows = (ns as u64).saturating_mul(na as u64);
+    rows.saturating_mul(STORAGE_PER_ROW)
+        .saturating_add(rows.saturating_mul(no as u64).saturating_mul(8))
 }
 
-/// Sets cell `j` of the sorted `entries` to `p`.
-fn set_sorted(entries: &mut Vec<(u32, f64)>, j: u32, p: f64) {
-    match entries.binary_search_by_key(&j, |&(c, _)| c) {
-        Ok(k) => entries[k].1 = p,
-        Err(k) => entries.insert(k, (j, p)),
-    }
-}
-
-impl Row {
-    fn set(&mut self, j: u32, p: f64, n: usize) {
-        match self {
-            Row::Dense(v) => v[j as usize] = p,
-            Row::Reset(cells) => set_sorted(cells, j, p),
-            Row::Sparse(e) => {
-                match e.binary_search_by_key(&j, |&(c, _)| c) {
-                    Ok(k) if p == 0.0 => {
-                        e.remove(k);
-                    }
-                    Ok(k) => e[k].1 = p,
-                    Err(_) if p == 0.0 => {}
-                    Err(k) => e.insert(k, (j, p)),
-                }
-                // Inserting into a long sorted list is quadratic; a row
-                // that is a quarter full is cheaper dense.
-                if e.len() > 16 && e.len() * 4 > n {
-                    let mut d = vec![0.0; n];
-                    for &(c, v) in e.iter() {
-                        d[c as usize] = v;
-                    }
-                    *self = Row::Dense(d);
-                }
-            }
-        }
-    }
-
-    fn fill(&mut self, p: f64, n: usize) {
-        *self = if p == 0.0 {
-            Row::Sparse(Vec::new())
-        } else {
-            Row::Dense(vec![p; n])
-        };
-    }
-
-    pub fn assign(&mut self, values: &[f64]) {
-        let nnz = values.iter().filter(|&&v| v != 0.0).count();
-        *self = if nnz * 4 > values.len() {
-            Row::Dense(values.to_vec())
-        } else {
-            Row::Sparse(
-                values
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, v)| **v != 0.0)
-                    .map(|(i, &v)| (i as u32, v))
-                    .collect(),
-            )
-        };
-    }
-
-    /// The row's nonzero entries in column order; a `reset` row's are
-    /// those of `start` with its cells set.
-    pub fn entries(&self, start: &[f64]) -> Vec<(u32, f64)> {
-        match self {
-            Row::Sparse(e) => e.clone(),
-            Row::Reset(cells) => {
-                let mut row = start.to_vec();
-                for &(j, p) in cells {
-                    row[j as usize] = p;
-                }
-                Row::Dense(row).entries(start)
-            }
-            Row::Dense(d) => d
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| **v != 0.0)
-                .map(|(i, &v)| (i as u32, v))
-                .collect(),
-        }
-    }
-}
-
-/// The statements of a file, sized by its preamble.
+/// The statements of a file, sized by its preamble. The tables are
+/// allocated by the first statement that needs them: a file that ends
+/// early or is refused before its first `T:` or `O:` allocates nothing.
 pub(super) struct Body {
-    /// `T(a, s, .)` at `a * ns + s`.
+    /// `T(a, s, .)` at `a * ns + s`; empty until the first `T:` statement.
     pub trans: Vec<Row>,
     /// Where each T row was last set; `None` where no statement set it.
     pub trans_origin: Vec<Option<Pos>>,
-    /// `O(a, s', o)` at `(a * ns + s') * no + o`.
+    /// The memory of the rows in `trans`.
+    pub trans_size: Size,
+    /// `O(a, s', o)` at `(a * ns + s') * no + o`; empty until the first
+    /// `O:` statement.
     pub obs: Vec<f64>,
     pub obs_origin: Vec<Option<Pos>>,
     pub rewards: Vec<RewardSpec>,
@@ -413,12 +341,12 @@ impl Body {
     /// Reads the statements up to the end of the file. The settings that
     /// may stand among them go to `pre`.
     pub fn parse(tokens: &mut Tokens<'_>, pre: &mut Preamble) -> Result<Self> {
-        let (ns, na, no) = (pre.ns, pre.na, pre.no);
         let mut body = Body {
-            trans: vec![Row::Sparse(Vec::new()); na * ns],
-            trans_origin: vec![None; na * ns],
-            obs: vec![0.0; na * ns * no],
-            obs_origin: vec![None; na * ns],
+            trans: Vec::new(),
+            trans_origin: Vec::new(),
+            trans_size: Size::default(),
+            obs: Vec::new(),
+            obs_origin: Vec::new(),
             rewards: Vec::new(),
             reward_index: HashMap::new(),
             eof: Pos { line: 1, column: 1 },
@@ -430,7 +358,10 @@ impl Body {
                     body.eof = t.pos();
                     return Ok(body);
                 }
-                TokenKind::Word("T") => body.set_transitions(pre, read_indexed(tokens, pre, &T_SHAPE, &t)?),
+                TokenKind::Word("T") => {
+                    let st = read_indexed(tokens, pre, &T_SHAPE, &t)?;
+                    body.set_transitions(tokens, pre, st)?;
+                }
                 TokenKind::Word("O") => body.set_observations(pre, read_indexed(tokens, pre, &O_SHAPE, &t)?),
                 TokenKind::Word("R") => body.add_reward(read_indexed(tokens, pre, &R_SHAPE, &t)?),
                 TokenKind::Word(_) => pre.read_late_item(tokens, &t)?,
@@ -439,31 +370,83 @@ impl Body {
         }
     }
 
-    fn set_transitions(&mut self, pre: &Preamble, st: Indexed<TWord>) {
+    /// The memory of the read with the transition rows of `size`: what the
+    /// preamble `declared`, and the rows' entries, each `reset` row's
+    /// counted as `start_entries`.
+    pub fn footprint(declared: Footprint, size: Size, start_entries: u64) -> Footprint {
+        Footprint {
+            entries: size.entries.saturating_add(size.resets.saturating_mul(start_entries)),
+            reader: declared.reader.saturating_add(size.bytes),
+            ..declared
+        }
+    }
+
+    fn set_transitions(&mut self, tokens: &Tokens<'_>, pre: &Preamble, st: Indexed<TWord>) -> Result<()> {
         let ns = pre.ns;
         let [a, s, s2, _] = st.sel;
+        if self.trans.is_empty() {
+            self.trans = vec![Row::default(); pre.na * ns];
+            self.trans_origin = vec![None; pre.na * ns];
+        }
+        let op = |s: usize| match &st.values {
+            Values::One(p) => match s2 {
+                Sel::One(j) => RowOp::Set(j, *p),
+                Sel::All => RowOp::Fill(*p),
+            },
+            Values::Row(v) => RowOp::Assign(v),
+            Values::Matrix { values, cols, .. } => RowOp::Assign(&values[s * cols..(s + 1) * cols]),
+            Values::Special(TWord::Identity) => RowOp::Identity(s as u32),
+            Values::Special(TWord::Reset) => RowOp::Reset,
+        };
+        // The size of each assigned row of the file, counted once however
+        // many rows it is copied to.
+        let nonzeros = |v: &[f64]| v.iter().filter(|&&p| p != 0.0).count();
+        let (row_size, matrix_sizes) = match &st.values {
+            Values::Row(v) => (rows::assigned_size(nonzeros(v), ns), Vec::new()),
+            Values::Matrix { values, cols, .. } => (
+                Size::default(),
+                values
+                    .chunks(*cols)
+                    .map(|row| rows::assigned_size(nonzeros(row), ns))
+                    .collect(),
+            ),
+            _ => (Size::default(), Vec::new()),
+        };
+        let assigned_at = |s: usize| matrix_sizes.get(s).copied().unwrap_or(row_size);
+        // What the rows will take once the statement is applied, checked
+        // against the budget before any of them changes.
+        let mut after = self.trans_size;
+        for a in a.range(pre.na) {
+            for s in s.range(ns) {
+                let row = &self.trans[a * ns + s];
+                after = after.replace(row.size(ns), row.size_after(op(s), assigned_at(s), ns));
+            }
+        }
+        if after.bytes > self.trans_size.bytes || after.entries > self.trans_size.entries {
+            let rows = a.range(pre.na).len() * s.range(ns).len();
+            tokens.check_budget(st.pos, &Self::footprint(pre.footprint, after, 0), || {
+                let noun = if rows == 1 { "row" } else { "rows" };
+                format!("the `T:` statement here ({rows} {noun} of {ns} states)")
+            })?;
+        }
         for a in a.range(pre.na) {
             for s in s.range(ns) {
                 let r = a * ns + s;
                 self.trans_origin[r] = Some(st.origin(s));
-                let row = &mut self.trans[r];
-                match &st.values {
-                    Values::One(p) => match s2 {
-                        Sel::One(j) => row.set(j, *p, ns),
-                        Sel::All => row.fill(*p, ns),
-                    },
-                    Values::Row(v) => row.assign(v),
-                    Values::Matrix { values, cols, .. } => row.assign(&values[s * cols..(s + 1) * cols]),
-                    Values::Special(TWord::Identity) => *row = Row::Sparse(vec![(s as u32, 1.0)]),
-                    Values::Special(TWord::Reset) => *row = Row::Reset(Vec::new()),
-                }
+                self.trans[r].apply(op(s), ns);
             }
         }
+        self.trans_size = after;
+        Ok(())
     }
 
     fn set_observations(&mut self, pre: &Preamble, st: Indexed<Infallible>) {
         let (ns, no) = (pre.ns, pre.no);
         let [a, s2, o, _] = st.sel;
+        if self.obs.is_empty() {
+            self.obs = vec![0.0; pre.na * ns * no];
+            self.obs_origin = vec![None; pre.na * ns];
+        }
         for a in a.range(pre.na) {
             for s in s2.range(ns) {
                 self.obs_origin[a * ns + s] = Some(st.origin(s));

@@ -11,6 +11,7 @@ use std::fmt;
 
 use super::Warning;
 use crate::error::{Error, Result, SourcePos, echo};
+use crate::format::footprint::Footprint;
 
 /// A 1-based line and column; the file's name is added only when a message
 /// is made, so that positions stay small in the per-row records.
@@ -270,17 +271,46 @@ pub(super) struct Tokens<'a> {
     peeked: Option<Token<'a>>,
     file: &'a str,
     warnings: Vec<Warning>,
+    /// The memory the read may take, in bytes ([`crate::ReadOptions`]).
+    budget: u64,
 }
 
 impl<'a> Tokens<'a> {
-    /// `file` names the source in messages.
+    /// `file` names the source in messages. The memory budget is
+    /// unlimited until [`Tokens::with_budget`] sets it.
     pub fn new(text: &'a str, file: &'a str) -> Self {
         Self {
             lexer: Lexer::new(text),
             peeked: None,
             file,
             warnings: Vec::new(),
+            budget: u64::MAX,
         }
+    }
+
+    /// These tokens with a memory budget of `bytes`.
+    pub fn with_budget(self, bytes: u64) -> Self {
+        Self { budget: bytes, ..self }
+    }
+
+    /// The length of the text, in bytes.
+    pub fn text_len(&self) -> u64 {
+        self.lexer.src.len() as u64
+    }
+
+    /// [`Error::MemoryBudget`] at `pos` if `footprint` exceeds the budget;
+    /// `what` says what needs the memory.
+    pub fn check_budget(&self, pos: Pos, footprint: &Footprint, what: impl FnOnce() -> String) -> Result<()> {
+        let estimated = footprint.bytes();
+        if estimated <= self.budget {
+            return Ok(());
+        }
+        Err(Error::MemoryBudget {
+            pos: self.source_pos(pos),
+            what: what(),
+            estimated,
+            budget: self.budget,
+        })
     }
 
     #[inline]

@@ -34,6 +34,7 @@ mod assemble;
 mod body;
 mod lexer;
 mod preamble;
+mod rows;
 mod writer;
 
 use std::fmt;
@@ -41,6 +42,7 @@ use std::fmt;
 pub use writer::write_pomdp;
 
 use crate::error::{Error, Result, SourcePos};
+use crate::format::ReadOptions;
 use crate::model::Pomdp;
 use lexer::{Token, TokenKind, Tokens};
 
@@ -95,8 +97,33 @@ pub struct Parsed {
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
 pub fn parse_pomdp(text: &str, file: &str) -> Result<Parsed> {
+    parse_pomdp_with(text, file, &ReadOptions::default())
+}
+
+/// [`parse_pomdp`] with `options`: a file whose declared sizes or
+/// statements would take more memory than [`ReadOptions::memory_budget`]
+/// is refused with [`Error::MemoryBudget`] at the declaration or statement,
+/// before the memory is allocated.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{Error, ReadOptions, parse_pomdp_with};
+///
+/// // Ten thousand states whose every row is made uniform: 800 MB of
+/// // probabilities from a line of text.
+/// let text = "states: 10000\nactions: 1\nobservations: 1\nT: * uniform\nO: * uniform\n";
+/// let small = ReadOptions::with_memory_budget(64 << 20);
+/// let e = parse_pomdp_with(text, "dense.pomdp", &small).unwrap_err();
+/// assert!(matches!(&e, Error::MemoryBudget { pos, .. } if pos.line == 4), "{e}");
+/// // With a tenth of the states it fits.
+/// let text = text.replace("10000", "1000");
+/// assert_eq!(parse_pomdp_with(&text, "dense.pomdp", &small)?.model.transition(0).nnz(), 1_000_000);
+/// # Ok::<(), Error>(())
+/// ```
+pub fn parse_pomdp_with(text: &str, file: &str, options: &ReadOptions) -> Result<Parsed> {
     let text = super::without_bom(text);
-    let mut tokens = Tokens::new(text, file);
+    let mut tokens = Tokens::new(text, file).with_budget(options.memory_budget);
     let mut preamble = preamble::Preamble::parse(&mut tokens)?;
     let body = body::Body::parse(&mut tokens, &mut preamble)?;
     assemble::assemble(preamble, body, tokens)

@@ -7,18 +7,70 @@
 //! whether they are. `discount:`, `values:` and `start` may also stand among
 //! the statements; [`Settings`] holds them and reads them in either stage.
 
+use std::borrow::Cow;
+
 use super::lexer::{Pos, Token, TokenKind, Tokens};
 use super::{is_keyword, not_a_statement};
 use crate::error::{Error, Result, echo};
+use crate::format::footprint::{self, Footprint};
 use crate::model::Names;
 
-/// Largest count a `states:`, `actions:` or `observations:` line may give;
-/// beyond it the names alone would take gigabytes.
+/// Largest count a `states:`, `actions:` or `observations:` line may give:
+/// indices are 32-bit, and beyond it the names alone would take gigabytes.
 const MAX_NAMES: u64 = 1 << 24;
 
-/// Largest number of `(action, state, observation)` cells; the dense
-/// observation table of a larger model would not fit in memory.
-const MAX_CELLS: usize = 1 << 31;
+/// A namespace as declared: a count, whose names `0`, `1`, ... are made
+/// only once the whole file has been read, or a list of names.
+pub(super) enum Namespace {
+    Numbered(usize),
+    Listed(Names),
+}
+
+impl Namespace {
+    pub fn len(&self) -> usize {
+        match self {
+            Namespace::Numbered(n) => *n,
+            Namespace::Listed(names) => names.len(),
+        }
+    }
+
+    /// The position of a name given as a word; a numbered namespace has
+    /// none (its names are digits, which are read as indices).
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        match self {
+            Namespace::Numbered(_) => None,
+            Namespace::Listed(names) => names.index_of(name),
+        }
+    }
+
+    /// The name at position `i`.
+    pub fn name(&self, i: usize) -> Cow<'_, str> {
+        match self {
+            Namespace::Numbered(_) => Cow::Owned(i.to_string()),
+            Namespace::Listed(names) => Cow::Borrowed(names.name(i)),
+        }
+    }
+
+    /// The names and their characters, for the memory estimate.
+    fn footprint(&self) -> Footprint {
+        match self {
+            Namespace::Numbered(n) => footprint::numbered_names(*n as u64),
+            Namespace::Listed(names) => Footprint {
+                names: names.len() as u64,
+                name_chars: names.as_slice().iter().map(|n| n.len() as u64).sum(),
+                ..Footprint::default()
+            },
+        }
+    }
+
+    /// The names in position order, for the model.
+    pub fn into_names(self) -> Vec<String> {
+        match self {
+            Namespace::Numbered(n) => (0..n).map(|i| i.to_string()).collect(),
+            Namespace::Listed(names) => names.into_vec(),
+        }
+    }
+}
 
 /// One of the three namespaces; an index position refers to one of them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,12 +118,15 @@ pub(super) struct Settings {
 /// The preamble with all three namespaces declared: what the body is read
 /// against.
 pub(super) struct Preamble {
-    pub states: Names,
-    pub actions: Names,
-    pub observations: Names,
+    pub states: Namespace,
+    pub actions: Namespace,
+    pub observations: Namespace,
     pub ns: usize,
     pub na: usize,
     pub no: usize,
+    /// The memory the declared sizes imply: the model with one transition
+    /// probability per row, its observation tables, and the text.
+    pub footprint: Footprint,
     /// The line that declared each namespace, by [`Space`].
     declared_at: [u32; 3],
     pub settings: Settings,
@@ -87,7 +142,7 @@ impl Preamble {
                 "empty model: expected a preamble (`discount:`, `values:`, `states:`, `actions:`, `observations:`)",
             ));
         }
-        let mut declared: [Option<(Names, u32)>; 3] = [None, None, None];
+        let mut declared: [Option<(Namespace, u32)>; 3] = [None, None, None];
         let mut settings = Settings::default();
         loop {
             let t = tokens.peek()?;
@@ -124,7 +179,7 @@ impl Preamble {
     fn complete(
         tokens: &Tokens<'_>,
         kw: &Token<'_>,
-        declared: [Option<(Names, u32)>; 3],
+        declared: [Option<(Namespace, u32)>; 3],
         settings: Settings,
     ) -> Result<Self> {
         let [
@@ -147,13 +202,20 @@ impl Preamble {
             ));
         };
         let (ns, na, no) = (states.len(), actions.len(), observations.len());
-        let cells = na.checked_mul(ns).and_then(|x| x.checked_mul(no));
-        if cells.is_none_or(|c| c > MAX_CELLS) {
-            return Err(tokens.error(
-                kw,
-                format!("model too large: {ns} states x {na} actions x {no} observations"),
-            ));
-        }
+        let [s, a, o] = [&states, &actions, &observations].map(Namespace::footprint);
+        let footprint = Footprint {
+            text: tokens.text_len(),
+            names: s.names + a.names + o.names,
+            name_chars: s.name_chars + a.name_chars + o.name_chars,
+            states: ns as u64,
+            actions: na as u64,
+            observations: no as u64,
+            reader: super::body::storage_bytes(ns, na, no),
+            ..Footprint::default()
+        };
+        tokens.check_budget(kw.pos(), &footprint, || {
+            format!("the model declared ({})", footprint.sizes())
+        })?;
         Ok(Self {
             states,
             actions,
@@ -161,13 +223,14 @@ impl Preamble {
             ns,
             na,
             no,
+            footprint,
             declared_at: [s_line, a_line, o_line],
             settings,
         })
     }
 
     /// The error for a file that ends inside its preamble.
-    fn missing_at_end(tokens: &Tokens<'_>, eof: &Token<'_>, declared: &[Option<(Names, u32)>; 3]) -> Error {
+    fn missing_at_end(tokens: &Tokens<'_>, eof: &Token<'_>, declared: &[Option<(Namespace, u32)>; 3]) -> Error {
         let message = match Space::ALL.iter().find(|s| declared[**s as usize].is_none()) {
             Some(s) => format!("missing preamble: no `{}:` declaration", s.keyword()),
             None => "the model has no `T:` and `O:` statements".to_string(),
@@ -175,7 +238,7 @@ impl Preamble {
         tokens.error(eof, message)
     }
 
-    pub fn names(&self, space: Space) -> &Names {
+    pub fn names(&self, space: Space) -> &Namespace {
         match space {
             Space::State => &self.states,
             Space::Action => &self.actions,
@@ -206,7 +269,7 @@ fn declared_twice(tokens: &Tokens<'_>, kw: &Token<'_>, space: Space, first: u32)
 }
 
 /// A count (names `0`, `1`, ...) or a list of names, after `kind:`.
-fn read_names(tokens: &mut Tokens<'_>, kind: &'static str) -> Result<Names> {
+fn read_names(tokens: &mut Tokens<'_>, kind: &'static str) -> Result<Namespace> {
     let t = tokens.peek()?;
     match t.kind {
         TokenKind::Number { integer: Some(n), .. } => {
@@ -217,7 +280,10 @@ fn read_names(tokens: &mut Tokens<'_>, kind: &'static str) -> Result<Names> {
             if n > MAX_NAMES {
                 return Err(tokens.error(&t, format!("`{kind}: {n}` is too large (at most {MAX_NAMES})")));
             }
-            Names::numbered(kind, n as usize)
+            tokens.check_budget(t.pos(), &footprint::numbered_names(n), || {
+                format!("the names of `{kind}: {n}`")
+            })?;
+            Ok(Namespace::Numbered(n as usize))
         }
         TokenKind::Word(w) if !is_keyword(w) => {
             let mut list: Vec<String> = Vec::new();
@@ -232,7 +298,9 @@ fn read_names(tokens: &mut Tokens<'_>, kind: &'static str) -> Result<Names> {
                 }
                 list.push(w.to_string());
             }
-            Names::new(kind, list).map_err(|e| tokens.error(&t, e.to_string()))
+            Names::new(kind, list)
+                .map(Namespace::Listed)
+                .map_err(|e| tokens.error(&t, e.to_string()))
         }
         _ => Err(tokens.error(
             &t,
@@ -243,7 +311,13 @@ fn read_names(tokens: &mut Tokens<'_>, kind: &'static str) -> Result<Names> {
 
 /// One element of a namespace, by name or by number, from the token `t`
 /// just read. `or_star` says, for the message, whether `*` was allowed too.
-pub(super) fn element(tokens: &Tokens<'_>, t: &Token<'_>, names: &Names, space: Space, or_star: bool) -> Result<u32> {
+pub(super) fn element(
+    tokens: &Tokens<'_>,
+    t: &Token<'_>,
+    names: &Namespace,
+    space: Space,
+    or_star: bool,
+) -> Result<u32> {
     let noun = space.noun();
     match t.kind {
         TokenKind::Number { integer: Some(i), .. } => {
@@ -271,8 +345,11 @@ pub(super) fn element(tokens: &Tokens<'_>, t: &Token<'_>, names: &Names, space: 
 
 /// The names a misspelt one might have meant: all of a short list, the
 /// first few of a long one.
-fn suggestions(names: &Names) -> String {
-    let list = names.as_slice();
+fn suggestions(names: &Namespace) -> String {
+    let list = match names {
+        Namespace::Numbered(n) => return format!(" (they are numbered 0 to {})", n - 1),
+        Namespace::Listed(names) => names.as_slice(),
+    };
     let shown = |names: &[String]| names.iter().map(|n| echo(n)).collect::<Vec<_>>().join(", ");
     if list.len() <= 12 {
         format!(" (expected one of: {})", shown(list))
@@ -337,7 +414,7 @@ impl Settings {
     }
 
     /// Reads `start:`, `start include:` or `start exclude:` over `states`.
-    fn read_start(&mut self, tokens: &mut Tokens<'_>, kw: &Token<'_>, states: &Names) -> Result<()> {
+    fn read_start(&mut self, tokens: &mut Tokens<'_>, kw: &Token<'_>, states: &Namespace) -> Result<()> {
         if self.start.is_some() {
             tokens.warn(kw.pos(), "`start` given again; the later one wins");
         }
@@ -361,7 +438,7 @@ impl Settings {
 }
 
 /// After `start:`: `uniform`, one state, or a probability per state.
-fn read_start_belief(tokens: &mut Tokens<'_>, states: &Names) -> Result<Vec<f64>> {
+fn read_start_belief(tokens: &mut Tokens<'_>, states: &Namespace) -> Result<Vec<f64>> {
     let ns = states.len();
     let t = tokens.peek()?;
     match t.kind {
@@ -391,7 +468,7 @@ fn read_start_belief(tokens: &mut Tokens<'_>, states: &Names) -> Result<Vec<f64>
 
 /// After `start include:` or `start exclude:`: the uniform belief over the
 /// states listed, or over the others.
-fn read_start_subset(tokens: &mut Tokens<'_>, kw: &Token<'_>, states: &Names, mode: &str) -> Result<Vec<f64>> {
+fn read_start_subset(tokens: &mut Tokens<'_>, kw: &Token<'_>, states: &Namespace, mode: &str) -> Result<Vec<f64>> {
     let mut listed = vec![false; states.len()];
     let mut any = false;
     loop {
@@ -451,7 +528,7 @@ mod tests {
         assert_eq!((p.ns, p.na, p.no), (4, 2, 3));
         assert_eq!(p.states.name(3), "s3");
         assert_eq!(p.actions.index_of("stay"), Some(1));
-        assert!(p.observations.is_numbered());
+        assert!(matches!(p.observations, Namespace::Numbered(3)));
         assert_eq!(p.settings.discount, Some(0.75));
         assert_eq!(p.settings.cost, Some(true));
         let start = p.settings.start.unwrap();
