@@ -274,6 +274,16 @@ pub enum Error {
     #[error(transparent)]
     InvalidParameter(#[from] InvalidParameter),
 
+    /// A part of a model's data ([`crate::format::ron_file::ModelData`])
+    /// is invalid: the part's field path and what is wrong.
+    #[error("{path}: {message}")]
+    InvalidField {
+        /// The field path, e.g. `transitions[2][5]`.
+        path: String,
+        /// What is wrong with it.
+        message: String,
+    },
+
     /// Reading a model would take more memory than the reader's budget
     /// ([`crate::ReadOptions::memory_budget`]) allows. The reader estimates
     /// the memory from the sizes that the file declares or that a statement

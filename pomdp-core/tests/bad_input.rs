@@ -343,7 +343,7 @@ fn bad_ron_gives_position_and_validation_errors() {
     assert!(e.to_string().contains("sums to 0.5"), "{e}");
     let text = text.replace("(0, 0.5)", "(3, 1.0)");
     let e = pomdp_core::parse_ron(&text, "m.ron").unwrap_err();
-    assert!(e.to_string().contains("column index 3"), "{e}");
+    assert!(e.to_string().contains("end state 3 is out of range"), "{e}");
 }
 
 /// The message of an error with its causes, as `anyhow` prints `{:#}`.

@@ -4,3 +4,4 @@ mod bad_input;
 mod belief_props;
 mod corpus;
 mod memory_budget;
+mod ron_models;

@@ -3,7 +3,16 @@
 //! Transitions are stored sparse, as `(end state, probability)` lists per
 //! action and start state; observation matrices as dense rows per action and
 //! end state; rewards as `R(s, a)` lists per action. Reading validates the
-//! model exactly as [`Pomdp::new`] does.
+//! model as [`Pomdp::new`] does, and more strictly: a transition row may
+//! name an end state only once, an unknown field is an error, and every
+//! name must be one that a `.POMDP` file can hold
+//! ([`crate::format::pomdp::is_pomdp_name`]) unless the names are the
+//! numbers `0, 1, 2, ...`, so that a RON model converts to `.POMDP` and
+//! back. Each part is checked where it stands, so that the error carries
+//! RON's line and column; what needs the whole (sizes, end states below
+//! the number of states) names the field path, `transitions[2][5]`.
+
+mod checks;
 
 use serde::{Deserialize, Serialize};
 
@@ -13,25 +22,39 @@ use crate::format::{Parsed, ReadOptions};
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
 use crate::sparse::SparseMatrix;
 
-/// The serialised layout of a [`Pomdp`], unvalidated: converting it into a
-/// `Pomdp` (`TryFrom`) checks it as [`Pomdp::new`] does.
+/// The serialised layout of a [`Pomdp`]. Built in code it is unvalidated:
+/// converting it into a `Pomdp` (`TryFrom`) checks it as [`Pomdp::new`]
+/// does, and refuses a transition row that names an end state twice.
+/// Deserialised, each part is checked as it is read (names, probabilities,
+/// row sums, end states given twice), and a field that is not one of these
+/// is an error.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ModelData {
     /// State names, in index order.
+    #[serde(deserialize_with = "checks::states")]
     pub states: Vec<String>,
     /// Action names, in index order.
+    #[serde(deserialize_with = "checks::actions")]
     pub actions: Vec<String>,
     /// Observation names, in index order.
+    #[serde(deserialize_with = "checks::observations")]
     pub observations: Vec<String>,
     /// The discount factor, in (0, 1].
+    #[serde(deserialize_with = "checks::discount_field")]
     pub discount: f64,
     /// The start belief, one probability per state.
+    #[serde(deserialize_with = "checks::start_field")]
     pub start: Vec<f64>,
-    /// `[action][start state] -> [(end state, probability)]`.
+    /// `[action][start state] -> [(end state, probability)]`, each end
+    /// state at most once per row.
+    #[serde(deserialize_with = "checks::transitions")]
     pub transitions: Vec<Vec<Vec<(u32, f64)>>>,
     /// `[action][end state][observation]`.
+    #[serde(deserialize_with = "checks::observation_probs")]
     pub observation_probs: Vec<Vec<Vec<f64>>>,
     /// `[action][state]`.
+    #[serde(deserialize_with = "checks::rewards")]
     pub rewards: Vec<Vec<f64>>,
     /// The terminal states ([`Pomdp::with_terminal_states`]); left out of
     /// the file when there are none.
@@ -80,21 +103,13 @@ impl TryFrom<ModelData> for Pomdp {
     type Error = Error;
 
     fn try_from(d: ModelData) -> Result<Self> {
+        checks::model(&d)?;
         let ns = d.states.len();
+        // Each action's rows are freed once its matrix is built.
         let transitions = d
             .transitions
             .into_iter()
-            .enumerate()
-            .map(|(a, rows)| {
-                if rows.len() != ns {
-                    return Err(Error::SizeMismatch {
-                        what: format!("transition rows of action {a}"),
-                        expected: ns,
-                        found: rows.len(),
-                    });
-                }
-                SparseMatrix::from_rows(ns, rows)
-            })
+            .map(|rows| SparseMatrix::from_rows(ns, rows))
             .collect::<Result<Vec<_>>>()?;
         // Each action's rows are freed once its matrix is built.
         let observation_probs = d

@@ -96,11 +96,11 @@ pub(crate) struct Lexer<'a> {
     scanned: std::cell::Cell<usize>,
 }
 
-fn is_word_start(b: u8) -> bool {
+pub(super) fn is_word_start(b: u8) -> bool {
     b.is_ascii_alphabetic() || b == b'_'
 }
 
-fn is_word_char(b: u8) -> bool {
+pub(super) fn is_word_char(b: u8) -> bool {
     b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.' | b'\'' | b'/' | b'+')
 }
 

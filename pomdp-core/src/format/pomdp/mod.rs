@@ -41,7 +41,7 @@ use std::fmt;
 
 pub use writer::write_pomdp;
 
-use crate::error::{Error, Result, SourcePos};
+use crate::error::{Error, Result, SourcePos, echo};
 use crate::format::ReadOptions;
 use crate::model::Pomdp;
 use lexer::{Token, TokenKind, Tokens};
@@ -127,6 +127,52 @@ pub fn parse_pomdp_with(text: &str, file: &str, options: &ReadOptions) -> Result
     let mut preamble = preamble::Preamble::parse(&mut tokens)?;
     let body = body::Body::parse(&mut tokens, &mut preamble)?;
     assemble::assemble(preamble, body, tokens)
+}
+
+/// Whether `name` can stand as a state, action or observation name in a
+/// `.POMDP` file and be read back as itself: a letter or `_`, then letters,
+/// digits and `_-.'/+` (ASCII), and none of the words that start a
+/// statement (`discount`, `values`, `states`, `actions`, `observations`,
+/// `start`, `T`, `O`, `R`). The format has no quoting. A namespace whose
+/// names are the numbers `0, 1, 2, ...` in order is written as a count
+/// instead, so those need not be names.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::format::pomdp::is_pomdp_name;
+///
+/// assert!(is_pomdp_name("tiger-left") && is_pomdp_name("x0y0-GBBB") && is_pomdp_name("_1"));
+/// for bad in ["T", "states", "é", "#", ":", "a:b", "1a", ""] {
+///     assert!(!is_pomdp_name(bad), "{bad}");
+/// }
+/// ```
+pub fn is_pomdp_name(name: &str) -> bool {
+    pomdp_name_problem(name).is_none()
+}
+
+/// Why `name` is not a `.POMDP` name ([`is_pomdp_name`]), for messages.
+pub(crate) fn pomdp_name_problem(name: &str) -> Option<String> {
+    let Some(first) = name.chars().next() else {
+        return Some("a name cannot be empty".into());
+    };
+    if is_keyword(name) {
+        return Some(format!("`{name}` starts a statement of the .POMDP format"));
+    }
+    if !(first.is_ascii() && lexer::is_word_start(first as u8)) {
+        return Some(format!(
+            "`{}` does not start with an ASCII letter or `_`, as a .POMDP name must",
+            echo(name)
+        ));
+    }
+    let bad = name
+        .chars()
+        .find(|&c| !(c.is_ascii() && lexer::is_word_char(c as u8)))?;
+    Some(format!(
+        "`{}` holds {:?}, which a .POMDP name cannot (letters, digits and `_-.'/+` only)",
+        echo(name),
+        bad
+    ))
 }
 
 /// The words that start a statement. A list of names ends at one of them.

@@ -6,30 +6,99 @@
 
 use std::fmt::Write as _;
 
+use super::is_pomdp_name;
 use crate::model::{Names, Pomdp};
+
+/// How a namespace is written: by its names, or by index where the names
+/// are `0, 1, ...` in order or where one of them is not a `.POMDP` name.
+struct Written<'m> {
+    names: &'m Names,
+    by_index: bool,
+    renamed: bool,
+}
+
+impl<'m> Written<'m> {
+    fn new(names: &'m Names) -> Self {
+        let numbered = names.is_numbered();
+        let renamed = !numbered && !names.as_slice().iter().all(|n| is_pomdp_name(n));
+        Self {
+            names,
+            by_index: numbered || renamed,
+            renamed,
+        }
+    }
+
+    /// What follows `states:` (or `actions:`, `observations:`).
+    fn declaration(&self) -> String {
+        if self.by_index {
+            self.names.len().to_string()
+        } else {
+            self.names.as_slice().join(" ")
+        }
+    }
+
+    /// Element `i` in a statement.
+    fn name(&self, i: usize) -> String {
+        if self.by_index {
+            i.to_string()
+        } else {
+            self.names.name(i).to_string()
+        }
+    }
+}
 
 /// Writes a model in `.POMDP` format. Reading the text back gives an
 /// identical model: numbers are printed in Rust's shortest round-trip form.
+///
+/// The format has no quoting, so a name it cannot hold ([`is_pomdp_name`]
+/// is false) cannot be written: a namespace with such a name is written by
+/// index (`states: 3`, a comment saying so), and reads back with the names
+/// `0, 1, ...`, in the model's order. Everything else reads back
+/// identically; so does every model read from a file, whose names the
+/// readers check.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_core::{PomdpBuilder, parse_pomdp, write_pomdp};
+///
+/// // `T` starts a statement and `é` is not ASCII: the states are numbered.
+/// let model = PomdpBuilder::new(["T", "é"], ["stay"], ["o"])
+///     .transition(0, 0, 0, 1.0)
+///     .transition(1, 0, 1, 1.0)
+///     .shared_observations_from(|_| [(0, 1.0)])
+///     .build()?
+///     .model;
+/// let back = parse_pomdp(&write_pomdp(&model), "m.pomdp")?.model;
+/// assert_eq!(back.states().as_slice(), ["0", "1"]);
+/// assert_eq!(back.actions().as_slice(), ["stay"]);
+/// assert_eq!(back.transition(0), model.transition(0));
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
 pub fn write_pomdp(model: &Pomdp) -> String {
     let mut out = String::new();
     let ns = model.num_states();
     let no = model.num_observations();
-    let sn = |s: usize| model.states().name(s).to_string();
-    let an = |a: usize| model.actions().name(a).to_string();
-    let names = |n: &Names| {
-        if n.is_numbered() {
-            n.len().to_string()
-        } else {
-            n.as_slice().join(" ")
-        }
-    };
+    let states = Written::new(model.states());
+    let actions = Written::new(model.actions());
+    let observations = Written::new(model.observations());
+    let sn = |s: usize| states.name(s);
+    let an = |a: usize| actions.name(a);
     // Writing to a String cannot fail.
     let _ = writeln!(out, "# written by pomdp-core {}", env!("CARGO_PKG_VERSION"));
+    for (written, kind) in [(&states, "state"), (&actions, "action"), (&observations, "observation")] {
+        if written.renamed {
+            let _ = writeln!(
+                out,
+                "# the {kind} names are not all .POMDP names: {kind}s are written by index, in the model's order"
+            );
+        }
+    }
     let _ = writeln!(out, "discount: {:?}", model.discount());
     let _ = writeln!(out, "values: reward");
-    let _ = writeln!(out, "states: {}", names(model.states()));
-    let _ = writeln!(out, "actions: {}", names(model.actions()));
-    let _ = writeln!(out, "observations: {}", names(model.observations()));
+    let _ = writeln!(out, "states: {}", states.declaration());
+    let _ = writeln!(out, "actions: {}", actions.declaration());
+    let _ = writeln!(out, "observations: {}", observations.declaration());
     let _ = write!(out, "start:");
     for p in model.start() {
         let _ = write!(out, " {p:?}");
