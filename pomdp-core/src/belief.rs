@@ -79,8 +79,14 @@ impl Belief {
         Ok(Self { dim, indices, probs })
     }
 
-    /// The uniform distribution over `n` states, `n` at least 1 (for `n = 0`
-    /// the result holds no mass at all and is not a distribution).
+    /// The uniform distribution over `n` states, `n` at least 1.
+    ///
+    /// For `n = 0` there is no distribution: the result is the one belief
+    /// that breaks the invariants, of dimension 0 and without support
+    /// ([`Belief::nnz`] is 0, [`Belief::dot`] gives 0, [`Belief::to_dense`]
+    /// is empty), and an update of it reports
+    /// [`Error::ZeroProbabilityObservation`] for every observation. Where `n`
+    /// comes from input, [`Belief::from_dense`] refuses the empty vector.
     pub fn uniform(n: usize) -> Self {
         Self {
             dim: n,
@@ -427,6 +433,22 @@ mod tests {
         let r2 = u.update(&r.belief, 0, 0).unwrap();
         assert!((r2.belief.get(0) - 0.7225 / 0.745).abs() < 1e-12);
         assert!((r2.probability - (0.85 * 0.85 + 0.15 * 0.15)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_uniform_belief_over_no_states_has_no_mass_and_updates_to_an_error() {
+        let b = Belief::uniform(0);
+        assert_eq!((b.dim(), b.nnz(), b.to_dense()), (0, 0, vec![]));
+        assert_eq!(b.dot(&[]), 0.0);
+        let m = tiger();
+        let mut u = BeliefUpdater::new(&m);
+        for o in 0..2 {
+            let e = u.update(&b, 0, o).unwrap_err();
+            assert!(matches!(e, Error::ZeroProbabilityObservation { .. }), "{e}");
+        }
+        assert_eq!(u.observation_probabilities(&b, 0), [0.0, 0.0]);
+        // The empty vector is refused where a belief comes from input.
+        assert!(matches!(Belief::from_dense(&[]), Err(Error::Belief(_))));
     }
 
     #[test]

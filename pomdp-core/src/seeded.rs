@@ -12,6 +12,8 @@
 //! let a: u64 = stream(7, 0, 3).random();
 //! assert_eq!(a, stream(7, 0, 3).random::<u64>());
 //! assert_ne!(a, stream(7, 0, 4).random::<u64>());
+//! // Another kind of work under the same seed: other numbers.
+//! assert_ne!(a, stream(7, 1, 3).random::<u64>());
 //! ```
 
 use rand::SeedableRng;
@@ -20,10 +22,39 @@ use rand_chacha::ChaCha8Rng;
 /// The stream of unit `index` of the work called `domain` (a constant that
 /// tells kinds of work apart, 0 where a run has one kind) under `seed`.
 ///
-/// The ChaCha8 generator is seeded with `seed ^ domain` and set to stream
-/// `index`; keys with the same `seed ^ domain` therefore share their streams.
+/// The ChaCha8 key holds `seed` and `domain` side by side (bytes 0-7 and
+/// 8-15, little-endian; the rest zero) and the generator is set to stream
+/// `index`, so that no two `(seed, domain, index)` give the same stream,
+/// and a key gives the same numbers on every platform and run.
 pub fn stream(seed: u64, domain: u64, index: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ domain);
+    let mut key = [0u8; 32];
+    key[..8].copy_from_slice(&seed.to_le_bytes());
+    key[8..16].copy_from_slice(&domain.to_le_bytes());
+    let mut rng = ChaCha8Rng::from_seed(key);
     rng.set_stream(index);
     rng
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::RngCore;
+
+    #[test]
+    fn different_seeds_and_domains_give_different_streams() {
+        // Combining seed and domain by XOR made (1, 0) and (0, 1), and
+        // every other pair with equal `seed ^ domain`, share their streams.
+        let first = |seed, domain| stream(seed, domain, 0).next_u64();
+        assert_ne!(first(1, 0), first(0, 1));
+        let mut seen = std::collections::HashMap::new();
+        for seed in 0..64 {
+            for domain in 0..64 {
+                if let Some(other) = seen.insert(first(seed, domain), (seed, domain)) {
+                    panic!("({seed}, {domain}) gives the stream of {other:?}");
+                }
+            }
+        }
+        // The index selects the stream within a key.
+        assert_ne!(stream(3, 5, 0).next_u64(), stream(3, 5, 1).next_u64());
+    }
 }

@@ -4,7 +4,7 @@
 //! by the seed and the episode index, and the returns are summed in episode
 //! order, so a seed gives the same figures whatever the thread count.
 
-use rand::{Rng, RngCore, SeedableRng};
+use rand::{Rng, RngCore};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
@@ -429,8 +429,14 @@ impl EvaluationParams {
     /// The horizon beyond which rewards of a discounted model change the
     /// discounted return by less than `tolerance`:
     /// `gamma^H * max|R| / (1 - gamma) < tolerance`, capped at 10 000 and at
-    /// least 1. `tolerance` must be positive. Undiscounted models have no
-    /// such horizon and get `None`.
+    /// least 1.
+    ///
+    /// Errors ([`Error::InvalidParameter`]): `tolerance` is not a finite
+    /// positive number (`tolerance`), or the model is undiscounted
+    /// (`discount`), which has no such horizon. (Before, an undiscounted
+    /// model gave `None` and a NaN tolerance a horizon of 1; callers that
+    /// used the `Option` with `?`, `unwrap` or anyhow's `context` compile
+    /// unchanged.)
     ///
     /// # Examples
     ///
@@ -441,18 +447,28 @@ impl EvaluationParams {
     ///             T: * identity\nO: * uniform\nR: * : * : * : * 1\n";
     /// let model = parse_pomdp(text, "one.pomdp")?.model;
     /// // 0.5^H * 1 / 0.5 < 0.01 first holds at H = 8 (2^-7 = 0.0078).
-    /// assert_eq!(EvaluationParams::horizon_for(&model, 0.01), Some(8));
+    /// assert_eq!(EvaluationParams::horizon_for(&model, 0.01)?, 8);
+    /// assert!(EvaluationParams::horizon_for(&model, f64::NAN).is_err());
     /// # Ok::<(), pomdp_core::Error>(())
     /// ```
-    pub fn horizon_for(model: &Pomdp, tolerance: f64) -> Option<usize> {
+    pub fn horizon_for(model: &Pomdp, tolerance: f64) -> Result<usize> {
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(Error::InvalidParameter(InvalidParameter::new(
+                "tolerance",
+                format!("{tolerance} is not a finite positive number"),
+            )));
+        }
         if model.is_undiscounted() {
-            return None;
+            return Err(Error::InvalidParameter(InvalidParameter::new(
+                "discount",
+                "the model is undiscounted (discount 1): no horizon bounds the rest of its return",
+            )));
         }
         let s = model.summary();
         let rmax = s.reward_min.abs().max(s.reward_max.abs()).max(1e-12);
         let g = model.discount();
         let h = ((tolerance * (1.0 - g) / rmax).ln() / g.ln()).ceil();
-        Some(h.clamp(1.0, 10_000.0) as usize)
+        Ok(h.clamp(1.0, 10_000.0) as usize)
     }
 }
 
@@ -490,9 +506,7 @@ pub const Z95: f64 = 1.959_963_984_540_054;
 /// The random stream of one episode: [`crate::seeded::stream`] with
 /// domain 0, so episode `e` of `seed` draws from stream `e`.
 pub fn episode_rng(seed: u64, episode: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(episode);
-    rng
+    crate::seeded::stream(seed, 0, episode)
 }
 
 /// Runs one episode of at most `horizon` steps of `agent` from a state
@@ -730,6 +744,18 @@ mod tests {
         );
         let m = tiger();
         // 0.95^H * 100 / 0.05 < 1e-3  =>  H = ceil(ln(5e-7) / ln(0.95)) = 283.
-        assert_eq!(EvaluationParams::horizon_for(&m, 1e-3), Some(283));
+        assert_eq!(EvaluationParams::horizon_for(&m, 1e-3).unwrap(), 283);
+        // A tolerance that is not a positive number has no horizon; nor
+        // has an undiscounted model.
+        let refused = |m: &Pomdp, tolerance: f64| match EvaluationParams::horizon_for(m, tolerance) {
+            Err(Error::InvalidParameter(p)) => p.name,
+            other => panic!("tolerance {tolerance}: {other:?}"),
+        };
+        for tolerance in [f64::NAN, 0.0, -1e-3, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(refused(&m, tolerance), "tolerance");
+        }
+        let mut parts = crate::model::tests::tiger_parts();
+        parts.discount = 1.0;
+        assert_eq!(refused(&Pomdp::new(parts).unwrap(), 1e-3), "discount");
     }
 }

@@ -104,9 +104,17 @@ impl SparseMatrix {
         })
     }
 
-    /// The `n x n` identity matrix (`n` below 2^32).
+    /// The `n x n` identity matrix.
+    ///
+    /// # Panics
+    ///
+    /// If `n` is 2^32 or more: column indices are 32-bit (the reader and
+    /// [`SparseMatrix::from_rows`] never build such a matrix either).
     pub fn identity(n: usize) -> Self {
-        let symbolic = SymbolicSparseRowMat::new_checked(n, n, (0..=n as u32).collect(), None, (0..n as u32).collect());
+        let Ok(last) = u32::try_from(n) else {
+            panic!("SparseMatrix::identity({n}): a matrix has fewer than 2^32 columns");
+        };
+        let symbolic = SymbolicSparseRowMat::new_checked(n, n, (0..=last).collect(), None, (0..last).collect());
         Self {
             inner: SparseRowMat::new(symbolic, vec![1.0; n]),
         }
@@ -227,6 +235,13 @@ mod tests {
         assert!(SparseMatrix::from_rows(2, vec![vec![(0, f64::NAN)]]).is_err());
         // A non-finite value is an error even where a later entry repeats its column.
         assert!(SparseMatrix::from_rows(2, vec![vec![(0, f64::NAN), (0, 1.0)]]).is_err());
+    }
+
+    #[test]
+    #[should_panic(expected = "SparseMatrix::identity(4294967296): a matrix has fewer than 2^32 columns")]
+    fn identity_of_2_to_the_32_states_is_refused_not_truncated() {
+        // `n as u32` made this the 0 x 0 matrix's indices for 2^32 rows.
+        let _ = SparseMatrix::identity(1 << 32);
     }
 
     #[test]
