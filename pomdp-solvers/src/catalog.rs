@@ -207,7 +207,7 @@ settable!(PbviParams {
     seed: "seed of the belief expansions",
 });
 settable!(PerseusParams {
-    beliefs: "size of the sampled belief set",
+    beliefs: "largest size of the sampled belief set",
     walk_length: "steps of each random walk before it restarts at b0",
     precision: "stop once several stages in a row raise no belief's value by precision (1 - gamma) / gamma",
     seed: "seed of the belief walks and the stages",

@@ -56,7 +56,9 @@ use crate::run::{Budget, Solver, Status, StepOutcome};
 /// Perseus parameters before checking.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PerseusParams {
-    /// Size of the sampled belief set (including `b0`).
+    /// Largest size of the sampled belief set (including `b0`). The random
+    /// walks skip exact repeats and give up after `20 * beliefs` steps, so a
+    /// model with few reachable beliefs gives fewer: on Tiger, 100 gives 13.
     pub beliefs: usize,
     /// Steps of each random walk before it restarts at `b0`.
     pub walk_length: usize,
@@ -174,7 +176,8 @@ impl<'m> Perseus<'m> {
     /// // upper bound of 8.5 / 0.0975.
     /// assert!(lower > 19.3 && lower <= 19.3714 + 1e-4, "{lower}");
     /// assert!((upper - 8.5 / 0.0975).abs() < 1e-3);
-    /// assert!(perseus.beliefs().len() > 1 && perseus.beliefs().len() <= 100);
+    /// // Tiger reaches few beliefs: the walks find 13 of the 100 allowed.
+    /// assert_eq!(perseus.beliefs().len(), 13);
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn new(model: &'m Pomdp, config: PerseusConfig, horizon: Horizon) -> Result<Self> {

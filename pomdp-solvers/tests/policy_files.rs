@@ -3,12 +3,11 @@
 //! does not say (`.alpha`, SARSOP's own `.policy`) never reads as a lower
 //! bound (docs/solvers.md).
 
-use std::path::PathBuf;
-
 use pomdp_classic::tiger::TigerParams;
 use pomdp_core::{Belief, Policy, Pomdp};
 use pomdp_solvers::policy_file::parse_sarsop_policy;
 use pomdp_solvers::{AlphaVectorPolicy, BoundKind, Error, SolverKind, read_policy, write_policy};
+use tempfile::TempDir;
 
 use crate::common::run_default;
 
@@ -25,11 +24,22 @@ fn qmdp_tiger(model: &Pomdp) -> AlphaVectorPolicy {
     run_default(SolverKind::Qmdp, model, 10_000, None).policy
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pomdp-solvers-policy-files-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh folder, removed with everything in it when dropped.
+fn scratch() -> TempDir {
+    tempfile::Builder::new()
+        .prefix("pomdp-solvers-policy-files-")
+        .tempdir()
+        .unwrap()
+}
+
+#[test]
+fn scratch_folders_are_removed_with_their_files() {
+    let dir = scratch();
+    let path = dir.path().to_path_buf();
+    write_policy(&qmdp_tiger(&tiger()), path.join("p.ron")).unwrap();
+    assert!(path.join("p.ron").is_file());
+    drop(dir);
+    assert!(!path.exists(), "{}", path.display());
 }
 
 #[test]
@@ -50,9 +60,9 @@ fn qmdp_on_tiger_is_an_upper_bound_of_189_at_the_uniform_belief() {
 fn sarsop_and_ron_files_keep_the_bound_kind_and_the_solver() {
     let model = tiger();
     let p = qmdp_tiger(&model);
-    let dir = scratch("marked");
+    let dir = scratch();
     for ext in ["policy", "ron"] {
-        let path = dir.join(format!("tiger-qmdp.{ext}"));
+        let path = dir.path().join(format!("tiger-qmdp.{ext}"));
         write_policy(&p, &path).unwrap();
         let back = read_policy(&path).unwrap();
         assert_eq!(back.bound, BoundKind::Upper, "{ext}");
@@ -74,7 +84,7 @@ fn sarsop_and_ron_files_keep_the_bound_kind_and_the_solver() {
     }
     // A lower bound survives too, and is then the policy's value.
     let lower = AlphaVectorPolicy::new("pbvi", BoundKind::Lower, p.alphas.clone());
-    let path = dir.join("lower.policy");
+    let path = dir.path().join("lower.policy");
     write_policy(&lower, &path).unwrap();
     let back = read_policy(&path).unwrap();
     assert_eq!((back.solver.as_str(), back.bound), ("pbvi", BoundKind::Lower));
@@ -86,7 +96,8 @@ fn sarsop_and_ron_files_keep_the_bound_kind_and_the_solver() {
 fn alpha_files_keep_the_vectors_and_read_as_an_unknown_bound() {
     let model = tiger();
     let p = qmdp_tiger(&model);
-    let path = scratch("alpha").join("tiger-qmdp.alpha");
+    let dir = scratch();
+    let path = dir.path().join("tiger-qmdp.alpha");
     write_policy(&p, &path).unwrap();
     // pomdp-solve's reader takes numbers only: no comment, no mark.
     let text = std::fs::read_to_string(&path).unwrap();

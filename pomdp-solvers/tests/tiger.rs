@@ -5,7 +5,10 @@
 use pomdp_classic::tiger::TigerParams;
 use pomdp_core::InvalidParameter;
 use pomdp_core::{Belief, EvaluationParams, Pomdp, evaluate, load_model};
-use pomdp_solvers::{Check, Error, Fib, Horizon, Qmdp, Solver, SolverKind, SolverSettings, Termination, solve};
+use pomdp_solvers::{
+    Blind, Check, Error, Fib, Horizon, Hsvi, HsviParams, Pbvi, PbviParams, Perseus, PerseusParams, Qmdp, Solver,
+    SolverKind, SolverSettings, Termination, solve,
+};
 
 use crate::common::capped;
 
@@ -176,9 +179,27 @@ fn undiscounted_models_need_a_horizon() {
         Err(Error::NeedsHorizon)
     ));
     assert!(matches!(
-        Fib::new(&m, b0, Horizon::Infinite, 1e-3),
+        Fib::new(&m, b0.clone(), Horizon::Infinite, 1e-3),
         Err(Error::NeedsHorizon)
     ));
+    assert!(matches!(
+        Blind::new(&m, b0, Horizon::Infinite, 1e-3),
+        Err(Error::NeedsHorizon)
+    ));
+    assert!(matches!(
+        Pbvi::new(&m, PbviParams::default().check().unwrap(), Horizon::Infinite),
+        Err(Error::NeedsHorizon)
+    ));
+    assert!(matches!(
+        Perseus::new(&m, PerseusParams::default().check().unwrap(), Horizon::Infinite),
+        Err(Error::NeedsHorizon)
+    ));
+    // HSVI says the same as the others: the missing horizon is the fault,
+    // not a wrong horizon parameter.
+    let e = Hsvi::new(&m, HsviParams::default().check().unwrap(), Horizon::Infinite)
+        .err()
+        .expect("an error");
+    assert!(matches!(e, Error::NeedsHorizon), "{e}");
     // Three undiscounted steps of listening: -3 is the blind bound.
     let s = run(
         SolverKind::Blind,

@@ -130,8 +130,10 @@ const ROOT: NodeId = 0;
 impl<'m> Hsvi<'m> {
     /// The solver on a discounted model, its bounds still the trivial ones
     /// (`max R / (1 - gamma)` above, the blind vectors' start below) until
-    /// [`Solver::init`] computes its starting bounds and state classes. A
-    /// finite horizon is an error.
+    /// [`Solver::init`] computes its starting bounds and state classes.
+    /// An undiscounted model is [`Error::NeedsHorizon`], as for every
+    /// solver, and a finite horizon [`Error::InvalidParameter`]: HSVI
+    /// plans for the discounted infinite horizon only.
     ///
     /// # Examples
     ///
@@ -155,10 +157,13 @@ impl<'m> Hsvi<'m> {
     /// ```
     pub fn new(model: &'m Pomdp, config: HsviConfig, horizon: Horizon) -> Result<Self> {
         let config = config.into_params();
-        if !matches!(horizon, Horizon::Infinite) || model.discount() >= 1.0 {
+        // As every solver: an undiscounted model needs a horizon first.
+        horizon.require_discount(model)?;
+        if !matches!(horizon, Horizon::Infinite) {
             return Err(Error::InvalidParameter(InvalidParameter {
                 name: "horizon",
-                message: "HSVI needs a discounted model (discount below 1, no finite horizon)".into(),
+                message: "HSVI plans for the discounted infinite horizon only; use another solver for a finite one"
+                    .into(),
             }));
         }
         let corners = vec![optimistic_value(model, horizon); model.num_states()];
