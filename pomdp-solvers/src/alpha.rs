@@ -33,12 +33,71 @@ use crate::error::{Error, Result};
 /// assert_eq!(set.len(), 3);
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
+///
+/// Serialised (as in a `.ron` policy file) it is its three fields:
+/// `num_states`, the vectors' `actions`, and their `values` one vector
+/// after the other. Reading checks them as [`AlphaSet::from_vectors`] does:
+/// at least one state, exactly `num_states` values per action, every value
+/// finite, and no other field.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "AlphaSetData")]
 pub struct AlphaSet {
     num_states: usize,
     actions: Vec<usize>,
     /// Row-major: vector `k` is `values[k * num_states..(k + 1) * num_states]`.
     values: Vec<f64>,
+}
+
+/// An [`AlphaSet`]'s fields as a file gives them, before the checks of
+/// [`AlphaSet::try_from`].
+#[derive(Deserialize)]
+#[serde(rename = "AlphaSet", deny_unknown_fields)]
+struct AlphaSetData {
+    num_states: usize,
+    actions: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl TryFrom<AlphaSetData> for AlphaSet {
+    type Error = String;
+
+    /// The set, if the values fill exactly one vector of `num_states`
+    /// finite entries per action.
+    fn try_from(data: AlphaSetData) -> std::result::Result<Self, String> {
+        let AlphaSetData {
+            num_states,
+            actions,
+            values,
+        } = data;
+        if num_states == 0 {
+            return Err("num_states is 0: a vector needs at least one entry".into());
+        }
+        let expected = actions.len().checked_mul(num_states).ok_or_else(|| {
+            format!(
+                "{} actions of {num_states} states are more values than memory holds",
+                actions.len()
+            )
+        })?;
+        if values.len() != expected {
+            return Err(format!(
+                "values has {} entries, but {} vectors (one per action) of num_states {num_states} need {expected}",
+                values.len(),
+                actions.len()
+            ));
+        }
+        if let Some((i, x)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(format!(
+                "entry {} of vector {} (values[{i}]) is {x}, not a finite number",
+                i % num_states,
+                i / num_states
+            ));
+        }
+        Ok(Self {
+            num_states,
+            actions,
+            values,
+        })
+    }
 }
 
 impl AlphaSet {
@@ -52,8 +111,14 @@ impl AlphaSet {
     }
 
     /// A set from `(action, vector)` pairs; every vector must have
-    /// `num_states` finite entries.
+    /// `num_states` finite entries, and `num_states` must be at least 1
+    /// ([`Error::PolicyMismatch`] otherwise).
     pub fn from_vectors(num_states: usize, vectors: impl IntoIterator<Item = (usize, Vec<f64>)>) -> Result<Self> {
+        if num_states == 0 {
+            return Err(Error::PolicyMismatch(
+                "vectors of 0 entries: a model has at least one state".into(),
+            ));
+        }
         let mut set = Self::new(num_states);
         for (k, (a, v)) in vectors.into_iter().enumerate() {
             if v.len() != num_states {
@@ -87,33 +152,60 @@ impl AlphaSet {
     }
 
     /// The action of vector `k`.
+    ///
+    /// # Panics
+    ///
+    /// If `k` is not below [`AlphaSet::len`].
     pub fn action(&self, k: usize) -> usize {
         self.actions[k]
     }
 
     /// Vector `k`.
+    ///
+    /// # Panics
+    ///
+    /// If `k` is not below [`AlphaSet::len`].
     #[inline]
     pub fn vector(&self, k: usize) -> &[f64] {
         &self.values[k * self.num_states..(k + 1) * self.num_states]
     }
 
-    /// `(action, vector)` pairs.
+    /// `(action, vector)` pairs, one per vector (also for vectors of no
+    /// entries).
     pub fn iter(&self) -> impl Iterator<Item = (usize, &[f64])> + '_ {
-        self.actions
-            .iter()
-            .copied()
-            .zip(self.values.chunks_exact(self.num_states.max(1)))
+        (0..self.len()).map(|k| (self.actions[k], self.vector(k)))
     }
 
-    /// Appends a vector (of `num_states` entries).
+    /// Appends a vector.
+    ///
+    /// # Panics
+    ///
+    /// If `vector` does not have [`AlphaSet::num_states`] entries: the set
+    /// would no longer be one vector per action (a file's vectors are
+    /// checked by [`AlphaSet::from_vectors`] instead).
     pub fn push(&mut self, action: usize, vector: &[f64]) {
-        debug_assert_eq!(vector.len(), self.num_states);
+        assert_eq!(
+            vector.len(),
+            self.num_states,
+            "a vector of {} entries pushed onto a set over {} states",
+            vector.len(),
+            self.num_states
+        );
         self.actions.push(action);
         self.values.extend_from_slice(vector);
     }
 
     /// Appends every vector of `other`.
+    ///
+    /// # Panics
+    ///
+    /// If `other`'s vectors have another number of entries.
     pub fn extend(&mut self, other: &AlphaSet) {
+        assert_eq!(
+            other.num_states, self.num_states,
+            "a set over {} states extended with one over {}",
+            other.num_states, self.num_states
+        );
         self.actions.extend_from_slice(&other.actions);
         self.values.extend_from_slice(&other.values);
     }
@@ -355,5 +447,46 @@ mod tests {
     fn rejects_wrong_lengths_and_non_finite_entries() {
         assert!(AlphaSet::from_vectors(2, vec![(0, vec![1.0])]).is_err());
         assert!(AlphaSet::from_vectors(1, vec![(0, vec![f64::NAN])]).is_err());
+        let e = AlphaSet::from_vectors(0, vec![(0, vec![])]).unwrap_err();
+        assert!(e.to_string().contains("at least one state"), "{e}");
+    }
+
+    #[test]
+    fn a_serialised_set_is_checked_against_its_declared_shape() {
+        let read = |text: &str| ron::from_str::<AlphaSet>(text).map_err(|e| e.code.to_string());
+        assert_eq!(
+            read("(num_states: 2, actions: [0, 1], values: [1.0, 2.0, 3.0, 4.0])").unwrap(),
+            AlphaSet::from_vectors(2, [(0, vec![1.0, 2.0]), (1, vec![3.0, 4.0])]).unwrap()
+        );
+        // Three actions of two states need six values: too few, and too many.
+        let e = read("(num_states: 2, actions: [0, 1, 2], values: [1.0, 2.0])").unwrap_err();
+        assert!(e.contains("values has 2 entries") && e.contains("need 6"), "{e}");
+        let e = read("(num_states: 2, actions: [0], values: [1.0, 2.0, 3.0])").unwrap_err();
+        assert!(e.contains("values has 3 entries") && e.contains("need 2"), "{e}");
+        let e = read("(num_states: 0, actions: [0], values: [])").unwrap_err();
+        assert!(e.contains("num_states is 0"), "{e}");
+        // A count whose product overflows is an error, not a panic.
+        let e = read("(num_states: 18446744073709551615, actions: [0, 1], values: [])").unwrap_err();
+        assert!(e.contains("more values than memory holds"), "{e}");
+        for bad in ["NaN", "inf", "-inf"] {
+            let e = read(&format!("(num_states: 2, actions: [0], values: [1.0, {bad}])")).unwrap_err();
+            assert!(e.contains("entry 1 of vector 0 (values[1])"), "{bad}: {e}");
+        }
+        let e = read("(num_states: 1, actions: [0], values: [1.0], extra: 2)").unwrap_err();
+        assert!(e.contains("extra"), "{e}");
+    }
+
+    #[test]
+    fn an_empty_vector_is_still_one_vector() {
+        let mut set = AlphaSet::new(0);
+        set.push(3, &[]);
+        assert_eq!(set.len(), 1);
+        assert_eq!(set.iter().collect::<Vec<_>>(), vec![(3, &[][..])]);
+    }
+
+    #[test]
+    #[should_panic(expected = "a vector of 1 entries pushed onto a set over 2 states")]
+    fn pushing_a_vector_of_the_wrong_length_panics() {
+        AlphaSet::new(2).push(0, &[1.0]);
     }
 }

@@ -69,9 +69,43 @@ pub enum Error {
 /// Result alias for `pomdp-solvers`.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// Characters of a user's token that a message echoes; a longer token is
+/// cut there and marked with `...`.
+const ECHO_CHARS: usize = 40;
+
+/// A token from a user's file as an error message shows it: at most
+/// [`ECHO_CHARS`] characters, with control characters escaped (`\n`,
+/// `\u{7f}`), so that a message stays on one line and short whatever the
+/// file holds.
+pub(crate) fn echo(token: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in token.chars().enumerate() {
+        if i == ECHO_CHARS {
+            out.push_str("...");
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn echoed_tokens_are_short_and_on_one_line() {
+        assert_eq!(echo("24.5"), "24.5");
+        assert_eq!(echo("a\tb\nc\u{7f}"), "a\\tb\\nc\\u{7f}");
+        let long = "x".repeat(100);
+        assert_eq!(echo(&long), format!("{}...", "x".repeat(ECHO_CHARS)));
+        // Characters, not bytes: a multi-byte name is not cut inside a character.
+        assert_eq!(echo(&"é".repeat(41)), format!("{}...", "é".repeat(40)));
+    }
 
     #[test]
     fn question_mark_turns_an_io_error_into_one_without_a_path() {

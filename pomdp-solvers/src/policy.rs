@@ -96,7 +96,12 @@ impl std::str::FromStr for BoundKind {
 /// assert_eq!(policy.best_action(&Belief::from_dense(&[0.95, 0.05])?), 2);
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
+///
+/// Serialised (the `.ron` policy file) it is its fields; reading refuses
+/// any other field and a policy without vectors, and checks the vectors as
+/// [`AlphaSet`] does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "PolicyData")]
 pub struct AlphaVectorPolicy {
     /// Name of the solver that made it (`file` for a policy read from a
     /// file that does not name one).
@@ -106,6 +111,28 @@ pub struct AlphaVectorPolicy {
     pub bound: BoundKind,
     /// The vectors, each tagged with the action its plan starts with.
     pub alphas: AlphaSet,
+}
+
+/// An [`AlphaVectorPolicy`]'s fields as a file gives them, before the
+/// checks of [`AlphaVectorPolicy::try_from`].
+#[derive(Deserialize)]
+#[serde(rename = "AlphaVectorPolicy", deny_unknown_fields)]
+struct PolicyData {
+    solver: String,
+    bound: BoundKind,
+    alphas: AlphaSet,
+}
+
+impl TryFrom<PolicyData> for AlphaVectorPolicy {
+    type Error = String;
+
+    /// The policy, if it has a vector to act on.
+    fn try_from(data: PolicyData) -> std::result::Result<Self, String> {
+        if data.alphas.is_empty() {
+            return Err("the policy has no vectors".into());
+        }
+        Ok(Self::new(data.solver, data.bound, data.alphas))
+    }
 }
 
 impl AlphaVectorPolicy {

@@ -5,7 +5,9 @@
 //! - `.policy`, SARSOP's XML format:
 //!   `<Policy version="0.1" type="value">`, one
 //!   `<AlphaVector vectorLength=.. numObsValue="1" numVectors=..>`, and a
-//!   `<Vector action=.. obsValue="0">v1 v2 ...</Vector>` per vector;
+//!   `<Vector action=.. obsValue="0">v1 v2 ...</Vector>` per vector (read
+//!   also as SARSOP's sparse `<SparseVector action=.. obsValue="0">` of
+//!   `<Entry>index value</Entry>`);
 //! - `.ron`, the native form.
 //!
 //! # What the vectors bound, and who made them
@@ -41,16 +43,33 @@
 //! assert_eq!(back.assuming(BoundKind::Upper)?.bound, BoundKind::Upper);
 //! # Ok::<(), pomdp_solvers::Error>(())
 //! ```
+//!
+//! # What reading checks
+//!
+//! Every reader checks the file against what it declares, and a file cut
+//! short is an error where the format can tell:
+//!
+//! - `.ron`: exactly `num_states` values per action, every value finite, at
+//!   least one vector, and no field the format does not have;
+//! - `.policy`: the elements in their places (one `<Policy>`, one
+//!   `<AlphaVector>`, its vectors, nothing nested in a vector),
+//!   `vectorLength` entries per vector, `numVectors` vectors where given,
+//!   and the closing `</Policy>`;
+//! - `.alpha`: the same number of entries in every vector, each finite,
+//!   and a line break after every vector line, so that a file that ends
+//!   inside its last number (`24.` for `24.5`) is refused. A file cut
+//!   exactly after a vector's line break cannot be told from a whole file
+//!   of fewer vectors: the format has no count and no end mark.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use pomdp_core::SourcePos;
 use pomdp_core::format::by_extension;
-use quick_xml::events::Event;
+use quick_xml::events::{BytesStart, Event};
 
 use crate::alpha::AlphaSet;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, echo};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 
 /// The policy file formats.
@@ -79,16 +98,17 @@ fn file_error(file: &str, line: usize, column: usize, message: impl Into<String>
     }
 }
 
-/// Line and column (1-based) of a byte offset of the reader.
-fn position(text: &str, offset: usize) -> (usize, usize) {
-    let pos = SourcePos::at_offset("", text, offset);
-    (pos.line, pos.column)
-}
-
 /// Reads pomdp-solve `.alpha` text; `file` names it in error positions.
 /// Lines starting with `#` are skipped. The format does not say what the
 /// vectors bound nor who made them: the policy's bound is
 /// [`BoundKind::Unknown`] and its solver `file` (see the
+/// [module documentation](self)).
+///
+/// Every vector line must end with a line break, as every writer ends it:
+/// a file that stops inside its last line (cut short, as by a write that
+/// failed) is an error rather than a shorter or smaller last vector. A file
+/// cut exactly after a vector's line break reads as its first vectors; the
+/// format has no count nor end mark to tell it from a whole file (see the
 /// [module documentation](self)).
 ///
 /// # Examples
@@ -105,35 +125,54 @@ fn position(text: &str, offset: usize) -> (usize, usize) {
 /// // A bad entry is an error at its line and column.
 /// let error = parse_alpha("0\n1.0 x\n", "bad.alpha").unwrap_err();
 /// assert!(error.to_string().starts_with("bad.alpha:2:5:"), "{error}");
+/// // So is a file that ends inside its last number.
+/// let error = parse_alpha("0\n-81.5975 3.01", "cut.alpha").unwrap_err();
+/// assert!(error.to_string().starts_with("cut.alpha:2:1:"), "{error}");
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn parse_alpha(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     let mut vectors: Vec<(usize, Vec<f64>)> = Vec::new();
     let mut pending: Option<usize> = None;
     let mut width: Option<usize> = None;
+    let last_line = text.lines().count();
     for (i, line) in text.lines().enumerate() {
         let line_no = i + 1;
         let trimmed = line.trim();
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
         }
+        // Each word with its column, in characters.
+        let mut words = words_with_offsets(line).map(|(at, word)| (line[..at].chars().count() + 1, word));
         match pending {
             None => {
+                let (col, _) = words.next().unwrap_or((1, ""));
                 let action = trimmed.parse::<usize>().map_err(|_| {
-                    file_error(file, line_no, 1, format!("expected an action index, found `{trimmed}`"))
+                    file_error(
+                        file,
+                        line_no,
+                        col,
+                        format!("expected an action index, found `{}`", echo(trimmed)),
+                    )
                 })?;
                 pending = Some(action);
             }
             Some(action) => {
+                if line_no == last_line && !text.ends_with('\n') {
+                    return Err(file_error(
+                        file,
+                        line_no,
+                        1,
+                        "the file ends inside this vector, without its line break: it is cut short",
+                    ));
+                }
                 let mut v = Vec::new();
-                for (k, word) in line.split_whitespace().enumerate() {
-                    let col = line.find(word).map_or(1, |c| c + 1);
-                    let x = word.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
+                for (k, (col, word)) in words.enumerate() {
+                    let x = finite_number(word).ok_or_else(|| {
                         file_error(
                             file,
                             line_no,
                             col,
-                            format!("entry {} of the vector: `{word}` is not a number", k + 1),
+                            format!("entry {} of the vector: `{}` is not a finite number", k + 1, echo(word)),
                         )
                     })?;
                     v.push(x);
@@ -155,8 +194,11 @@ pub fn parse_alpha(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
         }
     }
     if pending.is_some() {
-        let (line, column) = position(text, text.len());
-        return Err(file_error(file, line, column, "the last action index has no vector"));
+        let pos = SourcePos::at_offset(file, text, text.len());
+        return Err(Error::PolicyFile {
+            pos,
+            message: "the last action index has no vector: the file is cut short".into(),
+        });
     }
     let Some(width) = width else {
         return Err(file_error(file, 1, 1, "no vectors in the file"));
@@ -209,14 +251,6 @@ pub fn write_alpha(policy: &AlphaVectorPolicy) -> String {
     out
 }
 
-fn attribute(e: &quick_xml::events::BytesStart<'_>, name: &str) -> Option<String> {
-    e.try_get_attribute(name).ok().flatten().and_then(|a| {
-        a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
-            .ok()
-            .map(|v| v.into_owned())
-    })
-}
-
 /// `text` as the value of an XML attribute in double quotes: the markup
 /// characters as entities, and every character outside printable ASCII as a
 /// character reference, which the file's ISO-8859-1 declaration cannot
@@ -240,11 +274,19 @@ fn xml_attribute(text: &str) -> String {
 }
 
 /// Reads SARSOP `.policy` XML; `file` names it in error positions. The
-/// count of vectors must match `numVectors` where the file gives it. The
 /// solver and the bound kind are those of the `solver` and `bound`
 /// attributes of `<Policy>` ([`write_sarsop_policy`] writes them); a file
 /// without them, as SARSOP writes, gives solver `file` and
 /// [`BoundKind::Unknown`] (see the [module documentation](self)).
+///
+/// The file is checked against what it declares: one `<Policy>` holding one
+/// `<AlphaVector>` holding the vectors, dense (`<Vector>`) or sparse
+/// (`<SparseVector>` of `<Entry>index value</Entry>`, as SARSOP may write
+/// them); each of `vectorLength` finite entries, `numVectors` of them where
+/// the file gives it, `numObsValue` 1 and `obsValue` 0 where given (a flat
+/// model's). Any other element, an element in the wrong place (a vector
+/// inside a vector), text outside the vectors and a file that ends before
+/// `</Policy>` are errors at the element's or the text's line and column.
 ///
 /// # Examples
 ///
@@ -260,115 +302,487 @@ fn xml_attribute(text: &str) -> String {
 /// let sarsop = format!("<Policy version=\"0.1\" type=\"value\" model=\"m.pomdp\">{vectors}");
 /// let p = parse_sarsop_policy(&sarsop, "sarsop.policy")?;
 /// assert_eq!((p.solver.as_str(), p.bound), ("file", BoundKind::Unknown));
+/// // A vector inside another is an error at the inner one.
+/// let nested = "<Policy><AlphaVector vectorLength=\"1\">\n<Vector action=\"0\">1 <Vector action=\"1\">2</Vector></Vector>";
+/// let error = parse_sarsop_policy(nested, "nested.policy").unwrap_err();
+/// assert!(error.to_string().starts_with("nested.policy:2:22: <Vector> inside <Vector>"), "{error}");
 /// # Ok::<(), pomdp_solvers::Error>(())
 /// ```
 pub fn parse_sarsop_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     let mut reader = quick_xml::Reader::from_str(text);
-    let mut solver: Option<String> = None;
-    let mut bound = BoundKind::Unknown;
-    let mut vectors: Vec<(usize, Vec<f64>)> = Vec::new();
-    let mut width: Option<usize> = None;
-    let mut declared: Option<usize> = None;
-    let mut current: Option<(usize, Vec<f64>, usize)> = None;
-    let mut saw_policy = false;
+    let mut state = SarsopReader::new(text, file);
     loop {
-        let offset = reader.buffer_position() as usize;
+        let offset = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
         let event = reader.read_event().map_err(|e| {
-            let (line, column) = position(text, reader.error_position() as usize);
-            file_error(file, line, column, format!("malformed XML: {e}"))
+            let at = usize::try_from(reader.error_position()).unwrap_or(usize::MAX);
+            state.error_at(at, format!("malformed XML: {e}"))
         })?;
-        let (line, column) = position(text, offset);
         match event {
-            Event::Start(e) | Event::Empty(e) => match e.name().as_ref() {
-                "Policy" => {
-                    saw_policy = true;
-                    solver = attribute(&e, "solver");
-                    if let Some(word) = attribute(&e, "bound") {
-                        bound = word.parse().map_err(|_| {
-                            file_error(
-                                file,
-                                line,
-                                column,
-                                format!("bound=\"{word}\" is not lower, upper, none or unknown"),
-                            )
-                        })?;
-                    }
-                }
-                "AlphaVector" => {
-                    width = attribute(&e, "vectorLength").and_then(|v| v.parse().ok());
-                    declared = attribute(&e, "numVectors").and_then(|v| v.parse().ok());
-                    if width.is_none() {
-                        return Err(file_error(
-                            file,
-                            line,
-                            column,
-                            "<AlphaVector> needs a numeric vectorLength",
-                        ));
-                    }
-                }
-                "Vector" => {
-                    let action = attribute(&e, "action").and_then(|v| v.parse().ok()).ok_or_else(|| {
-                        file_error(file, line, column, "<Vector> needs a non-negative integer action")
-                    })?;
-                    current = Some((action, Vec::new(), line));
-                }
-                _ => {}
-            },
-            Event::Text(t) => {
-                if let Some((_, v, _)) = current.as_mut() {
-                    for word in t.split_whitespace() {
-                        let x = word
-                            .parse::<f64>()
-                            .ok()
-                            .filter(|x| x.is_finite())
-                            .ok_or_else(|| file_error(file, line, column, format!("`{word}` is not a number")))?;
-                        v.push(x);
-                    }
+            Event::Start(e) => {
+                state.open(&e, offset)?;
+            }
+            Event::Empty(e) => {
+                let element = state.open(&e, offset)?;
+                state.close(element, offset)?;
+            }
+            Event::End(e) => {
+                let name = e.name();
+                let element = Element::from_name(name.as_ref())
+                    .ok_or_else(|| state.error_at(offset, format!("</{}> closes no element", echo(name.as_ref()))))?;
+                state.close(element, offset)?;
+            }
+            Event::Text(t) => state.text(&t, offset)?,
+            Event::CData(_) | Event::GeneralRef(_) => {
+                return Err(state.error_at(
+                    offset,
+                    "a CDATA section or an entity reference: a SARSOP policy holds plain numbers",
+                ));
+            }
+            Event::Comment(_) | Event::PI(_) | Event::Decl(_) | Event::DocType(_) => {
+                if let Some(&(element @ (Element::Vector | Element::Entry), _)) = state.open.last() {
+                    return Err(state.error_at(
+                        offset,
+                        format!("markup inside <{}>: a vector holds numbers only", element.name()),
+                    ));
                 }
             }
-            Event::End(e) if e.name().as_ref() == "Vector" => {
-                if let Some((a, v, start_line)) = current.take() {
-                    if Some(v.len()) != width {
-                        return Err(file_error(
-                            file,
-                            start_line,
-                            1,
-                            format!(
-                                "vector has {} entries, vectorLength says {}",
-                                v.len(),
-                                width.unwrap_or(0)
-                            ),
-                        ));
-                    }
-                    vectors.push((a, v));
-                }
-            }
-            Event::Eof => break,
-            _ => {}
+            Event::Eof => return state.finish(),
         }
     }
-    if !saw_policy {
-        return Err(file_error(file, 1, 1, "not a SARSOP policy: no <Policy> element"));
+}
+
+/// The elements of a SARSOP policy file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Element {
+    Policy,
+    AlphaVector,
+    Vector,
+    SparseVector,
+    Entry,
+}
+
+impl Element {
+    const ALL: [Self; 5] = [
+        Self::Policy,
+        Self::AlphaVector,
+        Self::Vector,
+        Self::SparseVector,
+        Self::Entry,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Policy => "Policy",
+            Self::AlphaVector => "AlphaVector",
+            Self::Vector => "Vector",
+            Self::SparseVector => "SparseVector",
+            Self::Entry => "Entry",
+        }
     }
-    let Some(width) = width else {
-        return Err(file_error(file, 1, 1, "no <AlphaVector> element"));
-    };
-    if let Some(n) = declared
-        && n != vectors.len()
-    {
-        let (line, column) = position(text, text.len());
-        return Err(file_error(
+
+    fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|e| e.name() == name)
+    }
+
+    /// The element it stands in (`None`: the document's root).
+    fn parent(self) -> Option<Self> {
+        match self {
+            Self::Policy => None,
+            Self::AlphaVector => Some(Self::Policy),
+            Self::Vector | Self::SparseVector => Some(Self::AlphaVector),
+            Self::Entry => Some(Self::SparseVector),
+        }
+    }
+}
+
+/// A vector being read: its action, where it starts, and its entries so
+/// far (in order for a `<Vector>`, as `(index, value)` for a
+/// `<SparseVector>`).
+struct VectorInProgress {
+    action: usize,
+    pos: SourcePos,
+    dense: Vec<f64>,
+    sparse: Vec<(usize, f64, SourcePos)>,
+}
+
+/// What `<AlphaVector>` declares, and where.
+struct Declared {
+    width: usize,
+    count: Option<usize>,
+    pos: SourcePos,
+}
+
+/// The state of [`parse_sarsop_policy`]: the open elements, what the file
+/// has declared, and the vectors read so far.
+struct SarsopReader<'t> {
+    text: &'t str,
+    file: &'t str,
+    open: Vec<(Element, SourcePos)>,
+    seen_policy: bool,
+    policy_closed: bool,
+    solver: Option<String>,
+    bound: BoundKind,
+    declared: Option<Declared>,
+    vectors: Vec<(usize, Vec<f64>)>,
+    current: Option<VectorInProgress>,
+    /// The words of the `<Entry>` being read, with their positions.
+    entry: Vec<(String, SourcePos)>,
+}
+
+impl<'t> SarsopReader<'t> {
+    fn new(text: &'t str, file: &'t str) -> Self {
+        Self {
+            text,
             file,
-            line,
-            column,
-            format!("numVectors says {n}, the file has {}", vectors.len()),
-        ));
+            open: Vec::new(),
+            seen_policy: false,
+            policy_closed: false,
+            solver: None,
+            bound: BoundKind::Unknown,
+            declared: None,
+            vectors: Vec::new(),
+            current: None,
+            entry: Vec::new(),
+        }
     }
-    Ok(AlphaVectorPolicy::new(
-        solver.unwrap_or_else(|| UNNAMED_SOLVER.to_string()),
-        bound,
-        AlphaSet::from_vectors(width, vectors)?,
-    ))
+
+    fn pos(&self, offset: usize) -> SourcePos {
+        SourcePos::at_offset(self.file, self.text, offset)
+    }
+
+    fn error_at(&self, offset: usize, message: impl Into<String>) -> Error {
+        Error::PolicyFile {
+            pos: self.pos(offset),
+            message: message.into(),
+        }
+    }
+
+    /// Opens an element: it must be one of the format's, in its place.
+    fn open(&mut self, e: &BytesStart<'_>, offset: usize) -> Result<Element> {
+        let pos = self.pos(offset);
+        let fail = |message: String| Error::PolicyFile {
+            pos: pos.clone(),
+            message,
+        };
+        let name = e.name();
+        let Some(element) = Element::from_name(name.as_ref()) else {
+            return Err(fail(format!(
+                "<{}> is not an element of a SARSOP policy (Policy, AlphaVector, Vector, SparseVector, Entry)",
+                echo(name.as_ref())
+            )));
+        };
+        if self.policy_closed {
+            return Err(fail(format!("<{}> after </Policy>", element.name())));
+        }
+        let inside = self.open.last().map(|(e, p)| (*e, p.line));
+        if inside.map(|(e, _)| e) != element.parent() {
+            let place = match element.parent() {
+                Some(parent) => format!("it belongs directly in <{}>", parent.name()),
+                None => "it must be the outermost element".to_string(),
+            };
+            return Err(fail(match inside {
+                Some((outer, line)) => format!(
+                    "<{}> inside <{}> (opened on line {line}): {place}",
+                    element.name(),
+                    outer.name()
+                ),
+                None => format!("<{}> outside any element: {place}", element.name()),
+            }));
+        }
+        let attributes = Attributes::of(e, &pos)?;
+        match element {
+            Element::Policy => {
+                if self.seen_policy {
+                    return Err(fail("a second <Policy>: a file holds one".into()));
+                }
+                self.seen_policy = true;
+                self.solver = attributes.get("solver").map(str::to_string);
+                if let Some(word) = attributes.get("bound") {
+                    self.bound = word
+                        .parse()
+                        .map_err(|_| fail(format!("bound=\"{}\" is not lower, upper, none or unknown", echo(word))))?;
+                }
+            }
+            Element::AlphaVector => {
+                if self.declared.is_some() {
+                    return Err(fail("a second <AlphaVector>: a policy holds one".into()));
+                }
+                let width = attributes
+                    .count("vectorLength")?
+                    .ok_or_else(|| fail("<AlphaVector> needs vectorLength, the vectors' number of entries".into()))?;
+                if width == 0 {
+                    return Err(fail("vectorLength=\"0\": a vector has at least one entry".into()));
+                }
+                attributes.only_value(
+                    "numObsValue",
+                    1,
+                    "vectors per value of an observed state variable (a factored model) are not supported; a flat model's policy has 1",
+                )?;
+                self.declared = Some(Declared {
+                    width,
+                    count: attributes.count("numVectors")?,
+                    pos: pos.clone(),
+                });
+            }
+            Element::Vector | Element::SparseVector => {
+                let action = attributes
+                    .count("action")?
+                    .ok_or_else(|| fail(format!("<{}> needs an action", element.name())))?;
+                attributes.only_value("obsValue", 0, "a flat model's vectors have obsValue 0 (numObsValue 1)")?;
+                self.current = Some(VectorInProgress {
+                    action,
+                    pos: pos.clone(),
+                    dense: Vec::new(),
+                    sparse: Vec::new(),
+                });
+            }
+            Element::Entry => self.entry.clear(),
+        }
+        self.open.push((element, pos));
+        Ok(element)
+    }
+
+    /// Closes the innermost element, which must be `element`, and checks
+    /// what it holds.
+    fn close(&mut self, element: Element, offset: usize) -> Result<()> {
+        match self.open.pop() {
+            Some((open, _)) if open == element => {}
+            Some((open, at)) => {
+                return Err(self.error_at(
+                    offset,
+                    format!("</{}> closes <{}> of line {}", element.name(), open.name(), at.line),
+                ));
+            }
+            None => return Err(self.error_at(offset, format!("</{}> closes no element", element.name()))),
+        }
+        let width = self.declared.as_ref().map_or(0, |d| d.width);
+        match element {
+            Element::Policy => self.policy_closed = true,
+            Element::AlphaVector => {
+                if let Some(d) = &self.declared
+                    && let Some(n) = d.count
+                    && n != self.vectors.len()
+                {
+                    return Err(Error::PolicyFile {
+                        pos: d.pos.clone(),
+                        message: format!("numVectors says {n}, the <AlphaVector> holds {}", self.vectors.len()),
+                    });
+                }
+            }
+            Element::Vector => {
+                let Some(v) = self.current.take() else {
+                    return Err(self.error_at(offset, "</Vector> without its vector"));
+                };
+                if v.dense.len() != width {
+                    return Err(Error::PolicyFile {
+                        pos: v.pos,
+                        message: format!("vector has {} entries, vectorLength says {width}", v.dense.len()),
+                    });
+                }
+                self.vectors.push((v.action, v.dense));
+            }
+            Element::SparseVector => {
+                let Some(v) = self.current.take() else {
+                    return Err(self.error_at(offset, "</SparseVector> without its vector"));
+                };
+                let mut dense = vec![0.0; width];
+                let mut given = vec![false; width];
+                for (index, value, pos) in v.sparse {
+                    match given.get_mut(index) {
+                        Some(seen) if !*seen => {
+                            *seen = true;
+                            dense[index] = value;
+                        }
+                        Some(_) => {
+                            return Err(Error::PolicyFile {
+                                pos,
+                                message: format!("entry {index} is given twice"),
+                            });
+                        }
+                        None => {
+                            return Err(Error::PolicyFile {
+                                pos,
+                                message: format!("entry index {index} is not below vectorLength {width}"),
+                            });
+                        }
+                    }
+                }
+                self.vectors.push((v.action, dense));
+            }
+            Element::Entry => {
+                let words = std::mem::take(&mut self.entry);
+                let entry_pos = self.pos(offset);
+                let [(index, index_pos), (value, value_pos)] =
+                    <[_; 2]>::try_from(words).map_err(|words| Error::PolicyFile {
+                        pos: words.first().map_or(entry_pos, |w| w.1.clone()),
+                        message: format!("<Entry> holds {} words, expected an index and a value", words.len()),
+                    })?;
+                let index = index.parse::<usize>().map_err(|_| Error::PolicyFile {
+                    pos: index_pos.clone(),
+                    message: format!("entry index `{}` is not a non-negative integer", echo(&index)),
+                })?;
+                let value = finite_number(&value).ok_or_else(|| Error::PolicyFile {
+                    pos: value_pos,
+                    message: format!("`{}` is not a finite number", echo(&value)),
+                })?;
+                if let Some(v) = self.current.as_mut() {
+                    v.sparse.push((index, value, index_pos));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Text: the numbers of a vector or an entry, or white space between
+    /// elements.
+    fn text(&mut self, t: &str, offset: usize) -> Result<()> {
+        let inside = self.open.last().map(|(e, _)| *e);
+        for (at, word) in words_with_offsets(t) {
+            let word_offset = offset.saturating_add(at);
+            match inside {
+                Some(Element::Vector) => {
+                    let x = finite_number(word).ok_or_else(|| {
+                        self.error_at(word_offset, format!("`{}` is not a finite number", echo(word)))
+                    })?;
+                    if let Some(v) = self.current.as_mut() {
+                        v.dense.push(x);
+                    }
+                }
+                Some(Element::Entry) => {
+                    let pos = self.pos(word_offset);
+                    self.entry.push((word.to_string(), pos));
+                }
+                Some(element) => {
+                    return Err(self.error_at(
+                        word_offset,
+                        format!(
+                            "text `{}` in <{}>: numbers belong in a vector",
+                            echo(word),
+                            element.name()
+                        ),
+                    ));
+                }
+                None => {
+                    return Err(self.error_at(word_offset, format!("text `{}` outside <Policy>", echo(word))));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The end of the file: every element closed, the policy whole.
+    fn finish(self) -> Result<AlphaVectorPolicy> {
+        if let Some((element, pos)) = self.open.last() {
+            return Err(self.error_at(
+                self.text.len(),
+                format!(
+                    "the file ends inside <{}> (opened on line {}): it is cut short",
+                    element.name(),
+                    pos.line
+                ),
+            ));
+        }
+        if !self.seen_policy {
+            return Err(file_error(self.file, 1, 1, "not a SARSOP policy: no <Policy> element"));
+        }
+        let Some(declared) = self.declared else {
+            return Err(file_error(self.file, 1, 1, "no <AlphaVector> element"));
+        };
+        if self.vectors.is_empty() {
+            return Err(Error::PolicyFile {
+                pos: declared.pos,
+                message: "the <AlphaVector> holds no vector".into(),
+            });
+        }
+        Ok(AlphaVectorPolicy::new(
+            self.solver.unwrap_or_else(|| UNNAMED_SOLVER.to_string()),
+            self.bound,
+            AlphaSet::from_vectors(declared.width, self.vectors)?,
+        ))
+    }
+}
+
+/// The attributes of an element, their values unescaped, and where the
+/// element starts.
+struct Attributes {
+    values: Vec<(String, String)>,
+    pos: SourcePos,
+}
+
+impl Attributes {
+    /// All of `e`'s attributes; a malformed or repeated one is an error at
+    /// the element.
+    fn of(e: &BytesStart<'_>, pos: &SourcePos) -> Result<Self> {
+        let fail = |message: String| Error::PolicyFile {
+            pos: pos.clone(),
+            message,
+        };
+        let mut values = Vec::new();
+        for a in e.attributes() {
+            let a = a.map_err(|err| fail(format!("malformed attribute: {err}")))?;
+            let value = a
+                .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                .map_err(|err| fail(format!("attribute {}: {err}", echo(a.key.as_ref()))))?;
+            values.push((a.key.as_ref().to_string(), value.into_owned()));
+        }
+        Ok(Self {
+            values,
+            pos: pos.clone(),
+        })
+    }
+
+    fn get(&self, name: &str) -> Option<&str> {
+        self.values.iter().find(|(k, _)| k == name).map(|(_, v)| v.as_str())
+    }
+
+    /// A non-negative integer attribute, if present; an error at the
+    /// element if it is something else.
+    fn count(&self, name: &str) -> Result<Option<usize>> {
+        self.get(name)
+            .map(|v| {
+                v.trim().parse::<usize>().map_err(|_| Error::PolicyFile {
+                    pos: self.pos.clone(),
+                    message: format!("{name}=\"{}\" is not a non-negative integer", echo(v)),
+                })
+            })
+            .transpose()
+    }
+
+    /// Checks that a count attribute, where present, is `only`; `why`
+    /// says why another value is refused.
+    fn only_value(&self, name: &str, only: usize, why: &str) -> Result<()> {
+        match self.count(name)? {
+            Some(n) if n != only => Err(Error::PolicyFile {
+                pos: self.pos.clone(),
+                message: format!("{name}=\"{n}\": {why}"),
+            }),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// A finite `f64`, or `None`.
+fn finite_number(word: &str) -> Option<f64> {
+    word.parse::<f64>().ok().filter(|x| x.is_finite())
+}
+
+/// The white-space-separated words of a text, each with its byte offset.
+fn words_with_offsets(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    let mut start: Option<usize> = None;
+    let mut chars = text.char_indices().chain(std::iter::once((text.len(), ' ')));
+    std::iter::from_fn(move || {
+        for (at, c) in chars.by_ref() {
+            match (c.is_whitespace(), start) {
+                (false, None) => start = Some(at),
+                (true, Some(from)) => {
+                    start = None;
+                    return Some((from, &text[from..at]));
+                }
+                _ => {}
+            }
+        }
+        None
+    })
 }
 
 /// Writes SARSOP `.policy` XML, with the solver name and the bound kind as
@@ -666,7 +1080,6 @@ mod tests {
         assert!(e.to_string().contains("action"), "{e}");
         assert!(parse_sarsop_policy("<Policy></Vector>", "p.policy").is_err());
         // Offsets inside a multi-byte character do not panic.
-        assert_eq!(position("aé\nb", 2), (1, 2));
         assert!(parse_sarsop_policy("<Policy>é<Vector action=\"é\">", "p.policy").is_err());
     }
 }
