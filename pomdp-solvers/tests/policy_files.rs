@@ -95,6 +95,38 @@ fn sarsop_and_ron_files_keep_the_bound_kind_and_the_solver() {
 }
 
 #[test]
+fn no_writer_and_reader_pair_turns_a_bound_into_a_lower_one() {
+    let model = tiger();
+    let b0 = model.start_belief();
+    let qmdp = qmdp_tiger(&model);
+    let dir = scratch();
+    for kind in BoundKind::ALL {
+        let p = AlphaVectorPolicy {
+            bound: kind,
+            ..qmdp.clone()
+        };
+        for ext in ["alpha", "policy", "ron"] {
+            let path = dir.path().join(format!("{kind}.{ext}"));
+            write_policy(&p, &path).unwrap();
+            let back = read_policy(&path).unwrap();
+            // `.alpha` has no room for the kind: it reads as unknown, never
+            // as the lower bound an upper one was once taken for.
+            let want = if ext == "alpha" { BoundKind::Unknown } else { kind };
+            assert_eq!(back.bound, want, "{kind} as .{ext}");
+            assert_eq!(back.alphas, p.alphas, "{kind} as .{ext}");
+            // Only a recorded lower bound is reported as the policy's value
+            // (QMDP's 189 at b0 is far above what the policy earns).
+            let value = back.value(&b0);
+            if back.bound == BoundKind::Lower {
+                assert!((value.unwrap() - 189.0).abs() < 1e-2, "{kind} as .{ext}");
+            } else {
+                assert_eq!(value, None, "{kind} as .{ext}");
+            }
+        }
+    }
+}
+
+#[test]
 fn alpha_files_keep_the_vectors_and_read_as_an_unknown_bound() {
     let model = tiger();
     let p = qmdp_tiger(&model);
