@@ -33,7 +33,8 @@ use crate::horizon::Horizon;
 use crate::hsvi::{Hsvi, HsviConfig, HsviParams};
 use crate::pbvi::{Pbvi, PbviConfig, PbviParams};
 use crate::perseus::{Perseus, PerseusConfig, PerseusParams};
-use crate::run::Solver;
+use crate::policy::AlphaVectorPolicy;
+use crate::run::{Budget, Metrics, Solver, Status, StepOutcome};
 use pomdp_core::InvalidParameter;
 
 /// The available solvers, named on the command line by [`SolverKind::name`]
@@ -485,18 +486,57 @@ impl SolverConfig {
     /// An error for an undiscounted model without a horizon
     /// ([`Error::NeedsHorizon`]), a horizon of 0, or HSVI with a finite
     /// horizon.
+    ///
+    /// Every solver's policy records `model`'s fingerprint
+    /// ([`crate::AlphaVectorPolicy::model`]).
     pub fn build<'m>(&self, model: &'m Pomdp, horizon: Option<usize>) -> Result<Box<dyn Solver + 'm>> {
         let horizon = Horizon::for_model(model, horizon)?;
         let start = model.start_belief();
+        // The bounds are generic over the model's parts, which have no
+        // names: their policies get the fingerprint here.
+        let for_model = |solver: Box<dyn Solver + 'm>| -> Box<dyn Solver + 'm> { Box::new(ForModel { solver, model }) };
         Ok(match self {
-            Self::Greedy => Box::new(Greedy::new(model)),
-            Self::Qmdp(p) => Box::new(Qmdp::new(model, start, horizon, p.precision)?),
-            Self::Fib(p) => Box::new(Fib::new(model, start, horizon, p.precision)?),
-            Self::Blind(p) => Box::new(Blind::new(model, start, horizon, p.precision)?),
+            Self::Greedy => for_model(Box::new(Greedy::new(model))),
+            Self::Qmdp(p) => for_model(Box::new(Qmdp::new(model, start, horizon, p.precision)?)),
+            Self::Fib(p) => for_model(Box::new(Fib::new(model, start, horizon, p.precision)?)),
+            Self::Blind(p) => for_model(Box::new(Blind::new(model, start, horizon, p.precision)?)),
             Self::Pbvi(p) => Box::new(Pbvi::new(model, p.clone(), horizon)?),
             Self::Perseus(p) => Box::new(Perseus::new(model, p.clone(), horizon)?),
             Self::Hsvi(p) => Box::new(Hsvi::new(model, p.clone(), horizon)?),
         })
+    }
+}
+
+/// A solver whose policy records the fingerprint of `model`, the model it
+/// solves; everything else is the solver's own.
+struct ForModel<'m> {
+    solver: Box<dyn Solver + 'm>,
+    model: &'m Pomdp,
+}
+
+impl Solver for ForModel<'_> {
+    fn name(&self) -> &'static str {
+        self.solver.name()
+    }
+
+    fn init(&mut self, budget: &Budget) -> Result<()> {
+        self.solver.init(budget)
+    }
+
+    fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
+        self.solver.step(budget)
+    }
+
+    fn status(&self) -> Status {
+        self.solver.status()
+    }
+
+    fn metrics(&self) -> Metrics {
+        self.solver.metrics()
+    }
+
+    fn policy(&self) -> AlphaVectorPolicy {
+        self.solver.policy().for_model(self.model)
     }
 }
 

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use pomdp_core::{SourcePos, UnsupportedExtension};
 
+use crate::fingerprint::{ModelDifference, ModelFingerprint, hex_hash};
 use crate::policy::BoundKind;
 
 /// Everything that can go wrong in a solver or a policy file.
@@ -29,6 +30,18 @@ pub enum Error {
     /// A policy whose vectors do not fit the model.
     #[error("policy does not fit the model: {0}")]
     PolicyMismatch(String),
+
+    /// A policy's recorded model ([`crate::AlphaVectorPolicy::model`]) is
+    /// not the model it is used on.
+    #[error("{}", other_model(*.differs, .recorded, .model))]
+    OtherModel {
+        /// What differs first: the sizes, the names or the numbers.
+        differs: ModelDifference,
+        /// The fingerprint the policy records.
+        recorded: ModelFingerprint,
+        /// The fingerprint of the model it is used on.
+        model: ModelFingerprint,
+    },
 
     /// A policy was assumed to bound its value one way
     /// ([`crate::AlphaVectorPolicy::assuming`]) but records another.
@@ -68,6 +81,30 @@ pub enum Error {
 
 /// Result alias for `pomdp-solvers`.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The message of [`Error::OtherModel`].
+fn other_model(differs: ModelDifference, recorded: &ModelFingerprint, model: &ModelFingerprint) -> String {
+    let part = match differs {
+        ModelDifference::Sizes => {
+            return format!(
+                "the policy was computed for a model of {}, not this one of {}",
+                recorded.sizes(),
+                model.sizes()
+            );
+        }
+        ModelDifference::Names => format!(
+            "other names of states, actions or observations (names hash {}, this model's {})",
+            hex_hash::format(recorded.names),
+            hex_hash::format(model.names)
+        ),
+        ModelDifference::Numbers => format!(
+            "the same names but other numbers: discount, start belief, transitions, observations or rewards (numbers hash {}, this model's {})",
+            hex_hash::format(recorded.numbers),
+            hex_hash::format(model.numbers)
+        ),
+    };
+    format!("the policy was computed for another model of the same sizes, with {part}")
+}
 
 /// Characters of a user's token that a message echoes; a longer token is
 /// cut there and marked with `...`.

@@ -46,6 +46,7 @@ pub mod backup;
 pub mod bounds;
 pub mod catalog;
 pub mod error;
+pub mod fingerprint;
 pub mod horizon;
 pub mod hsvi;
 pub mod online;
@@ -61,12 +62,13 @@ pub use alpha::AlphaSet;
 pub use bounds::{Blind, Fib, Greedy, Qmdp};
 pub use catalog::{BoundConfig, BoundParams, Settable, SolverConfig, SolverKind, SolverSettings, configure};
 pub use error::{Error, Result};
+pub use fingerprint::ModelFingerprint;
 pub use horizon::Horizon;
 pub use hsvi::{Hsvi, HsviConfig, HsviParams};
 pub use pbvi::{Pbvi, PbviConfig, PbviParams, sweep};
 pub use perseus::{Perseus, PerseusConfig, PerseusParams};
 pub use policy::{AlphaVectorPolicy, BoundKind, LookaheadPolicy};
-pub use policy_file::{PolicyFormat, read_policy, write_policy};
+pub use policy_file::{LoadedPolicy, PolicyFormat, read_policy, read_policy_for, write_policy};
 pub use pomdp_core::Check;
 pub use run::{
     Budget, Metrics, Observer, Progress, Solution, SolveReport, Solver, Status, StepOutcome, StopReason, Termination,

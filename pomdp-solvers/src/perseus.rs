@@ -317,6 +317,6 @@ impl Solver for Perseus<'_> {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.clone())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.clone()).for_model(self.backup.model())
     }
 }

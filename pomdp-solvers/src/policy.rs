@@ -2,12 +2,13 @@
 //! belief ([`AlphaVectorPolicy`]), or by a one-step lookahead on their value
 //! ([`LookaheadPolicy`]).
 
-use pomdp_core::{Belief, BeliefUpdater, Policy, Pomdp};
+use pomdp_core::{Belief, BeliefUpdater, Policy, Pomdp, SourcePos, Warning};
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
 
 use crate::alpha::AlphaSet;
 use crate::error::{Error, Result};
+use crate::fingerprint::ModelFingerprint;
 
 /// What the value `max_k b . alpha_k` of a policy's vectors means.
 ///
@@ -97,9 +98,10 @@ impl std::str::FromStr for BoundKind {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 ///
-/// Serialised (the `.ron` policy file) it is its fields; reading refuses
-/// any other field and a policy without vectors, and checks the vectors as
-/// [`AlphaSet`] does.
+/// Serialised (the `.ron` policy file) it is its fields, `model` left out
+/// where there is none; reading refuses any other field, a policy without
+/// vectors and vectors that do not fit the recorded model's sizes, and
+/// checks the vectors as [`AlphaSet`] does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "PolicyData")]
 pub struct AlphaVectorPolicy {
@@ -111,6 +113,16 @@ pub struct AlphaVectorPolicy {
     pub bound: BoundKind,
     /// The vectors, each tagged with the action its plan starts with.
     pub alphas: AlphaSet,
+    /// The fingerprint of the model the vectors were computed for, where
+    /// known: the solvers built by [`crate::SolverConfig::build`] and
+    /// [`crate::Pbvi`], [`crate::Perseus`] and [`crate::Hsvi`] record it,
+    /// `.policy` and `.ron` files keep it, and
+    /// [`AlphaVectorPolicy::check_fits`] compares it with the model a
+    /// policy is used on. `None` for an `.alpha` file, a `.policy` file of
+    /// SARSOP's, or a policy made by [`AlphaVectorPolicy::new`] (see
+    /// [`AlphaVectorPolicy::for_model`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelFingerprint>,
 }
 
 /// An [`AlphaVectorPolicy`]'s fields as a file gives them, before the
@@ -121,17 +133,26 @@ struct PolicyData {
     solver: String,
     bound: BoundKind,
     alphas: AlphaSet,
+    #[serde(default)]
+    model: Option<ModelFingerprint>,
 }
 
 impl TryFrom<PolicyData> for AlphaVectorPolicy {
     type Error = String;
 
-    /// The policy, if it has a vector to act on.
+    /// The policy, if it has a vector to act on and its vectors fit the
+    /// sizes of the model it records.
     fn try_from(data: PolicyData) -> std::result::Result<Self, String> {
         if data.alphas.is_empty() {
             return Err("the policy has no vectors".into());
         }
-        Ok(Self::new(data.solver, data.bound, data.alphas))
+        if let Some(misfit) = data.model.as_ref().and_then(|m| m.misfit(&data.alphas)) {
+            return Err(misfit);
+        }
+        Ok(Self {
+            model: data.model,
+            ..Self::new(data.solver, data.bound, data.alphas)
+        })
     }
 }
 
@@ -166,6 +187,36 @@ impl AlphaVectorPolicy {
             solver: solver.into(),
             bound,
             alphas,
+            model: None,
+        }
+    }
+
+    /// The policy, recording `model`'s fingerprint as the model it was
+    /// computed for (replacing any it had), so that its files can be
+    /// checked against the model they are used on.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::{AlphaSet, AlphaVectorPolicy, BoundKind, Error};
+    /// use pomdp_solvers::fingerprint::{ModelDifference, ModelFingerprint};
+    ///
+    /// let tiger = TigerParams::default().build()?;
+    /// let alphas = AlphaSet::from_vectors(2, [(0, vec![-20.0, -20.0])])?;
+    /// let policy = AlphaVectorPolicy::new("blind", BoundKind::Lower, alphas).for_model(&tiger);
+    /// assert_eq!(policy.model, Some(ModelFingerprint::of(&tiger)));
+    /// policy.check_fits(&tiger)?;
+    /// // Another Tiger of the same sizes and names, listening for free.
+    /// let free = TigerParams { listen_reward: 0.0, ..TigerParams::default() }.build()?;
+    /// let e = policy.check_fits(&free).unwrap_err();
+    /// assert!(matches!(e, Error::OtherModel { differs: ModelDifference::Numbers, .. }), "{e}");
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn for_model(self, model: &Pomdp) -> Self {
+        Self {
+            model: Some(ModelFingerprint::of(model)),
+            ..self
         }
     }
 
@@ -212,9 +263,24 @@ impl AlphaVectorPolicy {
         self.alphas.value(belief)
     }
 
-    /// Checks that the vectors fit a model: one entry per state and actions
-    /// the model has.
+    /// Checks that the vectors fit a model: the model the policy records
+    /// (its fingerprint, where it has one) is this one, and the vectors
+    /// have one entry per state and actions the model has. A recorded
+    /// fingerprint that differs is [`Error::OtherModel`], naming what
+    /// differs; the rest [`Error::PolicyMismatch`]. A policy without a
+    /// fingerprint is checked on its sizes alone:
+    /// [`AlphaVectorPolicy::check_model`] also says so, as a warning.
     pub fn check_fits(&self, model: &Pomdp) -> Result<()> {
+        if let Some(recorded) = self.model {
+            let actual = ModelFingerprint::of(model);
+            if let Some(differs) = recorded.difference(&actual) {
+                return Err(Error::OtherModel {
+                    differs,
+                    recorded,
+                    model: actual,
+                });
+            }
+        }
         if self.alphas.num_states() != model.num_states() {
             return Err(Error::PolicyMismatch(format!(
                 "vectors have {} entries, the model has {} states",
@@ -237,6 +303,40 @@ impl AlphaVectorPolicy {
             return Err(Error::PolicyMismatch("the policy has no vectors".into()));
         }
         Ok(())
+    }
+
+    /// [`AlphaVectorPolicy::check_fits`], and a warning for a policy that
+    /// records no model fingerprint, which could then be checked on its
+    /// sizes only: the policy's file (named `file` in the warning's
+    /// position) may be of another model of the same sizes. Warnings are
+    /// returned for the caller to show.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::tiger::TigerParams;
+    /// use pomdp_solvers::policy_file::parse_alpha;
+    ///
+    /// let tiger = TigerParams::default().build()?;
+    /// // pomdp-solve's `.alpha` format has no room for a fingerprint.
+    /// let policy = parse_alpha("0\n-20 -20\n", "blind.alpha")?;
+    /// let warnings = policy.check_model(&tiger, "blind.alpha")?;
+    /// assert_eq!(warnings.len(), 1);
+    /// assert!(warnings[0].to_string().starts_with("blind.alpha:1:1: warning: the policy records no model"));
+    /// assert!(policy.for_model(&tiger).check_model(&tiger, "blind.ron")?.is_empty());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn check_model(&self, model: &Pomdp, file: &str) -> Result<Vec<Warning>> {
+        self.check_fits(model)?;
+        Ok(match self.model {
+            Some(_) => Vec::new(),
+            None => vec![Warning {
+                pos: SourcePos::new(file, 1, 1),
+                message: "the policy records no model fingerprint (an `.alpha` file, a SARSOP `.policy` file or an \
+                    older one), so only its sizes were checked: it may be a policy for another model of the same sizes"
+                    .into(),
+            }],
+        })
     }
 }
 

@@ -44,6 +44,19 @@
 //! # Ok::<(), pomdp_solvers::Error>(())
 //! ```
 //!
+//! # The model a policy is for
+//!
+//! A policy made by a solver records its model's fingerprint
+//! ([`crate::fingerprint`]: the sizes, a hash of the names and a hash of
+//! the numbers), which `.ron` keeps as the field `model` and `.policy` as
+//! five attributes of `<Policy>`, `modelStates`, `modelActions`,
+//! `modelObservations`, `modelNames` and `modelNumbers` (the hashes as 16
+//! hexadecimal digits). `.alpha` has no room for it. Loading a policy for a
+//! model ([`read_policy_for`], [`AlphaVectorPolicy::check_fits`]) compares
+//! them: another model is an error that says whether the sizes, the names
+//! or the numbers differ, and a file without a fingerprint (an `.alpha`
+//! file, SARSOP's `.policy` files, older files) is read with a warning.
+//!
 //! # What reading checks
 //!
 //! Every reader checks the file against what it declares, and a file cut
@@ -55,6 +68,8 @@
 //!   `<AlphaVector>`, its vectors, nothing nested in a vector),
 //!   `vectorLength` entries per vector, `numVectors` vectors where given,
 //!   and the closing `</Policy>`;
+//! - `.ron` and `.policy`: a recorded fingerprint whole, and the vectors
+//!   fitting its sizes;
 //! - `.alpha`: the same number of entries in every vector, each finite,
 //!   and a line break after every vector line, so that a file that ends
 //!   inside its last number (`24.` for `24.5`) is refused. A file cut
@@ -64,12 +79,13 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use pomdp_core::SourcePos;
 use pomdp_core::format::by_extension;
+use pomdp_core::{Pomdp, SourcePos, Warning};
 use quick_xml::events::{BytesStart, Event};
 
 use crate::alpha::AlphaSet;
 use crate::error::{Error, Result, echo};
+use crate::fingerprint::{ModelFingerprint, hex_hash};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 
 /// The policy file formats.
@@ -209,6 +225,16 @@ pub fn parse_alpha(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
         AlphaSet::from_vectors(width, vectors)?,
     ))
 }
+
+/// The attributes of `<Policy>` that hold a [`ModelFingerprint`]: its sizes
+/// and its two hashes.
+const FINGERPRINT_ATTRIBUTES: [&str; 5] = [
+    "modelStates",
+    "modelActions",
+    "modelObservations",
+    "modelNames",
+    "modelNumbers",
+];
 
 /// The solver name of a policy read from a file that does not name one.
 const UNNAMED_SOLVER: &str = "file";
@@ -422,6 +448,9 @@ struct SarsopReader<'t> {
     policy_closed: bool,
     solver: Option<String>,
     bound: BoundKind,
+    /// The model fingerprint of `<Policy>`'s attributes, and where it is.
+    model: Option<ModelFingerprint>,
+    policy_pos: Option<SourcePos>,
     declared: Option<Declared>,
     vectors: Vec<(usize, Vec<f64>)>,
     current: Option<VectorInProgress>,
@@ -439,6 +468,8 @@ impl<'t> SarsopReader<'t> {
             policy_closed: false,
             solver: None,
             bound: BoundKind::Unknown,
+            model: None,
+            policy_pos: None,
             declared: None,
             vectors: Vec::new(),
             current: None,
@@ -497,6 +528,8 @@ impl<'t> SarsopReader<'t> {
                 }
                 self.seen_policy = true;
                 self.solver = attributes.get("solver").map(str::to_string);
+                self.model = attributes.fingerprint()?;
+                self.policy_pos = Some(pos.clone());
                 if let Some(word) = attributes.get("bound") {
                     self.bound = word
                         .parse()
@@ -694,11 +727,21 @@ impl<'t> SarsopReader<'t> {
                 message: "the <AlphaVector> holds no vector".into(),
             });
         }
-        Ok(AlphaVectorPolicy::new(
-            self.solver.unwrap_or_else(|| UNNAMED_SOLVER.to_string()),
-            self.bound,
-            AlphaSet::from_vectors(declared.width, self.vectors)?,
-        ))
+        let alphas = AlphaSet::from_vectors(declared.width, self.vectors)?;
+        if let Some(misfit) = self.model.as_ref().and_then(|m| m.misfit(&alphas)) {
+            return Err(Error::PolicyFile {
+                pos: self.policy_pos.unwrap_or_else(|| SourcePos::new(self.file, 1, 1)),
+                message: misfit,
+            });
+        }
+        Ok(AlphaVectorPolicy {
+            model: self.model,
+            ..AlphaVectorPolicy::new(
+                self.solver.unwrap_or_else(|| UNNAMED_SOLVER.to_string()),
+                self.bound,
+                alphas,
+            )
+        })
     }
 }
 
@@ -748,6 +791,37 @@ impl Attributes {
             .transpose()
     }
 
+    /// The model fingerprint of `<Policy>`'s five attributes
+    /// ([`FINGERPRINT_ATTRIBUTES`]): all of them, or none (`None`).
+    fn fingerprint(&self) -> Result<Option<ModelFingerprint>> {
+        let [states, actions, observations, names, numbers] = FINGERPRINT_ATTRIBUTES;
+        if FINGERPRINT_ATTRIBUTES.iter().all(|n| self.get(n).is_none()) {
+            return Ok(None);
+        }
+        let fail = |message: String| Error::PolicyFile {
+            pos: self.pos.clone(),
+            message,
+        };
+        let missing = |name: &str| {
+            fail(format!(
+                "{name} is missing: a model fingerprint is the five attributes {} together",
+                FINGERPRINT_ATTRIBUTES.join(", ")
+            ))
+        };
+        let count = |name: &str| self.count(name)?.ok_or_else(|| missing(name));
+        let hash = |name: &str| {
+            let text = self.get(name).ok_or_else(|| missing(name))?;
+            hex_hash::parse(text).map_err(|e| fail(format!("{name}: {e}")))
+        };
+        Ok(Some(ModelFingerprint {
+            states: count(states)?,
+            actions: count(actions)?,
+            observations: count(observations)?,
+            names: hash(names)?,
+            numbers: hash(numbers)?,
+        }))
+    }
+
     /// Checks that a count attribute, where present, is `only`; `why`
     /// says why another value is refused.
     fn only_value(&self, name: &str, only: usize, why: &str) -> Result<()> {
@@ -787,7 +861,9 @@ fn words_with_offsets(text: &str) -> impl Iterator<Item = (usize, &str)> {
 
 /// Writes SARSOP `.policy` XML, with the solver name and the bound kind as
 /// the `solver` and `bound` attributes of `<Policy>` (no `bound` for
-/// [`BoundKind::Unknown`]); readers of SARSOP's format skip them.
+/// [`BoundKind::Unknown`]), and the model fingerprint where the policy has
+/// one as its five `model...` attributes (see the
+/// [module documentation](self)); readers of SARSOP's format skip them.
 ///
 /// # Examples
 ///
@@ -817,6 +893,18 @@ pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
     );
     if policy.bound != BoundKind::Unknown {
         let _ = write!(out, " bound=\"{}\"", policy.bound.name());
+    }
+    if let Some(m) = &policy.model {
+        let values = [
+            m.states.to_string(),
+            m.actions.to_string(),
+            m.observations.to_string(),
+            hex_hash::format(m.names),
+            hex_hash::format(m.numbers),
+        ];
+        for (name, value) in FINGERPRINT_ATTRIBUTES.iter().zip(values) {
+            let _ = write!(out, " {name}=\"{value}\"");
+        }
     }
     out.push_str(">\n");
     let _ = writeln!(
@@ -930,6 +1018,59 @@ pub fn read_policy(path: impl AsRef<Path>) -> Result<AlphaVectorPolicy> {
         PolicyFormat::Sarsop => parse_sarsop_policy(&text, &name),
         PolicyFormat::Ron => parse_ron_policy(&text, &name),
     }
+}
+
+/// A policy read for a model, with the warnings met on the way (see
+/// [`read_policy_for`]).
+#[derive(Debug, Clone)]
+pub struct LoadedPolicy {
+    /// The policy, checked against the model.
+    pub policy: AlphaVectorPolicy,
+    /// What could not be checked, for the caller to show: a file without a
+    /// model fingerprint was checked on its sizes only.
+    pub warnings: Vec<Warning>,
+}
+
+/// Reads a policy file ([`read_policy`]) for `model`: an error if the file
+/// records another model ([`Error::OtherModel`], naming what differs:
+/// sizes, names or numbers) or its vectors do not fit the model
+/// ([`Error::PolicyMismatch`]); a warning, returned with the policy, if it
+/// records no model fingerprint (an `.alpha` file, a SARSOP `.policy` file
+/// or one written before the fingerprint), which then was checked on its
+/// sizes only.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::fingerprint::ModelDifference;
+/// use pomdp_solvers::{Check, Error, SolverConfig, SolverKind, Termination, read_policy_for, solve, write_policy};
+///
+/// let tiger = TigerParams::default().build()?;
+/// let mut qmdp = SolverConfig::default_for(SolverKind::Qmdp)?.build(&tiger, None)?;
+/// let policy = solve(qmdp.as_mut(), &Termination::default().check()?, &mut [])?.policy;
+/// let dir = tempfile::tempdir()?;
+/// for extension in ["ron", "policy", "alpha"] {
+///     let path = dir.path().join(format!("tiger.{extension}"));
+///     write_policy(&policy, &path)?;
+///     let loaded = read_policy_for(&path, &tiger)?;
+///     assert_eq!(loaded.policy.alphas, policy.alphas);
+///     // Only `.alpha` has no room for the fingerprint: a warning says so.
+///     assert_eq!(loaded.warnings.len(), usize::from(extension == "alpha"));
+///     // The same file is refused for a Tiger with another listening accuracy.
+///     let keen = TigerParams { listen_accuracy: 0.9, ..TigerParams::default() }.build()?;
+///     let read = read_policy_for(&path, &keen);
+///     if extension != "alpha" {
+///         assert!(matches!(read, Err(Error::OtherModel { differs: ModelDifference::Numbers, .. })));
+///     }
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn read_policy_for(path: impl AsRef<Path>, model: &Pomdp) -> Result<LoadedPolicy> {
+    let path = path.as_ref();
+    let policy = read_policy(path)?;
+    let warnings = policy.check_model(model, &path.display().to_string())?;
+    Ok(LoadedPolicy { policy, warnings })
 }
 
 /// Writes a policy file, choosing the format by extension. `.ron` and

@@ -10,6 +10,7 @@ mod bounds_earned;
 mod corpus_bounds;
 mod despot;
 mod examples;
+mod fingerprints;
 mod hsvi;
 mod online;
 mod policy_files;

@@ -315,6 +315,6 @@ impl Solver for Hsvi<'_> {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.tree.alpha_set())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.tree.alpha_set()).for_model(self.model)
     }
 }
