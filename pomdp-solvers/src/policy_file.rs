@@ -75,6 +75,8 @@
 //!   inside its last number (`24.` for `24.5`) is refused. A file cut
 //!   exactly after a vector's line break cannot be told from a whole file
 //!   of fewer vectors: the format has no count and no end mark.
+//!   [`write_policy`] writes every format atomically (a temporary file,
+//!   then a rename), so that a failed write leaves no such file.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -1074,8 +1076,14 @@ pub fn read_policy_for(path: impl AsRef<Path>, model: &Pomdp) -> Result<LoadedPo
 }
 
 /// Writes a policy file, choosing the format by extension. `.ron` and
-/// `.policy` keep the solver name and the bound kind, `.alpha` the vectors
-/// only (see the [module documentation](self)).
+/// `.policy` keep the solver name, the bound kind and the model
+/// fingerprint, `.alpha` the vectors only (see the
+/// [module documentation](self)).
+///
+/// The write is atomic: the text goes to a temporary file in the same
+/// folder, which is then renamed over `path`. A write that fails (a full
+/// disk, a folder that is not there) is an [`Error::Io`] naming `path`,
+/// and leaves neither a partial file nor a change to what `path` held.
 ///
 /// # Examples
 ///
@@ -1107,10 +1115,35 @@ pub fn write_policy(policy: &AlphaVectorPolicy, path: impl AsRef<Path>) -> Resul
         PolicyFormat::Sarsop => write_sarsop_policy(policy),
         PolicyFormat::Ron => write_ron_policy(policy)?,
     };
-    std::fs::write(path, text).map_err(|source| Error::Io {
+    write_atomically(path, text.as_bytes()).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// Writes `bytes` to `path` all at once or not at all: into a temporary
+/// file in the same folder (so that the rename stays on one file system),
+/// flushed to disk, then renamed over `path`. On any failure the temporary
+/// file is removed and what `path` held before is untouched. The file gets
+/// the permissions a new file gets (read-write for all, less the umask),
+/// not the owner-only ones of a temporary file.
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".policy-").suffix(".tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut file = builder.tempfile_in(folder)?;
+    std::io::Write::write_all(&mut file, bytes)?;
+    file.as_file().sync_all()?;
+    file.persist(path).map_err(|e| e.error)?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -438,3 +438,75 @@ fn every_cut_of_a_policy_file_is_an_error_or_no_other_policy() {
     assert_eq!((pos.line, pos.column), (2, 1));
     assert!(message.contains("cut short"), "{message}");
 }
+
+/// The names in a folder, sorted.
+fn listing(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_rewritten_policy_file_is_replaced_whole_not_overwritten_in_place() {
+    let dir = scratch();
+    let first = small_policy();
+    let second = AlphaVectorPolicy::new("qmdp", BoundKind::Upper, qmdp_tiger(&tiger()).alphas);
+    for ext in ["alpha", "policy", "ron"] {
+        let path = dir.path().join(format!("p.{ext}"));
+        let link = dir.path().join(format!("old.{ext}"));
+        write_policy(&first, &path).unwrap();
+        std::fs::hard_link(&path, &link).unwrap();
+        write_policy(&second, &path).unwrap();
+        assert_eq!(read_policy(&path).unwrap().alphas, second.alphas, "{ext}");
+        // The old file is whole under its other name: the new text went to
+        // a new file, renamed over the path. Writing in place (truncating,
+        // then writing) would have changed both names, and left a partial
+        // file had it failed half-way.
+        assert_eq!(read_policy(&link).unwrap().alphas, first.alphas, "{ext}");
+    }
+    assert_eq!(
+        listing(dir.path()),
+        ["old.alpha", "old.policy", "old.ron", "p.alpha", "p.policy", "p.ron"]
+    );
+}
+
+#[test]
+fn a_failed_write_leaves_what_was_there_and_no_temporary_file() {
+    let dir = scratch();
+    let p = small_policy();
+    // The path is a folder with a file in it: the rename fails.
+    let taken = dir.path().join("taken.policy");
+    std::fs::create_dir(&taken).unwrap();
+    std::fs::write(taken.join("keep.txt"), "kept").unwrap();
+    let e = write_policy(&p, &taken).unwrap_err();
+    assert!(matches!(&e, Error::Io { path, .. } if *path == taken), "{e}");
+    assert_eq!(std::fs::read_to_string(taken.join("keep.txt")).unwrap(), "kept");
+    // The path's folder is a file: nothing can be created there.
+    let file = dir.path().join("file.txt");
+    std::fs::write(&file, "a file").unwrap();
+    let e = write_policy(&p, file.join("p.policy")).unwrap_err();
+    assert!(
+        matches!(&e, Error::Io { path, .. } if path.ends_with("file.txt/p.policy")),
+        "{e}"
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "a file");
+    // No temporary file is left behind.
+    assert_eq!(listing(dir.path()), ["file.txt", "taken.policy"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_policy_file_gets_the_permissions_of_any_new_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch();
+    let plain = dir.path().join("plain.txt");
+    std::fs::write(&plain, "x").unwrap();
+    let path = dir.path().join("p.ron");
+    write_policy(&small_policy(), &path).unwrap();
+    let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    // Not the owner-only mode of a temporary file.
+    assert_eq!(mode(&path), mode(&plain));
+}
