@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use crate::alpha::AlphaSet;
 use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
-use crate::horizon::Horizon;
+use crate::horizon::{Horizon, check_indexed_value_scale};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
 use crate::structure::ObservationSupport;
@@ -162,7 +162,8 @@ struct VectorIteration {
 impl VectorIteration {
     /// Starts from zero for a finite horizon, else from `infinite_value(a)`
     /// for every state (a valid bound of the right side). An undiscounted
-    /// model needs a finite horizon ([`Error::NeedsHorizon`]).
+    /// model needs a finite horizon ([`Error::NeedsHorizon`]), and rewards
+    /// whose values stay finite ([`Error::ValueOverflow`]).
     fn new(
         name: &'static str,
         bound: BoundKind,
@@ -173,6 +174,7 @@ impl VectorIteration {
         infinite_value: impl Fn(usize) -> f64,
     ) -> Result<Self> {
         horizon.require_discount(model)?;
+        check_indexed_value_scale(model, horizon)?;
         let (ns, na) = (model.num_states(), model.num_actions());
         let vectors = (0..na)
             .map(|a| match horizon {

@@ -29,7 +29,7 @@ use pomdp_core::{Check, Pomdp, checked};
 
 use crate::bounds::{Blind, Fib, Greedy, Qmdp, check_precision};
 use crate::error::{Error, Result};
-use crate::horizon::Horizon;
+use crate::horizon::{Horizon, check_model_value_scale};
 use crate::hsvi::{Hsvi, HsviConfig, HsviParams};
 use crate::pbvi::{Pbvi, PbviConfig, PbviParams};
 use crate::perseus::{Perseus, PerseusConfig, PerseusParams};
@@ -484,13 +484,16 @@ impl SolverConfig {
     /// [`Solver::init`], so building is cheap.
     ///
     /// An error for an undiscounted model without a horizon
-    /// ([`Error::NeedsHorizon`]), a horizon of 0, or HSVI with a finite
-    /// horizon.
+    /// ([`Error::NeedsHorizon`]), a horizon of 0, HSVI with a finite
+    /// horizon, or rewards whose values would overflow
+    /// ([`Error::ValueOverflow`]: `max |R| / (1 - gamma)`, or `H max |R|`,
+    /// above [`crate::horizon::VALUE_LIMIT`]), for every solver alike.
     ///
     /// Every solver's policy records `model`'s fingerprint
     /// ([`crate::AlphaVectorPolicy::model`]).
     pub fn build<'m>(&self, model: &'m Pomdp, horizon: Option<usize>) -> Result<Box<dyn Solver + 'm>> {
         let horizon = Horizon::for_model(model, horizon)?;
+        check_model_value_scale(model, horizon)?;
         let start = model.start_belief();
         // The bounds are generic over the model's parts, which have no
         // names: their policies get the fingerprint here.

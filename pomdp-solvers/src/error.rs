@@ -14,6 +14,38 @@ pub enum Error {
     #[error("the model is undiscounted (discount 1): give a finite horizon")]
     NeedsHorizon,
 
+    /// A model whose values would overflow the solvers' arithmetic: its
+    /// largest reward times the horizon's factor (`1 / (1 - gamma)`, or the
+    /// number of steps) exceeds [`crate::horizon::VALUE_LIMIT`].
+    #[error(
+        "R({state}, {action}) = {reward:e} is too large: values reach |R| x {over} = {scale:e}, beyond {limit:e}, where the solvers' sums of values overflow; scale the rewards down",
+        limit = crate::horizon::VALUE_LIMIT
+    )]
+    ValueOverflow {
+        /// The state of the largest reward (its name, or `state N`).
+        state: String,
+        /// The action of the largest reward (its name, or `action N`).
+        action: String,
+        /// The reward.
+        reward: f64,
+        /// What multiplies it: `1 / (1 - discount 0.95)`, `100 steps`.
+        over: String,
+        /// The product, the largest value the model implies.
+        scale: f64,
+    },
+
+    /// A solver's bound or vector became NaN or infinite during a run:
+    /// its arithmetic overflowed, and its result is no bound.
+    #[error("{what} is {value} after iteration {iteration} (0: the set-up): the solver's arithmetic overflowed")]
+    NonFinite {
+        /// What went non-finite: `upper bound at b0`, `entry 3 of vector 7`.
+        what: String,
+        /// The iteration after which it was seen (0 for the set-up).
+        iteration: usize,
+        /// The value, NaN or infinite.
+        value: f64,
+    },
+
     /// A solver parameter outside its range.
     #[error(transparent)]
     InvalidParameter(#[from] pomdp_core::InvalidParameter),

@@ -1,9 +1,18 @@
 //! Infinite-horizon discounted versus finite-horizon solving.
 
-use pomdp_core::capabilities::Sizes;
+use pomdp_core::Pomdp;
+use pomdp_core::capabilities::{Rewards, Sizes};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, echo};
 use pomdp_core::InvalidParameter;
+
+/// The largest value magnitude a model may imply for the solvers:
+/// `max |R| / (1 - gamma)`, or `H max |R|` over a finite horizon `H`, must
+/// stay within it ([`Error::ValueOverflow`] otherwise). The solvers add and
+/// subtract values of that size (gaps, interpolations, backups), so a
+/// margin of many orders of magnitude below `f64::MAX` keeps those sums
+/// finite.
+pub const VALUE_LIMIT: f64 = 1e300;
 
 /// How far ahead a solver plans.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,4 +48,67 @@ impl Horizon {
             Ok(())
         }
     }
+}
+
+impl Horizon {
+    /// The factor from the largest reward to the largest value: `1 / (1 -
+    /// gamma)` for the infinite horizon, `min(H, 1 / (1 - gamma))` for `H`
+    /// steps; with the words that say where it comes from.
+    fn value_factor(self, discount: f64) -> (f64, String) {
+        let discounted = (discount < 1.0).then(|| 1.0 / (1.0 - discount));
+        match (self, discounted) {
+            (Self::Finite(h), Some(d)) if d < h as f64 => (d, format!("1 / (1 - discount {discount})")),
+            (Self::Finite(h), _) => (h as f64, format!("{h} steps")),
+            (Self::Infinite, Some(d)) => (d, format!("1 / (1 - discount {discount})")),
+            (Self::Infinite, None) => (f64::INFINITY, "an undiscounted infinite horizon".to_string()),
+        }
+    }
+}
+
+/// Checks that `model`'s values over `horizon` stay within [`VALUE_LIMIT`]
+/// (see there); `name(s, a)` names the state and the action of a reward in
+/// the error.
+pub(crate) fn check_value_scale(
+    model: &impl Rewards,
+    horizon: Horizon,
+    name: impl Fn(usize, usize) -> (String, String),
+) -> Result<()> {
+    let mut largest: Option<(usize, usize, f64)> = None;
+    for a in 0..model.num_actions() {
+        for (s, &r) in model.reward_column(a).iter().enumerate() {
+            if largest.is_none_or(|(_, _, x)| r.abs() > x.abs()) {
+                largest = Some((s, a, r));
+            }
+        }
+    }
+    let Some((s, a, reward)) = largest else {
+        return Ok(());
+    };
+    let (factor, over) = horizon.value_factor(model.discount());
+    let scale = reward.abs() * factor;
+    if scale <= VALUE_LIMIT {
+        return Ok(());
+    }
+    let (state, action) = name(s, a);
+    Err(Error::ValueOverflow {
+        state,
+        action,
+        reward,
+        over,
+        scale,
+    })
+}
+
+/// [`check_value_scale`] with the model's own names for the state and the
+/// action.
+pub(crate) fn check_model_value_scale(model: &Pomdp, horizon: Horizon) -> Result<()> {
+    check_value_scale(model, horizon, |s, a| {
+        (echo(model.states().name(s)), echo(model.actions().name(a)))
+    })
+}
+
+/// [`check_value_scale`] for a model known only by its parts, which name
+/// states and actions by index.
+pub(crate) fn check_indexed_value_scale(model: &impl Rewards, horizon: Horizon) -> Result<()> {
+    check_value_scale(model, horizon, |s, a| (format!("state {s}"), format!("action {a}")))
 }

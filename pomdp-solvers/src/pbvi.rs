@@ -31,7 +31,7 @@ use crate::backup::{Backed, PointBackup};
 use crate::bounds::{check_at_least_one, check_precision};
 use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
-use crate::horizon::Horizon;
+use crate::horizon::{Horizon, check_model_value_scale};
 use crate::point_based::{
     SETUP_SHARE, initial_lower_bound, l1_distance, optimistic_value, pessimistic_start, reference_upper_bound,
     sample_successor, stream,
@@ -181,6 +181,7 @@ impl<'m> Pbvi<'m> {
     /// ```
     pub fn new(model: &'m Pomdp, config: PbviConfig, horizon: Horizon) -> Result<Self> {
         horizon.require_discount(model)?;
+        check_model_value_scale(model, horizon)?;
         let config = config.into_params();
         let start = model.start_belief();
         let alphas = pessimistic_start(model, horizon);

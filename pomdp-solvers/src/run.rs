@@ -18,6 +18,7 @@ use std::time::{Duration, Instant};
 use pomdp_core::{Check, checked};
 use serde::Serialize;
 
+use crate::alpha::AlphaSet;
 use crate::error::{Error, Result};
 use crate::policy::AlphaVectorPolicy;
 use pomdp_core::InvalidParameter;
@@ -312,6 +313,11 @@ pub struct Solution {
 /// fires, reporting to `observers`. When time runs out or the stop flag is
 /// set, the best policy so far is returned.
 ///
+/// A bound at b0 that becomes NaN or infinite after the set-up or an
+/// iteration, and a policy vector with such an entry at the end, stop the
+/// run with [`Error::NonFinite`] instead of a "converged" report: the
+/// solver's arithmetic overflowed.
+///
 /// # Examples
 ///
 /// ```
@@ -352,6 +358,7 @@ pub fn solve(
     };
     solver.init(&budget)?;
     let init = snapshot(solver, 0);
+    check_finite(&init.status, 0)?;
     let init_seconds = init.seconds;
     for o in observers.iter_mut() {
         o.observe_init(&init);
@@ -371,6 +378,7 @@ pub fn solve(
         let outcome = solver.step(&budget)?;
         iteration += 1;
         let progress = snapshot(solver, iteration);
+        check_finite(&progress.status, iteration)?;
         for o in observers.iter_mut() {
             o.observe_iter(&progress);
         }
@@ -386,6 +394,14 @@ pub fn solve(
         }
     };
     let status = solver.status();
+    let policy = solver.policy();
+    if let Some((k, s, value)) = first_non_finite(&policy.alphas) {
+        return Err(Error::NonFinite {
+            what: format!("entry {s} of alpha vector {k} of the policy"),
+            iteration,
+            value,
+        });
+    }
     let report = SolveReport {
         solver: solver.name().to_string(),
         stop_reason: reason,
@@ -403,16 +419,38 @@ pub fn solve(
     for o in observers.iter_mut() {
         o.observe_final(&report);
     }
-    Ok(Solution {
-        policy: solver.policy(),
-        report,
+    Ok(Solution { policy, report })
+}
+
+/// [`Error::NonFinite`] for a bound at b0 that is NaN or infinite: a
+/// solver's arithmetic overflowed, and its "bound" bounds nothing.
+fn check_finite(status: &Status, iteration: usize) -> Result<()> {
+    for (what, bound) in [("lower bound at b0", status.lower), ("upper bound at b0", status.upper)] {
+        if let Some(value) = bound.filter(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                what: what.to_string(),
+                iteration,
+                value,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The first entry of `alphas` that is NaN or infinite, as (vector, state,
+/// value).
+fn first_non_finite(alphas: &AlphaSet) -> Option<(usize, usize, f64)> {
+    alphas.iter().enumerate().find_map(|(k, (_, v))| {
+        v.iter()
+            .enumerate()
+            .find(|(_, x)| !x.is_finite())
+            .map(|(s, &x)| (k, s, x))
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::alpha::AlphaSet;
     use crate::policy::BoundKind;
 
     /// A solver whose bounds close by halves: lower `-gap`, upper `+gap`
@@ -485,6 +523,85 @@ mod tests {
             set.push(0, &[0.0]);
             AlphaVectorPolicy::new("halving", BoundKind::Lower, set)
         }
+    }
+
+    /// A solver whose upper bound becomes `bad` at iteration `at`, or, with
+    /// `at` 0, whose policy holds `bad`.
+    struct Overflowing {
+        bad: f64,
+        at: usize,
+        iterations: usize,
+    }
+
+    impl Solver for Overflowing {
+        fn name(&self) -> &'static str {
+            "overflowing"
+        }
+
+        fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
+            self.iterations += 1;
+            Ok(if self.iterations >= 5 {
+                StepOutcome::Converged
+            } else {
+                StepOutcome::Continue
+            })
+        }
+
+        fn status(&self) -> Status {
+            let upper = if self.at > 0 && self.iterations >= self.at {
+                self.bad
+            } else {
+                1.0
+            };
+            Status {
+                lower: Some(0.0),
+                upper: Some(upper),
+                ..Status::default()
+            }
+        }
+
+        fn policy(&self) -> AlphaVectorPolicy {
+            let mut set = AlphaSet::new(2);
+            set.push(0, &[1.0, if self.at == 0 { self.bad } else { 2.0 }]);
+            AlphaVectorPolicy::new("overflowing", BoundKind::Upper, set)
+        }
+    }
+
+    #[test]
+    fn a_bound_or_vector_that_goes_non_finite_stops_the_run_with_an_error() {
+        let rule = Termination::default().check().unwrap();
+        let run = |bad: f64, at: usize| {
+            let mut s = Overflowing { bad, at, iterations: 0 };
+            match solve(&mut s, &rule, &mut []) {
+                Err(Error::NonFinite { what, iteration, value }) => (what, iteration, value),
+                Err(e) => panic!("{e}"),
+                Ok(s) => panic!("{:?}", s.report.stop_reason),
+            }
+        };
+        let (what, iteration, value) = run(f64::INFINITY, 3);
+        assert_eq!(
+            (what.as_str(), iteration, value),
+            ("upper bound at b0", 3, f64::INFINITY)
+        );
+        let (what, iteration, value) = run(f64::NAN, 1);
+        assert_eq!((what.as_str(), iteration), ("upper bound at b0", 1));
+        assert!(value.is_nan());
+        // Bounds fine to the end, a vector not: caught at the end, after
+        // the run's five iterations.
+        let (what, iteration, _) = run(f64::NEG_INFINITY, 0);
+        assert_eq!(
+            (what.as_str(), iteration),
+            ("entry 1 of alpha vector 0 of the policy", 5)
+        );
+        let e = Error::NonFinite {
+            what: "upper bound at b0".into(),
+            iteration: 3,
+            value: f64::INFINITY,
+        };
+        assert_eq!(
+            e.to_string(),
+            "upper bound at b0 is inf after iteration 3 (0: the set-up): the solver's arithmetic overflowed"
+        );
     }
 
     /// Records which hooks ran, in order.

@@ -13,6 +13,7 @@ mod examples;
 mod fingerprints;
 mod hsvi;
 mod online;
+mod overflow;
 mod policy_files;
 mod properties;
 mod reference_runs;

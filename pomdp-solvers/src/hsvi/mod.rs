@@ -44,7 +44,7 @@ use pomdp_core::{Check, InvalidParameter, Pomdp, checked};
 use crate::bounds::{Fib, check_at_least_one, check_precision, run_within};
 use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
-use crate::horizon::Horizon;
+use crate::horizon::{Horizon, check_model_value_scale};
 use crate::point_based::{initial_lower_bound, optimistic_value};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Metrics, Solver, Status, StepOutcome};
@@ -166,6 +166,7 @@ impl<'m> Hsvi<'m> {
                     .into(),
             }));
         }
+        check_model_value_scale(model, horizon)?;
         let corners = vec![optimistic_value(model, horizon); model.num_states()];
         let lower = initial_lower_bound(model, horizon, config.precision, &Budget::exhausted_now())?;
         let tree = SearchTree::new(
