@@ -58,6 +58,11 @@ struct AlphaSetData {
     values: Vec<f64>,
 }
 
+/// `n` and the noun for it: `1 vector`, `3 vectors`.
+pub(crate) fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 impl TryFrom<AlphaSetData> for AlphaSet {
     type Error = String;
 
@@ -80,9 +85,9 @@ impl TryFrom<AlphaSetData> for AlphaSet {
         })?;
         if values.len() != expected {
             return Err(format!(
-                "values has {} entries, but {} vectors (one per action) of num_states {num_states} need {expected}",
+                "values has {} entries, but {} of num_states {num_states} entries (one vector per action) need {expected}",
                 values.len(),
-                actions.len()
+                count(actions.len(), "vector", "vectors")
             ));
         }
         if let Some((i, x)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {

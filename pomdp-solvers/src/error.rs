@@ -18,7 +18,7 @@ pub enum Error {
     /// largest reward times the horizon's factor (`1 / (1 - gamma)`, or the
     /// number of steps) exceeds [`crate::horizon::VALUE_LIMIT`].
     #[error(
-        "R({state}, {action}) = {reward:e} is too large: values reach |R| x {over} = {scale:e}, beyond {limit:e}, where the solvers' sums of values overflow; scale the rewards down",
+        "R({state}, {action}) = {reward:e} is too large: values reach |R| {over} = {scale:e}, beyond {limit:e}, where the solvers' sums of values overflow; scale the rewards down",
         limit = crate::horizon::VALUE_LIMIT
     )]
     ValueOverflow {
@@ -28,7 +28,8 @@ pub enum Error {
         action: String,
         /// The reward.
         reward: f64,
-        /// What multiplies it: `1 / (1 - discount 0.95)`, `100 steps`.
+        /// How the largest value follows from it: `/ (1 - discount 0.95)`,
+        /// `x 100 steps`.
         over: String,
         /// The product, the largest value the model implies.
         scale: f64,

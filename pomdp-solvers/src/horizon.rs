@@ -53,14 +53,16 @@ impl Horizon {
 impl Horizon {
     /// The factor from the largest reward to the largest value: `1 / (1 -
     /// gamma)` for the infinite horizon, `min(H, 1 / (1 - gamma))` for `H`
-    /// steps; with the words that say where it comes from.
+    /// steps; with the operation in words, `/ (1 - discount 0.95)` or
+    /// `x 100 steps`.
     fn value_factor(self, discount: f64) -> (f64, String) {
         let discounted = (discount < 1.0).then(|| 1.0 / (1.0 - discount));
+        let by_discount = || format!("/ (1 - discount {discount})");
         match (self, discounted) {
-            (Self::Finite(h), Some(d)) if d < h as f64 => (d, format!("1 / (1 - discount {discount})")),
-            (Self::Finite(h), _) => (h as f64, format!("{h} steps")),
-            (Self::Infinite, Some(d)) => (d, format!("1 / (1 - discount {discount})")),
-            (Self::Infinite, None) => (f64::INFINITY, "an undiscounted infinite horizon".to_string()),
+            (Self::Finite(h), Some(d)) if d < h as f64 => (d, by_discount()),
+            (Self::Finite(h), _) => (h as f64, format!("x {h} steps")),
+            (Self::Infinite, Some(d)) => (d, by_discount()),
+            (Self::Infinite, None) => (f64::INFINITY, "x an undiscounted infinite horizon".to_string()),
         }
     }
 }

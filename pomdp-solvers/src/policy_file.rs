@@ -85,7 +85,7 @@ use pomdp_core::format::by_extension;
 use pomdp_core::{Pomdp, SourcePos, Warning};
 use quick_xml::events::{BytesStart, Event};
 
-use crate::alpha::AlphaSet;
+use crate::alpha::{AlphaSet, count};
 use crate::error::{Error, Result, echo};
 use crate::fingerprint::{ModelFingerprint, hex_hash};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
@@ -650,7 +650,10 @@ impl<'t> SarsopReader<'t> {
                 let [(index, index_pos), (value, value_pos)] =
                     <[_; 2]>::try_from(words).map_err(|words| Error::PolicyFile {
                         pos: words.first().map_or(entry_pos, |w| w.1.clone()),
-                        message: format!("<Entry> holds {} words, expected an index and a value", words.len()),
+                        message: format!(
+                            "<Entry> holds {}, expected an index and a value",
+                            count(words.len(), "word", "words")
+                        ),
                     })?;
                 let index = index.parse::<usize>().map_err(|_| Error::PolicyFile {
                     pos: index_pos.clone(),

@@ -39,7 +39,7 @@ fn every_solver_refuses_rewards_whose_values_overflow() {
                 scale,
             } => {
                 assert_eq!((state.as_str(), action.as_str(), *reward), ("a", "x", 1e308), "{kind}");
-                assert_eq!(over, "1 / (1 - discount 0.95)", "{kind}");
+                assert_eq!(over, "/ (1 - discount 0.95)", "{kind}");
                 assert_eq!(*scale, f64::INFINITY, "{kind}");
             }
             other => panic!("{kind}: {other}"),
@@ -119,7 +119,7 @@ fn a_finite_horizon_bounds_the_values_by_its_steps() {
         .expect("an error");
     match &e {
         Error::ValueOverflow { over, scale, .. } => {
-            assert_eq!(over, "1000 steps");
+            assert_eq!(over, "x 1000 steps");
             assert!((scale / 1e301 - 1.0).abs() < 1e-12, "{scale}");
         }
         other => panic!("{other}"),

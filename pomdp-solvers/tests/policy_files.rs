@@ -370,7 +370,7 @@ fn sarsop_sparse_vectors_read_as_dense_ones() {
     assert_eq!(sparse("<Entry>0 1</Entry><Entry>0 2</Entry>"), "entry 0 is given twice");
     assert_eq!(
         sparse("<Entry>0</Entry>"),
-        "<Entry> holds 1 words, expected an index and a value"
+        "<Entry> holds 1 word, expected an index and a value"
     );
     assert_eq!(sparse("<Entry>0 inf</Entry>"), "`inf` is not a finite number");
     assert_eq!(
