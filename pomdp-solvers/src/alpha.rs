@@ -124,8 +124,8 @@ impl AlphaSet {
                 "vectors of 0 entries: a model has at least one state".into(),
             ));
         }
-        let mut set = Self::new(num_states);
-        for (k, (a, v)) in vectors.into_iter().enumerate() {
+        let vectors: Vec<(usize, Vec<f64>)> = vectors.into_iter().collect();
+        for (k, (_, v)) in vectors.iter().enumerate() {
             if v.len() != num_states {
                 return Err(Error::PolicyMismatch(format!(
                     "vector {k} has {} entries, the model has {num_states} states",
@@ -135,7 +135,21 @@ impl AlphaSet {
             if let Some(x) = v.iter().find(|x| !x.is_finite()) {
                 return Err(Error::PolicyMismatch(format!("vector {k} has a non-finite entry {x}")));
             }
-            set.push(a, &v);
+        }
+        // The set copies the vectors into one buffer: a policy too large
+        // for memory is an error, not an abort.
+        let mut set = Self::new(num_states);
+        let reserved = vectors.len().checked_mul(num_states).is_some_and(|n| {
+            set.values.try_reserve_exact(n).is_ok() && set.actions.try_reserve_exact(vectors.len()).is_ok()
+        });
+        if !reserved {
+            return Err(Error::PolicyMismatch(format!(
+                "{} vectors of {num_states} entries do not fit in memory",
+                vectors.len()
+            )));
+        }
+        for (a, v) in &vectors {
+            set.push(*a, v);
         }
         Ok(set)
     }

@@ -228,6 +228,12 @@ pub fn parse_alpha(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     ))
 }
 
+/// The most entries that the `<SparseVector>`s of one `.policy` file may
+/// fill in all (2^27, 1 GiB of `f64`): a sparse vector lists a few entries
+/// but fills `vectorLength`, so that a small file could otherwise claim any
+/// amount of memory.
+pub const SPARSE_ENTRY_LIMIT: usize = 1 << 27;
+
 /// The attributes of `<Policy>` that hold a [`ModelFingerprint`]: its sizes
 /// and its two hashes.
 const FINGERPRINT_ATTRIBUTES: [&str; 5] = [
@@ -458,6 +464,8 @@ struct SarsopReader<'t> {
     current: Option<VectorInProgress>,
     /// The words of the `<Entry>` being read, with their positions.
     entry: Vec<(String, SourcePos)>,
+    /// The entries the sparse vectors so far fill, listed or not.
+    expanded: usize,
 }
 
 impl<'t> SarsopReader<'t> {
@@ -476,6 +484,7 @@ impl<'t> SarsopReader<'t> {
             vectors: Vec::new(),
             current: None,
             entry: Vec::new(),
+            expanded: 0,
         }
     }
 
@@ -620,27 +629,40 @@ impl<'t> SarsopReader<'t> {
                 let Some(v) = self.current.take() else {
                     return Err(self.error_at(offset, "</SparseVector> without its vector"));
                 };
-                let mut dense = vec![0.0; width];
-                let mut given = vec![false; width];
-                for (index, value, pos) in v.sparse {
-                    match given.get_mut(index) {
-                        Some(seen) if !*seen => {
-                            *seen = true;
-                            dense[index] = value;
-                        }
-                        Some(_) => {
-                            return Err(Error::PolicyFile {
-                                pos,
-                                message: format!("entry {index} is given twice"),
-                            });
-                        }
-                        None => {
-                            return Err(Error::PolicyFile {
-                                pos,
-                                message: format!("entry index {index} is not below vectorLength {width}"),
-                            });
-                        }
+                // A sparse vector costs its vectorLength entries in memory,
+                // however few the file lists: a bound on their total keeps
+                // a small file from claiming gigabytes.
+                self.expanded = self.expanded.saturating_add(width);
+                if self.expanded > SPARSE_ENTRY_LIMIT {
+                    return Err(Error::PolicyFile {
+                        pos: v.pos,
+                        message: format!(
+                            "the sparse vectors so far fill {} entries, more than the {SPARSE_ENTRY_LIMIT} a file may expand to",
+                            self.expanded
+                        ),
+                    });
+                }
+                let mut entries = v.sparse;
+                entries.sort_by_key(|e| e.0);
+                let mut dense = Vec::new();
+                if dense.try_reserve_exact(width).is_err() {
+                    return Err(Error::PolicyFile {
+                        pos: v.pos,
+                        message: format!("a sparse vector of vectorLength {width} does not fit in memory"),
+                    });
+                }
+                dense.resize(width, 0.0);
+                let mut last: Option<usize> = None;
+                for (index, value, pos) in entries {
+                    let fail = |message: String| Err(Error::PolicyFile { pos, message });
+                    if last == Some(index) {
+                        return fail(format!("entry {index} is given twice"));
                     }
+                    let Some(slot) = dense.get_mut(index) else {
+                        return fail(format!("entry index {index} is not below vectorLength {width}"));
+                    };
+                    *slot = value;
+                    last = Some(index);
                 }
                 self.vectors.push((v.action, dense));
             }

@@ -510,3 +510,23 @@ fn a_policy_file_gets_the_permissions_of_any_new_file() {
     // Not the owner-only mode of a temporary file.
     assert_eq!(mode(&path), mode(&plain));
 }
+
+#[test]
+fn sparse_vectors_cannot_claim_more_memory_than_the_limit() {
+    use pomdp_solvers::policy_file::SPARSE_ENTRY_LIMIT;
+    // A hundred bytes that would fill more than 2^27 entries (1 GiB): refused
+    // before any of it is allocated.
+    let width = SPARSE_ENTRY_LIMIT + 1;
+    let text = format!(
+        "<Policy>\n<AlphaVector vectorLength=\"{width}\">\n<SparseVector action=\"0\"><Entry>0 1</Entry></SparseVector>\n\
+         </AlphaVector></Policy>\n"
+    );
+    let (pos, message) = file_error(parse_sarsop_policy(&text, "bomb.policy"));
+    assert_eq!((pos.line, pos.column), (3, 1));
+    assert_eq!(
+        message,
+        format!(
+            "the sparse vectors so far fill {width} entries, more than the {SPARSE_ENTRY_LIMIT} a file may expand to"
+        )
+    );
+}
