@@ -461,7 +461,7 @@ impl EvaluationParams {
         if model.is_undiscounted() {
             return Err(Error::InvalidParameter(InvalidParameter::new(
                 "discount",
-                "the model is undiscounted (discount 1): no horizon bounds the rest of its return",
+                "1 (undiscounted) gives no horizon beyond which the rest of the return is below a tolerance",
             )));
         }
         let s = model.summary();
