@@ -56,9 +56,7 @@ impl SparseMatrix {
         R: IntoIterator<Item = I>,
         I: IntoIterator<Item = (u32, f64)>,
     {
-        let rows = rows.into_iter();
-        let mut row_ptr = Vec::with_capacity(rows.size_hint().0 + 1);
-        row_ptr.push(0u32);
+        let mut row_ptr = vec![0u32];
         let mut col_idx = Vec::with_capacity(nnz);
         let mut val = Vec::with_capacity(nnz);
         let mut scratch: Vec<(u32, f64)> = Vec::new();

@@ -140,12 +140,16 @@ impl<'a> Lexer<'a> {
         // Columns count characters, so that a non-ASCII comment earlier on
         // the line does not shift them: every byte but UTF-8's continuation
         // bytes starts one.
-        let starts = self.src.as_bytes()[from..to]
+        let starts = self
+            .src
+            .as_bytes()
+            .get(from..to)
+            .unwrap_or_default()
             .iter()
             .filter(|&&b| b & 0xC0 != 0x80)
             .count();
         #[cfg(test)]
-        self.scanned.set(self.scanned.get() + (to - from));
+        self.scanned.set(self.scanned.get() + to.saturating_sub(from));
         before.saturating_add(u32::try_from(starts).unwrap_or(u32::MAX))
     }
 
