@@ -23,7 +23,7 @@
 //! explicit model samples systematically.
 //!
 //! Departures and measurements: Doucet et al. resample below half the
-//! size; this filter defaults to a quarter. On RockSample[7,8] (whose
+//! size; this filter defaults to a quarter. On RockSample\[7,8\] (whose
 //! rocks never change), tracking 20 sensor readings with 1000 particles
 //! over 100 episodes (the `generative` integration test), the mean total
 //! variation from the exact belief was 0.072 at a half, 0.036 at a

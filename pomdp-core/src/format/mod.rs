@@ -197,8 +197,10 @@ fn read_text(path: &Path, budget: u64) -> Result<String> {
 /// [`parse_pomdp`]; a RON file has none.
 ///
 /// Errors: [`Error::UnsupportedExtension`] for another extension,
-/// [`Error::Io`] if the file cannot be read, and [`Error::Parse`] for a
-/// file that is not UTF-8 text or not a valid model.
+/// [`Error::Io`] if the file cannot be read, [`Error::Parse`] for a
+/// file that is not UTF-8 text or not a valid model, and
+/// [`Error::MemoryBudget`] for a file or model larger than
+/// [`system_memory_budget`] allows ([`load_model_with`] sets another).
 ///
 /// # Examples
 ///

@@ -146,9 +146,13 @@ impl<'de> Deserialize<'de> for Pomdp {
 
 /// Reads a model from RON text. `file` names the source in messages.
 ///
-/// A syntax or shape error is [`Error::Parse`] at the line and column RON
-/// reports; a model that reads but does not validate is [`Error::Parse`] at
-/// line 1, column 1, its message naming the matrix and row. The warnings are
+/// A syntax or shape error, or a part that fails its check (a name, a
+/// probability, a row), is [`Error::Parse`] at the line and column RON
+/// reports, its message naming the field path (`transitions[0][1]`); a
+/// model whose parts disagree (sizes, end states out of range) is
+/// [`Error::Parse`] at line 1, column 1, naming the path. A model over
+/// [`crate::system_memory_budget`] is [`Error::MemoryBudget`]
+/// ([`parse_ron_with`] sets another budget). The warnings are
 /// those of [`parse_pomdp`](crate::parse_pomdp)'s kind; RON has none today,
 /// so the list is empty, but callers handle both formats alike.
 ///

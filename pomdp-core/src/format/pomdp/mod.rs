@@ -75,7 +75,9 @@ pub struct Parsed {
 /// Reads a model from `.POMDP` text. `file` names the source in messages.
 ///
 /// Errors are [`Error::Parse`] at the offending token, or at the statement
-/// or matrix row that gave a row which does not sum to one.
+/// or matrix row that gave a row which does not sum to one, and
+/// [`Error::MemoryBudget`] where the model would take more memory than
+/// [`crate::system_memory_budget`] ([`parse_pomdp_with`] sets another).
 ///
 /// # Examples
 ///
