@@ -919,3 +919,29 @@ fn evaluate_online_plans_tiger_and_reports_its_planning_cost() {
     assert!(!out.status.success());
     assert!(stderr(&out).contains("per-step"), "{}", stderr(&out));
 }
+
+/// An error of the work: status 1 and `expected` in the message.
+fn assert_error(o: &Output, expected: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(expected), "expected `{expected}` in: {err}");
+}
+
+#[test]
+fn generate_random_bounds_every_structure_before_building() {
+    let dir = scratch("random-size");
+    let out = dir.join("big.pomdp");
+    let out_arg = out.display().to_string();
+    let args = "generate random --states 10000000 --actions 1 --observations 5 --out";
+    let o = pomdp(&args.split(' ').chain([out_arg.as_str()]).collect::<Vec<_>>());
+    assert_error(
+        &o,
+        "invalid parameter `states`: 10000000 is more than the limit of 1000000",
+    );
+    assert!(!out.exists());
+    let o = pomdp(&["info", "gen:random-1000000-30-1"]);
+    assert_error(
+        &o,
+        "invalid parameter `actions`: states x actions = 1000000 x 30 rewards is more than the limit of 10000000",
+    );
+}

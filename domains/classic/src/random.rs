@@ -18,24 +18,44 @@ use pomdp_core::{Check, checked};
 use crate::{Error, check_discount};
 use pomdp_core::InvalidParameter;
 
+/// The most states, actions or observations: each has a name, kept with
+/// an index (about 100 bytes each).
+pub const MAX_NAMES: usize = 1_000_000;
+
+/// The most transition entries, `states x actions x successors` (12 bytes
+/// each stored, 16 more while a matrix is built).
+pub const MAX_TRANSITION_ENTRIES: usize = 20_000_000;
+
+/// The most observation cells, `states x actions x observations`: the
+/// observation matrices are dense (8 bytes a cell, twice while built).
+pub const MAX_OBSERVATION_CELLS: usize = 50_000_000;
+
+/// The most rewards, `states x actions` (8 bytes each, twice while built).
+pub const MAX_REWARDS: usize = 10_000_000;
+
 /// Parameters of a random model. The defaults: 100 states, 4 actions,
 /// 10 observations, 5 successors, 3 observations per state, discount 0.95,
-/// seed 0.
+/// seed 0. The sizes are bounded so that a model fits in about 2 GB:
+/// [`MAX_NAMES`], [`MAX_TRANSITION_ENTRIES`], [`MAX_OBSERVATION_CELLS`]
+/// and [`MAX_REWARDS`].
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct RandomParams {
-    /// Number of states, at least 1.
+    /// Number of states, 1 to 1 000 000; `states x actions` (the rewards)
+    /// at most 10 000 000.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().states))]
     pub states: usize,
-    /// Number of actions, at least 1.
+    /// Number of actions, 1 to 1 000 000.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().actions))]
     pub actions: usize,
-    /// Number of observations, at least 1. `states x observations x
-    /// actions` may be at most 50 000 000 (the observation matrices are
+    /// Number of observations, 1 to 1 000 000; `states x actions x
+    /// observations` at most 50 000 000 (the observation matrices are
     /// dense).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().observations))]
     pub observations: usize,
-    /// End states per `(s, a)`, each row's support: 1 to `states`.
+    /// End states per `(s, a)`, each row's support: 1 to `states`; `states
+    /// x actions x successors` (the transition entries) at most
+    /// 20 000 000.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RandomParams::default().successors))]
     pub successors: usize,
     /// Observations possible per `(a, s')`, each row's support: 1 to
@@ -137,11 +157,42 @@ impl RandomParams {
                 ),
             );
         }
-        // The observation matrices are dense: states x observations each;
-        // 5e7 cells are 400 MB.
-        let cells = self.states as u64 * self.observations as u64 * self.actions as u64;
-        if cells > 50_000_000 {
-            return bad("states", format!("{cells} observation cells is too many"));
+        for (name, v) in [
+            ("states", self.states),
+            ("actions", self.actions),
+            ("observations", self.observations),
+        ] {
+            if v > MAX_NAMES {
+                return bad(name, format!("{v} is more than the limit of {MAX_NAMES}"));
+            }
+        }
+        // Every structure the model keeps, with checked products.
+        let (s, a) = (self.states, self.actions);
+        for (name, what, factor, limit) in [
+            ("actions", "rewards", None, MAX_REWARDS),
+            (
+                "successors",
+                "transition entries",
+                Some(self.successors),
+                MAX_TRANSITION_ENTRIES,
+            ),
+            (
+                "observations",
+                "observation cells",
+                Some(self.observations),
+                MAX_OBSERVATION_CELLS,
+            ),
+        ] {
+            let size = s
+                .checked_mul(a)
+                .and_then(|sa| factor.map_or(Some(sa), |f| sa.checked_mul(f)));
+            if size.is_none_or(|n| n > limit) {
+                let factors = match factor {
+                    None => format!("states x actions = {s} x {a}"),
+                    Some(f) => format!("states x actions x {name} = {s} x {a} x {f}"),
+                };
+                return bad(name, format!("{factors} {what} is more than the limit of {limit}"));
+            }
         }
         Ok(())
     }
@@ -220,6 +271,60 @@ mod tests {
         assert_eq!(pomdp_core::write_pomdp(&m), pomdp_core::write_pomdp(&again));
         let other = RandomParams { seed: 1, ..p.clone() }.build().unwrap();
         assert_ne!(pomdp_core::write_pomdp(&m), pomdp_core::write_pomdp(&other));
+    }
+
+    #[test]
+    fn every_structure_is_bounded_before_anything_is_built() {
+        let error = |p: RandomParams| match p.build() {
+            Err(Error::InvalidParameter(InvalidParameter { name, message })) => (name, message),
+            other => panic!("{other:?}"),
+        };
+        // Ten million states pass the observation bound (5e7 cells) but
+        // would need gigabytes of transitions, names and rewards.
+        let big = RandomParams {
+            states: 10_000_000,
+            actions: 1,
+            observations: 5,
+            ..RandomParams::default()
+        };
+        assert_eq!(
+            error(big.clone()),
+            ("states", "10000000 is more than the limit of 1000000".to_string())
+        );
+        let many = |states, actions, observations, successors| RandomParams {
+            states,
+            actions,
+            observations,
+            successors,
+            observations_per_state: 1,
+            ..big.clone()
+        };
+        assert_eq!(
+            error(many(1_000_000, 11, 1, 1)),
+            (
+                "actions",
+                "states x actions = 1000000 x 11 rewards is more than the limit of 10000000".to_string()
+            )
+        );
+        assert_eq!(
+            error(many(1_000_000, 5, 1, 5)),
+            (
+                "successors",
+                "states x actions x successors = 1000000 x 5 x 5 transition entries is more than the limit of 20000000"
+                    .to_string()
+            )
+        );
+        assert_eq!(
+            error(many(100_000, 10, 51, 1)),
+            (
+                "observations",
+                "states x actions x observations = 100000 x 10 x 51 observation cells is more than the limit of 50000000"
+                    .to_string()
+            )
+        );
+        assert_eq!(error(many(1_000_000, 1_000_000, 1_000_000, 1_000_000)).0, "actions");
+        // The largest sizes within every bound are accepted by the check.
+        many(1_000_000, 10, 5, 2).check().unwrap();
     }
 
     #[test]
