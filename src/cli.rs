@@ -5,13 +5,15 @@
 //! `--set`.
 
 use std::io::IsTerminal;
+use std::ops::RangeInclusive;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
+use clap::builder::RangedU64ValueParser;
 use indicatif::{ProgressBar, ProgressStyle};
 use pomdp_gripper::pipeline::PipelineProgress;
 use pomdp_gripper::{DEFAULT_CONFIG, GripperParams};
@@ -75,15 +77,115 @@ pub fn load_grasp_params(path: Option<&PathBuf>) -> Result<GripperParams> {
     })
 }
 
-/// A `--time-limit` in seconds as a duration: positive, finite, and at most
-/// a year (a longer one is no limit on any run).
-pub fn time_limit(seconds: Option<f64>) -> Result<Option<Duration>> {
-    const YEAR: f64 = 365.0 * 86_400.0;
-    match seconds {
-        None => Ok(None),
-        Some(t) if t > 0.0 && t.is_finite() => Ok(Some(Duration::from_secs_f64(t.min(YEAR)))),
-        Some(t) => bail!("--time-limit {t}: give a positive number of seconds"),
+/// The ranges of the count flags, checked when the command line is
+/// parsed, before any work or allocation; each flag's help and
+/// docs/cli.md state them.
+pub mod limits {
+    use std::ops::RangeInclusive;
+
+    /// `--episodes` and `--online-episodes` of `simulate`, `evaluate` and
+    /// `bench`: each episode's return is kept (8 bytes).
+    pub const EPISODES: RangeInclusive<u64> = 2..=10_000_000;
+    /// `--horizon`: steps per episode, or a solver's finite horizon.
+    pub const HORIZON: RangeInclusive<u64> = 1..=1_000_000;
+    /// `solve --max-iterations`.
+    pub const ITERATIONS: RangeInclusive<u64> = 1..=1_000_000_000;
+    /// `--simulations`: an online planner's search tree grows with each.
+    pub const SIMULATIONS: RangeInclusive<u64> = 1..=1_000_000;
+    /// `--particles` of the particle filter, per agent and thread.
+    pub const PARTICLES: RangeInclusive<u64> = 1..=1_000_000;
+    /// `--scenarios`, DESPOT's `K`.
+    pub const SCENARIOS: RangeInclusive<u64> = 1..=100_000;
+    /// `--rollout-depth`, POMCP's longest rollout.
+    pub const ROLLOUT_DEPTH: RangeInclusive<u64> = 0..=1_000_000;
+    /// `--threads`.
+    pub const THREADS: RangeInclusive<u64> = 1..=1024;
+    /// `--scenes` of the grasp estimate: the estimate keeps each scene's
+    /// counts (about 17 kB) until it sums them.
+    pub const SCENES: RangeInclusive<u64> = 1..=50_000;
+    /// `grasp estimate --episode-length`.
+    pub const EPISODE_LENGTH: RangeInclusive<u64> = 1..=10_000;
+    /// Scenes times steps of a grasp estimate: each step's reading is kept
+    /// until the estimate sums them.
+    pub const ESTIMATE_STEPS: u64 = 10_000_000;
+    /// `--episodes` of the grasp trials, per controller.
+    pub const TRIAL_EPISODES: RangeInclusive<u64> = 1..=100_000;
+}
+
+/// The parser of a count flag whose range is `range` (one of [`limits`]).
+pub fn count(range: RangeInclusive<u64>) -> RangedU64ValueParser<usize> {
+    RangedU64ValueParser::new().range(range)
+}
+
+/// Seconds in a day: the longest `--per-step` and grasp `--time-limit`
+/// (the online planners' and the grasp pipeline's own bound).
+pub const DAY_SECONDS: u64 = 86_400;
+/// Seconds in a year of 365 days: the longest `--time-limit` of `solve` and
+/// `bench`.
+pub const YEAR_SECONDS: u64 = 365 * DAY_SECONDS;
+
+/// A number of seconds in `(0, max]` as a duration: finite, positive, at
+/// most `max` and at least a nanosecond.
+fn seconds_at_most(text: &str, max: u64) -> Result<Duration, String> {
+    let expected = format!("expected a number of seconds in (0, {max}]");
+    let seconds: f64 = text.trim().parse().map_err(|_| expected.clone())?;
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= max as f64) {
+        return Err(expected);
     }
+    match Duration::try_from_secs_f64(seconds) {
+        Ok(d) if !d.is_zero() => Ok(d),
+        _ => Err(format!("{expected}, at least a nanosecond")),
+    }
+}
+
+/// The parser of `--time-limit` in `solve` and `bench`: seconds in (0, a
+/// year].
+pub fn time_limit(text: &str) -> Result<Duration, String> {
+    seconds_at_most(text, YEAR_SECONDS)
+}
+
+/// The parser of `--per-step` and of the grasp pipeline's `--time-limit`:
+/// seconds in (0, a day].
+pub fn seconds_in_a_day(text: &str) -> Result<Duration, String> {
+    seconds_at_most(text, DAY_SECONDS)
+}
+
+/// The parser of the contact pads' error rates: a probability in [0, 1),
+/// as [`pomdp_gripper::PadNoise::check`] requires.
+pub fn pad_rate(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(p) if (0.0..1.0).contains(&p) => Ok(p),
+        _ => Err("expected a rate in [0, 1)".to_string()),
+    }
+}
+
+/// Checks the sizes of a grasp configuration (after the command line's
+/// overrides) that the CLI's flags bound, so that a configuration file
+/// cannot ask for more than the flags may: the estimate's scenes, its
+/// scenes times steps, and the trials' episodes.
+pub fn check_grasp_sizes(params: &GripperParams) -> Result<()> {
+    let within = |field: &str, value: usize, range: RangeInclusive<u64>| -> Result<()> {
+        let v = u64::try_from(value).unwrap_or(u64::MAX);
+        anyhow::ensure!(
+            range.contains(&v),
+            "`{field}` is {value}; this command takes {} to {}",
+            range.start(),
+            range.end()
+        );
+        Ok(())
+    };
+    let e = &params.estimation;
+    within("estimation.scenes", e.scenes, limits::SCENES)?;
+    within("estimation.episode_length", e.episode_length, limits::EPISODE_LENGTH)?;
+    let steps = (e.scenes as u64).checked_mul(e.episode_length as u64);
+    anyhow::ensure!(
+        steps.is_some_and(|s| s <= limits::ESTIMATE_STEPS),
+        "`estimation.scenes` x `estimation.episode_length` is {} x {}; this command takes at most {} steps",
+        e.scenes,
+        e.episode_length,
+        limits::ESTIMATE_STEPS
+    );
+    within("trials.episodes", params.trials.episodes, limits::TRIAL_EPISODES)
 }
 
 /// A figure or `-` where there is none.
@@ -172,10 +274,10 @@ impl PipelineProgress for Bars {
 }
 
 /// Sets the global thread pool's size from `--threads` (none: rayon's
-/// default, one thread per core).
+/// default, one thread per core); clap checks the range
+/// ([`limits::THREADS`]).
 pub fn use_threads(threads: Option<usize>) -> Result<()> {
     let Some(n) = threads else { return Ok(()) };
-    anyhow::ensure!(n >= 1, "--threads must be at least 1");
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .build_global()
@@ -187,17 +289,48 @@ mod tests {
     use super::*;
 
     #[test]
-    fn time_limits_are_checked_and_capped() {
-        assert_eq!(time_limit(None).unwrap(), None);
-        assert_eq!(time_limit(Some(1.5)).unwrap(), Some(Duration::from_millis(1500)));
-        // Past a year is a year: no overflow on 1e19 or the largest float.
-        assert_eq!(
-            time_limit(Some(f64::MAX)).unwrap(),
-            Some(Duration::from_secs(365 * 86_400))
-        );
-        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            assert!(time_limit(Some(bad)).is_err(), "{bad}");
+    fn seconds_are_positive_finite_and_bounded() {
+        assert_eq!(time_limit("1.5"), Ok(Duration::from_millis(1500)));
+        assert_eq!(time_limit("31536000"), Ok(Duration::from_secs(YEAR_SECONDS)));
+        assert_eq!(seconds_in_a_day("86400"), Ok(Duration::from_secs(86_400)));
+        // What used to overflow an `Instant` or panic in `Duration`.
+        for bad in ["0", "-1", "NaN", "inf", "1e19", "1e308", "31536001", "", "x"] {
+            assert_eq!(
+                time_limit(bad),
+                Err("expected a number of seconds in (0, 31536000]".to_string()),
+                "{bad}"
+            );
         }
+        assert!(seconds_in_a_day("86401").is_err());
+        assert!(time_limit("1e-300").unwrap_err().ends_with("at least a nanosecond"));
+        assert_eq!(pad_rate("0"), Ok(0.0));
+        for bad in ["1", "1.5", "-0.1", "NaN"] {
+            assert!(pad_rate(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn grasp_sizes_beyond_the_flags_ranges_are_refused_by_field() {
+        let mut p = load_grasp_params(None).unwrap();
+        check_grasp_sizes(&p).unwrap();
+        p.estimation.scenes = usize::MAX;
+        let e = check_grasp_sizes(&p).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!("`estimation.scenes` is {}; this command takes 1 to 50000", usize::MAX)
+        );
+        p.estimation.scenes = 50_000;
+        p.estimation.episode_length = 10_000;
+        let e = check_grasp_sizes(&p).unwrap_err().to_string();
+        assert!(e.contains("at most 10000000 steps"), "{e}");
+        p.estimation.episode_length = 20;
+        p.trials.episodes = 0;
+        assert!(
+            check_grasp_sizes(&p)
+                .unwrap_err()
+                .to_string()
+                .starts_with("`trials.episodes` is 0")
+        );
     }
 
     #[test]

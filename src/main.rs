@@ -12,9 +12,9 @@ use clap::{Parser, Subcommand};
 #[derive(Parser)]
 #[command(name = "pomdp", version, about = "Solve, evaluate and convert POMDP models", long_about = None)]
 struct Cli {
-    /// Worker threads for parallel work (episodes, solver sweeps); by
-    /// default one per core. Seeded results do not depend on it.
-    #[arg(long, global = true, value_name = "N")]
+    /// Worker threads for parallel work (episodes, solver sweeps), 1 to
+    /// 1024; by default one per core. Seeded results do not depend on it.
+    #[arg(long, global = true, value_name = "N", value_parser = cli::count(cli::limits::THREADS))]
     threads: Option<usize>,
     #[command(subcommand)]
     command: Command,

@@ -667,7 +667,7 @@ fn grasp_run_rejects_bad_configurations_and_options_clearly() {
             &["--observations", "guessed"][..],
             "expected analytic, empirical or mixed",
         ),
-        (&["--time-limit", "0"][..], "`solve.time_limit`"),
+        (&["--time-limit", "0"][..], "expected a number of seconds in (0, 86400]"),
         (&["--model", "paper", "--observations", "empirical"][..], "analytic"),
     ] {
         let mut all = vec!["grasp", "run", "--out", &out];
@@ -927,6 +927,118 @@ fn assert_error(o: &Output, expected: &str) {
     assert!(err.contains(expected), "expected `{expected}` in: {err}");
 }
 
+/// A usage error: status 2, clap's `invalid value` message for `flag`
+/// with `expected`, and no panic.
+fn assert_usage_error(args: &[&str], flag: &str, expected: &str) {
+    let o = pomdp(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(
+        err.contains(&format!("for '{flag} ")) && err.contains(expected),
+        "{args:?}: {err}"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+}
+
+#[test]
+fn every_seconds_flag_is_checked_when_the_command_line_is_parsed() {
+    let dir = scratch("seconds");
+    let out = dir.join("never");
+    let out = out.display().to_string();
+    let year = "expected a number of seconds in (0, 31536000]";
+    let day = "expected a number of seconds in (0, 86400]";
+    // What used to overflow an `Instant` or panic converting to a
+    // `Duration`, and what was accepted though meaningless.
+    // `--flag=VALUE`, so that `-1` reaches the flag's parser.
+    for bad in ["1e19", "1e308", "inf", "NaN", "0", "-1"] {
+        let (limit, per_step) = (format!("--time-limit={bad}"), format!("--per-step={bad}"));
+        for (args, flag, expected) in [
+            (vec!["solve", "gen:tiger", &limit], "--time-limit", year),
+            (vec!["bench", "--quick", "--out", &out, &limit], "--time-limit", year),
+            (
+                vec!["evaluate", "gen:tiger", "--online", "pomcp", &per_step],
+                "--per-step",
+                day,
+            ),
+            (vec!["bench", "--quick", "--out", &out, &per_step], "--per-step", day),
+            (vec!["grasp", "run", "--out", &out, &limit], "--time-limit", day),
+            (
+                vec!["grasp", "compare-sensors", "--out", &out, &limit],
+                "--time-limit",
+                day,
+            ),
+        ] {
+            assert_usage_error(&args, flag, expected);
+        }
+    }
+    assert!(!dir.join("never").exists(), "a rejected command left a folder behind");
+}
+
+#[test]
+fn every_count_flag_has_a_documented_range_checked_before_any_work() {
+    let huge = "18446744073709551615";
+    let online = "evaluate gen:tiger --online pomcp";
+    for (command, flag, value, range) in [
+        ("grasp estimate", "--scenes", huge, "1..=50000"),
+        ("grasp estimate", "--scenes", "1000000000000", "1..=50000"),
+        ("grasp estimate", "--episode-length", "10001", "1..=10000"),
+        ("grasp run", "--scenes", "50001", "1..=50000"),
+        ("grasp run", "--episodes", "100001", "1..=100000"),
+        ("simulate gen:tiger", "--episodes", huge, "2..=10000000"),
+        ("simulate gen:tiger", "--horizon", "0", "1..=1000000"),
+        ("solve gen:tiger", "--horizon", "1000001", "1..=1000000"),
+        ("solve gen:tiger", "--max-iterations", "0", "1..=1000000000"),
+        ("bench", "--online-episodes", "1", "2..=10000000"),
+        ("bench", "--episodes", huge, "2..=10000000"),
+        (online, "--particles", "100000000000", "1..=1000000"),
+        (online, "--simulations", "0", "1..=1000000"),
+        (online, "--rollout-depth", huge, "0..=1000000"),
+        (
+            "evaluate gen:tiger --online despot",
+            "--scenarios",
+            "100001",
+            "1..=100000",
+        ),
+        ("info gen:tiger", "--threads", "100000", "1..=1024"),
+        ("info gen:tiger", "--threads", "0", "1..=1024"),
+    ] {
+        let args: Vec<&str> = command.split(' ').chain([flag, value]).collect();
+        assert_usage_error(&args, flag, &format!("is not in {range}"));
+    }
+    // A value past 2^64 is refused by the same parser.
+    assert_usage_error(
+        &["simulate", "gen:tiger", "--episodes", "18446744073709551616"],
+        "--episodes",
+        "too large",
+    );
+    // The help says the range.
+    for (args, text) in [
+        (vec!["simulate", "--help"], "Number of episodes, 2 to 10 000 000"),
+        (vec!["grasp", "estimate", "--help"], "1 to 50 000"),
+        (vec!["evaluate", "--help"], "1 to 1 000 000"),
+        (vec!["info", "--help"], "1 to 1024"),
+    ] {
+        let o = pomdp(&args);
+        assert!(
+            o.status.success() && stdout(&o).contains(text),
+            "{args:?}: {}",
+            stdout(&o)
+        );
+    }
+    // A configuration file may not ask for more than the flags may.
+    let dir = scratch("counts");
+    let text = pomdp_gripper::DEFAULT_CONFIG.replace("scenes: 2000", "scenes: 1000000000000");
+    assert_ne!(text, pomdp_gripper::DEFAULT_CONFIG);
+    let f = write(&dir, "huge.ron", &text);
+    let o = pomdp(&["grasp", "estimate", "--config", &f]);
+    assert_error(
+        &o,
+        "`estimation.scenes` is 1000000000000; this command takes 1 to 50000",
+    );
+    let o = pomdp(&["grasp", "estimate", "--scenes", "50000", "--episode-length", "10000"]);
+    assert_error(&o, "at most 10000000 steps");
+}
+
 #[test]
 fn generate_random_bounds_every_structure_before_building() {
     let dir = scratch("random-size");
@@ -944,4 +1056,27 @@ fn generate_random_bounds_every_structure_before_building() {
         &o,
         "invalid parameter `actions`: states x actions = 1000000 x 30 rewards is more than the limit of 10000000",
     );
+}
+
+#[test]
+fn pad_rates_are_checked_for_every_suite() {
+    for suite in ["joints", "joints+pads", "pads"] {
+        for (flag, value) in [
+            ("--false-positive", "1.5"),
+            ("--false-negative", "-0.1"),
+            ("--false-positive", "NaN"),
+        ] {
+            assert_usage_error(
+                &[
+                    "grasp",
+                    "distinguishability",
+                    "--suite",
+                    suite,
+                    &format!("{flag}={value}"),
+                ],
+                flag,
+                "expected a rate in [0, 1)",
+            );
+        }
+    }
 }

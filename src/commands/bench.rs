@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -12,7 +13,7 @@ use pomdp_solvers::{Check, Progress, SolverConfig, SolverKind, Termination, solv
 use serde::Serialize;
 
 use super::online::{OnlineArgs, OnlinePlanner, evaluate_online};
-use crate::cli::{SetArgs, fmt_opt, interrupt_flag, load_grasp_params, seed_grasp_params, time_limit};
+use crate::cli::{SetArgs, count, fmt_opt, interrupt_flag, limits, load_grasp_params, seed_grasp_params, time_limit};
 use crate::model_source::load;
 use crate::plots::{BoundSeries, bounds_against_time};
 
@@ -32,12 +33,13 @@ pub struct BenchArgs {
     pub solvers: Option<Vec<SolverKind>>,
     #[command(flatten)]
     pub set: SetArgs,
-    /// Wall-clock budget per solver and problem, in seconds [default: 20;
-    /// 2 with --quick].
-    #[arg(long)]
-    pub time_limit: Option<f64>,
-    /// Monte Carlo episodes per policy [default: 500; 100 with --quick].
-    #[arg(long)]
+    /// Wall-clock budget per solver and problem, in seconds, in (0,
+    /// 31536000] [default: 20; 2 with --quick].
+    #[arg(long, value_name = "SECONDS", value_parser = time_limit)]
+    pub time_limit: Option<Duration>,
+    /// Monte Carlo episodes per policy, 2 to 10 000 000 [default: 500; 100
+    /// with --quick].
+    #[arg(long, value_parser = count(limits::EPISODES))]
     pub episodes: Option<usize>,
     /// Seed of the solvers and of the Monte Carlo runs.
     #[arg(long, default_value_t = 0)]
@@ -57,9 +59,9 @@ pub struct BenchArgs {
     /// step of `--online-episodes` episodes.
     #[arg(long, value_enum, value_delimiter = ',')]
     pub online: Vec<OnlinePlanner>,
-    /// Episodes per online planner and problem [default: 100; 20 with
-    /// --quick].
-    #[arg(long)]
+    /// Episodes per online planner and problem, 2 to 10 000 000 [default:
+    /// 100; 20 with --quick].
+    #[arg(long, value_parser = count(limits::EPISODES))]
     pub online_episodes: Option<usize>,
     #[command(flatten)]
     pub planner: OnlineArgs,
@@ -144,7 +146,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .into_iter()
         .map(Check::check)
         .collect::<Result<Vec<SolverConfig>, _>>()?;
-    let time_limit = time_limit(Some(args.time_limit.unwrap_or(if args.quick { 2.0 } else { 20.0 })))?;
+    let time_limit = Some(
+        args.time_limit
+            .unwrap_or(Duration::from_secs(if args.quick { 2 } else { 20 })),
+    );
     let episodes = args.episodes.unwrap_or(if args.quick { 100 } else { 500 });
     let online_episodes = args.online_episodes.unwrap_or(if args.quick { 20 } else { 100 });
     args.planner.budget()?;

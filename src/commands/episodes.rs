@@ -4,15 +4,17 @@ use anyhow::{Context, Result};
 use clap::Args;
 use pomdp_core::{Check, EvaluationConfig, EvaluationParams, Pomdp};
 
+use crate::cli::{count, limits};
+
 #[derive(Args)]
 pub struct EpisodeArgs {
-    /// Number of episodes.
-    #[arg(long, default_value_t = 1000)]
+    /// Number of episodes, 2 to 10 000 000.
+    #[arg(long, default_value_t = 1000, value_parser = count(limits::EPISODES))]
     pub episodes: usize,
-    /// Steps per episode. Defaults to the horizon after which the discounted
-    /// rewards change the return by less than 1e-3; required for
-    /// undiscounted models.
-    #[arg(long)]
+    /// Steps per episode, 1 to 1 000 000. Defaults to the horizon after
+    /// which the discounted rewards change the return by less than 1e-3;
+    /// required for undiscounted models.
+    #[arg(long, value_parser = count(limits::HORIZON))]
     pub horizon: Option<usize>,
     /// Seed of the random streams.
     #[arg(long, default_value_t = 0)]

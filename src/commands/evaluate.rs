@@ -135,7 +135,7 @@ fn run_online(args: &EvaluateArgs, label: &str, model: &pomdp_core::Pomdp, plann
         value["budget"] = match args.planner.simulations {
             Some(n) => serde_json::json!({ "simulations": n }),
             None => serde_json::json!({
-                "seconds": args.planner.per_step,
+                "seconds": args.planner.per_step.as_secs_f64(),
                 "clock": format!("{:?}", args.planner.clock).to_lowercase(),
             }),
         };

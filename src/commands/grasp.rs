@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use pomdp_gripper::{GripperConfig, ObservationModel, PadNoise, SuiteKind, SuiteObservations};
 
-use crate::cli::{load_grasp_params, seed_grasp_params};
+use crate::cli::{check_grasp_sizes, count, limits, load_grasp_params, pad_rate, seed_grasp_params};
 
 #[derive(Args)]
 pub struct GraspArgs {
@@ -41,12 +41,13 @@ pub struct EstimateArgs {
     /// Gripper configuration (RON); the embedded default when absent.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Number of simulated scenes [default: the configuration's, 2000].
-    #[arg(long)]
+    /// Number of simulated scenes, 1 to 50 000 [default: the
+    /// configuration's, 2000].
+    #[arg(long, value_parser = count(limits::SCENES))]
     pub scenes: Option<usize>,
-    /// Steps per scene under the data-collection policy [default: the
-    /// configuration's, 20].
-    #[arg(long)]
+    /// Steps per scene under the data-collection policy, 1 to 10 000, at
+    /// most 10 000 000 over all scenes [default: the configuration's, 20].
+    #[arg(long, value_parser = count(limits::EPISODE_LENGTH))]
     pub episode_length: Option<usize>,
     /// Seed of the scenes and the data policy [default: the configuration's].
     #[arg(long)]
@@ -67,11 +68,11 @@ pub struct DistinguishabilityArgs {
     /// Sensor suite: joints, joints+pads or pads.
     #[arg(long, default_value = "joints")]
     pub suite: SuiteKind,
-    /// Contact-pad false-positive rate.
-    #[arg(long, default_value_t = 0.05)]
+    /// Contact-pad false-positive rate, in [0, 1); checked for every suite.
+    #[arg(long, default_value = "0.05", value_parser = pad_rate)]
     pub false_positive: f64,
-    /// Contact-pad false-negative rate.
-    #[arg(long, default_value_t = 0.1)]
+    /// Contact-pad false-negative rate, in [0, 1); checked for every suite.
+    #[arg(long, default_value = "0.1", value_parser = pad_rate)]
     pub false_negative: f64,
     /// Draw the table as a heat map (SVG).
     #[arg(long)]
@@ -128,6 +129,7 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
     if let Some(s) = args.seed {
         seed_grasp_params(&mut params, s);
     }
+    check_grasp_sizes(&params)?;
     let config = params.check()?;
     for w in &config.warnings {
         eprintln!("warning: {w}");
@@ -143,7 +145,13 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
-    let steps: u64 = result.counts.samples.iter().flatten().sum();
+    let steps = result
+        .counts
+        .samples
+        .iter()
+        .flatten()
+        .try_fold(0u64, |total, &n| total.checked_add(n))
+        .context("the estimate counts more steps than a u64 holds")?;
     let analytic = ObservationModel::build(&config);
     let validation = pomdp_gripper::estimation::observation_validation(&result, &analytic);
     if args.json {
@@ -183,11 +191,13 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
 }
 
 fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
-    let config = load_config(args.config.as_ref())?;
+    // Checked for every suite, also those without pads, which ignore it.
     let noise = PadNoise {
         false_positive: args.false_positive,
         false_negative: args.false_negative,
-    };
+    }
+    .check()?;
+    let config = load_config(args.config.as_ref())?;
     let suite = args.suite.with_noise(noise)?;
     let joints = ObservationModel::build(&config);
     let observations = SuiteObservations::new(&joints, suite);

@@ -5,6 +5,7 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -19,7 +20,8 @@ use pomdp_solvers::{SolverKind, write_policy};
 use serde::{Deserialize, Serialize};
 
 use crate::cli::{
-    Bars, GraspConfigArg, JsonArg, SetArgs, fmt_opt, interrupt_flag, load_grasp_params, seed_grasp_params,
+    Bars, GraspConfigArg, JsonArg, SetArgs, check_grasp_sizes, count, fmt_opt, interrupt_flag, limits,
+    load_grasp_params, seconds_in_a_day, seed_grasp_params,
 };
 use crate::plots::{Bar, grouped_rates};
 
@@ -46,22 +48,23 @@ pub struct PipelineArgs {
     pub solver: Option<Vec<SolverKind>>,
     #[command(flatten)]
     pub set: SetArgs,
-    /// Trial episodes per policy [default: the configuration's, 300].
-    #[arg(long)]
+    /// Trial episodes per policy, 1 to 100 000 [default: the
+    /// configuration's, 300].
+    #[arg(long, value_parser = count(limits::TRIAL_EPISODES))]
     pub episodes: Option<usize>,
     /// Seed of the estimates; the trials use the next one [default: the
     /// configuration's].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Scenes simulated for the paper model's estimate [default: the
-    /// configuration's, 2000].
-    #[arg(long)]
+    /// Scenes simulated for the paper model's estimate, 1 to 50 000
+    /// [default: the configuration's, 2000].
+    #[arg(long, value_parser = count(limits::SCENES))]
     pub scenes: Option<usize>,
-    /// Wall-clock budget of each offline solve, in seconds; Ctrl-C also
-    /// stops it and keeps its best policy [default: the configuration's
-    /// `solve.time_limit`, 30].
-    #[arg(long)]
-    pub time_limit: Option<f64>,
+    /// Wall-clock budget of each offline solve, in seconds, in (0, 86400];
+    /// Ctrl-C also stops it and keeps its best policy [default: the
+    /// configuration's `solve.time_limit`, 30].
+    #[arg(long, value_name = "SECONDS", value_parser = seconds_in_a_day)]
+    pub time_limit: Option<Duration>,
     #[command(flatten)]
     pub json: JsonArg,
 }
@@ -118,8 +121,9 @@ fn configure(args: &PipelineArgs) -> Result<GripperConfig> {
     }
     params.solve.set.extend(args.set.set.iter().cloned());
     if let Some(t) = args.time_limit {
-        params.solve.time_limit = t;
+        params.solve.time_limit = t.as_secs_f64();
     }
+    check_grasp_sizes(&params)?;
     let config = params.check()?;
     for w in &config.warnings {
         eprintln!("warning: {w}");

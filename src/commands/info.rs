@@ -25,9 +25,12 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         return Ok(());
     }
     print_warnings(&loaded.warnings);
-    let density = |nnz: usize, cells: usize| 100.0 * nnz as f64 / cells.max(1) as f64;
-    let t_cells = s.actions * s.states * s.states;
-    let o_cells = s.actions * s.states * s.observations;
+    // Counted in u128, which no product of three sizes of a loaded model
+    // can overflow (each is below 2^32, as the sparse matrices index them).
+    let cells = |a: usize, b: usize, c: usize| (a as u128).saturating_mul(b as u128).saturating_mul(c as u128);
+    let density = |nnz: usize, cells: u128| 100.0 * nnz as f64 / cells.max(1) as f64;
+    let t_cells = cells(s.actions, s.states, s.states);
+    let o_cells = cells(s.actions, s.states, s.observations);
     println!("model          {}", loaded.label);
     println!("states         {}", s.states);
     println!("actions        {}", s.actions);

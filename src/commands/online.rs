@@ -2,6 +2,7 @@
 //! online planner, which plans at every step from its belief.
 
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
@@ -13,6 +14,8 @@ use pomdp_solvers::online::despot::{
 use pomdp_solvers::online::{
     Despot, DespotParams, MdpValues, PlanTotals, Planner, PlanningAgent, Pomcp, PomcpParams, StepBudget,
 };
+
+use crate::cli::{count, limits, seconds_in_a_day};
 
 /// The online planners `--online` names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -66,21 +69,28 @@ pub enum RolloutKind {
 /// `bench --online`.
 #[derive(Args, Debug, Clone)]
 pub struct OnlineArgs {
-    /// Planning time per step, in seconds.
-    #[arg(long, default_value_t = 1.0, conflicts_with = "simulations")]
-    pub per_step: f64,
+    /// Planning time per step, in seconds, in (0, 86400] (a day).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value = "1",
+        value_parser = seconds_in_a_day,
+        conflicts_with = "simulations"
+    )]
+    pub per_step: Duration,
     /// The clock `--per-step` is measured on.
     #[arg(long, value_enum, default_value_t = PlanningClock::Wall)]
     pub clock: PlanningClock,
     /// A fixed number of simulations (POMCP) or trials (DESPOT) per step
-    /// instead of a time: the same result on any machine.
-    #[arg(long)]
+    /// instead of a time, 1 to 1 000 000: the same result on any machine.
+    #[arg(long, value_parser = count(limits::SIMULATIONS))]
     pub simulations: Option<usize>,
     /// How the planner tracks its belief.
     #[arg(long, value_enum, default_value_t = BeliefKind::Exact)]
     pub belief: BeliefKind,
-    /// Particles of the particle filter (`--belief particles`).
-    #[arg(long, default_value_t = 1000)]
+    /// Particles of the particle filter (`--belief particles`), 1 to
+    /// 1 000 000.
+    #[arg(long, default_value_t = 1000, value_parser = count(limits::PARTICLES))]
     pub particles: usize,
     /// Rollout policy (POMCP's rollouts, DESPOT's default policy).
     #[arg(long, value_enum, default_value_t = RolloutKind::Random)]
@@ -88,16 +98,16 @@ pub struct OnlineArgs {
     /// DESPOT's upper and lower bounds.
     #[arg(long, value_enum, default_value_t = DespotBounds::MdpBlind)]
     pub bounds: DespotBounds,
-    /// DESPOT's number of scenarios `K`.
-    #[arg(long, default_value_t = 500)]
+    /// DESPOT's number of scenarios `K`, 1 to 100 000.
+    #[arg(long, default_value_t = 500, value_parser = count(limits::SCENARIOS))]
     pub scenarios: usize,
     /// POMCP's UCB1 exploration constant `c`; by default the range of
     /// discounted returns the model's rewards allow over the search depth.
     #[arg(long)]
     pub exploration: Option<f64>,
-    /// POMCP's longest rollout below the tree, in steps (0 values new
-    /// nodes at 0); unlimited by default.
-    #[arg(long)]
+    /// POMCP's longest rollout below the tree, in steps, 0 to 1 000 000
+    /// (0 values new nodes at 0); unlimited by default.
+    #[arg(long, value_parser = count(limits::ROLLOUT_DEPTH))]
     pub rollout_depth: Option<usize>,
 }
 
@@ -112,8 +122,8 @@ impl OnlineArgs {
     pub fn budget_label(&self) -> String {
         match self.simulations {
             Some(n) => format!("{n} simulations"),
-            None if self.clock == PlanningClock::Cpu => format!("{} CPU s", self.per_step),
-            None => format!("{} s", self.per_step),
+            None if self.clock == PlanningClock::Cpu => format!("{} CPU s", self.per_step.as_secs_f64()),
+            None => format!("{} s", self.per_step.as_secs_f64()),
         }
     }
 
@@ -121,8 +131,10 @@ impl OnlineArgs {
     pub fn budget(&self) -> Result<StepBudget> {
         Ok(match self.simulations {
             Some(n) => StepBudget::simulations(n)?,
-            None if self.clock == PlanningClock::Cpu => StepBudget::cpu_seconds(self.per_step).context("--per-step")?,
-            None => StepBudget::seconds(self.per_step).context("--per-step")?,
+            None if self.clock == PlanningClock::Cpu => {
+                StepBudget::cpu_seconds(self.per_step.as_secs_f64()).context("--per-step")?
+            }
+            None => StepBudget::seconds(self.per_step.as_secs_f64()).context("--per-step")?,
         })
     }
 }

@@ -12,7 +12,7 @@ use pomdp_solvers::{
     Check, Observer, Progress, SolveReport, SolverKind, SolverSettings, Termination, solve, write_policy,
 };
 
-use crate::cli::{JsonArg, SetArgs, fmt_opt, interrupt_flag, time_limit};
+use crate::cli::{JsonArg, SetArgs, count, fmt_opt, interrupt_flag, limits, time_limit};
 use crate::model_source::{load, print_warnings};
 
 #[derive(Args)]
@@ -24,20 +24,21 @@ pub struct SolveArgs {
     pub solver: SolverKind,
     #[command(flatten)]
     pub set: SetArgs,
-    /// Wall-clock budget in seconds; the best policy so far is kept.
-    #[arg(long)]
-    pub time_limit: Option<f64>,
+    /// Wall-clock budget in seconds, in (0, 31536000] (a year); the best
+    /// policy so far is kept.
+    #[arg(long, value_name = "SECONDS", value_parser = time_limit)]
+    pub time_limit: Option<Duration>,
     /// Convergence precision.
     #[arg(long, default_value_t = 1e-3)]
     pub precision: f64,
     /// Stop once the gap between the bounds at b0 is at most this.
     #[arg(long)]
     pub target_gap: Option<f64>,
-    /// Largest number of solver iterations.
-    #[arg(long)]
+    /// Largest number of solver iterations, 1 to 1 000 000 000.
+    #[arg(long, value_parser = count(limits::ITERATIONS))]
     pub max_iterations: Option<usize>,
-    /// Finite horizon; required for undiscounted models.
-    #[arg(long)]
+    /// Finite horizon, 1 to 1 000 000; required for undiscounted models.
+    #[arg(long, value_parser = count(limits::HORIZON))]
     pub horizon: Option<usize>,
     /// Seed for the randomized solvers.
     #[arg(long, default_value_t = 0)]
@@ -161,7 +162,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     )?;
     let config = settings.check()?;
     let termination = Termination {
-        time_limit: time_limit(args.time_limit)?,
+        time_limit: args.time_limit,
         max_iterations: args.max_iterations,
         target_gap: args.target_gap,
         stop: Some(interrupt_flag()),
