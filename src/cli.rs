@@ -70,7 +70,7 @@ pub fn seed_grasp_params(params: &mut GripperParams, seed: u64) {
 pub fn load_grasp_params(path: Option<&PathBuf>) -> Result<GripperParams> {
     Ok(match path {
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", shown(p)))?;
             GripperParams::from_ron(&text, &p.display().to_string())?
         }
         None => GripperParams::from_ron(DEFAULT_CONFIG, "<embedded default.ron>")?,
@@ -186,6 +186,54 @@ pub fn check_grasp_sizes(params: &GripperParams) -> Result<()> {
         limits::ESTIMATE_STEPS
     );
     within("trials.episodes", params.trials.episodes, limits::TRIAL_EPISODES)
+}
+
+/// The longest user token an error message repeats; longer ones keep their
+/// start and end.
+const SHOWN_CHARS: usize = 120;
+
+/// A user's text (a name, a path) as an error message repeats it:
+/// control characters escaped (a newline as `\n`) and, past 120
+/// characters, shortened to its start and end around `...`.
+pub fn shown(text: impl AsRef<std::ffi::OsStr>) -> String {
+    let text = text.as_ref().to_string_lossy();
+    let escaped: Vec<String> = text
+        .chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect();
+    if escaped.len() <= SHOWN_CHARS {
+        return escaped.concat();
+    }
+    let keep = SHOWN_CHARS / 2;
+    format!(
+        "{}...{}",
+        escaped[..keep].concat(),
+        escaped[escaped.len() - keep..].concat()
+    )
+}
+
+/// An error and its causes in one line, `error: cause: cause`, as anyhow's
+/// `{:#}` prints them, except that a cause whose text the line already
+/// ends with is left out: an error that prints its source as part of its
+/// own message is then not followed by that source again.
+pub fn error_line(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if line.is_empty() {
+            line = text;
+        } else if !line.ends_with(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+    }
+    line
 }
 
 /// A figure or `-` where there is none.
@@ -307,6 +355,40 @@ mod tests {
         for bad in ["1", "1.5", "-0.1", "NaN"] {
             assert!(pad_rate(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn user_text_in_messages_is_escaped_and_shortened() {
+        assert_eq!(shown("a\nb\u{1b}[31m"), "a\\nb\\u{1b}[31m");
+        let long = format!("{}{}", "a".repeat(200), "end.pomdp");
+        let s = shown(&long);
+        assert!(
+            s.starts_with("aaaa") && s.contains("a...a") && s.ends_with("end.pomdp"),
+            "{s}"
+        );
+        assert_eq!(s.chars().count(), SHOWN_CHARS + 3);
+    }
+
+    #[test]
+    fn a_cause_that_its_wrapper_already_shows_is_printed_once() {
+        /// An error that shows its source in its own message.
+        #[derive(Debug)]
+        struct Shows(std::io::Error);
+        impl std::fmt::Display for Shows {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "m.pomdp: {}", self.0)
+            }
+        }
+        impl std::error::Error for Shows {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                Some(&self.0)
+            }
+        }
+        let io = std::io::Error::from(std::io::ErrorKind::NotFound);
+        let e = anyhow::Error::new(Shows(io)).context("cannot load model");
+        assert_eq!(error_line(&e), "cannot load model: m.pomdp: entity not found");
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_line(&e), "outer: inner");
     }
 
     #[test]

@@ -42,6 +42,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Usage errors (an unknown flag, a value outside a flag's range) exit
+    // with status 2, as clap does; every other error with status 1.
     let cli = Cli::parse();
     let result = cli::use_threads(cli.threads).and_then(|()| match cli.command {
         Command::Info(args) => commands::info::run(&args),
@@ -56,7 +58,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", cli::error_line(&e));
             ExitCode::FAILURE
         }
     }

@@ -67,7 +67,8 @@ pub fn load(spec: &str) -> Result<Loaded> {
     let label = source.label();
     let (model, warnings) = match &source {
         ModelSource::File(path) => {
-            let parsed = load_model(path).with_context(|| format!("cannot load model {}", path.display()))?;
+            // The reader's errors name the file.
+            let parsed = load_model(path).context("cannot load model")?;
             (parsed.model, parsed.warnings)
         }
         ModelSource::Generated(name) => (generate(name)?, Vec::new()),
@@ -114,7 +115,11 @@ fn generate(name: &str) -> Result<Pomdp> {
         "tag" => Ok(pomdp_classic::tag::TagParams::default().build()?),
         _ => {
             let known: Vec<String> = GENERATED.iter().map(|(n, d)| format!("  gen:{n}  {d}")).collect();
-            bail!("unknown generated model `gen:{name}`; known:\n{}", known.join("\n"))
+            bail!(
+                "unknown generated model `gen:{}`; known:\n{}",
+                crate::cli::shown(name),
+                known.join("\n")
+            )
         }
     }
 }

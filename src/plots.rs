@@ -18,7 +18,7 @@ enum FigureFormat {
 fn figure_format(path: &Path) -> Result<FigureFormat> {
     let choices = [("svg", FigureFormat::Svg), ("png", FigureFormat::Png)];
     pomdp_core::format::by_extension(path, &choices)
-        .map_err(|e| anyhow!("{}: name the figure {}", path.display(), e.expected()))
+        .map_err(|e| anyhow!("{}: name the figure {}", crate::cli::shown(path), e.expected()))
 }
 
 /// Writes an SVG document to `path`, as is or rendered to PNG.

@@ -1059,6 +1059,48 @@ fn generate_random_bounds_every_structure_before_building() {
 }
 
 #[test]
+fn usage_errors_exit_2_and_file_errors_name_the_path_and_the_cause_once() {
+    let o = pomdp(&["info", "gen:tiger", "--frobnicate"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(pomdp(&["info"]).status.code(), Some(2));
+    let dir = scratch("messages");
+    let absent = dir.join("absent");
+    for (args, path) in [
+        (
+            vec!["info".to_string(), format!("{}.pomdp", absent.display())],
+            "absent.pomdp",
+        ),
+        (
+            vec![
+                "evaluate".to_string(),
+                "gen:tiger".into(),
+                format!("{}.policy", absent.display()),
+            ],
+            "absent.policy",
+        ),
+        (
+            vec![
+                "grasp".to_string(),
+                "estimate".into(),
+                "--config".into(),
+                format!("{}.ron", absent.display()),
+            ],
+            "absent.ron",
+        ),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_pomdp")).args(&args).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.matches(path).count(), 1, "{args:?}: {err}");
+        assert_eq!(err.matches("(os error 2)").count(), 1, "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    }
+    // Text of the user's comes back escaped.
+    let o = pomdp(&["simulate", "gen:tiger", "--policy", "x\ny"]);
+    assert_error(&o, "unknown policy `x\\ny`");
+}
+
+#[test]
 fn pad_rates_are_checked_for_every_suite() {
     for suite in ["joints", "joints+pads", "pads"] {
         for (flag, value) in [

@@ -13,7 +13,9 @@ use pomdp_solvers::{Check, Progress, SolverConfig, SolverKind, Termination, solv
 use serde::Serialize;
 
 use super::online::{OnlineArgs, OnlinePlanner, evaluate_online};
-use crate::cli::{SetArgs, count, fmt_opt, interrupt_flag, limits, load_grasp_params, seed_grasp_params, time_limit};
+use crate::cli::{
+    SetArgs, count, fmt_opt, interrupt_flag, limits, load_grasp_params, seed_grasp_params, shown, time_limit,
+};
 use crate::model_source::load;
 use crate::plots::{BoundSeries, bounds_against_time};
 
@@ -158,9 +160,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     let mut series = Vec::new();
     for name in problems.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let model = load_problem(name, args.seed).with_context(|| format!("problem `{name}`"))?;
-        let horizon = EvaluationParams::horizon_for(&model, 1e-2)
-            .with_context(|| format!("{name} is undiscounted; the benchmark needs discounted problems"))?;
+        let model = load_problem(name, args.seed).with_context(|| format!("problem `{}`", shown(name)))?;
+        let horizon = EvaluationParams::horizon_for(&model, 1e-2).with_context(|| {
+            format!(
+                "{} is undiscounted; the benchmark needs discounted problems",
+                shown(name)
+            )
+        })?;
         let mc = EvaluationParams {
             episodes,
             horizon,

@@ -8,6 +8,7 @@ use pomdp_core::{Policy, evaluate};
 use pomdp_solvers::{BoundKind, LookaheadPolicy, read_policy};
 
 use super::online::{OnlinePlanner, evaluate_online};
+use crate::cli::shown;
 use crate::model_source::{load, print_warnings};
 
 #[derive(Args)]
@@ -47,16 +48,16 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         (Some(p), None) => p,
         (None, None) => anyhow::bail!("give a policy file, or --online PLANNER"),
     };
-    let mut policy =
-        read_policy(policy_path).with_context(|| format!("cannot read policy {}", policy_path.display()))?;
+    // The reader's errors name the file.
+    let mut policy = read_policy(policy_path).context("cannot read policy")?;
     if let Some(bound) = args.bound {
         policy = policy
             .assuming(bound)
-            .with_context(|| format!("--bound {bound} for {}", policy_path.display()))?;
+            .with_context(|| format!("--bound {bound} for {}", shown(policy_path)))?;
     }
     policy
         .check_fits(model)
-        .with_context(|| format!("{} does not fit {}", policy_path.display(), loaded.label))?;
+        .with_context(|| format!("{} does not fit {}", shown(policy_path), shown(&loaded.label)))?;
     let params = args.run.params(model)?;
     let lookahead = if args.lookahead {
         Some(LookaheadPolicy::new(model, policy.clone())?)

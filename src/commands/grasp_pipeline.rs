@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cli::{
     Bars, GraspConfigArg, JsonArg, SetArgs, check_grasp_sizes, count, fmt_opt, interrupt_flag, limits,
-    load_grasp_params, seconds_in_a_day, seed_grasp_params,
+    load_grasp_params, seconds_in_a_day, seed_grasp_params, shown,
 };
 use crate::plots::{Bar, grouped_rates};
 
@@ -265,7 +265,8 @@ fn write_suite(run: &SuiteRun, options: &PipelineConfig, dir: &Path, formats: &[
     for p in &run.policies {
         for ext in ["policy", "ron"] {
             let path = dir.join(format!("{}.{ext}", p.name));
-            write_policy(&p.policy, &path).with_context(|| format!("cannot write {}", path.display()))?;
+            // The writer's errors name the file.
+            write_policy(&p.policy, &path).context("cannot write the policy")?;
             files.push(path.display().to_string());
         }
         policies.push((p.name.clone(), model_files[p.model].clone(), format!("{}.ron", p.name)));
@@ -583,13 +584,8 @@ pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
 pub fn replay(args: &ReplayArgs) -> Result<()> {
     let read = |name: &str| -> Result<String> {
         let path = args.run.join(name);
-        std::fs::read_to_string(&path).with_context(|| {
-            format!(
-                "cannot read {} (is {} a grasp run?)",
-                path.display(),
-                args.run.display()
-            )
-        })
+        std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {} (is {} a grasp run?)", shown(&path), shown(&args.run)))
     };
     let manifest: Manifest = pomdp_gripper::error::from_ron(&read("run.ron")?, "run.ron")?;
     let params = GripperParams::from_ron(&read("config.ron")?, &args.run.join("config.ron").display().to_string())?;
@@ -614,8 +610,8 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
             names.extend(manifest.policies.iter().map(|p| p.0.clone()));
             bail!(
                 "no policy `{}` in {}; the run has {}",
-                args.policy,
-                args.run.display(),
+                shown(&args.policy),
+                shown(&args.run),
                 names.join(", ")
             );
         };

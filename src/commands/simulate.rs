@@ -31,7 +31,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 FixedActionPolicy::new(model, name)
                     .with_context(|| format!("actions are: {}", model.actions().as_slice().join(", ")))?,
             ),
-            None => bail!("unknown policy `{p}`: expected `random` or `action:NAME`"),
+            None => bail!(
+                "unknown policy `{}`: expected `random` or `action:NAME`",
+                crate::cli::shown(p)
+            ),
         },
     };
     let params = args.run.params(model)?;

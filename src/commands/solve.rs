@@ -179,7 +179,8 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     let solution = solve(solver.as_mut(), &termination, &mut [&mut table])?;
     let r = &solution.report;
     if let Some(out) = &args.out {
-        write_policy(&solution.policy, out).with_context(|| format!("cannot write the policy to {}", out.display()))?;
+        // The writer's errors name the file.
+        write_policy(&solution.policy, out).context("cannot write the policy")?;
         eprintln!("wrote {} ({} vectors)", out.display(), solution.policy.alphas.len());
     }
     if args.json.json {
