@@ -41,7 +41,22 @@ enum Command {
     Grasp(commands::grasp::GraspArgs),
 }
 
+/// Restores the default action of SIGPIPE, which the Rust runtime sets to
+/// "ignore" before `main`: a write to a pipe whose reader has gone (`pomdp
+/// info M | head -1`) then ends the process quietly, as it ends `cat` or
+/// `grep` (status 141 in a shell), instead of failing with a broken-pipe
+/// error or a panic in whatever print met it.
+fn default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: `signal` with `SIG_DFL` installs no handler and touches no
+    // memory; it runs before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    default_sigpipe();
     // Usage errors (an unknown flag, a value outside a flag's range) exit
     // with status 2, as clap does; every other error with status 1.
     let cli = Cli::parse();

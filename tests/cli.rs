@@ -1058,6 +1058,70 @@ fn generate_random_bounds_every_structure_before_building() {
     );
 }
 
+/// Runs `pomdp` with a model or configuration read from a named pipe, its
+/// standard output a pipe whose reader is gone before the command can
+/// print: every print then meets a closed pipe.
+#[cfg(unix)]
+fn run_with_closed_stdout(dir: &Path, fifo_name: &str, text: &str, args: &[&str]) -> Output {
+    use std::process::Stdio;
+    let fifo = dir.join(fifo_name);
+    let _ = std::fs::remove_file(&fifo);
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo runs");
+    assert!(made.success());
+    let fifo_arg = fifo.display().to_string();
+    let args: Vec<&str> = args
+        .iter()
+        .map(|a| if *a == "FIFO" { fifo_arg.as_str() } else { a })
+        .collect();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pomdp"))
+        .args(&args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the pomdp binary runs");
+    // The reader goes away, then the command gets its input and can print.
+    drop(child.stdout.take());
+    std::fs::write(&fifo, text).expect("the command opens its input");
+    child.wait_with_output().expect("the command ends")
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_standard_output_ends_every_command_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = scratch("pipe");
+    let tiger = pomdp_core::write_pomdp(&pomdp_classic::tiger::TigerParams::default().build().unwrap());
+    for (name, text, args) in [
+        ("m.pomdp", tiger.as_str(), vec!["info", "FIFO"]),
+        ("m.pomdp", tiger.as_str(), vec!["info", "FIFO", "--json"]),
+        (
+            "m.pomdp",
+            tiger.as_str(),
+            vec!["simulate", "FIFO", "--episodes", "10", "--horizon", "5"],
+        ),
+        (
+            "m.pomdp",
+            tiger.as_str(),
+            vec!["solve", "FIFO", "--solver", "qmdp", "--json"],
+        ),
+        (
+            "c.ron",
+            pomdp_gripper::DEFAULT_CONFIG,
+            vec!["grasp", "observation-model", "--config", "FIFO"],
+        ),
+    ] {
+        let o = run_with_closed_stdout(&dir, name, text, &args);
+        // Ended by SIGPIPE, as `cat` is, with nothing on standard error
+        // (no "failed printing to stdout" panic).
+        assert_eq!(o.status.signal(), Some(13), "{args:?}: {:?} {}", o.status, stderr(&o));
+        assert!(
+            !stderr(&o).contains("panicked") && !stderr(&o).contains("Broken pipe"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+}
+
 #[test]
 fn usage_errors_exit_2_and_file_errors_name_the_path_and_the_cause_once() {
     let o = pomdp(&["info", "gen:tiger", "--frobnicate"]);
