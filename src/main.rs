@@ -3,6 +3,7 @@
 mod cli;
 mod commands;
 mod model_source;
+mod output;
 mod plots;
 
 use std::process::ExitCode;
@@ -45,7 +46,9 @@ enum Command {
 /// "ignore" before `main`: a write to a pipe whose reader has gone (`pomdp
 /// info M | head -1`) then ends the process quietly, as it ends `cat` or
 /// `grep` (status 141 in a shell), instead of failing with a broken-pipe
-/// error or a panic in whatever print met it.
+/// error or a panic in whatever print met it. Every output file is written
+/// atomically (`output::write_file`), so an end at a print never leaves a
+/// partial file.
 fn default_sigpipe() {
     #[cfg(unix)]
     // SAFETY: `signal` with `SIG_DFL` installs no handler and touches no

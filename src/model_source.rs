@@ -131,8 +131,23 @@ pub fn print_warnings(warnings: &[Warning]) {
     }
 }
 
-/// Whether a path names a file format we write.
-pub fn check_output_path(path: &Path) -> Result<()> {
-    pomdp_core::ModelFormat::from_path(path)?;
-    Ok(())
+impl ModelSource {
+    /// The file to read, if the model is one.
+    pub fn file(&self) -> Option<&Path> {
+        match self {
+            Self::File(p) => Some(p),
+            Self::Generated(_) => None,
+        }
+    }
+}
+
+/// Checks, before any work, that `output` names a model format we write,
+/// can be written, and is not the model `input` names (if any).
+pub fn check_model_output(input: Option<&str>, output: &Path) -> Result<()> {
+    pomdp_core::ModelFormat::from_path(output)?;
+    let mut files = crate::output::Files::new().output(output);
+    if let Some(path) = input.map(ModelSource::parse).as_ref().and_then(ModelSource::file) {
+        files = files.input(path);
+    }
+    files.check()
 }

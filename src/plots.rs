@@ -15,17 +15,22 @@ enum FigureFormat {
     Png,
 }
 
+/// Checks that a figure's name ends in `.svg` or `.png`.
+pub fn check_figure_path(path: &Path) -> Result<()> {
+    figure_format(path).map(|_| ())
+}
+
 fn figure_format(path: &Path) -> Result<FigureFormat> {
     let choices = [("svg", FigureFormat::Svg), ("png", FigureFormat::Png)];
     pomdp_core::format::by_extension(path, &choices)
         .map_err(|e| anyhow!("{}: name the figure {}", crate::cli::shown(path), e.expected()))
 }
 
-/// Writes an SVG document to `path`, as is or rendered to PNG.
+/// Writes an SVG document to `path` atomically, as is or rendered to PNG.
 fn save_figure(svg: &str, path: &Path) -> Result<()> {
     use anyhow::Context;
     match figure_format(path)? {
-        FigureFormat::Svg => std::fs::write(path, svg).with_context(|| format!("cannot write {}", path.display())),
+        FigureFormat::Svg => crate::output::write_file(path, svg.as_bytes()),
         FigureFormat::Png => {
             let mut options = resvg::usvg::Options::default();
             let fonts = options.fontdb_mut();
@@ -50,9 +55,8 @@ fn save_figure(svg: &str, path: &Path) -> Result<()> {
             let mut pixmap =
                 resvg::tiny_skia::Pixmap::new(size.width(), size.height()).context("cannot allocate the PNG image")?;
             resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-            pixmap
-                .save_png(path)
-                .with_context(|| format!("cannot write {}", path.display()))
+            let png = pixmap.encode_png().context("cannot encode the PNG image")?;
+            crate::output::write_file(path, &png)
         }
     }
 }

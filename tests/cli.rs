@@ -1122,6 +1122,143 @@ fn a_closed_standard_output_ends_every_command_quietly() {
     }
 }
 
+/// Tiger written by `pomdp generate` as `dir/name`: the path, as an
+/// argument, and the file's bytes.
+fn generated_tiger(dir: &Path, name: &str) -> (PathBuf, String, Vec<u8>) {
+    let path = dir.join(name);
+    let arg = path.display().to_string();
+    let o = pomdp(&["generate", "tiger", "--out", &arg]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&path).unwrap();
+    (path, arg, bytes)
+}
+
+#[test]
+fn no_output_may_name_an_input_or_another_output() {
+    let dir = scratch("overwrite");
+    let (model, model_arg, model_text) = generated_tiger(&dir, "m.ron");
+    let config = write(&dir, "c.ron", pomdp_gripper::DEFAULT_CONFIG);
+    let same_model = dir.join(".").join("m.ron").display().to_string();
+    let svg = dir.join("x.svg").display().to_string();
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    let run_config = write(&run, "config.ron", pomdp_gripper::DEFAULT_CONFIG);
+    let run_arg = run.display().to_string();
+    for (args, expected) in [
+        (vec!["solve", &model_arg, "--out", &model_arg], "refusing to write"),
+        (vec!["solve", &model_arg, "--out", &same_model], "it is the input"),
+        (vec!["convert", &model_arg, &same_model], "it is the input"),
+        (
+            vec!["grasp", "estimate", "--config", &config, "--out", &config],
+            "it is the input",
+        ),
+        (
+            vec!["grasp", "observation-model", "--config", &config, "--csv", &config],
+            "it is the input",
+        ),
+        (
+            vec!["grasp", "observation-model", "--csv", &svg, "--plot", &svg],
+            "two outputs name",
+        ),
+        (
+            vec!["grasp", "run", "--config", &run_config, "--out", &run_arg],
+            "it is the input",
+        ),
+    ] {
+        let o = pomdp(&args);
+        assert_error(&o, expected);
+    }
+    assert_eq!(std::fs::read(&model).unwrap(), model_text, "the model was overwritten");
+    assert_eq!(std::fs::read_to_string(&config).unwrap(), pomdp_gripper::DEFAULT_CONFIG);
+    assert_eq!(
+        std::fs::read_to_string(&run_config).unwrap(),
+        pomdp_gripper::DEFAULT_CONFIG
+    );
+    assert!(!dir.join("x.svg").exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_write_that_fails_keeps_the_old_file_whole() {
+    let dir = scratch("full");
+    let (out, out_arg, old) = generated_tiger(&dir, "m.pomdp");
+    // A file-size limit of a few kB stands for a full disk: RockSample[4,4]
+    // is larger (SIGXFSZ ignored, so that the write fails with EFBIG).
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -f 8; trap '' XFSZ; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_pomdp"))
+        .args(["generate", "rocksample", "--n", "4", "--k", "4", "--out", &out_arg])
+        .output()
+        .unwrap();
+    assert_error(&o, &format!("cannot write {out_arg}"));
+    assert_eq!(std::fs::read(&out).unwrap(), old, "the old file was truncated");
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["m.pomdp"], "a temporary file was left behind");
+}
+
+#[test]
+fn outputs_are_checked_before_any_work() {
+    let dir = scratch("early");
+    let file = write(&dir, "plain", "x");
+    let missing = dir.join("no").join("such");
+    let policy = missing.join("p.policy").display().to_string();
+    let under_file = Path::new(&file).join("sub").display().to_string();
+    let csv = missing.join("x.csv").display().to_string();
+    let svg = missing.join("x.svg").display().to_string();
+    let ron = missing.join("e.ron").display().to_string();
+    let model = missing.join("m.pomdp").display().to_string();
+    // Each would work for a long time first if its outputs were checked
+    // only at the end.
+    for (args, expected) in [
+        (
+            vec![
+                "solve",
+                "gen:rocksample-7-8",
+                "--solver",
+                "hsvi",
+                "--time-limit",
+                "600",
+                "--out",
+                &policy,
+            ],
+            "does not exist",
+        ),
+        (
+            vec!["bench", "--time-limit", "600", "--out", &under_file],
+            "is not a folder",
+        ),
+        (vec!["grasp", "run", "--out", &under_file], "is not a folder"),
+        (
+            vec!["grasp", "compare-sensors", "--out", &under_file],
+            "is not a folder",
+        ),
+        (
+            vec!["grasp", "estimate", "--scenes", "50000", "--out", &ron],
+            "does not exist",
+        ),
+        (vec!["grasp", "observation-model", "--csv", &csv], "does not exist"),
+        (vec!["grasp", "distinguishability", "--plot", &svg], "does not exist"),
+        (vec!["generate", "tag", "--out", &model], "does not exist"),
+        (vec!["convert", "gen:tag", &model], "does not exist"),
+        (
+            vec!["solve", "gen:tiger", "--out", dir.to_str().unwrap()],
+            "unsupported policy extension",
+        ),
+    ] {
+        let o = pomdp(&args);
+        assert_error(&o, expected);
+        let err = stderr(&o);
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
+        // Nothing ran: no progress table, no estimate.
+        assert!(!err.contains("seconds") && stdout(&o).is_empty(), "{args:?}: {err}");
+    }
+    assert!(!missing.exists());
+}
+
 #[test]
 fn usage_errors_exit_2_and_file_errors_name_the_path_and_the_cause_once() {
     let o = pomdp(&["info", "gen:tiger", "--frobnicate"]);

@@ -16,7 +16,8 @@ use super::online::{OnlineArgs, OnlinePlanner, evaluate_online};
 use crate::cli::{
     SetArgs, count, fmt_opt, interrupt_flag, limits, load_grasp_params, seed_grasp_params, shown, time_limit,
 };
-use crate::model_source::load;
+use crate::model_source::{ModelSource, load};
+use crate::output::{Files, create_folder, write_file};
 use crate::plots::{BoundSeries, bounds_against_time};
 
 /// The default problems: the classic benchmarks, the grasp POMDP last.
@@ -100,18 +101,26 @@ fn peak_memory_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// The model a problem name stands for: a file (a name with `/` or `.`),
+/// `gen:NAME`, or a bare generated name.
+fn problem_source(name: &str) -> String {
+    let looks_like_file = name.contains('/') || name.contains('.');
+    if looks_like_file || name.starts_with("gen:") {
+        name.to_string()
+    } else {
+        format!("gen:{name}")
+    }
+}
+
 fn load_problem(name: &str, seed: u64) -> Result<Pomdp> {
     if name == "grasp" {
         return grasp_model(seed);
     }
-    let looks_like_file = name.contains('/') || name.contains('.');
-    let spec = if looks_like_file || name.starts_with("gen:") {
-        name.to_string()
-    } else {
-        format!("gen:{name}")
-    };
-    Ok(load(&spec)?.model)
+    Ok(load(&problem_source(name))?.model)
 }
+
+/// The files `bench` writes in its `--out` folder.
+const OUTPUTS: [&str; 3] = ["results.csv", "results.md", "bounds.svg"];
 
 /// The position-aware grasp POMDP of the default configuration (joint
 /// angles, analytic observations), from a fresh exploring-start estimate.
@@ -155,11 +164,19 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let episodes = args.episodes.unwrap_or(if args.quick { 100 } else { 500 });
     let online_episodes = args.online_episodes.unwrap_or(if args.quick { 20 } else { 100 });
     args.planner.budget()?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let names: Vec<&str> = problems.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+    // The outputs are checked before any work; the folder is made at the end.
+    let mut files = Files::new().outputs_in(&args.out, &OUTPUTS);
+    for name in &names {
+        if let Some(path) = ModelSource::parse(&problem_source(name)).file() {
+            files = files.input(path);
+        }
+    }
+    files.check()?;
     let stop = interrupt_flag();
     let mut rows = Vec::new();
     let mut series = Vec::new();
-    for name in problems.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+    for name in names {
         let model = load_problem(name, args.seed).with_context(|| format!("problem `{}`", shown(name)))?;
         let horizon = EvaluationParams::horizon_for(&model, 1e-2).with_context(|| {
             format!(
@@ -285,11 +302,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             fmt_opt(r.peak_memory_mb, 0)
         );
     }
-    let csv_path = args.out.join("results.csv");
-    std::fs::write(&csv_path, &csv).with_context(|| format!("cannot write {}", csv_path.display()))?;
-    let md_path = args.out.join("results.md");
-    std::fs::write(&md_path, &md).with_context(|| format!("cannot write {}", md_path.display()))?;
-    let svg_path = args.out.join("bounds.svg");
+    create_folder(&args.out)?;
+    let [csv_name, md_name, svg_name] = OUTPUTS;
+    let csv_path = args.out.join(csv_name);
+    write_file(&csv_path, csv.as_bytes())?;
+    let md_path = args.out.join(md_name);
+    write_file(&md_path, md.as_bytes())?;
+    let svg_path = args.out.join(svg_name);
     bounds_against_time(&series, &svg_path)?;
     print!("{md}");
     eprintln!(

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 
-use crate::model_source::{check_output_path, load, print_warnings};
+use crate::model_source::{check_model_output, load, print_warnings};
 
 #[derive(Args)]
 pub struct ConvertArgs {
@@ -16,12 +16,11 @@ pub struct ConvertArgs {
 }
 
 pub fn run(args: &ConvertArgs) -> Result<()> {
-    // Check the output name before doing any work.
-    check_output_path(&args.output)?;
+    // Check the output before doing any work.
+    check_model_output(Some(&args.input), &args.output)?;
     let loaded = load(&args.input)?;
     print_warnings(&loaded.warnings);
-    pomdp_core::save_model(&loaded.model, &args.output)
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    crate::output::save_model(&loaded.model, &args.output)?;
     let m = &loaded.model;
     eprintln!(
         "wrote {} ({} states, {} actions, {} observations)",

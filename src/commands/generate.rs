@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, Subcommand};
 use pomdp_classic::random::RandomParams;
 use pomdp_classic::rocksample::RockSampleParams;
@@ -11,7 +11,7 @@ use pomdp_classic::tag::TagParams;
 use pomdp_classic::tiger::TigerParams;
 use pomdp_core::Pomdp;
 
-use crate::model_source::check_output_path;
+use crate::model_source::check_model_output;
 
 #[derive(Args)]
 pub struct GenerateArgs {
@@ -53,11 +53,11 @@ pub fn run(args: &GenerateArgs) -> Result<()> {
     let Some(out) = &args.out else {
         anyhow::bail!("name the output with --out FILE.pomdp or --out FILE.ron");
     };
-    check_output_path(out)?;
+    check_model_output(None, out)?;
     let started = std::time::Instant::now();
     let model = build(&args.model)?;
     let seconds = started.elapsed().as_secs_f64();
-    pomdp_core::save_model(&model, out).with_context(|| format!("cannot write {}", out.display()))?;
+    crate::output::save_model(&model, out)?;
     eprintln!(
         "wrote {} ({} states, {} actions, {} observations; built in {seconds:.3} s)",
         out.display(),

@@ -8,6 +8,23 @@ use clap::{Args, Subcommand};
 use pomdp_gripper::{GripperConfig, ObservationModel, PadNoise, SuiteKind, SuiteObservations};
 
 use crate::cli::{check_grasp_sizes, count, limits, load_grasp_params, pad_rate, seed_grasp_params};
+use crate::output::{Files, write_file};
+
+/// The inputs and outputs of a grasp command with `--config`, checked
+/// before any work: a figure's name (`--plot`) too.
+fn check_files(config: Option<&PathBuf>, outputs: &[Option<&PathBuf>], plot: Option<&PathBuf>) -> Result<()> {
+    let mut files = Files::new();
+    if let Some(c) = config {
+        files = files.input(c);
+    }
+    if let Some(p) = plot {
+        crate::plots::check_figure_path(p)?;
+    }
+    for out in outputs.iter().chain([&plot]).flatten() {
+        files = files.output(out);
+    }
+    files.check()
+}
 
 #[derive(Args)]
 pub struct GraspArgs {
@@ -119,6 +136,7 @@ pub fn run(args: &GraspArgs) -> Result<()> {
 }
 
 fn estimate(args: &EstimateArgs) -> Result<()> {
+    check_files(args.config.as_ref(), &[args.out.as_ref()], None)?;
     let mut params = load_grasp_params(args.config.as_ref())?;
     if let Some(n) = args.scenes {
         params.estimation.scenes = n;
@@ -142,7 +160,7 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
     if let Some(path) = &args.out {
         let text = ron::ser::to_string_pretty(&result, ron::ser::PrettyConfig::new().depth_limit(3))
             .context("cannot serialise the estimate")?;
-        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        write_file(path, text.as_bytes())?;
         eprintln!("wrote {}", path.display());
     }
     let steps = result
@@ -191,6 +209,7 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
 }
 
 fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
+    check_files(args.config.as_ref(), &[], args.plot.as_ref())?;
     // Checked for every suite, also those without pads, which ignore it.
     let noise = PadNoise {
         false_positive: args.false_positive,
@@ -243,6 +262,7 @@ fn distinguishability(args: &DistinguishabilityArgs) -> Result<()> {
 }
 
 fn observation_model(args: &ObservationModelArgs) -> Result<()> {
+    check_files(args.config.as_ref(), &[args.csv.as_ref()], args.plot.as_ref())?;
     let config = load_config(args.config.as_ref())?;
     let started = std::time::Instant::now();
     let model = ObservationModel::build(&config);
@@ -265,7 +285,7 @@ fn observation_model(args: &ObservationModelArgs) -> Result<()> {
                 }
             }
         }
-        std::fs::write(path, out).with_context(|| format!("cannot write {}", path.display()))?;
+        write_file(path, out.as_bytes())?;
         eprintln!("wrote {}", path.display());
     }
     if let Some(path) = &args.plot {

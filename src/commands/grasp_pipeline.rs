@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use pomdp_core::{Check, save_model};
+use pomdp_core::Check;
 use pomdp_gripper::pipeline::{
     Estimate, ModelKind, PipelineConfig, PipelineOptions, PipelineProgress, PolicyRow, Prepared, SuiteRun, prepare,
     run_suite,
@@ -23,6 +23,7 @@ use crate::cli::{
     Bars, GraspConfigArg, JsonArg, SetArgs, check_grasp_sizes, count, fmt_opt, interrupt_flag, limits,
     load_grasp_params, seconds_in_a_day, seed_grasp_params, shown,
 };
+use crate::output::{Files, create_folder, save_model, write_file};
 use crate::plots::{Bar, grouped_rates};
 
 /// Options shared by `grasp run` and `grasp compare-sensors`.
@@ -61,8 +62,8 @@ pub struct PipelineArgs {
     #[arg(long, value_parser = count(limits::SCENES))]
     pub scenes: Option<usize>,
     /// Wall-clock budget of each offline solve, in seconds, in (0, 86400];
-    /// Ctrl-C also stops it and keeps its best policy [default: the
-    /// configuration's `solve.time_limit`, 30].
+    /// Ctrl-C also stops it and keeps its best policy
+    /// [default: the configuration's `solve.time_limit`, 30].
     #[arg(long, value_name = "SECONDS", value_parser = seconds_in_a_day)]
     pub time_limit: Option<Duration>,
     #[command(flatten)]
@@ -145,6 +146,18 @@ fn options(args: &PipelineArgs, config: &GripperConfig) -> Result<PipelineConfig
     }
     .check()?)
 }
+
+/// The files `grasp run` writes in its folder besides a suite's
+/// ([`suite_files`]).
+const RUN_FILES: [&str; 7] = [
+    "estimate.ron",
+    "cells.svg",
+    "success.svg",
+    "report.md",
+    "results.json",
+    "replay-success.svg",
+    "replay-failure.svg",
+];
 
 /// The results table, as Markdown.
 pub fn table(rows: &[PolicyRow]) -> String {
@@ -236,6 +249,38 @@ fn estimate_summary(prepared: &Prepared) -> String {
     }
 }
 
+/// The files `write_suite` may write in a suite's folder, for the chosen
+/// solvers: the manifest, the configuration, every model the pipeline
+/// builds and each solver's policies (with the split model's).
+fn suite_files(options: &PipelineConfig) -> Vec<String> {
+    let mut names = vec!["run.ron".to_string(), "config.ron".to_string()];
+    for model in ["grasp-position", "grasp", "grasp-split"] {
+        names.extend(["pomdp", "ron"].map(|ext| format!("{model}.{ext}")));
+    }
+    for solver in &options.solvers {
+        for policy in [solver.kind().name().to_string(), format!("{}-split", solver.kind())] {
+            names.extend(["policy", "ron"].map(|ext| format!("{policy}.{ext}")));
+        }
+    }
+    names
+}
+
+/// Checks, before any work, that a pipeline's folder (made at the end) and
+/// its subfolders `suites` can take `top` and each suite's files, none of
+/// which may be the configuration file.
+fn check_pipeline_files(args: &PipelineArgs, options: &PipelineConfig, top: &[&str], suites: &[PathBuf]) -> Result<()> {
+    let mut files = Files::new().outputs_in(&args.out, top);
+    if let Some(c) = &args.config.config {
+        files = files.input(c);
+    }
+    let names = suite_files(options);
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    for dir in suites {
+        files = files.outputs_in(dir, &names);
+    }
+    files.check()
+}
+
 fn write_estimate(prepared: &Prepared, dir: &Path) -> Result<PathBuf> {
     let path = dir.join("estimate.ron");
     let pretty = ron::ser::PrettyConfig::new().depth_limit(3);
@@ -244,7 +289,7 @@ fn write_estimate(prepared: &Prepared, dir: &Path) -> Result<PathBuf> {
         Estimate::Paper(e) => ron::ser::to_string_pretty(e.as_ref(), pretty),
     }
     .context("cannot serialise the estimate")?;
-    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    write_file(&path, text.as_bytes())?;
     Ok(path)
 }
 
@@ -256,7 +301,7 @@ fn write_suite(run: &SuiteRun, options: &PipelineConfig, dir: &Path, formats: &[
     for m in &run.models {
         for ext in formats {
             let path = dir.join(format!("{}.{ext}", m.name));
-            save_model(&m.pomdp, &path).with_context(|| format!("cannot write {}", path.display()))?;
+            save_model(&m.pomdp, &path)?;
             files.push(path.display().to_string());
         }
         model_files.push(format!("{}.{}", m.name, formats.first().copied().unwrap_or("pomdp")));
@@ -280,12 +325,12 @@ fn write_suite(run: &SuiteRun, options: &PipelineConfig, dir: &Path, formats: &[
     let path = dir.join("run.ron");
     let text = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::new())
         .context("cannot serialise the manifest")?;
-    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    write_file(&path, text.as_bytes())?;
     files.push(path.display().to_string());
     let path = dir.join("config.ron");
     let text = ron::ser::to_string_pretty(&run.config.params, ron::ser::PrettyConfig::new())
         .context("cannot serialise the configuration")?;
-    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    write_file(&path, text.as_bytes())?;
     files.push(path.display().to_string());
     Ok(files)
 }
@@ -368,11 +413,16 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let config = configure(p)?;
     let options = options(p, &config)?;
     let suite = args.suite.with_noise(config.params.pads)?;
-    std::fs::create_dir_all(&p.out).with_context(|| format!("cannot create {}", p.out.display()))?;
+    check_pipeline_files(p, &options, &RUN_FILES, std::slice::from_ref(&p.out))?;
     let started = std::time::Instant::now();
     let progress = Bars::new();
     let prepared = prepare(&config, &options, &progress)?;
     progress.note(&format!("estimate: {}", estimate_summary(&prepared)));
+    let run = run_suite(&prepared, suite, &options, &progress)?;
+    progress.clear();
+    // The folder and every file come once the work is done, so that a
+    // failed run leaves nothing behind.
+    create_folder(&p.out)?;
     let estimate_file = write_estimate(&prepared, &p.out)?;
     if let Estimate::Position {
         grid,
@@ -382,8 +432,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
     {
         crate::plots::position_cells(&config, grid, exploration, start, &p.out.join("cells.svg"))?;
     }
-    let run = run_suite(&prepared, suite, &options, &progress)?;
-    progress.clear();
     let formats: &[&str] = if options.model == ModelKind::Paper {
         &["pomdp", "ron"]
     } else {
@@ -458,7 +506,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
     }
     let report_path = p.out.join("report.md");
-    std::fs::write(&report_path, &report).with_context(|| format!("cannot write {}", report_path.display()))?;
+    write_file(&report_path, report.as_bytes())?;
     let results = p.out.join("results.json");
     let value = serde_json::json!({
         "model": options.model.name(),
@@ -472,8 +520,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         "files": files,
         "report": report_path.display().to_string(),
     });
-    std::fs::write(&results, serde_json::to_string_pretty(&value)?)
-        .with_context(|| format!("cannot write {}", results.display()))?;
+    write_file(&results, serde_json::to_string_pretty(&value)?.as_bytes())?;
     if p.json.json {
         println!("{}", serde_json::to_string(&value)?);
     } else {
@@ -493,20 +540,31 @@ pub fn run(args: &RunArgs) -> Result<()> {
 pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
     let config = configure(args)?;
     let options = options(args, &config)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let suites = SuiteKind::ALL
+        .into_iter()
+        .map(|kind| {
+            Ok((
+                kind.with_noise(config.params.pads)?,
+                args.out.join(kind.name().replace('+', "-")),
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let dirs: Vec<PathBuf> = suites.iter().map(|(_, dir)| dir.clone()).collect();
+    check_pipeline_files(args, &options, &["estimate.ron", "sensors.svg", "report.md"], &dirs)?;
     let progress = Bars::new();
     let prepared = prepare(&config, &options, &progress)?;
     progress.note(&format!("estimate: {}", estimate_summary(&prepared)));
-    write_estimate(&prepared, &args.out)?;
     let mut runs = Vec::new();
-    for kind in SuiteKind::ALL {
-        let suite = kind.with_noise(config.params.pads)?;
-        let dir = args.out.join(kind.name().replace('+', "-"));
-        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        let run = run_suite(&prepared, suite, &options, &progress)?;
+    for (suite, _) in &suites {
+        runs.push(run_suite(&prepared, *suite, &options, &progress)?);
         progress.clear();
-        write_suite(&run, &options, &dir, &["pomdp"])?;
-        runs.push(run);
+    }
+    // The folders and every file come once the work is done.
+    create_folder(&args.out)?;
+    write_estimate(&prepared, &args.out)?;
+    for (run, dir) in runs.iter().zip(&dirs) {
+        create_folder(dir)?;
+        write_suite(run, &options, dir, &["pomdp"])?;
     }
     let figure = args.out.join("sensors.svg");
     let groups: Vec<(String, Vec<Bar>)> = runs
@@ -561,7 +619,7 @@ pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
     }
     report.push_str("![success per suite](sensors.svg)\n");
     let report_path = args.out.join("report.md");
-    std::fs::write(&report_path, &report).with_context(|| format!("cannot write {}", report_path.display()))?;
+    write_file(&report_path, report.as_bytes())?;
     if args.json.json {
         let suites: Vec<serde_json::Value> = runs
             .iter()
@@ -580,8 +638,24 @@ pub fn compare_sensors(args: &PipelineArgs) -> Result<()> {
     Ok(())
 }
 
+/// Checks, before any work, that the figure of `grasp replay` can be
+/// written and is none of the run's files it reads (`run.ron`,
+/// `config.ron`, and `more`, names in the run's folder).
+fn check_replay_files(args: &ReplayArgs, more: &[&String]) -> Result<()> {
+    crate::plots::check_figure_path(&args.out)?;
+    let mut files = Files::new().output(&args.out);
+    for name in ["run.ron", "config.ron"]
+        .into_iter()
+        .chain(more.iter().map(|s| s.as_str()))
+    {
+        files = files.input(args.run.join(name));
+    }
+    files.check()
+}
+
 /// `pomdp grasp replay`: one trial episode of a finished run, redrawn.
 pub fn replay(args: &ReplayArgs) -> Result<()> {
+    check_replay_files(args, &[])?;
     let read = |name: &str| -> Result<String> {
         let path = args.run.join(name);
         std::fs::read_to_string(&path)
@@ -615,6 +689,7 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
                 names.join(", ")
             );
         };
+        check_replay_files(args, &[model_file, policy_file])?;
         let model = pomdp_core::load_model(args.run.join(model_file))?.model;
         let policy = pomdp_solvers::read_policy(args.run.join(policy_file))?;
         policy.check_fits(&model)?;

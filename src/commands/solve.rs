@@ -13,7 +13,8 @@ use pomdp_solvers::{
 };
 
 use crate::cli::{JsonArg, SetArgs, count, fmt_opt, interrupt_flag, limits, time_limit};
-use crate::model_source::{load, print_warnings};
+use crate::model_source::{ModelSource, load, print_warnings};
+use crate::output::Files;
 
 #[derive(Args)]
 pub struct SolveArgs {
@@ -145,8 +146,15 @@ impl Observer for ProgressTable {
 
 pub fn run(args: &SolveArgs) -> Result<()> {
     let kind = args.solver;
+    // The output is checked before any work: its format, its folder, and
+    // that it is not the model.
     if let Some(out) = &args.out {
         pomdp_solvers::PolicyFormat::from_path(out)?;
+        let mut files = Files::new().output(out);
+        if let Some(model) = ModelSource::parse(&args.model).file() {
+            files = files.input(model);
+        }
+        files.check()?;
     }
     let loaded = load(&args.model)?;
     print_warnings(&loaded.warnings);
