@@ -8,7 +8,7 @@ use std::io::IsTerminal;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -241,20 +241,49 @@ pub fn fmt_opt(x: Option<f64>, digits: usize) -> String {
     x.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
 }
 
-/// A stop flag set by Ctrl-C; a second Ctrl-C exits at once.
-pub fn interrupt_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let handler_flag = flag.clone();
-    let installed = ctrlc::set_handler(move || {
-        if handler_flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
+/// The stop flag of [`interrupt_flag`].
+fn stop_flag() -> &'static Arc<AtomicBool> {
+    static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    STOP.get_or_init(|| Arc::new(AtomicBool::new(false)))
+}
+
+/// Whether the command keeps its best result on a first signal
+/// ([`interrupt_flag`] was called).
+static KEEPS_RESULT: AtomicBool = AtomicBool::new(false);
+
+/// Whether [`install_signal_handler`] could install its handler.
+static HANDLER_INSTALLED: AtomicBool = AtomicBool::new(false);
+
+/// Installs, once at start-up, the handler of Ctrl-C, SIGTERM and SIGHUP.
+/// In a command that keeps its best result ([`interrupt_flag`]) the first
+/// signal sets the stop flag; otherwise, and at a second signal, the
+/// process exits with status 130, but never while a file is being
+/// written: it waits for the write to finish (see
+/// [`crate::output::writing`]), so that no partial or temporary file is
+/// left.
+pub fn install_signal_handler() {
+    let installed = ctrlc::set_handler(|| {
+        if KEEPS_RESULT.load(Ordering::SeqCst) && !stop_flag().swap(true, Ordering::SeqCst) {
+            eprintln!(
+                "\ninterrupted: finishing the current iteration and keeping the best result (Ctrl-C again to quit)"
+            );
+            return;
         }
-        eprintln!("\ninterrupted: finishing the current iteration and keeping the best result (Ctrl-C again to quit)");
+        let _no_write_under_way = crate::output::writing();
+        std::process::exit(130);
     });
-    if installed.is_err() {
+    HANDLER_INSTALLED.store(installed.is_ok(), Ordering::SeqCst);
+}
+
+/// The stop flag that Ctrl-C, SIGTERM or SIGHUP sets, for a command that
+/// then finishes its current step and keeps its best result; a second
+/// signal exits (see [`install_signal_handler`]).
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    KEEPS_RESULT.store(true, Ordering::SeqCst);
+    if !HANDLER_INSTALLED.load(Ordering::SeqCst) {
         eprintln!("note: cannot install a Ctrl-C handler; Ctrl-C will not keep the result");
     }
-    flag
+    stop_flag().clone()
 }
 
 /// A progress bar on a terminal (hidden elsewhere): `total` units, or a

@@ -63,6 +63,7 @@ fn main() -> ExitCode {
     // Usage errors (an unknown flag, a value outside a flag's range) exit
     // with status 2, as clap does; every other error with status 1.
     let cli = Cli::parse();
+    cli::install_signal_handler();
     let result = cli::use_threads(cli.threads).and_then(|()| match cli.command {
         Command::Info(args) => commands::info::run(&args),
         Command::Convert(args) => commands::convert::run(&args),

@@ -16,7 +16,8 @@ use pomdp_core::{ModelFormat, Pomdp};
 
 use crate::cli::shown;
 
-/// Held while a file is being written.
+/// Held while a file is being written; a second interrupt waits for it
+/// before it exits (see [`crate::cli::interrupt_flag`]).
 static WRITING: Mutex<()> = Mutex::new(());
 
 /// Blocks until no file is being written and holds off further writes

@@ -1200,6 +1200,10 @@ fn a_write_that_fails_keeps_the_old_file_whole() {
     assert_eq!(names, ["m.pomdp"], "a temporary file was left behind");
 }
 
+/// A solve that runs for minutes unless something stops it: HSVI on
+/// RockSample[7,8], with ten minutes.
+const LONG_SOLVE: [&str; 6] = ["solve", "gen:rocksample-7-8", "--solver", "hsvi", "--time-limit", "600"];
+
 #[test]
 fn outputs_are_checked_before_any_work() {
     let dir = scratch("early");
@@ -1215,16 +1219,7 @@ fn outputs_are_checked_before_any_work() {
     // only at the end.
     for (args, expected) in [
         (
-            vec![
-                "solve",
-                "gen:rocksample-7-8",
-                "--solver",
-                "hsvi",
-                "--time-limit",
-                "600",
-                "--out",
-                &policy,
-            ],
+            LONG_SOLVE.iter().copied().chain(["--out", &policy]).collect(),
             "does not exist",
         ),
         (
@@ -1257,6 +1252,44 @@ fn outputs_are_checked_before_any_work() {
         assert!(!err.contains("seconds") && stdout(&o).is_empty(), "{args:?}: {err}");
     }
     assert!(!missing.exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_stops_a_solve_and_keeps_its_best_policy() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let dir = scratch("sigterm");
+    let out = dir.join("p.policy");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pomdp"))
+        .args(LONG_SOLVE)
+        .args(["--json", "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The progress table's header comes once the handler is installed.
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let started = lines
+        .by_ref()
+        .map_while(Result::ok)
+        .find(|l| l.trim_start().starts_with("seconds"));
+    assert!(started.is_some(), "the solve never started");
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{:?}: {}", o.status, rest.join("\n"));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["stop_reason"], "interrupted", "{v}");
+    let policy = pomdp_solvers::read_policy(&out).expect("the policy reads back");
+    let model = pomdp_classic::rocksample::RockSampleParams::new(7, 8).build().unwrap();
+    policy.check_fits(&model).unwrap();
+    assert!(!policy.alphas.is_empty());
 }
 
 #[test]

@@ -62,7 +62,7 @@ pub struct PipelineArgs {
     #[arg(long, value_parser = count(limits::SCENES))]
     pub scenes: Option<usize>,
     /// Wall-clock budget of each offline solve, in seconds, in (0, 86400];
-    /// Ctrl-C also stops it and keeps its best policy
+    /// Ctrl-C (or SIGTERM) also stops it and keeps its best policy
     /// [default: the configuration's `solve.time_limit`, 30].
     #[arg(long, value_name = "SECONDS", value_parser = seconds_in_a_day)]
     pub time_limit: Option<Duration>,
@@ -310,7 +310,9 @@ fn write_suite(run: &SuiteRun, options: &PipelineConfig, dir: &Path, formats: &[
     for p in &run.policies {
         for ext in ["policy", "ron"] {
             let path = dir.join(format!("{}.{ext}", p.name));
-            // The writer's errors name the file.
+            // The writer's errors name the file; a second interrupt waits
+            // for the write.
+            let _no_exit_while_writing = crate::output::writing();
             write_policy(&p.policy, &path).context("cannot write the policy")?;
             files.push(path.display().to_string());
         }

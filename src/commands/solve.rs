@@ -187,7 +187,9 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     let solution = solve(solver.as_mut(), &termination, &mut [&mut table])?;
     let r = &solution.report;
     if let Some(out) = &args.out {
-        // The writer's errors name the file.
+        // The writer's errors name the file; a second interrupt waits for
+        // the write.
+        let _no_exit_while_writing = crate::output::writing();
         write_policy(&solution.policy, out).context("cannot write the policy")?;
         eprintln!("wrote {} ({} vectors)", out.display(), solution.policy.alphas.len());
     }
