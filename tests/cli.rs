@@ -336,6 +336,16 @@ fn greedy_solve_has_null_bounds_and_evaluate_rejects_misfits() {
     let o = pomdp(&["evaluate", "gen:tiger", &p]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("bad.alpha:2:5"), "{}", stderr(&o));
+    // A fitting file without a model fingerprint is evaluated, with a
+    // warning that only its sizes were checked.
+    let p = write(&dir, "fits.alpha", "0\n1.0 2.0\n");
+    let o = pomdp(&["evaluate", "gen:tiger", &p, "--episodes", "4", "--horizon", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("fits.alpha:1:1: warning: the policy records no model fingerprint"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -55,9 +55,10 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
             .assuming(bound)
             .with_context(|| format!("--bound {bound} for {}", shown(policy_path)))?;
     }
-    policy
-        .check_fits(model)
+    let unchecked = policy
+        .check_model(model, &policy_path.display().to_string())
         .with_context(|| format!("{} does not fit {}", shown(policy_path), shown(&loaded.label)))?;
+    print_warnings(&unchecked);
     let params = args.run.params(model)?;
     let lookahead = if args.lookahead {
         Some(LookaheadPolicy::new(model, policy.clone())?)
