@@ -21,6 +21,10 @@ pub const GENERATED: &[(&str, &str)] = &[
         "Tag (Pineau, Gordon, Thrun 2003), 870 states, the encoding of TagAvoid",
     ),
     (
+        "tag-ends",
+        "the same, where tagging ends the episode (zero-reward terminal states) as in the original problem and the DESPOT authors' C++ rules",
+    ),
+    (
         "rocksample-N-K",
         "RockSample[N, K] (Smith, Simmons 2004), e.g. gen:rocksample-7-8; seeded layout for non-standard sizes",
     ),
@@ -113,6 +117,11 @@ fn generate(name: &str) -> Result<Pomdp> {
     match name {
         "tiger" => Ok(pomdp_classic::tiger::TigerParams::default().build()?),
         "tag" => Ok(pomdp_classic::tag::TagParams::default().build()?),
+        "tag-ends" => Ok(pomdp_classic::tag::TagParams {
+            tagging_ends: true,
+            ..Default::default()
+        }
+        .build()?),
         _ => {
             let known: Vec<String> = GENERATED.iter().map(|(n, d)| format!("  gen:{n}  {d}")).collect();
             bail!(

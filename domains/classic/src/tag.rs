@@ -61,11 +61,21 @@ pub struct TagParams {
     /// Discount, in (0, 1].
     #[cfg_attr(feature = "cli", arg(long, default_value_t = TagParams::default().discount))]
     pub discount: f64,
+    /// Tagging ends the episode: the tagged states give reward 0 under
+    /// every action and are terminal ([`Pomdp::is_terminal`]), as in the
+    /// original problem and the DESPOT authors' C++ code, instead of
+    /// staying absorbing with -1 per move as in the TagAvoid encoding. The
+    /// optimal values of both are the same, since Catch earns 0 there.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub tagging_ends: bool,
 }
 
 impl Default for TagParams {
     fn default() -> Self {
-        Self { discount: 0.95 }
+        Self {
+            discount: 0.95,
+            tagging_ends: false,
+        }
     }
 }
 
@@ -186,6 +196,7 @@ impl Tag {
                         let (r, o) = (s / 30, s % 30);
                         match (a, o) {
                             (CATCH, TAGGED) => 0.0,
+                            (_, TAGGED) if self.tagging_ends => 0.0,
                             (CATCH, _) if r == o => 10.0,
                             (CATCH, _) => -10.0,
                             _ => -1.0,
@@ -200,7 +211,7 @@ impl Tag {
             .collect();
         let mut observations: Vec<String> = (0..CELLS).map(|c| format!("o{c}")).collect();
         observations.push("yes".into());
-        Ok(Pomdp::new(ModelParts {
+        let model = Pomdp::new(ModelParts {
             states: (0..ns).map(|s| format!("s{s}")).collect(),
             actions: ["North", "South", "East", "West", "Catch"].map(String::from).to_vec(),
             observations,
@@ -209,7 +220,12 @@ impl Tag {
             transitions,
             observation_probs,
             rewards,
-        })?)
+        })?;
+        if !self.tagging_ends {
+            return Ok(model);
+        }
+        let tagged: Vec<usize> = (0..CELLS).map(|r| index(r, TAGGED)).collect();
+        Ok(model.with_terminal_states(&tagged)?)
     }
 }
 
@@ -246,5 +262,51 @@ mod tests {
         assert_eq!(m.observation(NORTH).get(31, 29), 1.0);
         assert_eq!(m.observation(CATCH).get(31, 1), 1.0);
         assert_eq!(m.start_belief().nnz(), 841);
+    }
+
+    /// The underlying MDP's optimal values by value iteration.
+    fn mdp_values(m: &Pomdp) -> Vec<f64> {
+        let mut v = vec![0.0; m.num_states()];
+        for _ in 0..400 {
+            v = (0..m.num_states())
+                .map(|s| {
+                    (0..m.num_actions())
+                        .map(|a| {
+                            let (to, p) = m.transition(a).row(s);
+                            let next: f64 = to.iter().zip(p).map(|(&t, &p)| p * v[t as usize]).sum();
+                            m.reward(s, a) + m.discount() * next
+                        })
+                        .fold(f64::NEG_INFINITY, f64::max)
+                })
+                .collect();
+        }
+        v
+    }
+
+    #[test]
+    fn tagging_ends_marks_the_tagged_states_terminal_and_keeps_the_optimal_values() {
+        let avoid = TagParams::default().build().unwrap();
+        let ends = TagParams {
+            tagging_ends: true,
+            ..TagParams::default()
+        }
+        .build()
+        .unwrap();
+        let tagged: Vec<usize> = (0..CELLS).map(|r| 30 * r + TAGGED).collect();
+        assert_eq!(ends.terminal_states(), tagged);
+        assert!(avoid.terminal_states().is_empty());
+        for a in 0..5 {
+            for s in 0..avoid.num_states() {
+                assert_eq!(avoid.transition(a).row(s), ends.transition(a).row(s));
+                let want = if s % 30 == TAGGED { 0.0 } else { avoid.reward(s, a) };
+                assert_eq!(ends.reward(s, a), want, "state {s} action {a}");
+            }
+        }
+        assert_eq!(avoid.reward(59, NORTH), -1.0);
+        // Catch earns 0 in a tagged state, so the optimum there is 0 in
+        // both encodings and every value agrees.
+        let (va, ve) = (mdp_values(&avoid), mdp_values(&ends));
+        assert!(va.iter().zip(&ve).all(|(a, e)| (a - e).abs() < 1e-9));
+        assert!(va[31] > 9.0 && va[59] == 0.0);
     }
 }
