@@ -192,6 +192,31 @@ pub fn check_grasp_sizes(params: &GripperParams) -> Result<()> {
 /// start and end.
 const SHOWN_CHARS: usize = 120;
 
+/// `e` with the user's tokens in its context (the invalid value, the
+/// unknown flag, the suggestions) escaped and shortened as [`shown`]
+/// shows every other echo, so that a usage error stays one readable line
+/// however long or odd the token.
+pub fn shown_usage_error(mut e: clap::Error) -> clap::Error {
+    use clap::error::ContextValue;
+    let escaped: Vec<_> = e
+        .context()
+        .filter_map(|(kind, value)| match value {
+            ContextValue::String(s) => Some((kind, ContextValue::String(shown(s)))),
+            ContextValue::Strings(v) => Some((kind, ContextValue::Strings(v.iter().map(shown).collect()))),
+            ContextValue::StyledStr(s) => Some((kind, ContextValue::StyledStr(shown(s.to_string()).into()))),
+            ContextValue::StyledStrs(v) => Some((
+                kind,
+                ContextValue::StyledStrs(v.iter().map(|s| shown(s.to_string()).into()).collect()),
+            )),
+            _ => None,
+        })
+        .collect();
+    for (kind, value) in escaped {
+        e.insert(kind, value);
+    }
+    e
+}
+
 /// A user's text (a name, a path) as an error message repeats it:
 /// control characters escaped (a newline as `\n`) and, past 120
 /// characters, shortened to its start and end around `...`.

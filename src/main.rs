@@ -62,7 +62,7 @@ fn main() -> ExitCode {
     default_sigpipe();
     // Usage errors (an unknown flag, a value outside a flag's range) exit
     // with status 2, as clap does; every other error with status 1.
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().unwrap_or_else(|e| cli::shown_usage_error(e).exit());
     cli::install_signal_handler();
     let result = cli::use_threads(cli.threads).and_then(|()| match cli.command {
         Command::Info(args) => commands::info::run(&args),

@@ -7,11 +7,11 @@
 //! truncated one.
 
 use std::fs;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
 use anyhow::{Context, Result, bail};
+use pomdp_core::format::folder_of;
 use pomdp_core::{ModelFormat, Pomdp};
 
 use crate::cli::shown;
@@ -26,14 +26,6 @@ pub fn writing() -> MutexGuard<'static, ()> {
     WRITING.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// The folder a file name lies in: its parent, or `.` for a bare name.
-fn folder_of(path: &Path) -> &Path {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    }
-}
-
 /// Writes `bytes` to `path` atomically: a temporary file beside it, synced
 /// to disk, then renamed over it. The new file keeps the old one's
 /// permissions, or gets the usual ones (`0o666` less the umask) when there
@@ -41,25 +33,7 @@ fn folder_of(path: &Path) -> &Path {
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     let _guard = writing();
     let context = || format!("cannot write {}", shown(path));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut builder = tempfile::Builder::new();
-    let prefix = format!(".{name}.");
-    builder.prefix(&prefix).suffix(".tmp");
-    #[cfg(unix)]
-    let permissions = {
-        use std::os::unix::fs::PermissionsExt;
-        fs::metadata(path).map_or_else(|_| fs::Permissions::from_mode(0o666), |m| m.permissions())
-    };
-    #[cfg(unix)]
-    builder.permissions(permissions);
-    let mut temp = builder.tempfile_in(folder_of(path)).with_context(context)?;
-    temp.write_all(bytes).with_context(context)?;
-    temp.as_file().sync_all().with_context(context)?;
-    temp.persist(path).map_err(|e| e.error).with_context(context)?;
-    Ok(())
+    pomdp_core::write_atomically(path, bytes).with_context(context)
 }
 
 /// Writes a model file atomically, in the format its extension names

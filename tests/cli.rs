@@ -1342,6 +1342,20 @@ fn usage_errors_exit_2_and_file_errors_name_the_path_and_the_cause_once() {
     // Text of the user's comes back escaped.
     let o = pomdp(&["simulate", "gen:tiger", "--policy", "x\ny"]);
     assert_error(&o, "unknown policy `x\\ny`");
+    // So does a token in a usage error (exit 2): escaped and shortened.
+    let long = "9".repeat(100_000);
+    for (args, echo) in [
+        (vec!["solve", "gen:tiger", "--time-limit", "1\u{b}2"], "'1\\u{b}2'"),
+        (vec!["solve", "gen:tiger", "--bogus\n"], "'--bogus\\n'"),
+        (vec!["solve", "gen:tiger", "--time-limit", long.as_str()], "..."),
+    ] {
+        let o = pomdp(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(echo), "{args:?}: {err}");
+        assert!(err.len() < 1_000 && !err.contains('\u{b}'), "{args:?}: {err}");
+        assert!(!err.contains("--bogus\n'"), "{args:?}: {err}");
+    }
 }
 
 #[test]

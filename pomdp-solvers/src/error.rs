@@ -92,7 +92,10 @@ pub enum Error {
 
     /// Reading or writing a file failed: what the crate's own file
     /// functions ([`crate::read_policy`], [`crate::write_policy`]) report.
-    #[error("{path}: {source}")]
+    /// Displayed as the path alone; the operating system's error is its
+    /// [`source`](std::error::Error::source), so that a chain of causes
+    /// (`{:#}` of `anyhow`) shows each once.
+    #[error("{}", .path.display())]
     Io {
         /// The file being read or written.
         path: PathBuf,
@@ -199,5 +202,10 @@ mod tests {
             matches!(&e, Error::Io { path, .. } if path.ends_with("p.alpha")),
             "{e:?}"
         );
+        // Shown as the path; the OS error is the source, so that a chain
+        // of causes names each once.
+        assert_eq!(e.to_string(), absent.join("p.alpha").display().to_string());
+        let source = std::error::Error::source(&e).map(|s| s.to_string()).unwrap_or_default();
+        assert!(source.contains("os error 2"), "{source}");
     }
 }

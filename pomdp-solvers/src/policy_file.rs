@@ -1140,35 +1140,10 @@ pub fn write_policy(policy: &AlphaVectorPolicy, path: impl AsRef<Path>) -> Resul
         PolicyFormat::Sarsop => write_sarsop_policy(policy),
         PolicyFormat::Ron => write_ron_policy(policy)?,
     };
-    write_atomically(path, text.as_bytes()).map_err(|source| Error::Io {
+    pomdp_core::write_atomically(path, text.as_bytes()).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })
-}
-
-/// Writes `bytes` to `path` all at once or not at all: into a temporary
-/// file in the same folder (so that the rename stays on one file system),
-/// flushed to disk, then renamed over `path`. On any failure the temporary
-/// file is removed and what `path` held before is untouched. The file gets
-/// the permissions a new file gets (read-write for all, less the umask),
-/// not the owner-only ones of a temporary file.
-fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let folder = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".policy-").suffix(".tmp");
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    let mut file = builder.tempfile_in(folder)?;
-    std::io::Write::write_all(&mut file, bytes)?;
-    file.as_file().sync_all()?;
-    file.persist(path).map_err(|e| e.error)?;
-    Ok(())
 }
 
 #[cfg(test)]

@@ -159,6 +159,24 @@ const RUN_FILES: [&str; 7] = [
     "replay-failure.svg",
 ];
 
+/// Says on standard error which policies' episodes the simulator cut,
+/// which the table counts as not held.
+fn warn_of_simulation_failures(rows: &[PolicyRow]) {
+    for t in rows.iter().map(|r| &r.trials).filter(|t| t.simulation_failures > 0) {
+        eprintln!(
+            "warning: the simulator failed in {} of the {} episodes of `{}`; they count as not held{}",
+            t.simulation_failures,
+            t.episodes,
+            t.name,
+            if t.simulation_failures == t.episodes {
+                " (every episode: check the scene ranges and the actions of the configuration)"
+            } else {
+                ""
+            }
+        );
+    }
+}
+
 /// The results table, as Markdown.
 pub fn table(rows: &[PolicyRow]) -> String {
     let mut out = String::from(
@@ -523,6 +541,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         "report": report_path.display().to_string(),
     });
     write_file(&results, serde_json::to_string_pretty(&value)?.as_bytes())?;
+    warn_of_simulation_failures(&run.rows);
     if p.json.json {
         println!("{}", serde_json::to_string(&value)?);
     } else {

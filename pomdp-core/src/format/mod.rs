@@ -2,6 +2,7 @@
 //! by file extension; and [`by_extension`], which every crate of the toolkit
 //! uses to choose a file format from a name.
 
+mod atomic;
 pub(crate) mod footprint;
 pub mod pomdp;
 pub mod ron_file;
@@ -12,6 +13,7 @@ use std::path::Path;
 /// paths into it still resolve.
 pub use self::pomdp as pomdp_file;
 pub use self::pomdp::{Parsed, Warning, parse_pomdp, parse_pomdp_with, write_pomdp};
+pub use atomic::{folder_of, write_atomically};
 pub use ron_file::{parse_ron, parse_ron_with, write_ron};
 
 use crate::error::{Error, Result, SourcePos, UnsupportedExtension};
@@ -243,14 +245,15 @@ pub fn load_model_with(path: impl AsRef<Path>, options: &ReadOptions) -> Result<
 
 /// Writes a model file, choosing the format by extension as [`load_model`]
 /// does, with [`write_pomdp`] or [`write_ron`]; an existing file is
-/// replaced. Reading the file back gives an equal model.
+/// replaced atomically ([`write_atomically`]): a failed write leaves it as
+/// it was. Reading the file back gives an equal model.
 pub fn save_model(model: &Pomdp, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let text = match ModelFormat::from_path(path)? {
         ModelFormat::Cassandra => write_pomdp(model),
         ModelFormat::Ron => write_ron(model)?,
     };
-    std::fs::write(path, text).map_err(|source| Error::Io {
+    write_atomically(path, text.as_bytes()).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })
