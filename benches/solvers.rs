@@ -47,7 +47,7 @@ fn backup_sweeps(c: &mut Criterion) {
         let backup = PointBackup::new(&model);
         let label = format!("{name}: {} beliefs, {} vectors", beliefs.len(), alphas.len());
         group.bench_function(label, |b| {
-            b.iter(|| sweep(&backup, black_box(&beliefs), &alphas, true, &Budget::unlimited()))
+            b.iter(|| sweep(&backup, black_box(&beliefs), &alphas, true, &Budget::unlimited()).unwrap())
         });
     }
     group.finish();

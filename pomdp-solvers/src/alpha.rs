@@ -189,6 +189,17 @@ impl AlphaSet {
         &self.values[k * self.num_states..(k + 1) * self.num_states]
     }
 
+    /// The set with `c` added to every entry of every vector: every
+    /// value moves by `c` (a belief's entries sum to 1) and every choice of
+    /// vector stays.
+    pub fn shifted(&self, c: f64) -> AlphaSet {
+        let mut out = self.clone();
+        if c != 0.0 {
+            out.values.iter_mut().for_each(|x| *x += c);
+        }
+        out
+    }
+
     /// `(action, vector)` pairs, one per vector (also for vectors of no
     /// entries).
     pub fn iter(&self) -> impl Iterator<Item = (usize, &[f64])> + '_ {

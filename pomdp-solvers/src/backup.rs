@@ -9,6 +9,7 @@
 use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 
 use crate::alpha::AlphaSet;
+use crate::error::{Error, Result};
 use crate::structure::ObservationSupport;
 
 /// A backed-up vector.
@@ -65,10 +66,46 @@ impl<'m> PointBackup<'m> {
         }
     }
 
+    /// That `belief`, `gamma_set` and `scratch` fit the model and that
+    /// `gamma_set` has a vector: what [`PointBackup::backup`] checks.
+    pub fn check(&self, belief: &Belief, gamma_set: &AlphaSet, scratch: &BackupScratch<'m>) -> Result<()> {
+        let (ns, no) = (self.model.num_states(), self.model.num_observations());
+        for (what, found, expected) in [
+            ("belief", belief.dim(), ns),
+            ("alpha vectors", gamma_set.num_states(), ns),
+            ("backup scratch (states)", scratch.h.len(), ns),
+            ("backup scratch (observations)", scratch.chosen.len(), no),
+        ] {
+            if found != expected {
+                return Err(Error::Core(pomdp_core::Error::SizeMismatch {
+                    what: what.into(),
+                    expected,
+                    found,
+                }));
+            }
+        }
+        if gamma_set.is_empty() {
+            return Err(Error::InvalidParameter(pomdp_core::InvalidParameter {
+                name: "alpha vectors",
+                message: "a backup needs at least one vector to continue with".into(),
+            }));
+        }
+        Ok(())
+    }
+
     /// The backup of `gamma_set` at `belief`: the vector of the best action,
     /// each observation's continuation being the vector of `gamma_set`
-    /// best at the posterior. `gamma_set` must not be empty.
-    pub fn backup(&self, belief: &Belief, gamma_set: &AlphaSet, scratch: &mut BackupScratch<'m>) -> Backed {
+    /// best at the posterior.
+    ///
+    /// An error if the belief's, the vectors' or the scratch's sizes are
+    /// not the model's, or if `gamma_set` is empty ([`PointBackup::check`]).
+    pub fn backup(&self, belief: &Belief, gamma_set: &AlphaSet, scratch: &mut BackupScratch<'m>) -> Result<Backed> {
+        self.check(belief, gamma_set, scratch)?;
+        Ok(self.backup_checked(belief, gamma_set, scratch))
+    }
+
+    /// [`PointBackup::backup`] once [`PointBackup::check`] has passed.
+    fn backup_checked(&self, belief: &Belief, gamma_set: &AlphaSet, scratch: &mut BackupScratch<'m>) -> Backed {
         let m = self.model;
         // Observations that cannot occur from `belief` take the vector that
         // is best at `belief` itself: any choice keeps the bound valid.
@@ -124,5 +161,46 @@ impl<'m> PointBackup<'m> {
             value: belief.dot(&vector),
             vector,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pomdp_classic::tiger::TigerParams;
+
+    #[test]
+    fn a_backup_against_zero_continuations_earns_the_best_immediate_reward() {
+        let model = TigerParams::default().build().unwrap();
+        let backup = PointBackup::new(&model);
+        let mut scratch = backup.scratch();
+        let mut zero = AlphaSet::new(2);
+        zero.push(0, &[0.0, 0.0]);
+        // At the uniform belief listening (-1) beats opening a door
+        // (0.5 x -100 + 0.5 x 10 = -45).
+        let backed = backup.backup(&Belief::uniform(2), &zero, &mut scratch).unwrap();
+        let listen = model.action_index("listen").unwrap();
+        assert_eq!(backed.action, listen);
+        assert!((backed.value + 1.0).abs() < 1e-12);
+        assert_eq!(backed.vector, vec![-1.0, -1.0]);
+    }
+
+    #[test]
+    fn sizes_that_are_not_the_models_and_an_empty_set_are_errors_not_panics() {
+        let model = TigerParams::default().build().unwrap();
+        let backup = PointBackup::new(&model);
+        let mut scratch = backup.scratch();
+        let mut wide = AlphaSet::new(3);
+        wide.push(0, &[0.0, 0.0, 0.0]);
+        let e = backup.backup(&Belief::uniform(2), &wide, &mut scratch).unwrap_err();
+        assert!(e.to_string().contains("alpha vectors"), "{e}");
+        let mut fits = AlphaSet::new(2);
+        fits.push(0, &[0.0, 0.0]);
+        let e = backup.backup(&Belief::uniform(3), &fits, &mut scratch).unwrap_err();
+        assert!(e.to_string().contains("belief"), "{e}");
+        let e = backup
+            .backup(&Belief::uniform(2), &AlphaSet::new(2), &mut scratch)
+            .unwrap_err();
+        assert!(e.to_string().contains("at least one vector"), "{e}");
     }
 }

@@ -157,13 +157,17 @@ struct VectorIteration {
     discount: f64,
     done: usize,
     vectors: Vec<Vec<f64>>,
+    /// Per action, the reward bound for each step a finite-horizon run has
+    /// not planned yet ([`Horizon::unplanned_weight`]).
+    per_step: Vec<f64>,
 }
 
 impl VectorIteration {
-    /// Starts from zero for a finite horizon, else from `infinite_value(a)`
-    /// for every state (a valid bound of the right side). An undiscounted
-    /// model needs a finite horizon ([`Error::NeedsHorizon`]), and rewards
-    /// whose values stay finite ([`Error::ValueOverflow`]).
+    /// Starts from zero for a finite horizon, else from `per_step(a) / (1 -
+    /// gamma)` for every state: the value of earning `per_step(a)`, a bound
+    /// of the right side for vector `a`'s rewards, at every step. An
+    /// undiscounted model needs a finite horizon ([`Error::NeedsHorizon`]),
+    /// and rewards whose values stay finite ([`Error::ValueOverflow`]).
     fn new(
         name: &'static str,
         bound: BoundKind,
@@ -171,15 +175,17 @@ impl VectorIteration {
         start: Belief,
         horizon: Horizon,
         precision: f64,
-        infinite_value: impl Fn(usize) -> f64,
+        per_step: impl Fn(usize) -> f64,
     ) -> Result<Self> {
         horizon.require_discount(model)?;
         check_indexed_value_scale(model, horizon)?;
         let (ns, na) = (model.num_states(), model.num_actions());
-        let vectors = (0..na)
-            .map(|a| match horizon {
+        let per_step: Vec<f64> = (0..na).map(per_step).collect();
+        let vectors = per_step
+            .iter()
+            .map(|&r| match horizon {
                 Horizon::Finite(_) => vec![0.0; ns],
-                Horizon::Infinite => vec![infinite_value(a); ns],
+                Horizon::Infinite => vec![r / (1.0 - model.discount()); ns],
             })
             .collect();
         Ok(Self {
@@ -191,7 +197,23 @@ impl VectorIteration {
             discount: model.discount(),
             done: 0,
             vectors,
+            per_step,
         })
+    }
+
+    /// The vectors as bounds of the whole horizon: the iterates, plus for
+    /// a finite-horizon run cut short the per-step bound over the steps
+    /// not planned yet.
+    fn horizon_vectors(&self) -> Vec<Vec<f64>> {
+        let weight = self.horizon.unplanned_weight(self.done, self.discount);
+        self.vectors
+            .iter()
+            .zip(&self.per_step)
+            .map(|(v, r)| {
+                let c = if weight == 0.0 { 0.0 } else { weight * r };
+                v.iter().map(|x| x + c).collect()
+            })
+            .collect()
     }
 
     /// An upper bound's iteration, from `max R / (1 - gamma)` everywhere.
@@ -202,7 +224,7 @@ impl VectorIteration {
         horizon: Horizon,
         precision: f64,
     ) -> Result<Self> {
-        let top = reward_max(model) / (1.0 - model.discount());
+        let top = reward_max(model);
         Self::new(kind.name(), BoundKind::Upper, model, start, horizon, precision, |_| top)
     }
 
@@ -230,7 +252,7 @@ impl VectorIteration {
     }
 
     fn status(&self) -> Status {
-        let value = Some(max_value(&self.vectors, &self.start));
+        let value = Some(max_value(&self.horizon_vectors(), &self.start));
         let (lower, upper) = match self.bound {
             BoundKind::Lower => (value, None),
             BoundKind::Upper => (None, value),
@@ -245,7 +267,7 @@ impl VectorIteration {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new(self.name, self.bound, vectors_to_set(&self.vectors))
+        AlphaVectorPolicy::new(self.name, self.bound, vectors_to_set(&self.horizon_vectors()))
     }
 }
 
@@ -528,7 +550,6 @@ impl<'m, M: Rewards + Transitions> Blind<'m, M> {
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
-        let gamma = model.discount();
         let state = VectorIteration::new(
             SolverKind::Blind.name(),
             BoundKind::Lower,
@@ -536,7 +557,7 @@ impl<'m, M: Rewards + Transitions> Blind<'m, M> {
             start,
             horizon,
             precision,
-            |a| model.reward_column(a).iter().copied().fold(f64::INFINITY, f64::min) / (1.0 - gamma),
+            |a| model.reward_column(a).iter().copied().fold(f64::INFINITY, f64::min),
         )?;
         Ok(Self { model, state })
     }

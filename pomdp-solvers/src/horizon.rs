@@ -22,6 +22,10 @@ pub enum Horizon {
     /// Exactly this many steps, discounted by the model's discount (which
     /// may be 1). Solvers start from zero value and do one Bellman step per
     /// iteration, so the result after `H` iterations is the `H`-step value.
+    /// A run stopped after `k < H` iterations reports its `k`-step values
+    /// plus the best (upper bounds) or worst (lower bounds) reward for each
+    /// of the `H - k` steps left, so that its bounds and its policy's
+    /// values stay bounds of the `H`-step problem.
     Finite(usize),
 }
 
@@ -36,6 +40,24 @@ impl Horizon {
             })),
             Some(h) => Ok(Self::Finite(h)),
             None => Self::Infinite.require_discount(model).map(|()| Self::Infinite),
+        }
+    }
+
+    /// `sum_{t = done}^{H - 1} gamma^t`: the weight of the steps that an
+    /// `H`-step iteration which has done `done` Bellman steps (from zero)
+    /// has not planned yet. Its `done`-step values plus a per-step reward
+    /// bound times this weight bound the `H`-step values, which keeps the
+    /// bounds of a run cut short valid; 0 once all `H` are done, and for
+    /// the infinite horizon, whose iterates start from a bound already.
+    pub(crate) fn unplanned_weight(self, done: usize, discount: f64) -> f64 {
+        let Self::Finite(h) = self else { return 0.0 };
+        let left = h.saturating_sub(done);
+        if left == 0 {
+            0.0
+        } else if discount >= 1.0 {
+            left as f64
+        } else {
+            discount.powf(done as f64) * (1.0 - discount.powf(left as f64)) / (1.0 - discount)
         }
     }
 

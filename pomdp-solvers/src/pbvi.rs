@@ -34,7 +34,7 @@ use crate::error::{Error, Result};
 use crate::horizon::{Horizon, check_model_value_scale};
 use crate::point_based::{
     SETUP_SHARE, initial_lower_bound, l1_distance, optimistic_value, pessimistic_start, reference_upper_bound,
-    sample_successor, stream,
+    sample_successor, stream, worst_reward,
 };
 use crate::point_based::{max_improvement, stall_factor};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
@@ -108,6 +108,9 @@ pub struct Pbvi<'m> {
     /// stage's.
     kept: AlphaSet,
     upper: f64,
+    /// The smallest reward, the per-step bound of the steps a
+    /// finite-horizon run has not planned yet.
+    worst_reward: f64,
     sweeps: usize,
     expansions: usize,
 }
@@ -117,21 +120,28 @@ pub struct Pbvi<'m> {
 /// `keep_old` (the solvers pass it for the infinite horizon), a belief
 /// keeps its old best vector where that is worth more than the backup; a
 /// belief not backed up before `budget` ran out keeps it too.
+///
+/// An error if a belief or `alphas` does not fit the backup's model, or
+/// if `alphas` is empty ([`PointBackup::check`]).
 pub fn sweep(
     backup: &PointBackup<'_>,
     beliefs: &[Belief],
     alphas: &AlphaSet,
     keep_old: bool,
     budget: &Budget,
-) -> (AlphaSet, Vec<f64>) {
+) -> Result<(AlphaSet, Vec<f64>)> {
     let old = alphas.best_at_many(beliefs);
     let backed: Vec<Option<Backed>> = beliefs
         .par_iter()
         .map_init(
             || backup.scratch(),
-            |scratch, b| (!budget.exhausted()).then(|| backup.backup(b, alphas, scratch)),
+            |scratch, b| {
+                (!budget.exhausted())
+                    .then(|| backup.backup(b, alphas, scratch))
+                    .transpose()
+            },
         )
-        .collect();
+        .collect::<Result<_>>()?;
     let mut set = AlphaSet::new(alphas.num_states());
     for (new, old) in backed.into_iter().zip(&old) {
         match (new, old) {
@@ -148,10 +158,19 @@ pub fn sweep(
         .into_iter()
         .map(|b| b.map_or(f64::NEG_INFINITY, |x| x.1))
         .collect();
-    (set, values)
+    Ok((set, values))
 }
 
 impl<'m> Pbvi<'m> {
+    /// What the lower bound adds for the steps of a finite horizon not
+    /// planned yet ([`Horizon::unplanned_weight`]); 0 otherwise.
+    fn unplanned(&self) -> f64 {
+        let weight = self
+            .horizon
+            .unplanned_weight(self.sweeps, self.backup.model().discount());
+        if weight == 0.0 { 0.0 } else { weight * self.worst_reward }
+    }
+
     /// The solver, with its starting bounds still to compute in
     /// [`Solver::init`]: until then its lower bound is one vector of
     /// `min R / (1 - gamma)` (zero for a finite horizon) and its upper bound
@@ -196,6 +215,7 @@ impl<'m> Pbvi<'m> {
             kept: alphas.clone(),
             alphas,
             upper: optimistic_value(model, horizon),
+            worst_reward: worst_reward(model),
             sweeps: 0,
             expansions: 0,
         })
@@ -278,7 +298,12 @@ impl Solver for Pbvi<'_> {
 
     fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
         let keep_old = self.horizon == Horizon::Infinite;
-        let (alphas, values) = sweep(&self.backup, &self.beliefs, &self.alphas, keep_old, budget);
+        let (alphas, values) = sweep(&self.backup, &self.beliefs, &self.alphas, keep_old, budget)?;
+        if !keep_old && budget.exhausted() {
+            // A sweep the budget may have cut mixes `k`- and `k + 1`-step
+            // vectors, which no one count of steps describes: it is dropped.
+            return Ok(StepOutcome::Continue);
+        }
         let improvement = max_improvement(&values, &self.values);
         match self.horizon {
             Horizon::Infinite => self.kept.absorb(&alphas),
@@ -307,7 +332,7 @@ impl Solver for Pbvi<'_> {
 
     fn status(&self) -> Status {
         Status {
-            lower: Some(self.kept.value(&self.start)),
+            lower: Some(self.kept.value(&self.start) + self.unplanned()),
             upper: Some(self.upper),
             alpha_vectors: self.kept.len(),
             belief_points: self.beliefs.len(),
@@ -316,6 +341,7 @@ impl Solver for Pbvi<'_> {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.clone()).for_model(self.backup.model())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.shifted(self.unplanned()))
+            .for_model(self.backup.model())
     }
 }

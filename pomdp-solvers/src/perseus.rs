@@ -43,6 +43,7 @@ use crate::horizon::{Horizon, check_model_value_scale};
 use crate::pbvi::sweep;
 use crate::point_based::{
     SETUP_SHARE, l1_distance, optimistic_value, pessimistic_start, reference_upper_bound, sample_successor, stream,
+    worst_reward,
 };
 use crate::point_based::{max_improvement, stall_factor};
 use pomdp_core::{Check, checked};
@@ -118,6 +119,9 @@ pub struct Perseus<'m> {
     /// stage's.
     kept: AlphaSet,
     upper: f64,
+    /// The smallest reward, the per-step bound of the steps a
+    /// finite-horizon run has not planned yet.
+    worst_reward: f64,
     stages: usize,
     stalled: usize,
 }
@@ -154,6 +158,15 @@ fn sample_beliefs(model: &Pomdp, config: &PerseusParams, budget: &Budget) -> Res
 }
 
 impl<'m> Perseus<'m> {
+    /// What the lower bound adds for the steps of a finite horizon not
+    /// planned yet ([`Horizon::unplanned_weight`]); 0 otherwise.
+    fn unplanned(&self) -> f64 {
+        let weight = self
+            .horizon
+            .unplanned_weight(self.stages, self.backup.model().discount());
+        if weight == 0.0 { 0.0 } else { weight * self.worst_reward }
+    }
+
     /// The solver, with its belief set and upper bound still to build in
     /// [`Solver::init`].
     ///
@@ -198,6 +211,7 @@ impl<'m> Perseus<'m> {
             kept: alphas.clone(),
             alphas,
             upper: optimistic_value(model, horizon),
+            worst_reward: worst_reward(model),
             stages: 0,
             stalled: 0,
         })
@@ -209,7 +223,7 @@ impl<'m> Perseus<'m> {
     }
 
     /// One randomized stage.
-    fn stage(&mut self, budget: &Budget) -> (AlphaSet, Vec<f64>) {
+    fn stage(&mut self, budget: &Budget) -> Result<(AlphaSet, Vec<f64>)> {
         let mut rng = stream(self.config.seed, self.stages as u64);
         let mut scratch = self.backup.scratch();
         let n = self.beliefs.len();
@@ -225,7 +239,7 @@ impl<'m> Perseus<'m> {
                     None => break,
                 }
             } else {
-                let backed = self.backup.backup(&self.beliefs[j], &self.alphas, &mut scratch);
+                let backed = self.backup.backup(&self.beliefs[j], &self.alphas, &mut scratch)?;
                 if backed.value >= self.values[j] {
                     (backed.action, backed.vector)
                 } else {
@@ -258,7 +272,7 @@ impl<'m> Perseus<'m> {
             .into_iter()
             .map(|b| b.map_or(f64::NEG_INFINITY, |x| x.1))
             .collect();
-        (next, values)
+        Ok((next, values))
     }
 }
 
@@ -284,9 +298,14 @@ impl Solver for Perseus<'_> {
 
     fn step(&mut self, budget: &Budget) -> Result<StepOutcome> {
         let (alphas, values) = match self.horizon {
-            Horizon::Infinite => self.stage(budget),
-            Horizon::Finite(_) => sweep(&self.backup, &self.beliefs, &self.alphas, false, budget),
+            Horizon::Infinite => self.stage(budget)?,
+            Horizon::Finite(_) => sweep(&self.backup, &self.beliefs, &self.alphas, false, budget)?,
         };
+        if self.horizon != Horizon::Infinite && budget.exhausted() {
+            // A sweep the budget may have cut mixes `k`- and `k + 1`-step
+            // vectors, which no one count of steps describes: it is dropped.
+            return Ok(StepOutcome::Continue);
+        }
         let improvement = max_improvement(&values, &self.values);
         match self.horizon {
             Horizon::Infinite => self.kept.absorb(&alphas),
@@ -310,7 +329,7 @@ impl Solver for Perseus<'_> {
 
     fn status(&self) -> Status {
         Status {
-            lower: Some(self.kept.value(&self.start)),
+            lower: Some(self.kept.value(&self.start) + self.unplanned()),
             upper: Some(self.upper),
             alpha_vectors: self.kept.len(),
             belief_points: self.beliefs.len(),
@@ -319,6 +338,7 @@ impl Solver for Perseus<'_> {
     }
 
     fn policy(&self) -> AlphaVectorPolicy {
-        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.clone()).for_model(self.backup.model())
+        AlphaVectorPolicy::new(self.name(), BoundKind::Lower, self.kept.shifted(self.unplanned()))
+            .for_model(self.backup.model())
     }
 }

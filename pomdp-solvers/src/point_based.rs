@@ -29,18 +29,25 @@ pub(crate) fn pessimistic_start(model: &Pomdp, horizon: Horizon) -> AlphaSet {
     set
 }
 
-/// `max R / (1 - gamma)` (infinite for a finite horizon): the upper bound a
-/// solver reports before its set-up has computed a better one.
+/// `max R / (1 - gamma)`, or `max R sum_{t < H} gamma^t` for `H` steps: the
+/// upper bound a solver reports before its set-up has computed a better
+/// one.
 pub(crate) fn optimistic_value(model: &Pomdp, horizon: Horizon) -> f64 {
+    let rmax = (0..model.num_actions())
+        .flat_map(|a| model.reward_column(a).iter().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
     match horizon {
-        Horizon::Finite(_) => f64::INFINITY,
-        Horizon::Infinite => {
-            let rmax = (0..model.num_actions())
-                .flat_map(|a| model.reward_column(a).iter().copied())
-                .fold(f64::NEG_INFINITY, f64::max);
-            rmax / (1.0 - model.discount())
-        }
+        Horizon::Finite(_) => rmax * horizon.unplanned_weight(0, model.discount()),
+        Horizon::Infinite => rmax / (1.0 - model.discount()),
     }
+}
+
+/// The smallest reward: the per-step lower bound of the steps a
+/// finite-horizon run has not planned yet ([`Horizon::unplanned_weight`]).
+pub(crate) fn worst_reward(model: &Pomdp) -> f64 {
+    (0..model.num_actions())
+        .flat_map(|a| model.reward_column(a).iter().copied())
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The share of the time left that a point-based solver's set-up gives

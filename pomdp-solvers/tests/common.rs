@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 
+use pomdp_classic::tiger::TigerParams;
 use pomdp_core::corpus::{ReferenceBounds, corpus_dir, reference_bounds};
 use pomdp_core::{Check, Pomdp};
 use pomdp_solvers::{Solution, SolverConfig, SolverKind, Termination, TerminationRule, solve};
@@ -70,4 +71,33 @@ pub fn tiger_optimal_return(horizon: usize) -> f64 {
         value = next;
     }
     0.5 * (value[0][2] + value[1][2])
+}
+
+/// The optimal `h`-step discounted value of Tiger at the uniform belief, by
+/// dynamic programming over the beliefs listening reaches: after hearing
+/// the tiger on the left `n` times more than on the right, the belief in
+/// `tiger-left` is `1 / (1 + ((1 - q) / q)^n)`; opening a door resets it to
+/// uniform (`n = 0`). Only `|n| <= h` is reachable in `h` steps.
+pub fn tiger_finite_horizon_optimum(p: &TigerParams, h: usize) -> f64 {
+    let q = p.listen_accuracy;
+    let g = p.discount;
+    let centre = h + 1;
+    // v[centre + n] = V_t(n); the two outermost entries stay 0 and are
+    // read only by beliefs that the remaining steps cannot reach.
+    let mut v = vec![0.0; 2 * h + 3];
+    for _ in 0..h {
+        let mut next = vec![0.0; 2 * h + 3];
+        for i in 1..=2 * h + 1 {
+            let n = i as i32 - centre as i32;
+            let left = 1.0 / (1.0 + ((1.0 - q) / q).powi(n));
+            let hear_left = q * left + (1.0 - q) * (1.0 - left);
+            let listen = p.listen_reward + g * (hear_left * v[i + 1] + (1.0 - hear_left) * v[i - 1]);
+            let reset = g * v[centre];
+            let open_left = left * p.tiger_reward + (1.0 - left) * p.treasure_reward + reset;
+            let open_right = left * p.treasure_reward + (1.0 - left) * p.tiger_reward + reset;
+            next[i] = listen.max(open_left).max(open_right);
+        }
+        v = next;
+    }
+    v[centre]
 }

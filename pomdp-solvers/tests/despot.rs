@@ -19,6 +19,8 @@ use pomdp_solvers::online::despot::{
 use pomdp_solvers::online::{Despot, DespotConfig, DespotParams, Planner, PlanningAgent, StepBudget};
 use pomdp_solvers::{AlphaSet, Budget, Error, sweep};
 
+use crate::common::tiger_finite_horizon_optimum;
+
 fn params(trials: usize) -> DespotParams {
     DespotParams {
         budget: StepBudget::Simulations(trials),
@@ -55,45 +57,16 @@ where
     .unwrap()
 }
 
-/// The optimal `h`-step discounted value of Tiger at the uniform belief, by
-/// dynamic programming over the beliefs listening reaches: after hearing
-/// the tiger on the left `n` times more than on the right, the belief in
-/// `tiger-left` is `1 / (1 + ((1 - q) / q)^n)`; opening a door resets it to
-/// uniform (`n = 0`). Only `|n| <= h` is reachable in `h` steps.
-fn tiger_optimum(p: &TigerParams, h: usize) -> f64 {
-    let q = p.listen_accuracy;
-    let g = p.discount;
-    let centre = h + 1;
-    // v[centre + n] = V_t(n); the two outermost entries stay 0 and are
-    // read only by beliefs that the remaining steps cannot reach.
-    let mut v = vec![0.0; 2 * h + 3];
-    for _ in 0..h {
-        let mut next = vec![0.0; 2 * h + 3];
-        for i in 1..=2 * h + 1 {
-            let n = i as i32 - centre as i32;
-            let left = 1.0 / (1.0 + ((1.0 - q) / q).powi(n));
-            let hear_left = q * left + (1.0 - q) * (1.0 - left);
-            let listen = p.listen_reward + g * (hear_left * v[i + 1] + (1.0 - hear_left) * v[i - 1]);
-            let reset = g * v[centre];
-            let open_left = left * p.tiger_reward + (1.0 - left) * p.treasure_reward + reset;
-            let open_right = left * p.treasure_reward + (1.0 - left) * p.tiger_reward + reset;
-            next[i] = listen.max(open_left).max(open_right);
-        }
-        v = next;
-    }
-    v[centre]
-}
-
 #[test]
 fn tiger_dynamic_programme_agrees_with_the_solvers() {
     let p = TigerParams::default();
     let model = p.build().unwrap();
     // Long horizons reach the infinite-horizon optimum, 19.3714 (exact
     // incremental pruning): 0.95^400 * 110 / 0.05 < 3e-6.
-    assert!((tiger_optimum(&p, 400) - 19.3714).abs() < 1e-4);
+    assert!((tiger_finite_horizon_optimum(&p, 400) - 19.3714).abs() < 1e-4);
     // By hand: one step, listen (-1); two, listen twice (-1.95).
-    assert!((tiger_optimum(&p, 1) + 1.0).abs() < 1e-12);
-    assert!((tiger_optimum(&p, 2) + 1.95).abs() < 1e-12);
+    assert!((tiger_finite_horizon_optimum(&p, 1) + 1.0).abs() < 1e-12);
+    assert!((tiger_finite_horizon_optimum(&p, 2) + 1.95).abs() < 1e-12);
     // Point-based backups at every belief reachable in `h` steps, `h`
     // sweeps from zero: the exact `h`-step value at those beliefs.
     for h in [5, 10] {
@@ -107,9 +80,11 @@ fn tiger_dynamic_programme_agrees_with_the_solvers() {
         let mut alphas = AlphaSet::new(2);
         alphas.push(0, &[0.0, 0.0]);
         for _ in 0..h {
-            alphas = sweep(&backup, &beliefs, &alphas, false, &Budget::unlimited()).0;
+            alphas = sweep(&backup, &beliefs, &alphas, false, &Budget::unlimited())
+                .unwrap()
+                .0;
         }
-        let (dp, backed) = (tiger_optimum(&p, h), alphas.value(&model.start_belief()));
+        let (dp, backed) = (tiger_finite_horizon_optimum(&p, h), alphas.value(&model.start_belief()));
         assert!((dp - backed).abs() < 1e-9, "H={h}: {dp} by hand, {backed} by backups");
     }
 }
@@ -119,7 +94,7 @@ fn despot_reaches_the_finite_horizon_optimum_of_tiger() {
     let p = TigerParams::default();
     let model = p.build().unwrap();
     let horizon = 10;
-    let optimum = tiger_optimum(&p, horizon); // 6.6934
+    let optimum = tiger_finite_horizon_optimum(&p, horizon); // 6.6934
     let blind = BlindLowerBound::new(&model).unwrap();
     let mdp = MdpUpperBound::new(&model).unwrap();
     // 200 scenarios and 50 trials a step.

@@ -11,6 +11,7 @@ mod corpus_bounds;
 mod despot;
 mod examples;
 mod fingerprints;
+mod finite_horizon;
 mod hsvi;
 mod online;
 mod overflow;
