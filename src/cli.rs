@@ -378,6 +378,48 @@ impl PipelineProgress for Bars {
 /// Sets the global thread pool's size from `--threads` (none: rayon's
 /// default, one thread per core); clap checks the range
 /// ([`limits::THREADS`]).
+/// `--memory-budget`: a size in bytes with an optional binary suffix
+/// (`K`, `M`, `G`, `T`, each 1024 times the last; a trailing `B` or `iB` is
+/// allowed), from 1 MiB to 1 PiB.
+pub fn memory_budget(text: &str) -> Result<u64, String> {
+    let expected = || "expected a size from 1M to 1P, such as 512M or 8G".to_string();
+    let t = text.trim().to_ascii_uppercase();
+    let t = t.strip_suffix("IB").or_else(|| t.strip_suffix('B')).unwrap_or(&t);
+    let (digits, shift) = match t.chars().last() {
+        Some('K') => (&t[..t.len() - 1], 10),
+        Some('M') => (&t[..t.len() - 1], 20),
+        Some('G') => (&t[..t.len() - 1], 30),
+        Some('T') => (&t[..t.len() - 1], 40),
+        Some('P') => (&t[..t.len() - 1], 50),
+        _ => (t, 0),
+    };
+    let value: f64 = digits.trim().parse().map_err(|_| expected())?;
+    let bytes = value * (1u64 << shift) as f64;
+    if !(bytes.is_finite() && ((1u64 << 20) as f64..=(1u64 << 50) as f64).contains(&bytes)) {
+        return Err(expected());
+    }
+    Ok(bytes as u64)
+}
+
+/// The model readers' memory budget for this process (`--memory-budget`),
+/// set once before any model is read.
+static MEMORY_BUDGET: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+
+/// Sets the readers' memory budget; without the flag they keep
+/// [`pomdp_core::system_memory_budget`].
+pub fn use_memory_budget(bytes: Option<u64>) {
+    if let Some(b) = bytes {
+        let _ = MEMORY_BUDGET.set(b);
+    }
+}
+
+/// The options every model file is read with.
+pub fn read_options() -> pomdp_core::ReadOptions {
+    MEMORY_BUDGET.get().map_or_else(pomdp_core::ReadOptions::default, |&b| {
+        pomdp_core::ReadOptions::with_memory_budget(b)
+    })
+}
+
 pub fn use_threads(threads: Option<usize>) -> Result<()> {
     let Some(n) = threads else { return Ok(()) };
     rayon::ThreadPoolBuilder::new()
@@ -389,6 +431,18 @@ pub fn use_threads(threads: Option<usize>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn memory_budgets_take_binary_suffixes_within_1m_to_1p() {
+        assert_eq!(memory_budget("512M"), Ok(512 << 20));
+        assert_eq!(memory_budget("8g"), Ok(8 << 30));
+        assert_eq!(memory_budget("1.5GiB"), Ok(3 << 29));
+        assert_eq!(memory_budget("2097152"), Ok(2 << 20));
+        assert_eq!(memory_budget("1P"), Ok(1 << 50));
+        for bad in ["", "x", "0", "1K", "1048575", "2P", "-1G", "NaN", "infG", "1e400", "5Q"] {
+            assert!(memory_budget(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn seconds_are_positive_finite_and_bounded() {

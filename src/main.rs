@@ -17,6 +17,12 @@ struct Cli {
     /// 1024; by default one per core. Seeded results do not depend on it.
     #[arg(long, global = true, value_name = "N", value_parser = cli::count(cli::limits::THREADS))]
     threads: Option<usize>,
+    /// The most memory reading one model file may take, by the reader's
+    /// estimate, such as 512M or 8G (1M to 1P); a larger model is refused
+    /// before it is allocated. By default half of the memory this process
+    /// may use.
+    #[arg(long, global = true, value_name = "SIZE", value_parser = cli::memory_budget)]
+    memory_budget: Option<u64>,
     #[command(subcommand)]
     command: Command,
 }
@@ -64,6 +70,7 @@ fn main() -> ExitCode {
     // with status 2, as clap does; every other error with status 1.
     let cli = Cli::try_parse().unwrap_or_else(|e| cli::shown_usage_error(e).exit());
     cli::install_signal_handler();
+    cli::use_memory_budget(cli.memory_budget);
     let result = cli::use_threads(cli.threads).and_then(|()| match cli.command {
         Command::Info(args) => commands::info::run(&args),
         Command::Convert(args) => commands::convert::run(&args),

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use pomdp_core::{Pomdp, Warning, load_model};
+use pomdp_core::{Pomdp, Warning, load_model_with};
 
 /// A model named on the command line: a `.pomdp`/`.POMDP`/`.ron` path, or
 /// `gen:NAME` for a model generated in code.
@@ -72,7 +72,7 @@ pub fn load(spec: &str) -> Result<Loaded> {
     let (model, warnings) = match &source {
         ModelSource::File(path) => {
             // The reader's errors name the file.
-            let parsed = load_model(path).context("cannot load model")?;
+            let parsed = load_model_with(path, &crate::cli::read_options()).context("cannot load model")?;
             (parsed.model, parsed.warnings)
         }
         ModelSource::Generated(name) => (generate(name)?, Vec::new()),

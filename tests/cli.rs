@@ -1380,3 +1380,28 @@ fn pad_rates_are_checked_for_every_suite() {
         }
     }
 }
+
+#[test]
+fn memory_budget_flag_refuses_a_model_beyond_it_before_reading() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("wide.pomdp");
+    std::fs::write(
+        &model,
+        "discount: 0.95\nvalues: reward\nstates: 100000\nactions: 2\nobservations: 2\nstart: uniform\nT: * identity\nO: * uniform\nR: * : * : * : * 1\n",
+    )
+    .unwrap();
+    let path = model.to_str().unwrap();
+    // The default budget (half the memory) reads it; 1 MiB refuses it,
+    // naming the statement and the estimate.
+    let o = pomdp(&["info", path]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = pomdp(&["--memory-budget", "1M", "info", path]);
+    assert_error(&o, "wide.pomdp:3:9: the names of `states: 100000` would need about");
+    assert!(
+        stderr(&o).contains("more than the memory budget of 1.0 MiB"),
+        "{}",
+        stderr(&o)
+    );
+    let o = pomdp(&["--memory-budget", "1K", "info", path]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

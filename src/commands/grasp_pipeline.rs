@@ -711,7 +711,7 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
             );
         };
         check_replay_files(args, &[model_file, policy_file])?;
-        let model = pomdp_core::load_model(args.run.join(model_file))?.model;
+        let model = pomdp_core::load_model_with(args.run.join(model_file), &crate::cli::read_options())?.model;
         let policy = pomdp_solvers::read_policy(args.run.join(policy_file))?;
         policy.check_fits(&model)?;
         let encoder: &dyn pomdp_gripper::controllers::ObservationEncoder = if manifest.model == "position" {

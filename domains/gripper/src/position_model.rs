@@ -291,7 +291,12 @@ pub fn build_position_model(
     let actions = &config.params.actions;
     let cells: Vec<usize> = (0..grid.len()).filter(|&c| exploration.reached(c)).collect();
     if cells.is_empty() {
-        return Err(invalid("the estimate reached no cell".into()));
+        return Err(invalid(format!(
+            "the exploration reached no cell of the grid's {}: of its {} simulated actions {} failed; check the position section's offsets and the exploration's episodes",
+            grid.len(),
+            exploration.simulated,
+            exploration.failures
+        )));
     }
     let mut state_of_cell = vec![None; grid.len()];
     for (s, &c) in cells.iter().enumerate() {
