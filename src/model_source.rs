@@ -26,15 +26,19 @@ pub const GENERATED: &[(&str, &str)] = &[
     ),
     (
         "rocksample-N-K",
-        "RockSample[N, K] (Smith, Simmons 2004), e.g. gen:rocksample-7-8; seeded layout for non-standard sizes",
+        "RockSample[N, K] (Smith, Simmons 2004), e.g. gen:rocksample-7-8: the standard instance's layout and sensor for [4,4], [5,5], [5,7], [7,8] and [11,11] (as the authors' generators write them); a seeded layout and the sensor e^-d for other sizes",
     ),
     (
         "rocksample-N-K-D",
-        "RockSample[N, K] with the sensor's half-efficiency distance D, e.g. gen:rocksample-7-8-20 (the published instance)",
+        "RockSample[N, K] with the sensor's half-efficiency distance D, e.g. gen:rocksample-7-8-20",
     ),
     (
-        "rocksample-N-K-D-stay",
-        "the same, where an illegal move or sample costs -100 and leaves the rover in place instead of ending the episode (the DESPOT authors' C++ rules)",
+        "rocksample-N-K-exp",
+        "RockSample[N, K] with the sensor e^-d ([4,4]'s) whatever the size",
+    ),
+    (
+        "rocksample-...-stay",
+        "any of the three, where an illegal move or sample costs -100 and leaves the rover in place instead of ending the episode (the DESPOT authors' C++ rules), e.g. gen:rocksample-7-8-stay",
     ),
     (
         "random-S-A-O",
@@ -88,20 +92,28 @@ fn numbers(name: &str, prefix: &str, count: usize) -> Option<Vec<usize>> {
 }
 
 fn generate(name: &str) -> Result<Pomdp> {
-    if let Some(v) = numbers(name, "rocksample", 2) {
-        return Ok(pomdp_classic::rocksample::RockSampleParams::new(v[0], v[1]).build()?);
-    }
+    use pomdp_classic::rocksample::RockSampleParams;
     let (base, stay) = match name.strip_suffix("-stay") {
         Some(base) => (base, true),
         None => (name, false),
     };
-    if let Some(v) = numbers(base, "rocksample", 3) {
-        return Ok(pomdp_classic::rocksample::RockSampleParams {
-            half_efficiency_distance: Some(v[2] as f64),
-            illegal_actions_stay: stay,
-            ..pomdp_classic::rocksample::RockSampleParams::new(v[0], v[1])
-        }
-        .build()?);
+    let (base, exponential) = match base.strip_suffix("-exp") {
+        Some(base) => (base, true),
+        None => (base, false),
+    };
+    let rocksample = |v: &[usize], d0: Option<usize>| RockSampleParams {
+        half_efficiency_distance: d0.map(|d| d as f64),
+        exponential_sensor: exponential,
+        illegal_actions_stay: stay,
+        ..RockSampleParams::new(v[0], v[1])
+    };
+    if let Some(v) = numbers(base, "rocksample", 2) {
+        return Ok(rocksample(&v, None).build()?);
+    }
+    if let Some(v) = numbers(base, "rocksample", 3)
+        && !exponential
+    {
+        return Ok(rocksample(&v, Some(v[2])).build()?);
     }
     if let Some(v) = numbers(name, "random", 3) {
         let p = pomdp_classic::random::RandomParams {
@@ -159,4 +171,59 @@ pub fn check_model_output(input: Option<&str>, output: &Path) -> Result<()> {
         files = files.input(path);
     }
     files.check()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pomdp_classic::rocksample::RockSampleParams;
+
+    #[test]
+    fn rocksample_names_choose_the_sensor_and_the_rules() {
+        let build = |p: RockSampleParams| p.build().unwrap();
+        let standard = RockSampleParams::new(5, 5);
+        let cases = [
+            ("rocksample-5-5", standard.clone()),
+            (
+                "rocksample-5-5-exp",
+                RockSampleParams {
+                    exponential_sensor: true,
+                    ..standard.clone()
+                },
+            ),
+            (
+                "rocksample-5-5-9",
+                RockSampleParams {
+                    half_efficiency_distance: Some(9.0),
+                    ..standard.clone()
+                },
+            ),
+            (
+                "rocksample-5-5-exp-stay",
+                RockSampleParams {
+                    exponential_sensor: true,
+                    illegal_actions_stay: true,
+                    ..standard.clone()
+                },
+            ),
+            (
+                "rocksample-5-5-stay",
+                RockSampleParams {
+                    illegal_actions_stay: true,
+                    ..standard.clone()
+                },
+            ),
+        ];
+        for (name, params) in cases {
+            assert_eq!(generate(name).unwrap(), build(params), "{name}");
+        }
+        // The standard [5,5] is not the e^-d one.
+        assert_ne!(
+            generate("rocksample-5-5").unwrap(),
+            generate("rocksample-5-5-exp").unwrap()
+        );
+        for bad in ["rocksample-5-5-9-exp", "rocksample-5-5-stay-exp", "rocksample-5"] {
+            assert!(generate(bad).is_err(), "{bad}");
+        }
+    }
 }

@@ -13,13 +13,19 @@
 //!   was).
 //! - Sampling a rock gives +10 if it is good and -10 if it is bad, and the
 //!   rock becomes bad.
-//! - `check-i` reads rock `i` correctly with probability `(1 + e^-d) / 2`,
-//!   `d` the Euclidean distance to it. With a half-efficiency distance
-//!   `d0` ([`RockSampleParams::half_efficiency_distance`]) it is
-//!   `(1 + 2^(-d / d0)) / 2` instead, the form of Smith and Simmons's paper;
-//!   `e^-d` is the case `d0 = ln 2`. Its "bad" reading and every other
-//!   action's observation are one symbol, `none`, so that there are two
-//!   observations in all (`none`, `good`), as in the standard files.
+//! - `check-i` reads rock `i` correctly with probability `(1 + eta) / 2`,
+//!   `d` the Euclidean distance to it, with the efficiency `eta = 2^(-d /
+//!   d0)` for a half-efficiency distance `d0` (the form of Smith and
+//!   Simmons's paper) or `eta = e^-d` (the case `d0 = ln 2`). Each standard
+//!   instance has its own sensor ([`standard_sensor`]), as the authors'
+//!   generators write them (zmdp, `gen_RockSample_N_K`): `e^-d` for
+//!   `[4,4]`, `d0 = 4` for `[5,5]`, `d0 = 20` for `[5,7]` and `[7,8]`;
+//!   and `d0 = 20` for `[11,11]`, as in the DESPOT authors' C++ code.
+//!   Other sizes get `e^-d`. [`RockSampleParams::half_efficiency_distance`]
+//!   and [`RockSampleParams::exponential_sensor`] choose another. Its
+//!   "bad" reading and every other action's observation are one symbol,
+//!   `none`, so that there are two observations in all (`none`, `good`),
+//!   as in the standard files.
 //! - Discount 0.95.
 //!
 //! Sizes: `|S| = n^2 2^k + 1` (257, 801, 3201 and 12545 for `[4,4]`, `[5,5]`,
@@ -73,6 +79,52 @@ const STANDARD_LAYOUTS: [(usize, usize, &[Cell]); 5] = [
     ),
 ];
 
+/// The sensor of the `check-i` actions: a rock at distance `d` reads
+/// right with probability `(1 + eta(d)) / 2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sensor {
+    /// `eta = e^-d`, RockSample[4,4]'s.
+    Exponential,
+    /// `eta = 2^(-d / d0)` with this half-efficiency distance `d0`.
+    HalfEfficiency(f64),
+}
+
+impl Sensor {
+    /// The efficiency `eta` at distance `d`.
+    pub fn efficiency(self, d: f64) -> f64 {
+        match self {
+            Self::Exponential => (-d).exp(),
+            Self::HalfEfficiency(d0) => (-d / d0).exp2(),
+        }
+    }
+}
+
+/// The sensor of the standard instance RockSample[n, k], or `None` for a
+/// size without one. `[4,4]`, `[5,5]`, `[5,7]` and `[7,8]` are those of the
+/// RockSample authors' public generators (zmdp, `gen_RockSample_N_K`), the
+/// files the offline solvers' papers benchmark: `e^-d`, `d0 = 4`, `d0 = 20`
+/// and `d0 = 20`. `[11,11]` is the online-planning literature's (Silver &
+/// Veness 2010; Somani et al. 2013), with the DESPOT authors' C++ code's
+/// `d0 = 20`.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::rocksample::{Sensor, standard_sensor};
+///
+/// assert_eq!(standard_sensor(7, 8), Some(Sensor::HalfEfficiency(20.0)));
+/// assert_eq!(standard_sensor(4, 4), Some(Sensor::Exponential));
+/// assert_eq!(standard_sensor(6, 3), None);
+/// ```
+pub fn standard_sensor(n: usize, k: usize) -> Option<Sensor> {
+    match (n, k) {
+        (4, 4) => Some(Sensor::Exponential),
+        (5, 5) => Some(Sensor::HalfEfficiency(4.0)),
+        (5, 7) | (7, 8) | (11, 11) => Some(Sensor::HalfEfficiency(20.0)),
+        _ => None,
+    }
+}
+
 /// Parameters of RockSample.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
@@ -92,10 +144,20 @@ pub struct RockSampleParams {
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().discount))]
     pub discount: f64,
     /// The sensor's half-efficiency distance `d0`: a check at distance `d`
-    /// is right with probability `(1 + 2^(-d / d0)) / 2`. `None` is the
-    /// benchmark form `(1 + e^-d) / 2`. Must be positive and finite.
-    #[cfg_attr(feature = "cli", arg(long = "half-efficiency"))]
+    /// is right with probability `(1 + 2^(-d / d0)) / 2`. Must be positive
+    /// and finite. `None` (with `exponential_sensor` false) is the standard
+    /// instance's sensor ([`standard_sensor`]: `e^-d` for [4,4], `d0` = 4
+    /// for [5,5], 20 for [5,7], [7,8] and [11,11]), and `e^-d` for other
+    /// sizes.
+    #[cfg_attr(
+        feature = "cli",
+        arg(long = "half-efficiency", conflicts_with = "exponential_sensor")
+    )]
     pub half_efficiency_distance: Option<f64>,
+    /// The sensor `(1 + e^-d) / 2` (RockSample[4,4]'s) whatever the size,
+    /// instead of the standard instance's.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub exponential_sensor: bool,
     /// When true, a move off the north, south or west edge, or a sample
     /// where there is no rock, costs -100 and leaves the rover where it
     /// was, as in the DESPOT authors' C++ RockSample (Somani et al., NIPS
@@ -113,6 +175,7 @@ impl Default for RockSampleParams {
             seed: 0,
             discount: 0.95,
             half_efficiency_distance: None,
+            exponential_sensor: false,
             illegal_actions_stay: false,
         }
     }
@@ -125,8 +188,10 @@ const WEST: usize = 3;
 
 impl RockSampleParams {
     /// RockSample[n, k] with the other parameters at their defaults: the
-    /// standard problem for `[4,4]`, `[5,5]`, `[5,7]`, `[7,8]` and `[11,11]`, a layout drawn
-    /// with seed 0 for other sizes.
+    /// standard instance (its rock layout and its sensor,
+    /// [`standard_sensor`]) for `[4,4]`, `[5,5]`, `[5,7]`, `[7,8]` and
+    /// `[11,11]`; for other sizes a layout drawn with seed 0 and the sensor
+    /// `e^-d`.
     pub fn new(n: usize, k: usize) -> Self {
         Self {
             n,
@@ -156,6 +221,12 @@ impl RockSampleParams {
             && !(d0.is_finite() && d0 > 0.0)
         {
             return bad("half_efficiency_distance", format!("{d0} is not a positive distance"));
+        }
+        if self.half_efficiency_distance.is_some() && self.exponential_sensor {
+            return bad(
+                "exponential_sensor",
+                "a sensor is either exponential or has a half-efficiency distance, not both".into(),
+            );
         }
         if self.k > self.n * self.n {
             return bad("k", format!("{} rocks do not fit on {} cells", self.k, self.n * self.n));
@@ -223,16 +294,34 @@ impl RockSample {
         rocks
     }
 
+    /// The sensor: the half-efficiency distance if one is given, `e^-d`
+    /// if asked, else the standard instance's ([`standard_sensor`]), else
+    /// `e^-d`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::rocksample::{RockSampleParams, Sensor};
+    /// use pomdp_core::Check;
+    ///
+    /// assert_eq!(RockSampleParams::new(7, 8).check()?.sensor(), Sensor::HalfEfficiency(20.0));
+    /// let exponential = RockSampleParams { exponential_sensor: true, ..RockSampleParams::new(7, 8) };
+    /// assert_eq!(exponential.check()?.sensor(), Sensor::Exponential);
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
+    pub fn sensor(&self) -> Sensor {
+        match (self.half_efficiency_distance, self.exponential_sensor) {
+            (Some(d0), _) => Sensor::HalfEfficiency(d0),
+            (None, true) => Sensor::Exponential,
+            (None, false) => standard_sensor(self.n, self.k).unwrap_or(Sensor::Exponential),
+        }
+    }
+
     /// The probability that checking the rock at `rock` from `cell` reads
-    /// it right: `(1 + eta) / 2` with `eta = 2^(-d / d0)`, or `e^-d`
-    /// without a half-efficiency distance.
+    /// it right: `(1 + eta) / 2` for the [`RockSample::sensor`]'s `eta`.
     fn check_accuracy(&self, cell: Cell, rock: Cell) -> f64 {
         let d = ((cell.0 as f64 - rock.0 as f64).powi(2) + (cell.1 as f64 - rock.1 as f64).powi(2)).sqrt();
-        let efficiency = match self.half_efficiency_distance {
-            Some(d0) => (-d / d0).exp2(),
-            None => (-d).exp(),
-        };
-        0.5 * (1.0 + efficiency)
+        0.5 * (1.0 + self.sensor().efficiency(d))
     }
 
     /// The same problem as a simulator ([`RockSampleSim`]), with the
@@ -655,6 +744,54 @@ mod tests {
             .map(|(_, p)| p)
             .sum();
         assert!((good - eta).abs() < 1e-12, "{good} vs {eta}");
+    }
+
+    #[test]
+    fn the_generated_7_8_is_the_standard_instance() {
+        // The published structure (Smith & Simmons 2004; the authors'
+        // generator, zmdp `gen_RockSample_7_8`): 7 x 7 cells, 8 rocks,
+        // start at (0, 3) with each rock good with probability 1/2, +10 for
+        // the exit east, and the sensor 2^(-d / 20).
+        let m = RockSampleParams::new(7, 8).build().unwrap();
+        assert_eq!((m.num_states(), m.num_actions(), m.num_observations()), (12_545, 13, 2));
+        assert_eq!(m.discount(), 0.95);
+        let s = |name: &str| m.state_index(name).unwrap();
+        let a = |name: &str| m.action_index(name).unwrap();
+        let start = m.start_belief();
+        assert_eq!(start.nnz(), 256);
+        assert!(
+            start
+                .iter()
+                .all(|(st, p)| m.states().name(st).starts_with("x0y3-") && (p - 1.0 / 256.0).abs() < 1e-15)
+        );
+        assert_eq!(m.reward(s("x6y3-BBBBBBBB"), a("east")), 10.0);
+        // The rocks, in order, as the generator places them: sampling each
+        // while it alone is good earns +10.
+        for (i, (x, y)) in [(2, 0), (0, 1), (3, 1), (6, 3), (2, 4), (3, 4), (5, 5), (1, 6)]
+            .into_iter()
+            .enumerate()
+        {
+            let mut rocks = *b"BBBBBBBB";
+            rocks[i] = b'G';
+            let name = format!("x{x}y{y}-{}", std::str::from_utf8(&rocks).unwrap());
+            assert_eq!(m.reward(s(&name), a("sample")), 10.0, "rock {i}");
+        }
+        // By hand: from (0, 3), rock 0 at (2, 0) is sqrt(13) = 3.60555 away;
+        // 2^(-3.60555 / 20) = e^(-0.124959) = 0.882532, so a check reads it
+        // right with probability (1 + 0.882532) / 2 = 0.941266.
+        let good = s("x0y3-GBBBBBBB");
+        let check = a("check-0");
+        assert!((m.observation(check).get(good, 1) - 0.941266).abs() < 1e-6);
+        // Another size keeps e^-d unless asked: [6,3] at distance 1 reads
+        // right with probability (1 + e^-1) / 2.
+        let other = RockSampleParams::new(6, 3).check().unwrap();
+        assert_eq!(other.sensor(), Sensor::Exponential);
+        let both = RockSampleParams {
+            half_efficiency_distance: Some(20.0),
+            exponential_sensor: true,
+            ..RockSampleParams::new(7, 8)
+        };
+        assert!(both.build().is_err());
     }
 
     #[test]
