@@ -76,7 +76,7 @@ pub use check::Check;
 pub use error::{ECHO_CHARS, Error, InvalidParameter, Result, SourcePos, UnsupportedExtension, echo, echo_at_most};
 pub use format::{
     ModelFormat, Parsed, ReadOptions, Warning, load_model, load_model_with, parse_pomdp, parse_pomdp_with, parse_ron,
-    parse_ron_with, save_model, system_memory_budget, write_atomically, write_pomdp, write_ron,
+    parse_ron_with, save_model, system_memory_budget, write_atomically, write_atomically_with, write_pomdp, write_ron,
 };
 pub use generative::{GenerativePomdp, Step};
 pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};

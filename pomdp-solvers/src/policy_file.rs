@@ -276,13 +276,32 @@ const UNNAMED_SOLVER: &str = "file";
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn write_alpha(policy: &AlphaVectorPolicy) -> String {
-    let mut out = String::new();
+    let mut out = Vec::new();
+    // Writing into memory cannot fail, and the text is ASCII.
+    let _ = write_alpha_to(policy, &mut out);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// [`write_alpha`] into `w` as it goes, never holding the text whole.
+pub fn write_alpha_to(policy: &AlphaVectorPolicy, w: &mut dyn std::io::Write) -> std::io::Result<()> {
     for (a, v) in policy.alphas.iter() {
-        let _ = writeln!(out, "{a}");
-        let row: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
-        let _ = writeln!(out, "{}\n", row.join(" "));
+        writeln!(w, "{a}")?;
+        write_numbers(w, v)?;
+        w.write_all(b"\n\n")?;
     }
-    out
+    Ok(())
+}
+
+/// `v`'s entries, space-separated, each in the shortest form that reads
+/// back to the same `f64`.
+fn write_numbers(w: &mut dyn std::io::Write, v: &[f64]) -> std::io::Result<()> {
+    for (i, x) in v.iter().enumerate() {
+        if i > 0 {
+            w.write_all(b" ")?;
+        }
+        write!(w, "{x:?}")?;
+    }
+    Ok(())
 }
 
 /// `text` as the value of an XML attribute in double quotes: the markup
@@ -912,14 +931,23 @@ fn words_with_offsets(text: &str) -> impl Iterator<Item = (usize, &str)> {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
-    let mut out = String::from("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n");
-    let _ = write!(
-        out,
+    let mut out = Vec::new();
+    // Writing into memory cannot fail, and the text is ASCII.
+    let _ = write_sarsop_policy_to(policy, &mut out);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// [`write_sarsop_policy`] into `w` as it goes, never holding the text
+/// whole.
+pub fn write_sarsop_policy_to(policy: &AlphaVectorPolicy, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    w.write_all(b"<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n")?;
+    write!(
+        w,
         "<Policy version=\"0.1\" type=\"value\" model=\"pomdp-toolkit\" solver=\"{}\"",
         xml_attribute(&policy.solver)
-    );
+    )?;
     if policy.bound != BoundKind::Unknown {
-        let _ = write!(out, " bound=\"{}\"", policy.bound.name());
+        write!(w, " bound=\"{}\"", policy.bound.name())?;
     }
     if let Some(m) = &policy.model {
         let values = [
@@ -930,22 +958,22 @@ pub fn write_sarsop_policy(policy: &AlphaVectorPolicy) -> String {
             hex_hash::format(m.numbers),
         ];
         for (name, value) in FINGERPRINT_ATTRIBUTES.iter().zip(values) {
-            let _ = write!(out, " {name}=\"{value}\"");
+            write!(w, " {name}=\"{value}\"")?;
         }
     }
-    out.push_str(">\n");
-    let _ = writeln!(
-        out,
+    w.write_all(b">\n")?;
+    writeln!(
+        w,
         "<AlphaVector vectorLength=\"{}\" numObsValue=\"1\" numVectors=\"{}\">",
         policy.alphas.num_states(),
         policy.alphas.len()
-    );
+    )?;
     for (a, v) in policy.alphas.iter() {
-        let row: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
-        let _ = writeln!(out, "<Vector action=\"{a}\" obsValue=\"0\">{} </Vector>", row.join(" "));
+        write!(w, "<Vector action=\"{a}\" obsValue=\"0\">")?;
+        write_numbers(w, v)?;
+        w.write_all(b" </Vector>\n")?;
     }
-    out.push_str("</AlphaVector> </Policy>\n");
-    out
+    w.write_all(b"</AlphaVector> </Policy>\n")
 }
 
 /// Reads a native `.ron` policy, solver name and bound kind included;
@@ -999,8 +1027,12 @@ pub fn parse_ron_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn write_ron_policy(policy: &AlphaVectorPolicy) -> Result<String> {
-    ron::ser::to_string_pretty(policy, ron::ser::PrettyConfig::new().depth_limit(2))
-        .map_err(|e| file_error("<ron>", 1, 1, e.to_string()))
+    ron::ser::to_string_pretty(policy, ron_config()).map_err(|e| file_error("<ron>", 1, 1, e.to_string()))
+}
+
+/// The layout of `.ron` policies: one line per vector.
+fn ron_config() -> ron::ser::PrettyConfig {
+    ron::ser::PrettyConfig::new().depth_limit(2)
 }
 
 /// Reads a policy file, choosing the format by extension. A file that does
@@ -1135,12 +1167,17 @@ pub fn read_policy_for(path: impl AsRef<Path>, model: &Pomdp) -> Result<LoadedPo
 /// ```
 pub fn write_policy(policy: &AlphaVectorPolicy, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
-    let text = match PolicyFormat::from_path(path)? {
-        PolicyFormat::Alpha => write_alpha(policy),
-        PolicyFormat::Sarsop => write_sarsop_policy(policy),
-        PolicyFormat::Ron => write_ron_policy(policy)?,
-    };
-    pomdp_core::write_atomically(path, text.as_bytes()).map_err(|source| Error::Io {
+    let format = PolicyFormat::from_path(path)?;
+    // The text goes to the file as it is made: a policy of thousands of
+    // vectors over tens of thousands of states is hundreds of MB of text.
+    pomdp_core::write_atomically_with(path, |w| match format {
+        PolicyFormat::Alpha => write_alpha_to(policy, w),
+        PolicyFormat::Sarsop => write_sarsop_policy_to(policy, w),
+        PolicyFormat::Ron => ron::Options::default()
+            .to_io_writer_pretty(w, policy, ron_config())
+            .map_err(|e| std::io::Error::other(e.to_string())),
+    })
+    .map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })

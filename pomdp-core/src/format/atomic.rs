@@ -1,6 +1,5 @@
 //! Writing a file all at once or not at all.
 
-use std::io::Write as _;
 use std::path::Path;
 
 /// The folder a file name lies in: its parent, or `.` for a bare name.
@@ -38,6 +37,29 @@ pub fn folder_of(path: &Path) -> &Path {
 /// # Ok::<(), std::io::Error>(())
 /// ```
 pub fn write_atomically(path: impl AsRef<Path>, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomically_with(path, |w| w.write_all(bytes))
+}
+
+/// [`write_atomically`] for a file made by `write` as it goes, through a
+/// buffer, so that a large file is never held whole in memory. `write`'s
+/// error, or an I/O error (`E: From<std::io::Error>`), leaves `path` as it
+/// was.
+///
+/// # Examples
+///
+/// ```
+/// use std::io::Write;
+///
+/// let path = std::env::temp_dir().join(format!("write-atomically-with-{}.txt", std::process::id()));
+/// pomdp_core::write_atomically_with(&path, |w| (0..3).try_for_each(|i| writeln!(w, "line {i}")))?;
+/// assert_eq!(std::fs::read_to_string(&path)?, "line 0\nline 1\nline 2\n");
+/// std::fs::remove_file(&path)?;
+/// # Ok::<(), std::io::Error>(())
+/// ```
+pub fn write_atomically_with<E: From<std::io::Error>>(
+    path: impl AsRef<Path>,
+    write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), E>,
+) -> Result<(), E> {
     let path = path.as_ref();
     let name = path
         .file_name()
@@ -53,8 +75,10 @@ pub fn write_atomically(path: impl AsRef<Path>, bytes: &[u8]) -> std::io::Result
             std::fs::metadata(path).map_or_else(|_| std::fs::Permissions::from_mode(0o666), |m| m.permissions());
         builder.permissions(permissions);
     }
-    let mut file = builder.tempfile_in(folder_of(path))?;
-    file.write_all(bytes)?;
+    let file = builder.tempfile_in(folder_of(path))?;
+    let mut buffered = std::io::BufWriter::with_capacity(1 << 16, file);
+    write(&mut buffered)?;
+    let file = buffered.into_inner().map_err(std::io::IntoInnerError::into_error)?;
     file.as_file().sync_all()?;
     file.persist(path).map_err(|e| e.error)?;
     Ok(())

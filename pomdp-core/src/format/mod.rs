@@ -13,7 +13,7 @@ use std::path::Path;
 /// paths into it still resolve.
 pub use self::pomdp as pomdp_file;
 pub use self::pomdp::{Parsed, Warning, parse_pomdp, parse_pomdp_with, write_pomdp};
-pub use atomic::{folder_of, write_atomically};
+pub use atomic::{folder_of, write_atomically, write_atomically_with};
 pub use ron_file::{parse_ron, parse_ron_with, write_ron};
 
 use crate::error::{Error, Result, SourcePos, UnsupportedExtension};
