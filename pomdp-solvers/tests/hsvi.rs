@@ -55,23 +55,26 @@ fn tiger_bounds_bracket_the_exact_value_and_meet() {
 
 #[test]
 fn rocksample_reaches_the_reference_bounds() {
-    // REFERENCE.md, SARSOP on the same definition: [4,4] converged at
-    // 17.9245; [5,5] reached 19.2369 (upper 20.2671) in 120 s. The
-    // figures are rounded to 1e-4.
-    for (n, k, reference_lower, reference_upper) in [(4, 4, 17.9245, 17.9245), (5, 5, 19.2369, 20.2671)] {
-        let m = pomdp_classic::rocksample::RockSampleParams::new(n, k).build().unwrap();
-        let s = run(&m);
-        let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
-        assert_converged(&s);
-        // Valid bounds on both sides of SARSOP's valid bounds...
-        assert!(
-            l <= reference_upper + 1e-4 && u >= reference_lower - 1e-4,
-            "[{n},{k}]: [{l}, {u}]"
-        );
-        // ...and a lower bound that reaches SARSOP's, to the gap.
-        assert!(l >= reference_lower - 1e-3 - 1e-4, "[{n},{k}]: lower {l}");
-        assert_monotone(&s);
-    }
+    // REFERENCE.md, SARSOP on the standard instances (the authors'
+    // generators): [4,4] converged at 17.9245; [5,5] reached 19.2369
+    // (upper 20.2671) in 120 s. The figures are rounded to 1e-4.
+    let m = pomdp_classic::rocksample::RockSampleParams::new(4, 4).build().unwrap();
+    let s = run(&m);
+    let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
+    assert_converged(&s);
+    assert!(l <= 17.9245 + 1e-4 && u >= 17.9245 - 1e-4, "[4,4]: [{l}, {u}]");
+    assert!(l >= 17.9245 - 1e-3 - 1e-4, "[4,4]: lower {l}");
+    assert_monotone(&s);
+    // [5,5]'s sensor, 2^(-d/4), leaves a gap that closes slowly: after 1000
+    // trials both bounds are at least as tight as SARSOP's after 120 s.
+    let m = pomdp_classic::rocksample::RockSampleParams::new(5, 5).build().unwrap();
+    let s = run_default(SolverKind::Hsvi, &m, 1000, Some(1e-3));
+    let (l, u) = (s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap());
+    assert!(
+        l >= 19.2369 - 1e-4 && u <= 20.2671 + 1e-4 && l <= u,
+        "[5,5]: [{l}, {u}]"
+    );
+    assert_monotone(&s);
 }
 
 #[test]
