@@ -37,11 +37,12 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Writes a model file atomically, in the format its extension names
-/// (`.pomdp`/`.POMDP` or `.ron`), as [`pomdp_core::save_model`] writes it.
+/// (`.pomdp`/`.POMDP`, `.pomdpx` or `.ron`), as [`pomdp_core::save_model`] writes it.
 pub fn save_model(model: &Pomdp, path: &Path) -> Result<()> {
     let text = match ModelFormat::from_path(path)? {
         ModelFormat::Cassandra => pomdp_core::write_pomdp(model),
         ModelFormat::Ron => pomdp_core::write_ron(model)?,
+        ModelFormat::Pomdpx => pomdp_core::write_pomdpx(model),
     };
     write_file(path, text.as_bytes())
 }

@@ -113,6 +113,46 @@ fn convert_round_trips_between_formats() {
 }
 
 #[test]
+fn convert_writes_and_reads_pomdpx() {
+    let dir = scratch("pomdpx");
+    let xml = dir.join("rs.pomdpx").display().to_string();
+    let text = dir.join("rs.pomdp").display().to_string();
+    let o = pomdp(&["convert", "gen:rocksample-4-4", &xml]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&xml).unwrap().contains("<pomdpx"));
+    let o = pomdp(&["convert", &xml, &text]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = json(&pomdp(&["info", "gen:rocksample-4-4", "--json"]));
+    let b = json(&pomdp(&["info", &xml, "--json"]));
+    let c = json(&pomdp(&["info", &text, "--json"]));
+    for key in [
+        "states",
+        "actions",
+        "observations",
+        "discount",
+        "transition_nonzeros",
+        "reward_min",
+        "reward_max",
+    ] {
+        assert_eq!(a[key], b[key], "{key}");
+        assert_eq!(a[key], c[key], "{key}");
+    }
+    // A broken file: its name, line and column.
+    let bad = write(
+        &dir,
+        "bad.pomdpx",
+        "<pomdpx>\n<Discount>0.9</Discount>\n<Variable>\n<StateVar/>\n</Variable>\n</pomdpx>\n",
+    );
+    let o = pomdp(&["info", &bad]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains(&format!("{bad}:4:1: <StateVar> lacks the attribute vnamePrev")),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn simulate_listening_forever_in_tiger() {
     let v = json(&pomdp(&[
         "simulate",

@@ -6,3 +6,4 @@ mod cli;
 mod examples;
 mod generated_vs_corpus;
 mod generative;
+mod pomdpx;

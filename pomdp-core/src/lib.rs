@@ -4,7 +4,8 @@
 //! [`Pomdp`] with sparse transition matrices `Q(a)`, observation matrices
 //! `B(a)[s', o] = Pr(o | s', a)`, expected rewards `R(s, a)`, a discount and a
 //! start belief; the belief update `p' = p Q(a) B(a, o) / N`; readers and
-//! writers for Cassandra's `.POMDP` format and the native RON form; and a
+//! writers for Cassandra's `.POMDP` format, SARSOP's POMDPX and the native
+//! RON form; and a
 //! simulator that evaluates policies by Monte Carlo.
 //!
 //! ```
@@ -59,6 +60,7 @@ pub mod check;
 #[cfg(feature = "corpus")]
 pub mod corpus;
 pub mod error;
+pub mod factors;
 pub mod format;
 pub mod generative;
 pub mod model;
@@ -74,9 +76,11 @@ pub use belief::{Belief, BeliefUpdater, Updated, update_batch};
 pub use builder::{Built, PomdpBuilder};
 pub use check::Check;
 pub use error::{ECHO_CHARS, Error, InvalidParameter, Result, SourcePos, UnsupportedExtension, echo, echo_at_most};
+pub use factors::{StateFactors, StateVariable};
 pub use format::{
-    ModelFormat, Parsed, ReadOptions, Warning, load_model, load_model_with, parse_pomdp, parse_pomdp_with, parse_ron,
-    parse_ron_with, save_model, system_memory_budget, write_atomically, write_atomically_with, write_pomdp, write_ron,
+    ModelFormat, Parsed, ReadOptions, Warning, load_model, load_model_with, parse_pomdp, parse_pomdp_with,
+    parse_pomdpx, parse_pomdpx_with, parse_ron, parse_ron_with, save_model, system_memory_budget, write_atomically,
+    write_atomically_with, write_pomdp, write_pomdpx, write_ron,
 };
 pub use generative::{GenerativePomdp, Step};
 pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};

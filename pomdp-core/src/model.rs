@@ -10,6 +10,7 @@ use std::sync::Arc;
 use faer::Mat;
 
 use crate::error::{Error, InvalidParameter, Result, echo};
+use crate::factors::StateFactors;
 use crate::sparse::SparseMatrix;
 
 /// Rows of stochastic matrices and the start belief must sum to one within
@@ -258,6 +259,8 @@ pub struct Pomdp {
     rewards: Mat<f64>,
     /// Whether each state ends an episode; empty when none does.
     terminal: Vec<bool>,
+    /// The state variables whose joint value the state is, if declared.
+    factors: Option<Arc<StateFactors>>,
 }
 
 fn check_probability(what: impl FnOnce() -> String, p: f64) -> Result<()> {
@@ -459,6 +462,7 @@ impl Pomdp {
             observation_probs: share_equal(parts.observation_probs),
             rewards,
             terminal: Vec::new(),
+            factors: None,
         })
     }
 
@@ -524,6 +528,61 @@ impl Pomdp {
     /// The terminal states, in index order.
     pub fn terminal_states(&self) -> Vec<usize> {
         (0..self.terminal.len()).filter(|&s| self.terminal[s]).collect()
+    }
+
+    /// This model with its states declared the joint values of `factors`'
+    /// variables (see [`StateFactors`] for the order), some of which may be
+    /// fully observed. Nothing but the count is checked against the model:
+    /// [`StateFactors::check_split`] checks that the observations reveal
+    /// the fully observed variables. The RON form keeps the factors; the
+    /// `.POMDP` form cannot hold them. [`Error::SizeMismatch`] when the
+    /// variables' joint values are not the model's states.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::{PomdpBuilder, StateFactors, StateVariable};
+    ///
+    /// let model = PomdpBuilder::new(["a", "b"], ["stay"], ["o"])
+    ///     .transition(0, 0, 0, 1.0)
+    ///     .transition(1, 0, 1, 1.0)
+    ///     .shared_observations_from(|_| [(0, 1.0)])
+    ///     .build()?
+    ///     .model;
+    /// assert_eq!(model.observed_class(1), None);
+    /// let side = StateVariable { name: "side".into(), values: vec!["a".into(), "b".into()], fully_observed: true };
+    /// let model = model.with_state_factors(StateFactors::new(vec![side])?)?;
+    /// assert_eq!(model.observed_class(1), Some(1));
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
+    pub fn with_state_factors(mut self, factors: StateFactors) -> Result<Self> {
+        if factors.num_states() != self.num_states() {
+            return Err(Error::SizeMismatch {
+                what: "joint values of the state variables".into(),
+                expected: self.num_states(),
+                found: factors.num_states(),
+            });
+        }
+        self.factors = Some(Arc::new(factors));
+        Ok(self)
+    }
+
+    /// This model without declared state factors.
+    pub fn without_state_factors(mut self) -> Self {
+        self.factors = None;
+        self
+    }
+
+    /// The declared state variables ([`Pomdp::with_state_factors`]), if any.
+    pub fn state_factors(&self) -> Option<&StateFactors> {
+        self.factors.as_deref()
+    }
+
+    /// The joint value of the fully observed state variables in `state`
+    /// ([`StateFactors::observed_class`]), when the model declares state
+    /// variables; `None` otherwise.
+    pub fn observed_class(&self, state: usize) -> Option<u32> {
+        self.factors.as_ref().map(|f| f.observed_class(state))
     }
 
     /// The parts this model was built from (for writers and for domains that

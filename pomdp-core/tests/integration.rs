@@ -4,4 +4,5 @@ mod bad_input;
 mod belief_props;
 mod corpus;
 mod memory_budget;
+mod pomdpx;
 mod ron_models;

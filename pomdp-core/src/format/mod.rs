@@ -1,10 +1,11 @@
-//! Model files: Cassandra's `.POMDP` format and the native RON form, chosen
-//! by file extension; and [`by_extension`], which every crate of the toolkit
+//! Model files: Cassandra's `.POMDP` format, SARSOP's POMDPX (XML) and the
+//! native RON form, chosen by file extension; and [`by_extension`], which every crate of the toolkit
 //! uses to choose a file format from a name.
 
 mod atomic;
 pub(crate) mod footprint;
 pub mod pomdp;
+pub mod pomdpx;
 pub mod ron_file;
 
 use std::path::Path;
@@ -13,6 +14,7 @@ use std::path::Path;
 /// paths into it still resolve.
 pub use self::pomdp as pomdp_file;
 pub use self::pomdp::{Parsed, Warning, parse_pomdp, parse_pomdp_with, write_pomdp};
+pub use self::pomdpx::{parse_pomdpx, parse_pomdpx_with, write_pomdpx};
 pub use atomic::{folder_of, write_atomically, write_atomically_with};
 pub use ron_file::{parse_ron, parse_ron_with, write_ron};
 
@@ -132,6 +134,8 @@ pub enum ModelFormat {
     Cassandra,
     /// The native RON form (`.ron`).
     Ron,
+    /// SARSOP's factored XML format (`.pomdpx`).
+    Pomdpx,
 }
 
 impl ModelFormat {
@@ -143,6 +147,7 @@ impl ModelFormat {
             ("pomdp", Self::Cassandra),
             ("POMDP", Self::Cassandra),
             ("ron", Self::Ron),
+            ("pomdpx", Self::Pomdpx),
         ];
         by_extension(path, &choices).map_err(Error::UnsupportedExtension)
     }
@@ -196,7 +201,7 @@ fn read_text(path: &Path, budget: u64) -> Result<String> {
 
 /// Reads a model file, choosing the format by extension as
 /// [`ModelFormat::from_path`] does. The warnings are those of
-/// [`parse_pomdp`]; a RON file has none.
+/// [`parse_pomdp`] or [`parse_pomdpx`]; a RON file has none.
 ///
 /// Errors: [`Error::UnsupportedExtension`] for another extension,
 /// [`Error::Io`] if the file cannot be read, [`Error::Parse`] for a
@@ -230,8 +235,8 @@ pub fn load_model(path: impl AsRef<Path>) -> Result<Parsed> {
 
 /// [`load_model`] with `options`: a file longer than
 /// [`ReadOptions::memory_budget`], or whose model would take more memory,
-/// is refused with [`Error::MemoryBudget`] (see [`parse_pomdp_with`] and
-/// [`parse_ron_with`]).
+/// is refused with [`Error::MemoryBudget`] (see [`parse_pomdp_with`],
+/// [`parse_pomdpx_with`] and [`parse_ron_with`]).
 pub fn load_model_with(path: impl AsRef<Path>, options: &ReadOptions) -> Result<Parsed> {
     let path = path.as_ref();
     let format = ModelFormat::from_path(path)?;
@@ -240,11 +245,12 @@ pub fn load_model_with(path: impl AsRef<Path>, options: &ReadOptions) -> Result<
     match format {
         ModelFormat::Cassandra => parse_pomdp_with(&text, &name, options),
         ModelFormat::Ron => parse_ron_with(&text, &name, options),
+        ModelFormat::Pomdpx => parse_pomdpx_with(&text, &name, options),
     }
 }
 
 /// Writes a model file, choosing the format by extension as [`load_model`]
-/// does, with [`write_pomdp`] or [`write_ron`]; an existing file is
+/// does, with [`write_pomdp`], [`write_pomdpx`] or [`write_ron`]; an existing file is
 /// replaced atomically ([`write_atomically`]): a failed write leaves it as
 /// it was. Reading the file back gives an equal model.
 pub fn save_model(model: &Pomdp, path: impl AsRef<Path>) -> Result<()> {
@@ -252,6 +258,7 @@ pub fn save_model(model: &Pomdp, path: impl AsRef<Path>) -> Result<()> {
     let text = match ModelFormat::from_path(path)? {
         ModelFormat::Cassandra => write_pomdp(model),
         ModelFormat::Ron => write_ron(model)?,
+        ModelFormat::Pomdpx => write_pomdpx(model),
     };
     write_atomically(path, text.as_bytes()).map_err(|source| Error::Io {
         path: path.to_path_buf(),
@@ -269,6 +276,7 @@ mod tests {
         assert_eq!(format("a/tiger.95.POMDP"), Some(ModelFormat::Cassandra));
         assert_eq!(format("tiger.Pomdp"), Some(ModelFormat::Cassandra));
         assert_eq!(format("m.RON"), Some(ModelFormat::Ron));
+        assert_eq!(format("tiger.POMDPX"), Some(ModelFormat::Pomdpx));
         // Only the last extension counts, and a name needs one.
         assert_eq!(format("m.pomdp.txt"), None);
         assert_eq!(format("pomdp"), None);

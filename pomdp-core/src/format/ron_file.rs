@@ -17,6 +17,7 @@ mod checks;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, SourcePos, echo, echo_at_most};
+use crate::factors::StateFactors;
 use crate::format::footprint::{self, Footprint};
 use crate::format::{Parsed, ReadOptions};
 use crate::model::{ModelParts, ObservationMatrix, Pomdp};
@@ -60,6 +61,12 @@ pub struct ModelData {
     /// the file when there are none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub terminal: Vec<usize>,
+    /// The state variables whose joint value the state is
+    /// ([`Pomdp::with_state_factors`]); left out of the file when the
+    /// model declares none, so that files written before it read as they
+    /// did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state_factors: Option<StateFactors>,
 }
 
 impl From<&Pomdp> for ModelData {
@@ -89,6 +96,7 @@ impl From<&Pomdp> for ModelData {
                 .collect(),
             rewards: (0..na).map(|a| m.reward_column(a).to_vec()).collect(),
             terminal: m.terminal_states(),
+            state_factors: m.state_factors().cloned(),
         }
     }
 }
@@ -117,7 +125,7 @@ impl TryFrom<ModelData> for Pomdp {
             .into_iter()
             .map(|rows| ObservationMatrix::from_rows(&rows))
             .collect::<Result<Vec<_>>>()?;
-        Pomdp::new(ModelParts {
+        let model = Pomdp::new(ModelParts {
             states: d.states,
             actions: d.actions,
             observations: d.observations,
@@ -127,7 +135,11 @@ impl TryFrom<ModelData> for Pomdp {
             observation_probs,
             rewards: d.rewards,
         })?
-        .with_terminal_states(&d.terminal)
+        .with_terminal_states(&d.terminal)?;
+        match d.state_factors {
+            Some(factors) => model.with_state_factors(factors),
+            None => Ok(model),
+        }
     }
 }
 
