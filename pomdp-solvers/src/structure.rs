@@ -86,6 +86,20 @@ pub struct StateClasses {
     members: Vec<Vec<u32>>,
 }
 
+/// Where a [`StateClasses`] came from
+/// ([`StateClasses::declared_or_detected`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ClassOrigin {
+    /// The model's declared fully observed state variables.
+    Declared,
+    /// Detected in the flat model.
+    Detected {
+        /// Why the declared split was not taken: none declared, or the
+        /// invariant it breaks.
+        declared_refused: String,
+    },
+}
+
 /// Union-find over states with path halving.
 struct Partition {
     parent: Vec<u32>,
@@ -119,6 +133,71 @@ impl StateClasses {
             class_of: vec![0; num_states],
             local: (0..num_states as u32).collect(),
             members: vec![(0..num_states as u32).collect()],
+        }
+    }
+
+    /// The partition the model declares: one class per joint value of its
+    /// fully observed state variables
+    /// ([`pomdp_core::Pomdp::observed_class`]), numbered in the order of
+    /// their first states. It must satisfy the invariants above, which
+    /// [`pomdp_core::StateFactors::check_split`] checks; the error says why
+    /// not, or that the model declares no fully observed variable.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::{PomdpBuilder, StateFactors, StateVariable};
+    /// use pomdp_solvers::structure::StateClasses;
+    ///
+    /// // A cell seen exactly, and a coin seen not at all.
+    /// let model = PomdpBuilder::new(["l-h", "l-t", "r-h", "r-t"], ["stay"], ["saw-l", "saw-r"])
+    ///     .transitions_from(|s, _| [(s, 1.0)])
+    ///     .shared_observations_from(|s| [(s / 2, 1.0)])
+    ///     .build()?
+    ///     .model;
+    /// assert!(StateClasses::declared(&model).is_err()); // no factors declared
+    /// let var = |name: &str, values: [&str; 2], fully_observed| StateVariable {
+    ///     name: name.into(),
+    ///     values: values.map(String::from).to_vec(),
+    ///     fully_observed,
+    /// };
+    /// let factors = StateFactors::new(vec![var("cell", ["l", "r"], true), var("coin", ["h", "t"], false)])?;
+    /// let model = model.with_state_factors(factors)?;
+    /// let declared = StateClasses::declared(&model)?;
+    /// assert_eq!(declared, StateClasses::detect(&model));
+    /// assert_eq!(declared.members(1), [2, 3]);
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
+    pub fn declared(model: &pomdp_core::Pomdp) -> Result<Self, pomdp_core::Error> {
+        let no_split = || {
+            pomdp_core::Error::InvalidParameter(pomdp_core::InvalidParameter::new(
+                "state factors",
+                "the model declares no fully observed state variable",
+            ))
+        };
+        let factors = model
+            .state_factors()
+            .filter(|f| f.has_observed())
+            .ok_or_else(no_split)?;
+        factors.check_split(model)?;
+        let keys = factors.num_observed_classes();
+        Ok(Self::by_key(model.num_states(), keys, |s| {
+            factors.observed_class(s) as usize
+        }))
+    }
+
+    /// The declared partition ([`StateClasses::declared`]) where the model
+    /// has one that holds, else the detected one ([`StateClasses::detect`]),
+    /// with the reason the declared one was not taken.
+    pub fn declared_or_detected(model: &pomdp_core::Pomdp) -> (Self, ClassOrigin) {
+        match Self::declared(model) {
+            Ok(classes) => (classes, ClassOrigin::Declared),
+            Err(e) => (
+                Self::detect(model),
+                ClassOrigin::Detected {
+                    declared_refused: e.to_string(),
+                },
+            ),
         }
     }
 
@@ -167,20 +246,27 @@ impl StateClasses {
                 break;
             }
         }
+        Self::by_key(n, n, |s| part.find(s as u32) as usize)
+    }
+
+    /// The partition of `n` states by `key(s)` (below `keys`), classes
+    /// numbered in the order of their first states.
+    fn by_key(n: usize, keys: usize, mut key: impl FnMut(usize) -> usize) -> Self {
+        const NONE: u32 = u32::MAX;
         let mut class_of = vec![0u32; n];
         let mut local = vec![0u32; n];
         let mut members: Vec<Vec<u32>> = Vec::new();
-        let mut class_of_root = vec![NONE; n];
-        for s in 0..n as u32 {
-            let root = part.find(s) as usize;
-            if class_of_root[root] == NONE {
-                class_of_root[root] = members.len() as u32;
+        let mut class_of_key = vec![NONE; keys];
+        for s in 0..n {
+            let k = key(s);
+            if class_of_key[k] == NONE {
+                class_of_key[k] = members.len() as u32;
                 members.push(Vec::new());
             }
-            let c = class_of_root[root];
-            class_of[s as usize] = c;
-            local[s as usize] = members[c as usize].len() as u32;
-            members[c as usize].push(s);
+            let c = class_of_key[k];
+            class_of[s] = c;
+            local[s] = members[c as usize].len() as u32;
+            members[c as usize].push(s as u32);
         }
         Self {
             class_of,

@@ -205,3 +205,128 @@ fn a_full_tree_stops_growing_and_the_bounds_stay_valid() {
         .is_err()
     );
 }
+
+/// A rover on four cells in a row (fully observed, deterministic moves)
+/// and two rocks at cells 1 and 3 (hidden, each good or bad): `right`,
+/// `left`, `sample` (a good rock +10 and it turns bad, a bad one -10) and
+/// `check` (the nearer rock, seen right 90% of the time at its cell, 70%
+/// elsewhere). States `cell * 4 + rock1 * 2 + rock3`.
+fn factored_rover() -> Pomdp {
+    use pomdp_core::{PomdpBuilder, StateFactors, StateVariable};
+    let split = |s: usize| (s / 4, (s / 2) % 2, s % 2);
+    let join = |c: usize, r1: usize, r3: usize| c * 4 + r1 * 2 + r3;
+    let (right, left, sample, check) = (0, 1, 2, 3);
+    let states: Vec<String> = (0..16).map(|s| format!("s{s}")).collect();
+    let model = PomdpBuilder::new(states, ["right", "left", "sample", "check"], ["good", "bad", "none"])
+        .discount(0.95)
+        .start((0..4).map(|rocks| (rocks, 0.25)))
+        .transitions_from(|s, a| {
+            let (c, r1, r3) = split(s);
+            let next = match a {
+                _ if a == right => join((c + 1).min(3), r1, r3),
+                _ if a == left => join(c.saturating_sub(1), r1, r3),
+                _ if a == sample && c == 1 => join(c, 1, r3),
+                _ if a == sample && c == 3 => join(c, r1, 1),
+                _ => s,
+            };
+            [(next, 1.0)]
+        })
+        .observations_from(|a, s| {
+            let (c, r1, r3) = split(s);
+            let (rock, at) = if c <= 1 { (r1, 1) } else { (r3, 3) };
+            let right_p = if c == at { 0.9 } else { 0.7 };
+            if a == check {
+                vec![(rock, right_p), (1 - rock, 1.0 - right_p)]
+            } else {
+                vec![(2, 1.0)]
+            }
+        })
+        .rewards_from(|s, a| {
+            let (c, r1, r3) = split(s);
+            match (a == sample, c) {
+                (true, 1) => [10.0, -10.0][r1],
+                (true, 3) => [10.0, -10.0][r3],
+                (true, _) => -10.0,
+                _ => 0.0,
+            }
+        })
+        .build()
+        .unwrap()
+        .model;
+    let var = |name: &str, values: &[&str], fully_observed| StateVariable {
+        name: name.into(),
+        values: values.iter().map(|v| v.to_string()).collect(),
+        fully_observed,
+    };
+    let factors = StateFactors::new(vec![
+        var("cell", &["c0", "c1", "c2", "c3"], true),
+        var("rock1", &["good", "bad"], false),
+        var("rock3", &["good", "bad"], false),
+    ])
+    .unwrap();
+    model.with_state_factors(factors).unwrap()
+}
+
+#[test]
+fn hsvi_takes_the_declared_split_when_it_holds() {
+    use pomdp_solvers::structure::{ClassOrigin, StateClasses};
+    use pomdp_solvers::{Horizon, Hsvi, HsviParams, Solver};
+    let m = factored_rover();
+    // The declared classes are the cells, as detection finds them.
+    let declared = StateClasses::declared(&m).unwrap();
+    assert_eq!(declared.num_classes(), 4);
+    assert_eq!(declared.members(2), [8, 9, 10, 11]);
+    assert_eq!(declared, StateClasses::detect(&m));
+    // Written as POMDPX with its variables and read back: the same split.
+    let back = pomdp_core::parse_pomdpx(&pomdp_core::write_pomdpx(&m), "rover.pomdpx")
+        .unwrap()
+        .model;
+    assert_eq!(StateClasses::declared(&back).unwrap(), declared);
+    assert_eq!(back.transition(2), m.transition(2));
+
+    let termination = capped(TRIALS, Some(1e-3));
+    let mut values = Vec::new();
+    for model in [&m, &m.clone().without_state_factors()] {
+        let params = HsviParams::default().check().unwrap();
+        let mut solver = Hsvi::new(model, params, Horizon::Infinite).unwrap();
+        let s = solve(&mut solver as &mut dyn Solver, &termination, &mut []).unwrap();
+        assert_converged(&s);
+        let origin = solver.class_origin().unwrap();
+        match origin {
+            ClassOrigin::Declared => assert!(model.state_factors().is_some()),
+            ClassOrigin::Detected { declared_refused } => {
+                assert!(model.state_factors().is_none());
+                assert!(declared_refused.contains("no fully observed"), "{declared_refused}");
+            }
+        }
+        values.push((s.report.lower_bound.unwrap(), s.report.upper_bound.unwrap()));
+    }
+    for &(l, u) in &values {
+        for &(l2, u2) in &values {
+            assert!(l <= u2 + 1e-9 && l2 <= u + 1e-9, "{values:?}");
+        }
+    }
+}
+
+#[test]
+fn a_declared_split_the_observations_do_not_reveal_falls_back_to_detection() {
+    use pomdp_core::{StateFactors, StateVariable};
+    use pomdp_solvers::structure::{ClassOrigin, StateClasses};
+    // Tag (s = robot * 30 + opponent) with the robot declared fully
+    // observed: its b0 spreads over every cell, and `yes` (the opponent is
+    // here) does not say which, so the split breaks invariant (1).
+    let tag = pomdp_classic::tag::TagParams::default().build().unwrap();
+    let var = |name: &str, n: usize, fully_observed| StateVariable {
+        name: name.into(),
+        values: (0..n).map(|i| format!("v{i}")).collect(),
+        fully_observed,
+    };
+    let tag = tag
+        .with_state_factors(StateFactors::new(vec![var("robot", 29, true), var("opponent", 30, false)]).unwrap())
+        .unwrap();
+    let e = StateClasses::declared(&tag).unwrap_err().to_string();
+    assert!(e.contains("the start belief leads to states"), "{e}");
+    let (classes, origin) = StateClasses::declared_or_detected(&tag);
+    assert_eq!(classes, StateClasses::detect(&tag));
+    assert!(matches!(origin, ClassOrigin::Detected { declared_refused } if declared_refused == e));
+}

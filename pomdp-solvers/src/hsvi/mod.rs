@@ -33,9 +33,11 @@
 //!   selective deep sampling was tried with its upper-bound targets but
 //!   without its learned value predictor, and trials then ended at the
 //!   first step; it is not offered.
-//! - The observed part of the state is detected in the flat model
-//!   ([`StateClasses`]) and vectors and points are kept per class: the
-//!   MOMDP idea, without a factored input format.
+//! - The observed part of the state is taken from the model's declared
+//!   fully observed variables where they satisfy the invariants of
+//!   [`StateClasses`] (a POMDPX file's `fullyObs="true"`), else detected
+//!   in the flat model, and vectors and points are kept per class: the
+//!   MOMDP idea.
 //! - Vector pruning looks at the tree's expanded beliefs only; a leaf whose
 //!   best vector is pruned starts its lower bound over when next needed.
 
@@ -48,7 +50,7 @@ use crate::horizon::{Horizon, check_model_value_scale};
 use crate::point_based::{initial_lower_bound, optimistic_value};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Metrics, Solver, Status, StepOutcome};
-use crate::structure::StateClasses;
+use crate::structure::{ClassOrigin, StateClasses};
 
 #[cfg(test)]
 mod brute;
@@ -122,6 +124,9 @@ pub struct Hsvi<'m> {
     discount: f64,
     tree: SearchTree<'m>,
     trials: usize,
+    /// Where the state classes came from, once [`Solver::init`] has run
+    /// with `detect_structure`.
+    class_origin: Option<ClassOrigin>,
 }
 
 /// The root of the search tree.
@@ -182,7 +187,16 @@ impl<'m> Hsvi<'m> {
             discount: model.discount(),
             tree,
             trials: 0,
+            class_origin: None,
         })
+    }
+
+    /// Where the state classes came from: the model's declared fully
+    /// observed variables, or detection (with the reason the declared
+    /// split was not taken); `None` before [`Solver::init`] or with
+    /// `detect_structure` off.
+    pub fn class_origin(&self) -> Option<&ClassOrigin> {
+        self.class_origin.as_ref()
     }
 
     /// Number of state classes found in the model (1 when there is no
@@ -271,7 +285,9 @@ impl Solver for Hsvi<'_> {
             .collect();
         let lower = initial_lower_bound(model, horizon, self.config.precision, &budget.share(CORNER_SHARE))?;
         let classes = if self.config.detect_structure {
-            StateClasses::detect(model)
+            let (classes, origin) = StateClasses::declared_or_detected(model);
+            self.class_origin = Some(origin);
+            classes
         } else {
             StateClasses::single(model.num_states())
         };
@@ -284,6 +300,10 @@ impl Solver for Hsvi<'_> {
             ("trials", self.trials as f64),
             ("tree_bytes", self.tree.node_bytes() as f64),
             ("state_classes", self.tree.num_classes() as f64),
+            (
+                "declared_classes",
+                f64::from(u8::from(self.class_origin == Some(ClassOrigin::Declared))),
+            ),
         ]
     }
 
