@@ -63,8 +63,9 @@ pub struct StateFactors {
 }
 
 impl StateFactors {
-    /// Checks the variables: at least one, each with a non-empty name used
-    /// once and at least one value, its values distinct, and a product of
+    /// Checks the variables: at least one, each with a name used once and at
+    /// least one value, its values distinct, names and values non-empty and
+    /// without white space (a POMDPX file separates them by it), and a product of
     /// value counts that fits in `u32` (the flat state index).
     /// [`Error::InvalidParameter`] (`state factors`) otherwise.
     pub fn new(variables: Vec<StateVariable>) -> Result<Self> {
@@ -74,8 +75,19 @@ impl StateFactors {
         }
         let mut states: usize = 1;
         for (i, v) in variables.iter().enumerate() {
-            if v.name.is_empty() {
-                return Err(bad(format!("variable {i} has an empty name")));
+            let spaced = |n: &str| n.is_empty() || n.chars().any(char::is_whitespace);
+            if spaced(&v.name) {
+                return Err(bad(format!(
+                    "variable {i}'s name `{}` is empty or holds white space",
+                    echo(&v.name)
+                )));
+            }
+            if let Some(value) = v.values.iter().find(|value| spaced(value)) {
+                return Err(bad(format!(
+                    "variable `{}` has the value `{}`, which is empty or holds white space",
+                    echo(&v.name),
+                    echo(value)
+                )));
             }
             if variables[..i].iter().any(|w| w.name == v.name) {
                 return Err(bad(format!("variable `{}` is given twice", echo(&v.name))));
@@ -294,6 +306,10 @@ mod tests {
         assert!(message(vec![]).contains("at least one"));
         assert!(message(vec![var("a", 2, false), var("a", 2, true)]).contains("`a` is given twice"));
         assert!(message(vec![var("a", 0, false)]).contains("no values"));
+        assert!(message(vec![var("a b", 1, false)]).contains("white space"));
+        let mut spaced = var("a", 2, false);
+        spaced.values[0] = "v 0".into();
+        assert!(message(vec![spaced]).contains("`v 0`, which is empty or holds white space"));
         let mut twice = var("a", 2, false);
         twice.values[1] = "v0".into();
         assert!(message(vec![twice]).contains("value `v0` twice"));
