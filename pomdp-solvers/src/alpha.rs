@@ -4,7 +4,16 @@
 //! vectors over states, each tagged with the action that starts the plan it
 //! values. The vectors sit in one row-major buffer, so that scanning the set
 //! for the best vector at a belief walks memory in order.
+//!
+//! A set may also hold vectors *restricted* to a support, a list of states,
+//! with one common floor value everywhere else ([`AlphaSet::with_floor`]):
+//! a solver that works per class of states (HSVI on a model with a fully
+//! observed part, after Ong et al., "POMDPs for robotic tasks with mixed
+//! observability", RSS 2009) hands out its vectors that way instead of
+//! spelling each out over every state. On RockSample[7,8] a vector then
+//! takes its class's 256 entries instead of 12 545.
 
+use std::borrow::Cow;
 use std::collections::HashSet;
 
 use faer::{Accum, Mat, Par};
@@ -39,13 +48,68 @@ use crate::error::{Error, Result};
 /// after the other. Reading checks them as [`AlphaSet::from_vectors`] does:
 /// at least one state, exactly `num_states` values per action, every value
 /// finite, and no other field.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(try_from = "AlphaSetData")]
 pub struct AlphaSet {
     num_states: usize,
     actions: Vec<usize>,
-    /// Row-major: vector `k` is `values[k * num_states..(k + 1) * num_states]`.
+    /// Without `restricted`, row-major: vector `k` is
+    /// `values[k * num_states..(k + 1) * num_states]`. With it, vector `k`'s
+    /// entries over its support, `values[offsets[k]..offsets[k + 1]]`.
     values: Vec<f64>,
+    restricted: Option<Restricted>,
+}
+
+/// The supports of a set of restricted vectors.
+#[derive(Debug, Clone)]
+struct Restricted {
+    /// The value of every vector outside its support.
+    floor: f64,
+    /// State lists, each increasing.
+    supports: Vec<Box<[u32]>>,
+    /// The support of each vector.
+    support_of: Vec<u32>,
+    /// Where each vector's entries start in `values`, and the end.
+    offsets: Vec<usize>,
+    /// The support of every state, once a full vector has been pushed.
+    all_states: Option<u32>,
+}
+
+impl PartialEq for AlphaSet {
+    /// Equal when the vectors are, entry for entry and action for action,
+    /// however each set stores them.
+    fn eq(&self, other: &Self) -> bool {
+        self.num_states == other.num_states
+            && self.actions == other.actions
+            && (0..self.len()).all(|k| self.vector(k) == other.vector(k))
+    }
+}
+
+impl Serialize for AlphaSet {
+    /// The three fields of the file form, every vector spelled out over all
+    /// states (restricted vectors with the floor outside their support),
+    /// written as they are made.
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::{SerializeSeq, SerializeStruct};
+        struct Values<'a>(&'a AlphaSet);
+        impl Serialize for Values<'_> {
+            fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+                let set = self.0;
+                let mut seq = serializer.serialize_seq(Some(set.len() * set.num_states))?;
+                for k in 0..set.len() {
+                    for x in set.vector(k).iter() {
+                        seq.serialize_element(x)?;
+                    }
+                }
+                seq.end()
+            }
+        }
+        let mut st = serializer.serialize_struct("AlphaSet", 3)?;
+        st.serialize_field("num_states", &self.num_states)?;
+        st.serialize_field("actions", &self.actions)?;
+        st.serialize_field("values", &Values(self))?;
+        st.end()
+    }
 }
 
 /// An [`AlphaSet`]'s fields as a file gives them, before the checks of
@@ -101,6 +165,7 @@ impl TryFrom<AlphaSetData> for AlphaSet {
             num_states,
             actions,
             values,
+            restricted: None,
         })
     }
 }
@@ -112,7 +177,102 @@ impl AlphaSet {
             num_states,
             actions: Vec::new(),
             values: Vec::new(),
+            restricted: None,
         }
+    }
+
+    /// An empty set for restricted vectors: each pushed with
+    /// [`AlphaSet::push_restricted`] over a support of
+    /// [`AlphaSet::add_support`], and worth `floor` in every other state.
+    /// A full vector ([`AlphaSet::push`]) takes every state as its support.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::Belief;
+    /// use pomdp_solvers::AlphaSet;
+    ///
+    /// // Four states in two classes, {0, 1} and {2, 3}, and a floor of -100.
+    /// let mut set = AlphaSet::with_floor(4, -100.0);
+    /// let left = set.add_support(&[0, 1])?;
+    /// let right = set.add_support(&[2, 3])?;
+    /// set.push_restricted(0, left, &[5.0, 1.0])?;
+    /// set.push_restricted(1, right, &[2.0, 4.0])?;
+    /// assert_eq!(&*set.vector(1), &[-100.0, -100.0, 2.0, 4.0]);
+    /// // At a belief within a class, that class's vector is the best.
+    /// let b = Belief::from_dense(&[0.0, 0.0, 0.5, 0.5])?;
+    /// assert_eq!(set.best(&b), Some((1, 3.0)));
+    /// // Across both, each vector pays the floor on the other half.
+    /// let b = Belief::from_dense(&[0.5, 0.0, 0.5, 0.0])?;
+    /// assert_eq!(set.value(&b), 0.5 * 5.0 - 0.5 * 100.0);
+    /// # Ok::<(), pomdp_solvers::Error>(())
+    /// ```
+    pub fn with_floor(num_states: usize, floor: f64) -> Self {
+        Self {
+            restricted: Some(Restricted {
+                floor,
+                supports: Vec::new(),
+                support_of: Vec::new(),
+                offsets: vec![0],
+                all_states: None,
+            }),
+            ..Self::new(num_states)
+        }
+    }
+
+    /// Adds a support, increasing states below [`AlphaSet::num_states`],
+    /// to a set made by [`AlphaSet::with_floor`]; its index for
+    /// [`AlphaSet::push_restricted`]. [`Error::PolicyMismatch`] for a set
+    /// of full vectors or a list that is not increasing or names a state
+    /// the set does not have.
+    pub fn add_support(&mut self, states: &[u32]) -> Result<usize> {
+        let n = self.num_states;
+        let Some(r) = self.restricted.as_mut() else {
+            return Err(Error::PolicyMismatch(
+                "a support added to a set of full vectors (made by AlphaSet::new)".into(),
+            ));
+        };
+        if !states.windows(2).all(|w| w[0] < w[1]) || states.last().is_some_and(|&s| s as usize >= n) {
+            return Err(Error::PolicyMismatch(format!(
+                "a support must list states below {n} in increasing order"
+            )));
+        }
+        r.supports.push(states.into());
+        Ok(r.supports.len() - 1)
+    }
+
+    /// Appends a vector restricted to support `support` (from
+    /// [`AlphaSet::add_support`]): `values` gives its entries in the
+    /// support's order. [`Error::PolicyMismatch`] for a set of full
+    /// vectors, an unknown support, the wrong number of values or a value
+    /// that is not finite.
+    pub fn push_restricted(&mut self, action: usize, support: usize, values: &[f64]) -> Result<()> {
+        let Some(r) = self.restricted.as_mut() else {
+            return Err(Error::PolicyMismatch(
+                "a restricted vector pushed onto a set of full vectors (made by AlphaSet::new)".into(),
+            ));
+        };
+        let Some(states) = r.supports.get(support) else {
+            return Err(Error::PolicyMismatch(format!(
+                "support {support} does not exist: the set has {}",
+                r.supports.len()
+            )));
+        };
+        if states.len() != values.len() {
+            return Err(Error::PolicyMismatch(format!(
+                "{} values for a support of {} states",
+                values.len(),
+                states.len()
+            )));
+        }
+        if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+            return Err(Error::PolicyMismatch(format!("a vector with a non-finite entry {x}")));
+        }
+        r.support_of.push(support as u32);
+        self.values.extend_from_slice(values);
+        r.offsets.push(self.values.len());
+        self.actions.push(action);
+        Ok(())
     }
 
     /// A set from `(action, vector)` pairs; every vector must have
@@ -179,14 +339,46 @@ impl AlphaSet {
         self.actions[k]
     }
 
-    /// Vector `k`.
+    /// Vector `k` over every state: borrowed from a set of full vectors,
+    /// spelled out (the floor outside its support) for a restricted one.
     ///
     /// # Panics
     ///
     /// If `k` is not below [`AlphaSet::len`].
     #[inline]
-    pub fn vector(&self, k: usize) -> &[f64] {
+    pub fn vector(&self, k: usize) -> Cow<'_, [f64]> {
+        match &self.restricted {
+            None => Cow::Borrowed(self.dense_vector(k)),
+            Some(r) => {
+                let mut full = vec![r.floor; self.num_states];
+                let (states, values) = self.restricted_vector(r, k);
+                for (&s, &x) in states.iter().zip(values) {
+                    full[s as usize] = x;
+                }
+                Cow::Owned(full)
+            }
+        }
+    }
+
+    /// Whether the set holds restricted vectors ([`AlphaSet::with_floor`]).
+    pub fn is_restricted(&self) -> bool {
+        self.restricted.is_some()
+    }
+
+    /// Vector `k` of a set of full vectors, borrowed: the solvers' own
+    /// sets, all made by [`AlphaSet::new`].
+    #[inline]
+    pub(crate) fn dense_vector(&self, k: usize) -> &[f64] {
+        debug_assert!(self.restricted.is_none(), "a restricted set read as full vectors");
         &self.values[k * self.num_states..(k + 1) * self.num_states]
+    }
+
+    /// Vector `k`'s support and its entries there.
+    fn restricted_vector<'a>(&'a self, r: &'a Restricted, k: usize) -> (&'a [u32], &'a [f64]) {
+        (
+            &r.supports[r.support_of[k] as usize],
+            &self.values[r.offsets[k]..r.offsets[k + 1]],
+        )
     }
 
     /// The set with `c` added to every entry of every vector: every
@@ -196,13 +388,16 @@ impl AlphaSet {
         let mut out = self.clone();
         if c != 0.0 {
             out.values.iter_mut().for_each(|x| *x += c);
+            if let Some(r) = out.restricted.as_mut() {
+                r.floor += c;
+            }
         }
         out
     }
 
     /// `(action, vector)` pairs, one per vector (also for vectors of no
-    /// entries).
-    pub fn iter(&self) -> impl Iterator<Item = (usize, &[f64])> + '_ {
+    /// entries), each over every state as [`AlphaSet::vector`] gives it.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, Cow<'_, [f64]>)> + '_ {
         (0..self.len()).map(|k| (self.actions[k], self.vector(k)))
     }
 
@@ -221,8 +416,23 @@ impl AlphaSet {
             vector.len(),
             self.num_states
         );
+        if let Some(r) = self.restricted.as_mut() {
+            let all = match r.all_states {
+                Some(i) => i,
+                None => {
+                    r.supports.push((0..self.num_states as u32).collect());
+                    let i = (r.supports.len() - 1) as u32;
+                    r.all_states = Some(i);
+                    i
+                }
+            };
+            r.support_of.push(all);
+            self.values.extend_from_slice(vector);
+            r.offsets.push(self.values.len());
+        } else {
+            self.values.extend_from_slice(vector);
+        }
         self.actions.push(action);
-        self.values.extend_from_slice(vector);
     }
 
     /// Appends every vector of `other`.
@@ -236,18 +446,44 @@ impl AlphaSet {
             "a set over {} states extended with one over {}",
             other.num_states, self.num_states
         );
-        self.actions.extend_from_slice(&other.actions);
-        self.values.extend_from_slice(&other.values);
+        if self.restricted.is_none() && other.restricted.is_none() {
+            self.actions.extend_from_slice(&other.actions);
+            self.values.extend_from_slice(&other.values);
+        } else {
+            for (a, v) in other.iter() {
+                self.push(a, &v);
+            }
+        }
     }
 
     /// The best vector at `belief` and its value; the lowest index wins
     /// ties. `None` for an empty set.
     pub fn best(&self, belief: &Belief) -> Option<(usize, f64)> {
         let mut best: Option<(usize, f64)> = None;
-        for k in 0..self.len() {
-            let v = belief.dot(self.vector(k));
+        let mut consider = |k: usize, v: f64| {
             if best.is_none_or(|(_, b)| v > b) {
                 best = Some((k, v));
+            }
+        };
+        match &self.restricted {
+            None => (0..self.len()).for_each(|k| consider(k, belief.dot(self.dense_vector(k)))),
+            Some(r) => {
+                // b . alpha = sum over the support of b(s) alpha(s), plus
+                // the floor times the belief's mass off the support.
+                let mut dense = vec![0.0; self.num_states];
+                for (&s, &p) in belief.indices().iter().zip(belief.probs()) {
+                    dense[s as usize] = p;
+                }
+                for k in 0..self.len() {
+                    let (states, values) = self.restricted_vector(r, k);
+                    let (mut on, mut mass) = (0.0, 0.0);
+                    for (&s, &x) in states.iter().zip(values) {
+                        let p = dense[s as usize];
+                        on += p * x;
+                        mass += p;
+                    }
+                    consider(k, on + r.floor * (1.0 - mass).max(0.0));
+                }
             }
         }
         best
@@ -266,7 +502,7 @@ impl AlphaSet {
             .par_chunks(CHUNK)
             .flat_map_iter(|chunk| {
                 let nnz: usize = chunk.iter().map(Belief::nnz).sum();
-                if self.len() < 8 || nnz * 4 < chunk.len() * n {
+                if self.restricted.is_some() || self.len() < 8 || nnz * 4 < chunk.len() * n {
                     return chunk.iter().map(|b| self.best(b)).collect::<Vec<_>>();
                 }
                 let dense = Mat::from_fn(chunk.len(), n, |i, s| chunk[i].get(s));
@@ -303,6 +539,25 @@ impl AlphaSet {
 
     /// Keeps the vectors for which `keep(k)` holds, in order.
     pub fn retain_indices(&mut self, mut keep: impl FnMut(usize) -> bool) {
+        if let Some(r) = self.restricted.as_mut() {
+            let (mut w, mut end) = (0, 0);
+            for k in 0..self.actions.len() {
+                if keep(k) {
+                    let (start, stop) = (r.offsets[k], r.offsets[k + 1]);
+                    self.values.copy_within(start..stop, end);
+                    end += stop - start;
+                    self.actions[w] = self.actions[k];
+                    r.support_of[w] = r.support_of[k];
+                    r.offsets[w + 1] = end;
+                    w += 1;
+                }
+            }
+            self.actions.truncate(w);
+            r.support_of.truncate(w);
+            r.offsets.truncate(w + 1);
+            self.values.truncate(end);
+            return;
+        }
         let n = self.num_states;
         let mut w = 0;
         for k in 0..self.len() {
@@ -368,14 +623,14 @@ impl AlphaSet {
     pub fn absorb(&mut self, other: &AlphaSet) {
         let dominates = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x >= y);
         for (action, v) in other.iter() {
-            if (0..self.len()).any(|k| dominates(self.vector(k), v)) {
+            if (0..self.len()).any(|k| dominates(&self.vector(k), &v)) {
                 continue;
             }
-            let dominated: Vec<bool> = (0..self.len()).map(|k| dominates(v, self.vector(k))).collect();
+            let dominated: Vec<bool> = (0..self.len()).map(|k| dominates(&v, &self.vector(k))).collect();
             if dominated.contains(&true) {
                 self.retain_indices(|k| !dominated[k]);
             }
-            self.push(action, v);
+            self.push(action, &v);
         }
     }
 
@@ -395,7 +650,7 @@ impl AlphaSet {
                 }
                 let (vi, vj) = (self.vector(i), self.vector(j));
                 // Does j dominate i?
-                if vj.iter().zip(vi).all(|(a, b)| a >= b) && (j < i || vj != vi) {
+                if vj.iter().zip(vi.iter()).all(|(a, b)| a >= b) && (j < i || vj != vi) {
                     dead[i] = true;
                     break;
                 }
@@ -441,7 +696,7 @@ mod tests {
         s.prune_pointwise_dominated();
         // (0.4, 0.4) is dominated by (0.6, 0.6).
         assert_eq!(s.len(), 3);
-        assert!(s.iter().all(|(_, v)| v != [0.4, 0.4]));
+        assert!(s.iter().all(|(_, v)| *v != [0.4, 0.4]));
         let mut equal = AlphaSet::from_vectors(1, vec![(0, vec![1.0]), (1, vec![1.0])]).unwrap();
         equal.prune_pointwise_dominated();
         assert_eq!(equal.len(), 1);
@@ -469,7 +724,7 @@ mod tests {
             let (k, v) = got.unwrap();
             let (_, want) = set.best(b).unwrap();
             assert!((v - want).abs() < 1e-12);
-            assert!((b.dot(set.vector(k)) - want).abs() < 1e-12);
+            assert!((b.dot(&set.vector(k)) - want).abs() < 1e-12);
         }
     }
 
@@ -511,7 +766,95 @@ mod tests {
         let mut set = AlphaSet::new(0);
         set.push(3, &[]);
         assert_eq!(set.len(), 1);
-        assert_eq!(set.iter().collect::<Vec<_>>(), vec![(3, &[][..])]);
+        assert_eq!(
+            set.iter().map(|(a, v)| (a, v.to_vec())).collect::<Vec<_>>(),
+            vec![(3, vec![])]
+        );
+    }
+
+    /// Five states in classes {0, 1, 2} and {3, 4}, a floor of -50: two
+    /// vectors on each class and one full vector.
+    fn restricted() -> AlphaSet {
+        let mut set = AlphaSet::with_floor(5, -50.0);
+        let left = set.add_support(&[0, 1, 2]).unwrap();
+        let right = set.add_support(&[3, 4]).unwrap();
+        set.push_restricted(0, left, &[4.0, 1.0, -2.0]).unwrap();
+        set.push_restricted(1, right, &[3.0, 3.5]).unwrap();
+        set.push(2, &[-1.0, -1.0, -1.0, -1.0, -1.0]);
+        set.push_restricted(3, left, &[0.0, 2.5, 2.0]).unwrap();
+        set.push_restricted(1, right, &[6.0, -9.0]).unwrap();
+        set
+    }
+
+    /// The same vectors written out over every state.
+    fn spelled_out(set: &AlphaSet) -> AlphaSet {
+        AlphaSet::from_vectors(set.num_states(), set.iter().map(|(a, v)| (a, v.to_vec()))).unwrap()
+    }
+
+    #[test]
+    fn restricted_vectors_value_beliefs_as_their_full_form_does() {
+        let set = restricted();
+        assert_eq!(&*set.vector(1), &[-50.0, -50.0, -50.0, 3.0, 3.5]);
+        let full = spelled_out(&set);
+        assert!(set.is_restricted() && !full.is_restricted());
+        assert_eq!(set, full);
+        // Beliefs inside each class, across both, and at single states.
+        let mut beliefs: Vec<Belief> = (0..5).map(|s| Belief::point(5, s).unwrap()).collect();
+        for w in [
+            [0.2, 0.5, 0.3, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.9, 0.1],
+            [0.1, 0.1, 0.1, 0.3, 0.4],
+            [0.0, 0.5, 0.0, 0.5, 0.0],
+        ] {
+            beliefs.push(Belief::from_dense(&w).unwrap());
+        }
+        for b in &beliefs {
+            let (k, v) = set.best(b).unwrap();
+            let (k_full, v_full) = full.best(b).unwrap();
+            assert_eq!(k, k_full, "{b:?}");
+            assert!((v - v_full).abs() < 1e-12, "{v} against {v_full}");
+            assert!((b.dot(&set.vector(k)) - v).abs() < 1e-12);
+        }
+        assert_eq!(
+            set.best_at_many(&beliefs),
+            beliefs.iter().map(|b| set.best(b)).collect::<Vec<_>>()
+        );
+        // Shifting moves the floor with the entries.
+        let up = set.shifted(10.0);
+        assert_eq!(&*up.vector(1), &[-40.0, -40.0, -40.0, 13.0, 13.5]);
+    }
+
+    #[test]
+    fn restricted_sets_keep_prune_and_serialise_as_full_ones() {
+        let mut set = restricted();
+        let mut full = spelled_out(&set);
+        set.retain_indices(|k| k != 0 && k != 2);
+        full.retain_indices(|k| k != 0 && k != 2);
+        assert_eq!(set.len(), 3);
+        assert_eq!(set, full);
+        assert_eq!(set.action(1), 3);
+        // The file form is the full one, and reads back as it.
+        let text = ron::to_string(&set).unwrap();
+        assert_eq!(text, ron::to_string(&full).unwrap());
+        assert_eq!(ron::from_str::<AlphaSet>(&text).unwrap(), set);
+        let mut extended = AlphaSet::new(5);
+        extended.extend(&set);
+        assert_eq!(extended, full);
+    }
+
+    #[test]
+    fn restricted_vectors_are_checked() {
+        let mut set = AlphaSet::with_floor(4, -1.0);
+        assert!(set.add_support(&[1, 0]).is_err());
+        assert!(set.add_support(&[2, 4]).is_err());
+        let s = set.add_support(&[0, 3]).unwrap();
+        let e = set.push_restricted(0, s, &[1.0]).unwrap_err();
+        assert!(e.to_string().contains("1 values for a support of 2 states"), "{e}");
+        assert!(set.push_restricted(0, s, &[1.0, f64::NAN]).is_err());
+        assert!(set.push_restricted(0, 7, &[1.0, 2.0]).is_err());
+        assert!(AlphaSet::new(4).add_support(&[0]).is_err());
+        assert!(AlphaSet::new(4).push_restricted(0, 0, &[0.0]).is_err());
+        assert!(set.is_empty());
     }
 
     #[test]

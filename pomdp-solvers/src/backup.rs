@@ -133,7 +133,7 @@ impl<'m> PointBackup<'m> {
         let a = best_action;
         scratch.h.fill(0.0);
         for (o, &k) in scratch.best_chosen.iter().enumerate() {
-            let alpha = gamma_set.vector(k);
+            let alpha = gamma_set.dense_vector(k);
             for &(s2, p) in self.support.by_observation(a, o) {
                 scratch.h[s2 as usize] += p * alpha[s2 as usize];
             }

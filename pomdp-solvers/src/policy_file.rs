@@ -137,7 +137,7 @@ fn file_error(file: &str, line: usize, column: usize, message: impl Into<String>
 /// let text = "0\n-81.5975 3.01448\n\n1\n3.01448 -81.5975\n";
 /// let policy = parse_alpha(text, "tiger.alpha")?;
 /// assert_eq!(policy.alphas.len(), 2);
-/// assert_eq!((policy.alphas.action(1), policy.alphas.vector(1)), (1, &[3.01448, -81.5975][..]));
+/// assert_eq!((policy.alphas.action(1), &*policy.alphas.vector(1)), (1, &[3.01448, -81.5975][..]));
 /// // Written back, the text reads as the same policy.
 /// assert_eq!(parse_alpha(&write_alpha(&policy), "again.alpha")?, policy);
 /// // A bad entry is an error at its line and column.
@@ -286,7 +286,7 @@ pub fn write_alpha(policy: &AlphaVectorPolicy) -> String {
 pub fn write_alpha_to(policy: &AlphaVectorPolicy, w: &mut dyn std::io::Write) -> std::io::Result<()> {
     for (a, v) in policy.alphas.iter() {
         writeln!(w, "{a}")?;
-        write_numbers(w, v)?;
+        write_numbers(w, &v)?;
         w.write_all(b"\n\n")?;
     }
     Ok(())
@@ -970,7 +970,7 @@ pub fn write_sarsop_policy_to(policy: &AlphaVectorPolicy, w: &mut dyn std::io::W
     )?;
     for (a, v) in policy.alphas.iter() {
         write!(w, "<Vector action=\"{a}\" obsValue=\"0\">")?;
-        write_numbers(w, v)?;
+        write_numbers(w, &v)?;
         w.write_all(b" </Vector>\n")?;
     }
     w.write_all(b"</AlphaVector> </Policy>\n")
@@ -1232,7 +1232,7 @@ mod tests {
         assert_eq!((p.solver.as_str(), p.bound), ("file", BoundKind::Unknown));
         assert_eq!(p.alphas.len(), 2);
         assert_eq!(p.alphas.action(1), 1);
-        assert_eq!(p.alphas.vector(0), &[-81.5975, 3.01448]);
+        assert_eq!(&*p.alphas.vector(0), &[-81.5975, 3.01448]);
     }
 
     #[test]

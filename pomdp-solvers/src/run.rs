@@ -296,7 +296,11 @@ pub struct SolveReport {
     pub upper_points: usize,
     /// The solver's own figures at the end.
     pub metrics: Metrics,
-    /// Progress after the set-up and after every iteration.
+    /// Progress after the set-up, after every iteration that moved a
+    /// bound, and after the last iteration: a curve of the bounds over
+    /// time without the runs of iterations that left both as they were
+    /// (a tree search at its memory may make millions of those), so the
+    /// first time each bound reached a value is always in it.
     pub history: Vec<Progress>,
 }
 
@@ -364,6 +368,7 @@ pub fn solve(
         o.observe_init(&init);
     }
     let mut history = vec![init];
+    let mut unrecorded: Option<Progress> = None;
     let mut iteration = 0;
     let reason = loop {
         if budget.interrupted() {
@@ -383,7 +388,16 @@ pub fn solve(
             o.observe_iter(&progress);
         }
         let gap = progress.gap();
-        history.push(progress);
+        let moved = history.last().is_none_or(|last: &Progress| {
+            let same = |x: Option<f64>, y: Option<f64>| x.map(f64::to_bits) == y.map(f64::to_bits);
+            !(same(last.status.lower, progress.status.lower) && same(last.status.upper, progress.status.upper))
+        });
+        if moved {
+            history.push(progress);
+            unrecorded = None;
+        } else {
+            unrecorded = Some(progress);
+        }
         if outcome == StepOutcome::Converged {
             break StopReason::Converged;
         }
@@ -393,6 +407,7 @@ pub fn solve(
             break StopReason::TargetGap;
         }
     };
+    history.extend(unrecorded);
     let status = solver.status();
     let policy = solver.policy();
     if let Some((k, s, value)) = first_non_finite(&policy.alphas) {
@@ -463,6 +478,8 @@ mod tests {
         interrupt_at: Option<(usize, Arc<AtomicBool>)>,
         init_runs: usize,
         sleep: Duration,
+        /// The gap halves on every iteration that is a multiple of this.
+        halve_every: usize,
     }
 
     impl Halving {
@@ -474,6 +491,7 @@ mod tests {
                 interrupt_at: None,
                 init_runs: 0,
                 sleep: Duration::ZERO,
+                halve_every: 1,
             }
         }
     }
@@ -492,7 +510,9 @@ mod tests {
         fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
             std::thread::sleep(self.sleep);
             self.iterations += 1;
-            self.gap /= 2.0;
+            if self.iterations.is_multiple_of(self.halve_every) {
+                self.gap /= 2.0;
+            }
             if let Some((at, flag)) = &self.interrupt_at
                 && self.iterations == *at
             {
@@ -625,6 +645,23 @@ mod tests {
         let rule = termination.check().unwrap();
         let report = solve(solver, &rule, &mut [&mut log]).unwrap().report;
         (report, log.0)
+    }
+
+    #[test]
+    fn the_history_keeps_the_iterations_that_moved_a_bound_and_the_last() {
+        let mut s = Halving::new(100);
+        s.halve_every = 3;
+        let termination = Termination {
+            max_iterations: Some(10),
+            ..Termination::default()
+        };
+        let (r, log) = run(&mut s, termination);
+        // Observers still see every iteration.
+        assert_eq!(log.iter().filter(|l| l.starts_with("iter")).count(), 10);
+        let kept: Vec<usize> = r.history.iter().map(|p| p.iteration).collect();
+        assert_eq!(kept, [0, 3, 6, 9, 10]);
+        assert_eq!(r.history[3].gap(), Some(0.25));
+        assert_eq!(r.history[4].gap(), Some(0.25));
     }
 
     #[test]

@@ -151,7 +151,7 @@ fn files_without_a_fingerprint_read_with_a_warning() {
         std::fs::write(&path, text).unwrap();
         let loaded = read_policy_for(&path, &model).unwrap();
         assert_eq!(loaded.policy.model, None, "{name}");
-        assert_eq!(loaded.policy.alphas.vector(0), &[-20.0, -20.0], "{name}");
+        assert_eq!(&*loaded.policy.alphas.vector(0), &[-20.0, -20.0], "{name}");
         assert_eq!(loaded.warnings.len(), 1, "{name}");
         let warning = loaded.warnings[0].to_string();
         assert!(

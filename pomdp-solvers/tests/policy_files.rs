@@ -246,7 +246,7 @@ fn a_sarsop_policy_is_checked_against_its_declared_shape() {
         "p.policy",
     )
     .unwrap();
-    assert_eq!(good.alphas.vector(1), &[3.0, 4.0]);
+    assert_eq!(&*good.alphas.vector(1), &[3.0, 4.0]);
     // The count of vectors, at the <AlphaVector> that declares it.
     let (pos, message) = read(policy("vectorLength=\"2\" numVectors=\"3\"", two));
     assert_eq!((pos.line, pos.column), (3, 1));
@@ -357,8 +357,8 @@ fn sarsop_sparse_vectors_read_as_dense_ones() {
         <Vector action=\"0\" obsValue=\"0\">1 2 3 </Vector>\n</AlphaVector> </Policy>\n";
     let p = parse_sarsop_policy(text, "sparse.policy").unwrap();
     assert_eq!(p.alphas.len(), 2);
-    assert_eq!((p.alphas.action(0), p.alphas.vector(0)), (1, &[1.5, 0.0, -4.5][..]));
-    assert_eq!((p.alphas.action(1), p.alphas.vector(1)), (0, &[1.0, 2.0, 3.0][..]));
+    assert_eq!((p.alphas.action(0), &*p.alphas.vector(0)), (1, &[1.5, 0.0, -4.5][..]));
+    assert_eq!((p.alphas.action(1), &*p.alphas.vector(1)), (0, &[1.0, 2.0, 3.0][..]));
     let sparse = |entries: &str| {
         let text = text.replace("<Entry>2 -4.5</Entry><Entry>0 1.5</Entry>", entries);
         file_error(parse_sarsop_policy(&text, "sparse.policy")).1

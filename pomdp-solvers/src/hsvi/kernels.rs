@@ -98,7 +98,7 @@ pub(super) fn best_vector(set: &AlphaSet, from: usize, positions: &[u32], probs:
         return with_scattered(width, positions, probs.iter().copied(), |dense| {
             let mut best: Option<(u32, f64)> = None;
             for k in from..set.len() {
-                let value = dense_dot(set.vector(k), &dense[..width]);
+                let value = dense_dot(set.dense_vector(k), &dense[..width]);
                 if best.is_none_or(|(_, b)| value > b) {
                     best = Some((k as u32, value));
                 }
@@ -108,7 +108,7 @@ pub(super) fn best_vector(set: &AlphaSet, from: usize, positions: &[u32], probs:
     }
     let mut best: Option<(u32, f64)> = None;
     for k in from..set.len() {
-        let value = gather_dot(positions, probs, set.vector(k));
+        let value = gather_dot(positions, probs, set.dense_vector(k));
         if best.is_none_or(|(_, b)| value > b) {
             best = Some((k as u32, value));
         }
@@ -226,7 +226,7 @@ mod tests {
             set.push(k % 3, &v);
         }
         // A copy of vector 7 ties with it: the lower index must win.
-        let copy = set.vector(7).to_vec();
+        let copy = set.dense_vector(7).to_vec();
         set.push(0, &copy);
         // Supports of 2 (gathered) and 10 (dense) of the 12 positions.
         for support in [2, 10] {
@@ -245,7 +245,7 @@ mod tests {
                             positions
                                 .iter()
                                 .zip(&probs)
-                                .map(|(&p, q)| q * set.vector(k)[p as usize])
+                                .map(|(&p, q)| q * set.dense_vector(k)[p as usize])
                                 .sum()
                         })
                         .collect();

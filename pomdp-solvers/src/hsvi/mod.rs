@@ -76,9 +76,14 @@ pub struct HsviParams {
     /// vectors and points per class. Off, the model is one class.
     pub detect_structure: bool,
     /// Memory for the belief tree, in MiB (at least 1), as estimated by
-    /// [`Hsvi::tree_bytes`]. Once the tree holds this much,
-    /// no new belief is expanded: trials stop at the tree's leaves, and
-    /// backups keep improving the bounds over the beliefs it has.
+    /// [`Hsvi::tree_bytes`]. Once the tree holds this much, the beliefs
+    /// its nodes store, most of its memory, are dropped (those of the
+    /// unexpanded nodes first) and computed again from their parents',
+    /// bit for bit, when a trial or a backup reads them: the search goes
+    /// on as it would have, only slower. Only if the nodes' bounds and
+    /// links alone fill this memory is no new belief expanded: trials then
+    /// stop at the tree's leaves, and backups keep improving the bounds
+    /// over the beliefs it has.
     pub tree_memory_mib: usize,
 }
 
@@ -88,7 +93,7 @@ impl Default for HsviParams {
             precision: 1e-3,
             max_depth: 200,
             detect_structure: true,
-            tree_memory_mib: 4096,
+            tree_memory_mib: 256,
         }
     }
 }
@@ -210,6 +215,22 @@ impl<'m> Hsvi<'m> {
         self.tree.node_bytes()
     }
 
+    /// Whether the tree may grow: it is within its memory, or dropping
+    /// stored beliefs brought it back within: those of the unexpanded
+    /// nodes first, then, if that was not enough, those of the expanded
+    /// ones. Each drop is a pass over every node, so it is made only when
+    /// it frees at least an eighth of the memory.
+    fn tree_has_room(&mut self) -> bool {
+        let cap = self.config.tree_memory_mib << 20;
+        if self.tree.node_bytes() >= cap && self.tree.droppable_bytes() >= cap / 8 {
+            self.tree.evict(false);
+        }
+        if self.tree.node_bytes() >= cap && self.tree.stored_bytes() >= cap / 8 {
+            self.tree.evict(true);
+        }
+        self.tree.node_bytes() < cap
+    }
+
     fn gap(&self, id: NodeId) -> f64 {
         self.tree.upper(id) - self.tree.lower(id)
     }
@@ -226,7 +247,7 @@ impl<'m> Hsvi<'m> {
             if path.len() >= self.config.max_depth || self.gap(id) <= threshold || budget.exhausted() {
                 break;
             }
-            if !self.tree.is_expanded(id) && self.tree.node_bytes() >= self.config.tree_memory_mib << 20 {
+            if !self.tree.is_expanded(id) && !self.tree_has_room() {
                 break;
             }
             self.tree.expand(id);
@@ -296,9 +317,15 @@ impl Solver for Hsvi<'_> {
     }
 
     fn metrics(&self) -> Metrics {
+        let (nodes, expanded) = self.tree.node_counts();
         vec![
             ("trials", self.trials as f64),
             ("tree_bytes", self.tree.node_bytes() as f64),
+            ("store_bytes", self.tree.store_bytes() as f64),
+            ("tree_nodes", nodes as f64),
+            ("expanded_nodes", expanded as f64),
+            ("tree_evictions", self.tree.evictions() as f64),
+            ("tree_deep_evictions", self.tree.deep_evictions() as f64),
             ("state_classes", self.tree.num_classes() as f64),
             (
                 "declared_classes",

@@ -200,6 +200,14 @@ impl AlphaStore {
         self.blocks[block as usize].set.len()
     }
 
+    /// The memory the vectors take, in bytes.
+    pub fn bytes(&self) -> usize {
+        self.blocks
+            .iter()
+            .map(|b| b.set.len() * (b.set.num_states() * 8 + 8))
+            .sum()
+    }
+
     pub fn total(&self) -> usize {
         self.blocks.iter().map(|b| b.set.len()).sum()
     }
@@ -214,7 +222,7 @@ impl AlphaStore {
     #[inline]
     pub fn value(&self, r: AlphaRef, s: usize) -> f64 {
         self.layout.position(r.block, s).map_or(self.floor, |p| {
-            self.blocks[r.block as usize].set.vector(r.index as usize)[p]
+            self.blocks[r.block as usize].set.dense_vector(r.index as usize)[p]
         })
     }
 
@@ -236,23 +244,46 @@ impl AlphaStore {
         (renumbering.kept() < renumbering.index.len()).then_some(renumbering)
     }
 
-    /// The lower bound as full vectors over all states, for the policy.
+    /// The lower bound for the policy: each class's vectors restricted to
+    /// the class (the floor elsewhere, as [`AlphaStore::value`] reads
+    /// them), the mixed block's over every state. A model of one class
+    /// gets full vectors.
     pub fn full_set(&self) -> AlphaSet {
         let n = self.layout.classes.num_states();
         let mixed = self.layout.mixed() as usize;
-        let mut set = AlphaSet::new(n);
+        let classes = self.layout.num_classes();
+        let mut set = if classes > 1 {
+            AlphaSet::with_floor(n, self.floor)
+        } else {
+            AlphaSet::new(n)
+        };
         let mut full = vec![self.floor; n];
         for (c, block) in self.blocks.iter().enumerate() {
-            for (a, v) in block.set.iter() {
-                if c == mixed {
-                    set.push(a, v);
-                } else {
-                    full.fill(self.floor);
-                    for (&s, &x) in self.layout.classes.members(c).iter().zip(v) {
-                        full[s as usize] = x;
-                    }
-                    set.push(a, &full);
+            if c == mixed {
+                for k in 0..block.set.len() {
+                    set.push(block.set.action(k), block.set.dense_vector(k));
                 }
+                continue;
+            }
+            let members = self.layout.classes.members(c);
+            // A class's members are increasing states, and its vectors
+            // list one finite entry per member in that order, so a
+            // restricted set takes them as they are.
+            let support = if classes > 1 && !block.set.is_empty() {
+                set.add_support(members).ok()
+            } else {
+                None
+            };
+            for k in 0..block.set.len() {
+                let (a, v) = (block.set.action(k), block.set.dense_vector(k));
+                if support.is_some_and(|i| set.push_restricted(a, i, v).is_ok()) {
+                    continue;
+                }
+                full.fill(self.floor);
+                for (&s, &x) in members.iter().zip(v) {
+                    full[s as usize] = x;
+                }
+                set.push(a, &full);
             }
         }
         set
@@ -298,6 +329,20 @@ pub(super) struct PointStore {
 }
 
 impl PointStore {
+    /// The memory the points take, in bytes, by their buffers' capacity.
+    pub fn bytes(&self) -> usize {
+        self.blocks
+            .iter()
+            .map(|b| {
+                b.offsets.capacity() * 4
+                    + b.positions.capacity() * 4
+                    + b.inverse.capacity() * 8
+                    + b.gains.capacity() * 8
+                    + b.owners.capacity() * 4
+            })
+            .sum()
+    }
+
     pub fn new(layout: &Layout) -> Self {
         let blocks = (0..layout.num_blocks() as u32)
             .map(|b| PointBlock {

@@ -61,13 +61,32 @@ struct Branch {
     outcomes: Vec<(u32, f64, NodeId)>,
 }
 
+/// A node's belief and the positions of its support in its block.
+#[derive(Debug, Clone)]
+struct Local {
+    belief: Belief,
+    positions: Vec<u32>,
+}
+
+/// Where a node was first reached: its parent, the action and the
+/// observation. The root has none.
+#[derive(Debug, Clone, Copy)]
+struct Origin {
+    parent: NodeId,
+    action: u32,
+    observation: u32,
+}
+
 #[derive(Debug, Clone)]
 struct Node {
-    belief: Belief,
+    /// `None` once dropped to save memory (only an unexpanded node's);
+    /// [`SearchTree::restore`] computes it again from `origin`, bit for bit.
+    local: Option<Box<Local>>,
+    origin: Option<Origin>,
+    /// Entries of the belief, kept when the belief is dropped.
+    nnz: u32,
     /// The node's block: its class, or the mixed block.
     block: u32,
-    /// Positions of the support in the block.
-    positions: Vec<u32>,
     /// `b . corners`.
     corner_value: f64,
     upper: f64,
@@ -95,6 +114,16 @@ pub(super) struct SearchTree<'m> {
     index: HashMap<u64, Vec<NodeId>>,
     /// An estimate of the nodes' memory, in bytes.
     node_bytes: usize,
+    /// Number of nodes with their posteriors.
+    expanded: usize,
+    /// Times the beliefs of unexpanded nodes were dropped.
+    evictions: usize,
+    /// Bytes of the stored beliefs of unexpanded nodes.
+    droppable_bytes: usize,
+    /// Bytes of every stored belief but the root's.
+    stored_bytes: usize,
+    /// Evictions that dropped the expanded nodes' beliefs too.
+    deep_evictions: usize,
 }
 
 impl<'m> SearchTree<'m> {
@@ -115,8 +144,13 @@ impl<'m> SearchTree<'m> {
             nodes_of_block: vec![Vec::new(); blocks],
             index: HashMap::new(),
             node_bytes: 0,
+            expanded: 0,
+            evictions: 0,
+            droppable_bytes: 0,
+            stored_bytes: 0,
+            deep_evictions: 0,
         };
-        let root = tree.intern(root);
+        let root = tree.intern(root, None);
         tree.refresh(root);
         tree
     }
@@ -150,32 +184,46 @@ impl<'m> SearchTree<'m> {
         h.finish()
     }
 
-    /// The node of `belief`, created if new.
-    fn intern(&mut self, belief: Belief) -> NodeId {
+    /// Bytes of a stored belief of `nnz` entries and its positions: the
+    /// entries and the three allocations.
+    fn local_bytes(nnz: usize) -> usize {
+        nnz * 16 + std::mem::size_of::<Local>() + 48
+    }
+
+    /// The node of `belief`, created if new, with where it was reached.
+    fn intern(&mut self, belief: Belief, origin: Option<Origin>) -> NodeId {
         let key = Self::key(&belief);
-        if let Some(ids) = self.index.get(&key) {
-            for &id in ids {
-                let other = &self.nodes[id as usize].belief;
-                if other.indices() == belief.indices()
-                    && other
-                        .probs()
-                        .iter()
-                        .zip(belief.probs())
-                        .all(|(p, q)| (p - q).abs() <= SAME_BELIEF)
-                {
-                    return id;
-                }
+        let candidates = self.index.get(&key).cloned().unwrap_or_default();
+        for id in candidates {
+            self.restore(id);
+            let Some(other) = self.nodes[id as usize].local.as_ref().map(|l| &l.belief) else {
+                continue;
+            };
+            if other.indices() == belief.indices()
+                && other
+                    .probs()
+                    .iter()
+                    .zip(belief.probs())
+                    .all(|(p, q)| (p - q).abs() <= SAME_BELIEF)
+            {
+                return id;
             }
         }
         let id = self.nodes.len() as NodeId;
         let (block, positions) = self.alphas.layout().place(&belief);
         let corner_value = belief.dot(&self.corners);
+        let nnz = belief.nnz();
         // The belief, its positions, the node and its index entry.
-        self.node_bytes += belief.nnz() * 16 + std::mem::size_of::<Node>() + 64;
+        self.node_bytes += Self::local_bytes(nnz) + std::mem::size_of::<Node>() + 64;
+        if origin.is_some() {
+            self.droppable_bytes += Self::local_bytes(nnz);
+            self.stored_bytes += Self::local_bytes(nnz);
+        }
         self.nodes.push(Node {
-            belief,
+            local: Some(Box::new(Local { belief, positions })),
+            origin,
+            nnz: nnz as u32,
             block,
-            positions,
             corner_value,
             upper: corner_value,
             points_seen: 0,
@@ -203,12 +251,120 @@ impl<'m> SearchTree<'m> {
         self.node_bytes
     }
 
+    /// Number of nodes, and of those expanded.
+    pub fn node_counts(&self) -> (usize, usize) {
+        (self.nodes.len(), self.expanded)
+    }
+
+    /// Bytes of the stored beliefs of unexpanded nodes, which
+    /// [`Self::evict`] drops first.
+    pub fn droppable_bytes(&self) -> usize {
+        self.droppable_bytes
+    }
+
+    /// Bytes of every stored belief but the root's.
+    pub fn stored_bytes(&self) -> usize {
+        self.stored_bytes
+    }
+
+    /// Times beliefs were dropped ([`Self::evict`]).
+    pub fn evictions(&self) -> usize {
+        self.evictions
+    }
+
+    /// Times the expanded nodes' beliefs were dropped too.
+    pub fn deep_evictions(&self) -> usize {
+        self.deep_evictions
+    }
+
+    /// Drops the stored beliefs of every unexpanded node, the bulk of the
+    /// tree, and with `expanded_too` those of the expanded nodes as well
+    /// (all but the root's), keeping every cached bound;
+    /// [`Self::restore`] computes a belief again when it is needed.
+    pub fn evict(&mut self, expanded_too: bool) {
+        let mut freed = 0;
+        for node in &mut self.nodes {
+            if (expanded_too || node.branches.is_none()) && node.origin.is_some() && node.local.take().is_some() {
+                freed += Self::local_bytes(node.nnz as usize);
+            }
+        }
+        self.node_bytes -= freed;
+        self.stored_bytes -= freed;
+        self.droppable_bytes = 0;
+        self.evictions += 1;
+        self.deep_evictions += usize::from(expanded_too);
+    }
+
+    /// Computes a dropped belief again, and first those of its ancestors
+    /// that were dropped too.
+    fn restore(&mut self, id: NodeId) {
+        let mut chain = vec![id];
+        while let Some(&last) = chain.last() {
+            let node = &self.nodes[last as usize];
+            match node.origin {
+                Some(origin) if node.local.is_none() => chain.push(origin.parent),
+                _ => break,
+            }
+        }
+        // The last of the chain holds its belief (the root always does).
+        for &id in chain.iter().rev().skip(1) {
+            self.restore_from_parent(id);
+        }
+    }
+
+    /// Computes a dropped belief from its parent's, which is stored, with
+    /// the other dropped beliefs under the same parent and action: the
+    /// posteriors of the parent's belief as [`Self::expand`] computed
+    /// them, so the same bits.
+    fn restore_from_parent(&mut self, id: NodeId) {
+        let node = &self.nodes[id as usize];
+        let (true, Some(origin)) = (node.local.is_none(), node.origin) else {
+            return;
+        };
+        let a = origin.action as usize;
+        let Some(parent) = self.nodes[origin.parent as usize].local.as_ref() else {
+            return;
+        };
+        let posts = self.updater.update_all(&parent.belief, a);
+        let siblings: Vec<(u32, NodeId)> = self.nodes[origin.parent as usize]
+            .branches
+            .as_ref()
+            .map(|b| b[a].outcomes.iter().map(|&(o, _, c)| (o, c)).collect())
+            .unwrap_or_default();
+        let mut posts: Vec<Option<Belief>> = posts.into_iter().map(|p| p.map(|p| p.belief)).collect();
+        for (o, child) in siblings {
+            let node = &self.nodes[child as usize];
+            // Only the children first reached here: a child shared with
+            // another path holds the belief of its own origin.
+            let first_here = node
+                .origin
+                .is_some_and(|c| c.parent == origin.parent && c.action == origin.action && c.observation == o);
+            if node.local.is_some() || !first_here {
+                continue;
+            }
+            let Some(belief) = posts.get_mut(o as usize).and_then(Option::take) else {
+                continue;
+            };
+            let (_, positions) = self.alphas.layout().place(&belief);
+            let bytes = Self::local_bytes(belief.nnz());
+            self.node_bytes += bytes;
+            self.stored_bytes += bytes;
+            if node.branches.is_none() {
+                self.droppable_bytes += bytes;
+            }
+            self.nodes[child as usize].local = Some(Box::new(Local { belief, positions }));
+        }
+    }
+
     /// Computes the node's posteriors, once.
     pub fn expand(&mut self, id: NodeId) {
         if self.nodes[id as usize].branches.is_some() {
             return;
         }
-        let belief = self.nodes[id as usize].belief.clone();
+        self.restore(id);
+        let Some(belief) = self.nodes[id as usize].local.as_ref().map(|l| l.belief.clone()) else {
+            return;
+        };
         let mut branches = Vec::with_capacity(self.model.num_actions());
         for a in 0..self.model.num_actions() {
             let reward = belief.dot(self.model.reward_column(a));
@@ -217,17 +373,29 @@ impl<'m> SearchTree<'m> {
             for (o, post) in posts.into_iter().enumerate() {
                 if let Some(post) = post {
                     self.node_bytes += 16;
-                    let child = self.intern(post.belief);
+                    let origin = Origin {
+                        parent: id,
+                        action: a as u32,
+                        observation: o as u32,
+                    };
+                    let child = self.intern(post.belief, Some(origin));
                     outcomes.push((o as u32, post.probability, child));
                 }
             }
             branches.push(Branch { reward, outcomes });
         }
         self.nodes[id as usize].branches = Some(branches.into_boxed_slice());
+        self.expanded += 1;
+        if self.nodes[id as usize].origin.is_some() {
+            // An expanded node keeps its belief: its children come from it.
+            let nnz = self.nodes[id as usize].nnz as usize;
+            self.droppable_bytes = self.droppable_bytes.saturating_sub(Self::local_bytes(nnz));
+        }
     }
 
     /// Brings both cached bounds of a node up to date.
     pub fn refresh(&mut self, id: NodeId) {
+        self.restore(id);
         if let Some(u) = self.upper_update(id) {
             self.apply_upper(id, u);
         }
@@ -242,14 +410,16 @@ impl<'m> SearchTree<'m> {
     fn upper_update(&self, id: NodeId) -> Option<UpperUpdate> {
         let node = &self.nodes[id as usize];
         let (seen, len) = (node.points_seen as usize, self.points.len(node.block));
+        // A dropped belief keeps its cached bound, which stays valid.
+        let local = node.local.as_ref()?;
         if seen == len {
             return None;
         }
         let upper = self.points.sawtooth(
             node.block,
             seen,
-            &node.positions,
-            node.belief.probs(),
+            &local.positions,
+            local.belief.probs(),
             node.corner_value,
             node.upper,
         );
@@ -275,11 +445,12 @@ impl<'m> SearchTree<'m> {
         if node.own_seen == own_seen && (node.block == mixed || node.mixed_seen == mixed_seen) {
             return None;
         }
+        let local = node.local.as_ref()?;
         let mut best = (node.best, node.lower);
-        let probs = node.belief.probs();
+        let probs = local.belief.probs();
         if let Some((k, v)) = self
             .alphas
-            .best(node.block, node.own_seen as usize, &node.positions, probs)
+            .best(node.block, node.own_seen as usize, &local.positions, probs)
             && v > best.1
         {
             best = (
@@ -293,7 +464,7 @@ impl<'m> SearchTree<'m> {
         if node.block != mixed
             && let Some((k, v)) = self
                 .alphas
-                .best(mixed, node.mixed_seen as usize, node.belief.indices(), probs)
+                .best(mixed, node.mixed_seen as usize, local.belief.indices(), probs)
             && v > best.1
         {
             best = (AlphaRef { block: mixed, index: k }, v);
@@ -329,6 +500,9 @@ impl<'m> SearchTree<'m> {
                 false
             }
         });
+        for &(id, _) in ids.iter() {
+            self.restore(id);
+        }
         let work: usize = ids
             .iter()
             .map(|&(id, lower)| {
@@ -339,7 +513,7 @@ impl<'m> SearchTree<'m> {
                 } else {
                     0
                 };
-                (points + alphas) * node.positions.len()
+                (points + alphas) * node.nnz as usize
             })
             .sum();
         let compute =
@@ -461,9 +635,12 @@ impl<'m> SearchTree<'m> {
         let node = &self.nodes[id as usize];
         let block = node.block;
         let new_gain = (value - node.corner_value).min(0.0);
+        let Some(local) = node.local.as_ref() else {
+            return;
+        };
         let implied = self
             .points
-            .implied(block, &node.positions, node.belief.probs(), new_gain);
+            .implied(block, &local.positions, local.belief.probs(), new_gain);
         // The node's earlier point is implied by the new one too.
         let old = self.nodes[id as usize].point.take();
         for j in old.into_iter().chain(implied) {
@@ -475,9 +652,12 @@ impl<'m> SearchTree<'m> {
             }
         }
         let node = &mut self.nodes[id as usize];
+        let Some(local) = node.local.as_ref() else {
+            return;
+        };
         node.point = Some(
             self.points
-                .push(block, id, &node.positions, node.belief.probs(), new_gain),
+                .push(block, id, &local.positions, local.belief.probs(), new_gain),
         );
         node.upper = node.upper.min(value);
         if let Some(renumbering) = self.points.compact_if_due(block) {
@@ -503,12 +683,15 @@ impl<'m> SearchTree<'m> {
         let mixed = self.alphas.layout().mixed();
         let node = &self.nodes[id as usize];
         let block = node.block;
+        let Some(local) = node.local.as_ref() else {
+            return;
+        };
         // An observation that cannot follow this belief may still follow
         // other states of the class; the best mixed vector here is valid
         // for it.
         let fallback = self
             .alphas
-            .best(mixed, 0, node.belief.indices(), node.belief.probs())
+            .best(mixed, 0, local.belief.indices(), local.belief.probs())
             .map_or(AlphaRef { block: mixed, index: 0 }, |(k, _)| AlphaRef {
                 block: mixed,
                 index: k,
@@ -589,6 +772,11 @@ impl<'m> SearchTree<'m> {
                 }
             }
         }
+    }
+
+    /// The memory of the bound stores, vectors and points, in bytes.
+    pub fn store_bytes(&self) -> usize {
+        self.alphas.bytes() + self.points.bytes()
     }
 
     pub fn num_vectors(&self) -> usize {

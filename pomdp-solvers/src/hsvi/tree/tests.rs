@@ -4,6 +4,7 @@
 
 use pomdp_classic::random::RandomParams;
 
+use super::super::ROOT;
 use super::*;
 use crate::{Budget, Check, Horizon, Hsvi, HsviParams, Solver, StepOutcome};
 
@@ -49,6 +50,15 @@ fn solver(model: &Pomdp) -> Hsvi<'_> {
 
 /// `max_k b . alpha_k` over the policy's full vectors, which is the lower
 /// bound read without the per-class layout.
+/// A node's belief, which a refreshed or expanded node has.
+fn belief_of(node: &Node) -> &Belief {
+    &node
+        .local
+        .as_ref()
+        .expect("a refreshed or expanded node holds its belief")
+        .belief
+}
+
 fn brute_lower(tree: &SearchTree, belief: &Belief) -> f64 {
     tree.alpha_set().value(belief)
 }
@@ -87,7 +97,7 @@ fn incremental_refreshes_equal_a_recomputation_from_scratch() {
                 tree.refresh(id);
                 let node = &tree.nodes[id as usize];
                 let (lower, upper) = (node.lower, node.upper);
-                let belief = node.belief.clone();
+                let belief = belief_of(node).clone();
                 let (scratch_lower, scratch_upper) = from_scratch(tree, id);
                 assert!(
                     close(upper, scratch_upper),
@@ -142,7 +152,7 @@ fn pruning_keeps_the_best_vector_of_every_expanded_belief() {
         for block in 0..tree.nodes_of_block.len() as u32 {
             let before: Vec<f64> = expanded
                 .iter()
-                .map(|&id| brute_lower(tree, &tree.nodes[id as usize].belief))
+                .map(|&id| brute_lower(tree, belief_of(&tree.nodes[id as usize])))
                 .collect();
             let count = tree.num_vectors();
             tree.prune_block(block);
@@ -160,14 +170,14 @@ fn pruning_keeps_the_best_vector_of_every_expanded_belief() {
             }
             for (&id, &best) in expanded.iter().zip(&before) {
                 let node = &tree.nodes[id as usize];
-                let after = brute_lower(tree, &node.belief);
+                let after = brute_lower(tree, belief_of(node));
                 assert!(
                     close(after, best),
                     "{name}, block {block}, node {id}: {after} after, {best} before"
                 );
                 // The node's cached best vector survived and is renumbered.
                 let r = node.best;
-                let cached: f64 = node.belief.iter().map(|(s, p)| p * tree.alphas.value(r, s)).sum();
+                let cached: f64 = belief_of(node).iter().map(|(s, p)| p * tree.alphas.value(r, s)).sum();
                 assert!(
                     close(cached, node.lower),
                     "{name}, node {id}: {cached} against {}",
@@ -197,12 +207,12 @@ fn a_backup_is_the_bellman_update_of_the_children_bounds() {
             // Q(b, a) = b . R(., a) + gamma sum_o P(o | b, a) V(tau(b, a, o)),
             // with the posteriors computed anew and the children's bounds
             // read from the tree.
-            let belief = tree.nodes[id as usize].belief.clone();
+            let belief = belief_of(&tree.nodes[id as usize]).clone();
             let (mut q_lower, mut q_upper) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
             for a in 0..model.num_actions() {
                 let (mut lower, mut upper) = (0.0, 0.0);
                 for post in updater.update_all(&belief, a).into_iter().flatten() {
-                    let child = tree.intern(post.belief);
+                    let child = tree.intern(post.belief, None);
                     let child = &tree.nodes[child as usize];
                     lower += post.probability * child.lower;
                     upper += post.probability * child.upper;
@@ -224,5 +234,68 @@ fn a_backup_is_the_bellman_update_of_the_children_bounds() {
                 "{name}, node {id}: upper {upper} against {want_upper}"
             );
         }
+    }
+}
+
+/// Dropping stored beliefs changes nothing but memory: solvers whose tree
+/// is held to a third of what its beliefs take elsewhere, or to little
+/// more than its nodes' bounds and links, drop them several times, the
+/// second the expanded nodes' too, and end with the same bounds, bit for
+/// bit, and the same stores as one that keeps every belief.
+#[test]
+fn dropped_beliefs_come_back_bit_for_bit() {
+    let model = pomdp_classic::rocksample::RockSampleParams::new(5, 5).build().unwrap();
+    let run = |tree_memory_mib: usize| {
+        let params = HsviParams {
+            tree_memory_mib,
+            ..HsviParams::default()
+        };
+        let mut s = Hsvi::new(&model, params.check().unwrap(), Horizon::Infinite).unwrap();
+        s.init(&Budget::unlimited()).unwrap();
+        for _ in 0..400 {
+            if s.step(&Budget::unlimited()).unwrap() == StepOutcome::Converged {
+                break;
+            }
+        }
+        s
+    };
+    let kept = run(4096);
+    assert_eq!(kept.tree.evictions(), 0);
+    let grown = kept.tree.node_bytes();
+    let (droppable, stored) = (kept.tree.droppable_bytes(), kept.tree.stored_bytes());
+    let links = grown - stored;
+    let mib = |bytes: usize| bytes.div_ceil(1 << 20);
+    for (cap, deep) in [
+        (mib(grown - droppable + droppable / 3), false),
+        (mib(links + (stored - droppable) / 2), true),
+    ] {
+        assert!(
+            cap << 20 < grown,
+            "the tree grew to {grown} bytes only, {stored} of beliefs"
+        );
+        let held = run(cap);
+        assert!(
+            held.tree.evictions() >= 2,
+            "cap {cap} MiB: {} evictions",
+            held.tree.evictions()
+        );
+        assert!(held.tree.node_bytes() < grown, "{} bytes", held.tree.node_bytes());
+        assert_eq!(held.tree.deep_evictions() > 0, deep, "cap {cap} MiB");
+        assert_eq!(held.trials, kept.trials);
+        let (a, b) = (&held, &kept);
+        assert_eq!(
+            a.tree.lower(ROOT).to_bits(),
+            b.tree.lower(ROOT).to_bits(),
+            "cap {cap} MiB"
+        );
+        assert_eq!(
+            a.tree.upper(ROOT).to_bits(),
+            b.tree.upper(ROOT).to_bits(),
+            "cap {cap} MiB"
+        );
+        assert_eq!(a.tree.num_vectors(), b.tree.num_vectors());
+        assert_eq!(a.tree.num_points(), b.tree.num_points());
+        assert_eq!(a.tree.node_counts(), b.tree.node_counts());
+        assert_eq!(held.tree.alpha_set(), kept.tree.alpha_set());
     }
 }
