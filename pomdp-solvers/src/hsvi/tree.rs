@@ -85,6 +85,8 @@ struct Node {
     origin: Option<Origin>,
     /// Entries of the belief, kept when the belief is dropped.
     nnz: u32,
+    /// The next older node whose belief has the same key, if any.
+    same_key: Option<NodeId>,
     /// The node's block: its class, or the mixed block.
     block: u32,
     /// `b . corners`.
@@ -111,7 +113,9 @@ pub(super) struct SearchTree<'m> {
     points: PointStore,
     nodes: Vec<Node>,
     nodes_of_block: Vec<Vec<NodeId>>,
-    index: HashMap<u64, Vec<NodeId>>,
+    /// The newest node of each belief key; older nodes of the same key
+    /// follow through [`Node::same_key`].
+    index: HashMap<u64, NodeId>,
     /// An estimate of the nodes' memory, in bytes.
     node_bytes: usize,
     /// Number of nodes with their posteriors.
@@ -193,8 +197,14 @@ impl<'m> SearchTree<'m> {
     /// The node of `belief`, created if new, with where it was reached.
     fn intern(&mut self, belief: Belief, origin: Option<Origin>) -> NodeId {
         let key = Self::key(&belief);
-        let candidates = self.index.get(&key).cloned().unwrap_or_default();
-        for id in candidates {
+        // Oldest first, so that the first node made wins a near tie.
+        let mut candidates = Vec::new();
+        let mut next = self.index.get(&key).copied();
+        while let Some(id) = next {
+            candidates.push(id);
+            next = self.nodes[id as usize].same_key;
+        }
+        for &id in candidates.iter().rev() {
             self.restore(id);
             let Some(other) = self.nodes[id as usize].local.as_ref().map(|l| &l.belief) else {
                 continue;
@@ -213,8 +223,9 @@ impl<'m> SearchTree<'m> {
         let (block, positions) = self.alphas.layout().place(&belief);
         let corner_value = belief.dot(&self.corners);
         let nnz = belief.nnz();
-        // The belief, its positions, the node and its index entry.
-        self.node_bytes += Self::local_bytes(nnz) + std::mem::size_of::<Node>() + 64;
+        // The belief, its positions, the node and its index entry (a key
+        // and an id, in a table at most 7/8 full).
+        self.node_bytes += Self::local_bytes(nnz) + std::mem::size_of::<Node>() + 24;
         if origin.is_some() {
             self.droppable_bytes += Self::local_bytes(nnz);
             self.stored_bytes += Self::local_bytes(nnz);
@@ -223,6 +234,7 @@ impl<'m> SearchTree<'m> {
             local: Some(Box::new(Local { belief, positions })),
             origin,
             nnz: nnz as u32,
+            same_key: self.index.get(&key).copied(),
             block,
             corner_value,
             upper: corner_value,
@@ -235,7 +247,7 @@ impl<'m> SearchTree<'m> {
             branches: None,
         });
         self.nodes_of_block[block as usize].push(id);
-        self.index.entry(key).or_default().push(id);
+        self.index.insert(key, id);
         // Left stale (upper at the corners, no lower bound) until a
         // refresh, which batches many nodes.
         id
