@@ -33,7 +33,7 @@ use crate::structure::StateClasses;
 
 /// A block is pruned once it holds this many more vectors than it kept at
 /// its last prune, and at least twice as many; points are compacted once
-/// this many are dead and they are half the block.
+/// this many are dead and they are a quarter of the block.
 const PRUNE_GROWTH: usize = 64;
 
 /// Where each belief's vectors and points live: the block of its class, or
@@ -447,6 +447,8 @@ impl PointStore {
         let index = b.gains.len() as u32;
         let mut entries: Vec<(u32, f64)> = positions.iter().copied().zip(probs.iter().copied()).collect();
         entries.sort_by(|x, y| y.1.total_cmp(&x.1));
+        reserve_a_quarter(&mut b.positions, entries.len());
+        reserve_a_quarter(&mut b.inverse, entries.len());
         b.positions.extend(entries.iter().map(|e| e.0));
         b.inverse.extend(entries.iter().map(|e| 1.0 / e.1));
         b.offsets.push(b.positions.len() as u32);
@@ -455,11 +457,11 @@ impl PointStore {
         index
     }
 
-    /// Removes a block's dead points once they are many and at least half
-    /// the block; how the indices moved, if it did.
+    /// Removes a block's dead points once they are many and at least a
+    /// quarter of the block (they hold memory, not time: a scan skips them); how the indices moved, if it did.
     pub fn compact_if_due(&mut self, block: u32) -> Option<Renumbering> {
         let b = &mut self.blocks[block as usize];
-        if !(b.dead > PRUNE_GROWTH && b.dead * 2 > b.gains.len()) {
+        if !(b.dead > PRUNE_GROWTH && b.dead * 4 > b.gains.len()) {
             return None;
         }
         let renumbering = Renumbering::new(b.gains.iter().map(|&g| g != 0.0));
@@ -490,6 +492,15 @@ impl PointStore {
     /// The owner of each point of a block, in order.
     pub fn owners(&self, block: u32) -> &[NodeId] {
         &self.blocks[block as usize].owners
+    }
+}
+
+/// Room for `extra` more entries, growing by a quarter at a time: the
+/// point buffers are the bulk of the stores, and doubling would leave up
+/// to half of them unused.
+fn reserve_a_quarter<T>(v: &mut Vec<T>, extra: usize) {
+    if v.len() + extra > v.capacity() {
+        v.reserve_exact(extra.max(v.capacity() / 4));
     }
 }
 
