@@ -461,6 +461,16 @@ impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
         let q = &self.state.vectors;
         let (ns, na, no) = (m.num_states(), m.num_actions(), m.num_observations());
         let mut next = vec![vec![0.0; ns]; na];
+        // The last sweep's values state by state, `q_by_state[s' * na + a']`:
+        // the inner loop reads every action's value at one next state, which
+        // then sits in one cache line instead of in `na` vectors of `ns`
+        // values each. The sums are the same, in the same order.
+        let mut q_by_state = vec![0.0; ns * na];
+        for (a2, qa) in q.iter().enumerate() {
+            for (s2, &x) in qa.iter().enumerate() {
+                q_by_state[s2 * na + a2] = x;
+            }
+        }
         // States in fixed chunks over rayon's threads: each state's value
         // depends only on the last sweep, so the result is the same on any
         // number of threads.
@@ -470,6 +480,7 @@ impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
             let rewards = m.reward_column(a);
             let support = &self.support;
             let gamma = self.state.discount;
+            let q_by_state = &q_by_state;
             qa.par_chunks_mut(CHUNK).enumerate().for_each_init(
                 // acc[o * na + a'] = sum_s' T(s, a, s') O(a, s', o) Q(s', a').
                 || (vec![0.0; no * na], Vec::<u32>::new(), vec![false; no]),
@@ -485,8 +496,9 @@ impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
                                     live.push(o);
                                 }
                                 let row = &mut acc[o as usize * na..(o as usize + 1) * na];
-                                for (x, q2) in row.iter_mut().zip(q) {
-                                    *x += w * q2[s2 as usize];
+                                let q2 = &q_by_state[s2 as usize * na..(s2 as usize + 1) * na];
+                                for (x, &v) in row.iter_mut().zip(q2) {
+                                    *x += w * v;
                                 }
                             }
                         }
