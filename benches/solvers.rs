@@ -1,7 +1,11 @@
 //! Solver benchmarks: one point-based backup sweep on Hallway2 and TagAvoid,
 //! QMDP and FIB to convergence on TagAvoid, and HSVI: RockSample[5,5] to
 //! convergence, a fixed number of trials on Hallway and Tag, and FIB on
-//! RockSample[7,8], each on 1 and 2 threads.
+//! RockSample[7,8], each on 1 and 2 threads. The memory-relevant
+//! structures: HSVI's trials on RockSample[7,8] with its tree held to a
+//! few MiB (dropping and recomputing beliefs) against unheld, and its
+//! policy's best action with restricted vectors against the same vectors
+//! spelled out over every state.
 //!
 //! Run with `cargo bench --bench solvers`. The corpus benchmarks need the
 //! shared corpus (`POMDP_CORPUS` or `../shared/pomdp-files`); without it
@@ -16,7 +20,7 @@ use pomdp_core::corpus::corpus_file;
 use pomdp_core::{Pomdp, load_model};
 use pomdp_solvers::backup::PointBackup;
 use pomdp_solvers::{
-    Budget, Check, Fib, Horizon, Hsvi, HsviParams, Perseus, PerseusParams, Qmdp, Solver, StepOutcome, sweep,
+    AlphaSet, Budget, Check, Fib, Horizon, Hsvi, HsviParams, Perseus, PerseusParams, Qmdp, Solver, StepOutcome, sweep,
 };
 
 fn corpus_model(name: &str) -> Option<Pomdp> {
@@ -91,16 +95,53 @@ fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 }
 
 /// `trials` HSVI trials (solver steps) from scratch.
-fn hsvi_trials(model: &Pomdp, trials: usize) -> Option<f64> {
-    let mut solver =
-        Hsvi::new(model, HsviParams::default().check().expect("valid"), Horizon::Infinite).expect("starts");
+/// HSVI after `trials` trials with its tree held to `tree_memory_mib`.
+fn hsvi_held(model: &Pomdp, trials: usize, tree_memory_mib: usize) -> Hsvi<'_> {
+    let params = HsviParams {
+        tree_memory_mib,
+        ..HsviParams::default()
+    };
+    let mut solver = Hsvi::new(model, params.check().expect("valid"), Horizon::Infinite).expect("starts");
     solver.init(&Budget::unlimited()).expect("the set-up runs");
     for _ in 0..trials {
         if solver.step(&Budget::unlimited()).expect("trial runs") == StepOutcome::Converged {
             break;
         }
     }
-    solver.status().lower
+    solver
+}
+
+fn hsvi_memory(c: &mut Criterion) {
+    let mut group = c.benchmark_group("hsvi memory");
+    group.sample_size(10);
+    let rs78 = RockSampleParams::new(7, 8).build().expect("RockSample[7,8]");
+    // 200 trials grow the tree to about 120 MB: held to 16 MiB it drops
+    // its beliefs several times.
+    for mib in [4096, 16] {
+        group.bench_function(format!("RockSample[7,8]: 200 trials, tree held to {mib} MiB"), |b| {
+            b.iter(|| hsvi_held(&rs78, 200, mib).status().lower)
+        });
+    }
+    let policy = hsvi_held(&rs78, 200, 4096).policy();
+    let restricted = policy.alphas;
+    let full = AlphaSet::from_vectors(
+        restricted.num_states(),
+        restricted.iter().map(|(a, v)| (a, v.into_owned())),
+    )
+    .expect("the same vectors");
+    let b0 = rs78.start_belief();
+    for (label, set) in [("restricted", &restricted), ("spelled out", &full)] {
+        group.bench_function(format!("best of {} vectors at b0, {label}", set.len()), |b| {
+            b.iter(|| set.best(black_box(&b0)))
+        });
+    }
+    group.finish();
+}
+
+fn hsvi_trials(model: &Pomdp, trials: usize) -> Option<f64> {
+    hsvi_held(model, trials, HsviParams::default().tree_memory_mib)
+        .status()
+        .lower
 }
 
 fn hsvi(c: &mut Criterion) {
@@ -139,5 +180,5 @@ fn hsvi(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, backup_sweeps, mdp_bounds, hsvi);
+criterion_group!(benches, backup_sweeps, mdp_bounds, hsvi, hsvi_memory);
 criterion_main!(benches);

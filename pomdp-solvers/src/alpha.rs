@@ -474,15 +474,21 @@ impl AlphaSet {
                 for (&s, &p) in belief.indices().iter().zip(belief.probs()) {
                     dense[s as usize] = p;
                 }
+                // A support the belief puts no mass on leaves its vectors
+                // at the floor: with one class per observed value, most of
+                // them.
+                let mut mass: Vec<Option<f64>> = vec![None; r.supports.len()];
                 for k in 0..self.len() {
-                    let (states, values) = self.restricted_vector(r, k);
-                    let (mut on, mut mass) = (0.0, 0.0);
-                    for (&s, &x) in states.iter().zip(values) {
-                        let p = dense[s as usize];
-                        on += p * x;
-                        mass += p;
+                    let support = r.support_of[k] as usize;
+                    let m = *mass[support]
+                        .get_or_insert_with(|| r.supports[support].iter().map(|&s| dense[s as usize]).sum());
+                    if m == 0.0 {
+                        consider(k, r.floor);
+                        continue;
                     }
-                    consider(k, on + r.floor * (1.0 - mass).max(0.0));
+                    let (states, values) = self.restricted_vector(r, k);
+                    let on: f64 = states.iter().zip(values).map(|(&s, &x)| dense[s as usize] * x).sum();
+                    consider(k, on + r.floor * (1.0 - m).max(0.0));
                 }
             }
         }
