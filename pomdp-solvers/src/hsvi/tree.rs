@@ -52,13 +52,27 @@ struct LowerUpdate {
     mixed_seen: u32,
 }
 
-/// A node's outcomes under one action.
+/// A node's outcomes under every action, each field in one allocation
+/// (a vector per action cost a header and an allocation per action).
 #[derive(Debug, Clone)]
-struct Branch {
-    /// `b . R(., a)`.
-    reward: f64,
+struct Branches {
+    /// `b . R(., a)` per action.
+    rewards: Box<[f64]>,
+    /// Action `a`'s outcomes are `outcomes[starts[a]..starts[a + 1]]`.
+    starts: Box<[u32]>,
     /// `(o, Pr(o | b, a), child)` for the observations that can occur.
-    outcomes: Vec<(u32, f64, NodeId)>,
+    outcomes: Box<[(u32, f64, NodeId)]>,
+}
+
+impl Branches {
+    fn outcomes(&self, a: usize) -> &[(u32, f64, NodeId)] {
+        &self.outcomes[self.starts[a] as usize..self.starts[a + 1] as usize]
+    }
+
+    /// `(b . R(., a), outcomes under a)` for every action, in order.
+    fn iter(&self) -> impl Iterator<Item = (f64, &[(u32, f64, NodeId)])> + '_ {
+        (0..self.rewards.len()).map(|a| (self.rewards[a], self.outcomes(a)))
+    }
 }
 
 /// A node's belief and the positions of its support in its block.
@@ -99,7 +113,7 @@ struct Node {
     best: AlphaRef,
     own_seen: u32,
     mixed_seen: u32,
-    branches: Option<Box<[Branch]>>,
+    branches: Option<Box<Branches>>,
 }
 
 /// The belief tree with both bounds.
@@ -176,7 +190,7 @@ impl<'m> SearchTree<'m> {
     /// `(o, Pr(o | b, a), child)` of an expanded node under action `a`.
     pub fn outcomes(&self, id: NodeId, a: usize) -> Option<&[(u32, f64, NodeId)]> {
         let branches = self.nodes[id as usize].branches.as_ref()?;
-        Some(&branches[a].outcomes)
+        Some(branches.outcomes(a))
     }
 
     fn key(belief: &Belief) -> u64 {
@@ -341,7 +355,7 @@ impl<'m> SearchTree<'m> {
         let siblings: Vec<(u32, NodeId)> = self.nodes[origin.parent as usize]
             .branches
             .as_ref()
-            .map(|b| b[a].outcomes.iter().map(|&(o, _, c)| (o, c)).collect())
+            .map(|b| b.outcomes(a).iter().map(|&(o, _, c)| (o, c)).collect())
             .unwrap_or_default();
         let mut posts: Vec<Option<Belief>> = posts.into_iter().map(|p| p.map(|p| p.belief)).collect();
         for (o, child) in siblings {
@@ -377,11 +391,12 @@ impl<'m> SearchTree<'m> {
         let Some(belief) = self.nodes[id as usize].local.as_ref().map(|l| l.belief.clone()) else {
             return;
         };
-        let mut branches = Vec::with_capacity(self.model.num_actions());
-        for a in 0..self.model.num_actions() {
-            let reward = belief.dot(self.model.reward_column(a));
+        let na = self.model.num_actions();
+        let (mut rewards, mut starts, mut outcomes) = (Vec::with_capacity(na), Vec::with_capacity(na + 1), Vec::new());
+        starts.push(0);
+        for a in 0..na {
+            rewards.push(belief.dot(self.model.reward_column(a)));
             let posts = self.updater.update_all(&belief, a);
-            let mut outcomes = Vec::with_capacity(posts.len());
             for (o, post) in posts.into_iter().enumerate() {
                 if let Some(post) = post {
                     self.node_bytes += 16;
@@ -394,9 +409,16 @@ impl<'m> SearchTree<'m> {
                     outcomes.push((o as u32, post.probability, child));
                 }
             }
-            branches.push(Branch { reward, outcomes });
+            starts.push(outcomes.len() as u32);
         }
-        self.nodes[id as usize].branches = Some(branches.into_boxed_slice());
+        // The three allocations and their entries (16 bytes an outcome,
+        // counted above).
+        self.node_bytes += std::mem::size_of::<Branches>() + na * 12 + 4 + 48;
+        self.nodes[id as usize].branches = Some(Box::new(Branches {
+            rewards: rewards.into_boxed_slice(),
+            starts: starts.into_boxed_slice(),
+            outcomes: outcomes.into_boxed_slice(),
+        }));
         self.expanded += 1;
         if self.nodes[id as usize].origin.is_some() {
             // An expanded node keeps its belief: its children come from it.
@@ -574,7 +596,7 @@ impl<'m> SearchTree<'m> {
             .iter()
             .enumerate()
             .filter(|(a, _)| action.is_none_or(|x| x == *a))
-            .flat_map(|(_, br)| br.outcomes.iter().map(move |&(_, _, c)| (c, lower)))
+            .flat_map(|(_, (_, outcomes))| outcomes.iter().map(move |&(_, _, c)| (c, lower)))
             .collect()
     }
 
@@ -585,10 +607,10 @@ impl<'m> SearchTree<'m> {
         };
         branches
             .iter()
-            .map(|br| {
-                br.reward
+            .map(|(reward, outcomes)| {
+                reward
                     + self.discount
-                        * br.outcomes
+                        * outcomes
                             .iter()
                             .map(|&(_, p, c)| p * self.nodes[c as usize].upper)
                             .sum::<f64>()
@@ -604,14 +626,14 @@ impl<'m> SearchTree<'m> {
         };
         branches
             .iter()
-            .map(|br| {
+            .map(|(reward, outcomes)| {
                 let (mut u, mut l) = (0.0, 0.0);
-                for &(_, p, c) in &br.outcomes {
+                for &(_, p, c) in outcomes {
                     let child = &self.nodes[c as usize];
                     u += p * child.upper;
                     l += p * child.lower;
                 }
-                (br.reward + self.discount * u, br.reward + self.discount * l)
+                (reward + self.discount * u, reward + self.discount * l)
             })
             .collect()
     }
@@ -710,7 +732,7 @@ impl<'m> SearchTree<'m> {
             });
         let mut chosen = vec![fallback; model.num_observations()];
         if let Some(branches) = &node.branches {
-            for &(o, _, child) in &branches[a].outcomes {
+            for &(o, _, child) in branches.outcomes(a) {
                 chosen[o as usize] = self.nodes[child as usize].best;
             }
         }
