@@ -365,8 +365,9 @@ impl AlphaSet {
         self.restricted.is_some()
     }
 
-    /// Vector `k` of a set of full vectors, borrowed: the solvers' own
-    /// sets, all made by [`AlphaSet::new`].
+    /// Vector `k` of a set of full vectors, borrowed: for HSVI's per-class
+    /// stores, made by [`AlphaSet::new`] and never handed a caller's set
+    /// (code that takes a caller's set reads [`AlphaSet::vector`]).
     #[inline]
     pub(crate) fn dense_vector(&self, k: usize) -> &[f64] {
         debug_assert!(self.restricted.is_none(), "a restricted set read as full vectors");

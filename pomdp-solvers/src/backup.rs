@@ -133,7 +133,7 @@ impl<'m> PointBackup<'m> {
         let a = best_action;
         scratch.h.fill(0.0);
         for (o, &k) in scratch.best_chosen.iter().enumerate() {
-            let alpha = gamma_set.dense_vector(k);
+            let alpha = gamma_set.vector(k);
             for &(s2, p) in self.support.by_observation(a, o) {
                 scratch.h[s2 as usize] += p * alpha[s2 as usize];
             }
@@ -183,6 +183,42 @@ mod tests {
         assert_eq!(backed.action, listen);
         assert!((backed.value + 1.0).abs() < 1e-12);
         assert_eq!(backed.vector, vec![-1.0, -1.0]);
+    }
+
+    /// HSVI's policy on RockSample[3,2] keeps its vectors restricted to
+    /// the rover's cells; backed up against them or against the same
+    /// vectors spelled out, every belief gets the same action and vector.
+    #[test]
+    fn restricted_vectors_back_up_as_their_spelled_out_form() {
+        use crate::{Budget, Check, Horizon, Hsvi, HsviParams, Solver};
+        let model = pomdp_classic::rocksample::RockSampleParams::new(3, 2).build().unwrap();
+        let mut hsvi = Hsvi::new(&model, HsviParams::default().check().unwrap(), Horizon::Infinite).unwrap();
+        hsvi.init(&Budget::unlimited()).unwrap();
+        for _ in 0..30 {
+            hsvi.step(&Budget::unlimited()).unwrap();
+        }
+        let restricted = hsvi.policy().alphas;
+        assert!(restricted.is_restricted());
+        let full = AlphaSet::from_vectors(
+            restricted.num_states(),
+            restricted.iter().map(|(a, v)| (a, v.into_owned())),
+        )
+        .unwrap();
+        let backup = PointBackup::new(&model);
+        let mut scratch = backup.scratch();
+        let mut updater = BeliefUpdater::new(&model);
+        let b0 = model.start_belief();
+        let mut beliefs = vec![b0.clone()];
+        for a in 0..model.num_actions() {
+            beliefs.extend(updater.update_all(&b0, a).into_iter().flatten().map(|u| u.belief));
+        }
+        for b in &beliefs {
+            let x = backup.backup(b, &restricted, &mut scratch).unwrap();
+            let y = backup.backup(b, &full, &mut scratch).unwrap();
+            assert_eq!(x.action, y.action);
+            assert!((x.value - y.value).abs() < 1e-9, "{} against {}", x.value, y.value);
+            assert!(x.vector.iter().zip(&y.vector).all(|(p, q)| (p - q).abs() < 1e-9));
+        }
     }
 
     #[test]

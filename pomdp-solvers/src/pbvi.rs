@@ -145,10 +145,10 @@ pub fn sweep(
     let mut set = AlphaSet::new(alphas.num_states());
     for (new, old) in backed.into_iter().zip(&old) {
         match (new, old) {
-            (Some(n), Some((k, v))) if keep_old && n.value < *v => set.push(alphas.action(*k), alphas.dense_vector(*k)),
+            (Some(n), Some((k, v))) if keep_old && n.value < *v => set.push(alphas.action(*k), &alphas.vector(*k)),
             (Some(n), _) => set.push(n.action, &n.vector),
             // Out of time: the old vector stands in.
-            (None, Some((k, _))) => set.push(alphas.action(*k), alphas.dense_vector(*k)),
+            (None, Some((k, _))) => set.push(alphas.action(*k), &alphas.vector(*k)),
             (None, None) => {}
         }
     }

@@ -235,7 +235,7 @@ impl<'m> Perseus<'m> {
             let (action, vector) = if budget.exhausted() {
                 // Out of time: the old best vector keeps the belief's value.
                 match self.alphas.best(&self.beliefs[j]) {
-                    Some((k, _)) => (self.alphas.action(k), self.alphas.dense_vector(k).to_vec()),
+                    Some((k, _)) => (self.alphas.action(k), self.alphas.vector(k).into_owned()),
                     None => break,
                 }
             } else {
@@ -244,7 +244,7 @@ impl<'m> Perseus<'m> {
                     (backed.action, backed.vector)
                 } else {
                     match self.alphas.best(&self.beliefs[j]) {
-                        Some((k, _)) => (self.alphas.action(k), self.alphas.dense_vector(k).to_vec()),
+                        Some((k, _)) => (self.alphas.action(k), self.alphas.vector(k).into_owned()),
                         None => (backed.action, backed.vector),
                     }
                 }

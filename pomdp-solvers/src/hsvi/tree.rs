@@ -324,6 +324,9 @@ impl<'m> SearchTree<'m> {
     /// Computes a dropped belief again, and first those of its ancestors
     /// that were dropped too.
     fn restore(&mut self, id: NodeId) {
+        if self.nodes[id as usize].local.is_some() {
+            return;
+        }
         let mut chain = vec![id];
         while let Some(&last) = chain.last() {
             let node = &self.nodes[last as usize];
