@@ -19,6 +19,20 @@
 //! `max R / (1 - gamma)` and the blind bound from `min_s R(s, a) / (1 - gamma)`,
 //! so that every iterate is a valid bound, not only the limit. A finite
 //! horizon `H` starts from zero and takes exactly `H` steps.
+//!
+//! Departures from plain value iteration, all in the infinite horizon and
+//! all keeping every iterate a bound and the stopping rule valid (the
+//! updates are monotone, with the same fixed point, and contract by at
+//! least `gamma`):
+//! - a state that every action may leave where it is (an absorbing state,
+//!   such as RockSample's exit) is updated again within a QMDP or FIB sweep
+//!   until it settles, instead of approaching its value by a factor `gamma`
+//!   per sweep;
+//! - FIB starts with QMDP's sweeps, which cost a fraction of its own, and
+//!   turns to its own once QMDP's have converged;
+//! - a blind policy solves each state's self-loop exactly.
+//!
+//! Their effect on the setup of HSVI is in `docs/benchmarks.md`.
 
 use pomdp_core::Belief;
 use pomdp_core::capabilities::{Observations, Rewards, Transitions};
@@ -232,7 +246,6 @@ impl VectorIteration {
     /// once the distance to the fixed point, at most `gamma / (1 - gamma)`
     /// times the largest change, is below the precision.
     fn advance(&mut self, next: Vec<Vec<f64>>) -> StepOutcome {
-        self.done += 1;
         let residual = self
             .vectors
             .iter()
@@ -240,6 +253,13 @@ impl VectorIteration {
             .flat_map(|(x, y)| x.iter().zip(y).map(|(a, b)| (a - b).abs()))
             .fold(0.0, f64::max);
         self.vectors = next;
+        self.conclude(residual)
+    }
+
+    /// Counts a sweep whose largest change was `residual`, and says whether
+    /// to stop, as [`VectorIteration::advance`] does.
+    fn conclude(&mut self, residual: f64) -> StepOutcome {
+        self.done += 1;
         let finished = match self.horizon {
             Horizon::Finite(h) => self.done >= h,
             Horizon::Infinite => residual * self.discount / (1.0 - self.discount) < self.precision,
@@ -277,21 +297,74 @@ fn reward_max(model: &impl Rewards) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// `R(., a) + gamma T(a) x_a` for every action, with `x_a = pick(a)`.
-fn bellman_with(model: &(impl Rewards + Transitions), pick: impl Fn(usize) -> Vec<f64>) -> Vec<Vec<f64>> {
-    let ns = model.num_states();
-    let gamma = model.discount();
-    (0..model.num_actions())
+/// The states that every action may leave where they are.
+fn absorbing_states(model: &impl Transitions) -> Vec<usize> {
+    (0..model.num_states())
+        .filter(|&s| (0..model.num_actions()).all(|a| model.transition(a).row(s).0.contains(&(s as u32))))
+        .collect()
+}
+
+/// `max_a q[a][s]` for every state.
+fn state_values(q: &[Vec<f64>], ns: usize) -> Vec<f64> {
+    (0..ns)
+        .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
+        .collect()
+}
+
+/// One QMDP sweep, `R(., a) + gamma T(a) max_a' q[a']`, every value from
+/// the last sweep's. With `absorbing` (the infinite horizon), each of those
+/// states is then updated again, reading its own new value, until it moves
+/// by at most `tolerance`: see [`Fib::sweep`] for why, and why the bound
+/// and the stopping rule still hold.
+fn qmdp_sweep(
+    model: &(impl Rewards + Transitions),
+    q: &[Vec<f64>],
+    absorbing: Option<&[usize]>,
+    tolerance: f64,
+) -> Vec<Vec<f64>> {
+    let (ns, gamma) = (model.num_states(), model.discount());
+    let v = state_values(q, ns);
+    let mut next: Vec<Vec<f64>> = (0..model.num_actions())
         .map(|a| {
             let mut out = vec![0.0; ns];
-            expect_next(model, a, &pick(a), &mut out);
+            expect_next(model, a, &v, &mut out);
             for (x, r) in out.iter_mut().zip(model.reward_column(a)) {
                 *x = r + gamma * *x;
             }
             out
         })
-        .collect()
+        .collect();
+    for &s in absorbing.unwrap_or_default() {
+        for _ in 0..SETTLE_ROUNDS {
+            let own = next.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max);
+            let mut moved = 0.0f64;
+            for (a, qa) in next.iter_mut().enumerate() {
+                let (cols, vals) = model.transition(a).row(s);
+                let future: f64 = cols
+                    .iter()
+                    .zip(vals)
+                    .map(|(&c, &p)| p * if c as usize == s { own } else { v[c as usize] })
+                    .sum();
+                let y = model.reward_column(a)[s] + gamma * future;
+                moved = moved.max((qa[s] - y).abs());
+                qa[s] = y;
+            }
+            if moved <= tolerance {
+                break;
+            }
+        }
+    }
+    next
 }
+
+/// The largest change a sweep may make for the values to be within
+/// `precision` of the fixed point ([`VectorIteration::advance`]).
+fn settle_tolerance(precision: f64, gamma: f64) -> f64 {
+    precision * (1.0 - gamma) / gamma
+}
+
+/// Most updates of an absorbing state in one sweep ([`Fib::sweep`]).
+const SETTLE_ROUNDS: usize = 1000;
 
 /// QMDP: value iteration on the fully observable MDP. Its value at the
 /// start belief is an upper bound at every iterate.
@@ -315,6 +388,8 @@ fn bellman_with(model: &(impl Rewards + Transitions), pick: impl Fn(usize) -> Ve
 pub struct Qmdp<'m, M> {
     model: &'m M,
     state: VectorIteration,
+    /// Found at the first infinite-horizon sweep.
+    absorbing: Option<Vec<usize>>,
 }
 
 impl<'m, M: Rewards + Transitions> Qmdp<'m, M> {
@@ -347,7 +422,11 @@ impl<'m, M: Rewards + Transitions> Qmdp<'m, M> {
     /// ```
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
         let state = VectorIteration::optimistic(SolverKind::Qmdp, model, start, horizon, precision)?;
-        Ok(Self { model, state })
+        Ok(Self {
+            model,
+            state,
+            absorbing: None,
+        })
     }
 
     /// The current `Q(., a)` vectors.
@@ -361,12 +440,19 @@ impl<M: Rewards + Transitions> Solver for Qmdp<'_, M> {
         self.state.name
     }
 
+    /// One QMDP sweep; in the infinite horizon the absorbing states are
+    /// settled within the sweep ([`Fib::sweep`] says why).
     fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
-        let q = &self.state.vectors;
-        let v: Vec<f64> = (0..self.model.num_states())
-            .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
-            .collect();
-        let next = bellman_with(self.model, |_| v.clone());
+        let absorbing = match self.state.horizon {
+            Horizon::Infinite => Some(
+                self.absorbing
+                    .get_or_insert_with(|| absorbing_states(self.model))
+                    .as_slice(),
+            ),
+            Horizon::Finite(_) => None,
+        };
+        let tolerance = settle_tolerance(self.state.precision, self.state.discount);
+        let next = qmdp_sweep(self.model, &self.state.vectors, absorbing, tolerance);
         Ok(self.state.advance(next))
     }
 
@@ -386,12 +472,24 @@ pub struct Fib<'m, M> {
     model: &'m M,
     support: ObservationSupport,
     state: VectorIteration,
+    /// The states that every action may leave where they are, found at
+    /// the first infinite-horizon sweep.
+    absorbing: Option<Vec<usize>>,
+    /// Whether the sweeps are still QMDP's.
+    warming: bool,
 }
 
 impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     /// The fast informed bound on `model`, read at `start`, with the same
     /// start and stopping rule as [`Qmdp::new`]. An error if `precision` is
     /// not a positive number.
+    ///
+    /// In the infinite horizon the first sweeps are QMDP's, until they
+    /// converge: QMDP's values lie above FIB's, so they are a valid start
+    /// for FIB's monotone update, and a QMDP sweep reads one value per next
+    /// state where FIB's reads one per next state, action and observation.
+    /// On RockSample, where QMDP's values are close to FIB's, FIB then needs
+    /// only a few sweeps of its own.
     ///
     /// # Examples
     ///
@@ -420,6 +518,8 @@ impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
             model,
             support: ObservationSupport::new(model),
             state,
+            absorbing: None,
+            warming: horizon == Horizon::Infinite,
         })
     }
 
@@ -451,70 +551,169 @@ impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     }
 }
 
-impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
-    fn name(&self) -> &'static str {
-        self.state.name
-    }
-
-    fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
+impl<M: Rewards + Transitions + Observations> Fib<'_, M> {
+    /// One sweep: every value from the last sweep's, states in fixed chunks
+    /// over rayon's threads, so the result is the same on any number of
+    /// threads.
+    ///
+    /// In the infinite horizon, each state that every action may leave
+    /// where it is (an absorbing state) is then updated again, reading its
+    /// own new values, until it stops moving: such a state approaches its
+    /// value by only a factor `gamma` per sweep, and left alone it sets the
+    /// number of sweeps (on RockSample[11,11], QMDP takes 238 sweeps with
+    /// its exit left alone and 120 with it settled). Each update is
+    /// monotone with the same fixed point, so from the optimistic start
+    /// every iterate is still an upper bound, and a sweep still brings the
+    /// values `gamma` times closer to the fixed point, so the stopping rule
+    /// holds. A finite horizon updates each state once, so that iterate `k`
+    /// is the `k`-step bound.
+    fn sweep(&mut self) -> Vec<Vec<f64>> {
         let m = self.model;
-        let q = &self.state.vectors;
         let (ns, na, no) = (m.num_states(), m.num_actions(), m.num_observations());
+        let q_by_state = to_state_major(&self.state.vectors);
         let mut next = vec![vec![0.0; ns]; na];
-        // The last sweep's values state by state, `q_by_state[s' * na + a']`:
-        // the inner loop reads every action's value at one next state, which
-        // then sits in one cache line instead of in `na` vectors of `ns`
-        // values each. The sums are the same, in the same order.
-        let mut q_by_state = vec![0.0; ns * na];
-        for (a2, qa) in q.iter().enumerate() {
-            for (s2, &x) in qa.iter().enumerate() {
-                q_by_state[s2 * na + a2] = x;
-            }
-        }
-        // States in fixed chunks over rayon's threads: each state's value
-        // depends only on the last sweep, so the result is the same on any
-        // number of threads.
+        let (support, gamma) = (&self.support, self.state.discount);
         const CHUNK: usize = 512;
         for (a, qa) in next.iter_mut().enumerate() {
-            let t = m.transition(a);
-            let rewards = m.reward_column(a);
-            let support = &self.support;
-            let gamma = self.state.discount;
+            let (t, rewards) = (m.transition(a), m.reward_column(a));
             let q_by_state = &q_by_state;
             qa.par_chunks_mut(CHUNK).enumerate().for_each_init(
-                // acc[o * na + a'] = sum_s' T(s, a, s') O(a, s', o) Q(s', a').
-                || (vec![0.0; no * na], Vec::<u32>::new(), vec![false; no]),
-                |(acc, live, seen), (chunk, outs)| {
+                || FibScratch::new(no, na),
+                |scratch, (chunk, outs)| {
                     for (i, out) in outs.iter_mut().enumerate() {
                         let s = chunk * CHUNK + i;
-                        let (cols, vals) = t.row(s);
-                        for (&s2, &p) in cols.iter().zip(vals) {
-                            for &(o, po) in support.by_state(a, s2 as usize) {
-                                let w = p * po;
-                                if !seen[o as usize] {
-                                    seen[o as usize] = true;
-                                    live.push(o);
-                                }
-                                let row = &mut acc[o as usize * na..(o as usize + 1) * na];
-                                let q2 = &q_by_state[s2 as usize * na..(s2 as usize + 1) * na];
-                                for (x, &v) in row.iter_mut().zip(q2) {
-                                    *x += w * v;
-                                }
-                            }
-                        }
-                        let mut future = 0.0;
-                        for &o in live.iter() {
-                            let row = &mut acc[o as usize * na..(o as usize + 1) * na];
-                            future += row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                            row.fill(0.0);
-                            seen[o as usize] = false;
-                        }
-                        live.clear();
+                        let future = scratch.future(t, support, a, s, |s2| &q_by_state[s2 * na..(s2 + 1) * na]);
                         *out = rewards[s] + gamma * future;
                     }
                 },
             );
         }
+        if self.state.horizon == Horizon::Infinite {
+            let absorbing = self.absorbing.get_or_insert_with(|| absorbing_states(m));
+            let tolerance = settle_tolerance(self.state.precision, gamma);
+            let mut scratch = FibScratch::new(no, na);
+            let (mut own, mut fresh) = (vec![0.0; na], vec![0.0; na]);
+            for &s in absorbing.iter() {
+                for _ in 0..SETTLE_ROUNDS {
+                    for (x, qa) in own.iter_mut().zip(&next) {
+                        *x = qa[s];
+                    }
+                    for (a, y) in fresh.iter_mut().enumerate() {
+                        let future = scratch.future(m.transition(a), support, a, s, |s2| {
+                            if s2 == s {
+                                &own[..]
+                            } else {
+                                &q_by_state[s2 * na..(s2 + 1) * na]
+                            }
+                        });
+                        *y = m.reward_column(a)[s] + gamma * future;
+                    }
+                    let mut moved = 0.0f64;
+                    for (qa, &y) in next.iter_mut().zip(&fresh) {
+                        moved = moved.max((qa[s] - y).abs());
+                        qa[s] = y;
+                    }
+                    if moved <= tolerance {
+                        break;
+                    }
+                }
+            }
+        }
+        next
+    }
+}
+
+/// `q[a][s]` laid out state by state, `out[s * na + a]`: FIB's inner loop
+/// reads every action's value at one next state, which then sits in one
+/// cache line instead of in `na` vectors.
+fn to_state_major(q: &[Vec<f64>]) -> Vec<f64> {
+    let na = q.len();
+    let ns = q.first().map_or(0, Vec::len);
+    let mut out = vec![0.0; ns * na];
+    for (a, qa) in q.iter().enumerate() {
+        for (s, &x) in qa.iter().enumerate() {
+            out[s * na + a] = x;
+        }
+    }
+    out
+}
+
+/// Scratch of one FIB update, `acc[o * na + a']`, and the observations it
+/// touched.
+struct FibScratch {
+    na: usize,
+    acc: Vec<f64>,
+    live: Vec<u32>,
+    seen: Vec<bool>,
+}
+
+impl FibScratch {
+    fn new(no: usize, na: usize) -> Self {
+        Self {
+            na,
+            acc: vec![0.0; no * na],
+            live: Vec::new(),
+            seen: vec![false; no],
+        }
+    }
+
+    /// `sum_o max_a' sum_s' T(s, a, s') O(a, s', o) Q(s', a')`, with
+    /// `Q(s', .)` read from `q_at(s')`.
+    #[inline]
+    fn future<'q>(
+        &mut self,
+        t: &pomdp_core::SparseMatrix,
+        support: &ObservationSupport,
+        a: usize,
+        s: usize,
+        q_at: impl Fn(usize) -> &'q [f64],
+    ) -> f64 {
+        let na = self.na;
+        let (cols, vals) = t.row(s);
+        for (&s2, &p) in cols.iter().zip(vals) {
+            let q2 = q_at(s2 as usize);
+            for &(o, po) in support.by_state(a, s2 as usize) {
+                let w = p * po;
+                let o = o as usize;
+                if !self.seen[o] {
+                    self.seen[o] = true;
+                    self.live.push(o as u32);
+                }
+                for (x, &v) in self.acc[o * na..(o + 1) * na].iter_mut().zip(q2) {
+                    *x += w * v;
+                }
+            }
+        }
+        let mut future = 0.0;
+        for &o in &self.live {
+            let row = &mut self.acc[o as usize * na..(o as usize + 1) * na];
+            future += row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            row.fill(0.0);
+            self.seen[o as usize] = false;
+        }
+        self.live.clear();
+        future
+    }
+}
+
+impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
+    fn name(&self) -> &'static str {
+        self.state.name
+    }
+
+    /// One sweep: of QMDP's while warming up (see [`Fib::new`]), else of
+    /// FIB's.
+    fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
+        if self.warming {
+            let absorbing = self.absorbing.get_or_insert_with(|| absorbing_states(self.model));
+            let tolerance = settle_tolerance(self.state.precision, self.state.discount);
+            let next = qmdp_sweep(self.model, &self.state.vectors, Some(absorbing), tolerance);
+            if self.state.advance(next) == StepOutcome::Converged {
+                self.warming = false;
+            }
+            return Ok(StepOutcome::Continue);
+        }
+        let next = self.sweep();
         Ok(self.state.advance(next))
     }
 
@@ -590,8 +789,44 @@ impl<M: Rewards + Transitions> Solver for Blind<'_, M> {
         self.state.name
     }
 
+    /// One step of every action's policy evaluation, the actions in
+    /// parallel (each alone, so the result does not depend on the thread
+    /// count). The infinite horizon solves each state's own loop exactly,
+    /// `alpha(s) = (R(s, a) + gamma sum_{s' != s} T(s, a, s') alpha(s')) /
+    /// (1 - gamma T(s, a, s))`: a state that the action leaves where it is
+    /// (a wall, a sensing action, an absorbing state) would otherwise
+    /// approach its value by only a factor `gamma` per step. This update is
+    /// monotone with the same fixed point, so from the pessimistic start
+    /// every iterate is still a lower bound, and it is a
+    /// `gamma`-contraction, so the stopping rule holds.
     fn step(&mut self, _budget: &Budget) -> Result<StepOutcome> {
-        let next = bellman_with(self.model, |a| self.state.vectors[a].clone());
+        let m = self.model;
+        let (gamma, exact_loops) = (self.state.discount, self.state.horizon == Horizon::Infinite);
+        let actions: Vec<_> = (0..m.num_actions())
+            .map(|a| (m.transition(a), m.reward_column(a)))
+            .collect();
+        let next = self
+            .state
+            .vectors
+            .par_iter()
+            .zip(&actions)
+            .map(|(x, &(t, rewards))| {
+                (0..x.len())
+                    .map(|s| {
+                        let (cols, vals) = t.row(s);
+                        let (mut future, mut stay) = (0.0, 0.0);
+                        for (&c, &p) in cols.iter().zip(vals) {
+                            if exact_loops && c as usize == s {
+                                stay += p;
+                            } else {
+                                future += p * x[c as usize];
+                            }
+                        }
+                        (rewards[s] + gamma * future) / (1.0 - gamma * stay)
+                    })
+                    .collect()
+            })
+            .collect();
         Ok(self.state.advance(next))
     }
 

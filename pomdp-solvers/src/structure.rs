@@ -4,31 +4,77 @@ use pomdp_core::capabilities::Observations;
 
 /// The nonzero observation probabilities of every action, indexed both by
 /// end state and by observation.
+///
+/// Each index is one compressed table per action (offsets into one entry
+/// list) rather than a list per state: on RockSample[11,11] that is two
+/// allocations per action instead of 247 809, and 24 bytes less per state
+/// and action.
 #[derive(Debug, Clone)]
 pub struct ObservationSupport {
-    /// `[a][s']` -> `(o, Pr(o | s', a))` with positive probability.
-    by_state: Vec<Vec<Vec<(u32, f64)>>>,
-    /// `[a][o]` -> `(s', Pr(o | s', a))` with positive probability.
-    by_observation: Vec<Vec<Vec<(u32, f64)>>>,
+    /// `[a]`: per end state `s'`, `(o, Pr(o | s', a))` with positive probability.
+    by_state: Vec<Compressed>,
+    /// `[a]`: per observation `o`, `(s', Pr(o | s', a))` with positive probability.
+    by_observation: Vec<Compressed>,
+}
+
+/// Rows of `(index, probability)` entries, row `i` at
+/// `entries[offsets[i]..offsets[i + 1]]`.
+#[derive(Debug, Clone)]
+struct Compressed {
+    offsets: Vec<usize>,
+    entries: Vec<(u32, f64)>,
+}
+
+impl Compressed {
+    #[inline]
+    fn row(&self, i: usize) -> &[(u32, f64)] {
+        &self.entries[self.offsets[i]..self.offsets[i + 1]]
+    }
 }
 
 impl ObservationSupport {
     /// Indexes the positive entries `Pr(o | s', a)` of every action's
     /// observation matrix.
     pub fn new(model: &impl Observations) -> Self {
-        let (ns, na, no) = (model.num_states(), model.num_actions(), model.num_observations());
-        let mut by_state = vec![vec![Vec::new(); ns]; na];
-        let mut by_observation = vec![vec![Vec::new(); no]; na];
-        for (a, (states, observations)) in by_state.iter_mut().zip(by_observation.iter_mut()).enumerate() {
+        let (ns, no) = (model.num_states(), model.num_observations());
+        let mut by_state = Vec::with_capacity(model.num_actions());
+        let mut by_observation = Vec::with_capacity(model.num_actions());
+        for a in 0..model.num_actions() {
             let b = model.observation(a);
-            for (o, column) in observations.iter_mut().enumerate() {
+            let mut columns = Compressed {
+                offsets: Vec::with_capacity(no + 1),
+                entries: Vec::new(),
+            };
+            columns.offsets.push(0);
+            let mut per_state = vec![0usize; ns + 1];
+            for o in 0..no {
                 for (s, &p) in b.column(o).iter().enumerate() {
                     if p > 0.0 {
-                        states[s].push((o as u32, p));
-                        column.push((s as u32, p));
+                        columns.entries.push((s as u32, p));
+                        per_state[s + 1] += 1;
                     }
                 }
+                columns.offsets.push(columns.entries.len());
             }
+            for s in 0..ns {
+                per_state[s + 1] += per_state[s];
+            }
+            // Filled observation by observation, so each state's row lists
+            // its observations in increasing order.
+            let mut rows = Compressed {
+                entries: vec![(0, 0.0); columns.entries.len()],
+                offsets: per_state,
+            };
+            let mut next = rows.offsets.clone();
+            for o in 0..no {
+                for &(s, p) in columns.row(o) {
+                    let at = &mut next[s as usize];
+                    rows.entries[*at] = (o as u32, p);
+                    *at += 1;
+                }
+            }
+            by_state.push(rows);
+            by_observation.push(columns);
         }
         Self {
             by_state,
@@ -39,13 +85,13 @@ impl ObservationSupport {
     /// Observations possible in end state `s` after action `a`.
     #[inline]
     pub fn by_state(&self, a: usize, s: usize) -> &[(u32, f64)] {
-        &self.by_state[a][s]
+        self.by_state[a].row(s)
     }
 
     /// End states in which observation `o` is possible after action `a`.
     #[inline]
     pub fn by_observation(&self, a: usize, o: usize) -> &[(u32, f64)] {
-        &self.by_observation[a][o]
+        self.by_observation[a].row(o)
     }
 }
 

@@ -19,3 +19,4 @@ mod policy_files;
 mod properties;
 mod reference_runs;
 mod tiger;
+mod value_iteration;
