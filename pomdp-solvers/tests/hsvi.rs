@@ -160,22 +160,32 @@ fn per_class_bounds_converge_to_the_flat_value() {
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    // Tag's trials refresh many children at once, which goes parallel.
-    let m = pomdp_classic::tag::TagParams::default().build().unwrap();
-    let run_on = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| {
-            let s = run_default(SolverKind::Hsvi, &m, 150, None);
-            let last = s.report.history.last().unwrap().status;
-            (
-                last.lower.unwrap().to_bits(),
-                last.upper.unwrap().to_bits(),
-                last.alpha_vectors,
-                last.upper_points,
-            )
-        })
-    };
-    assert_eq!(run_on(1), run_on(2));
+    // Tag's trials refresh many children at once, which goes parallel;
+    // RockSample[5,5]'s beliefs (32 states under 10 actions at the start)
+    // are large enough for its expansions to go parallel too.
+    let models = [
+        (pomdp_classic::tag::TagParams::default().build().unwrap(), 150),
+        (
+            pomdp_classic::rocksample::RockSampleParams::new(5, 5).build().unwrap(),
+            60,
+        ),
+    ];
+    for (m, trials) in &models {
+        let run_on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let s = run_default(SolverKind::Hsvi, m, *trials, None);
+                let last = s.report.history.last().unwrap().status;
+                (
+                    last.lower.unwrap().to_bits(),
+                    last.upper.unwrap().to_bits(),
+                    last.alpha_vectors,
+                    last.upper_points,
+                )
+            })
+        };
+        assert_eq!(run_on(1), run_on(2), "{} states", m.num_states());
+    }
 }
 
 #[test]

@@ -18,9 +18,15 @@
 //!   node's new bound depends only on the stores and its own cache, and
 //!   results are applied in order, so the outcome does not depend on the
 //!   thread count.
+//! - **Expansions are parallel over actions.** Each action's posteriors,
+//!   with their keys, places and corner values, are computed on rayon's
+//!   threads, each with its own belief updater; they are then entered into
+//!   the tree in action and observation order, so node ids do not depend on
+//!   the thread count either.
 
 use std::collections::HashMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
+use std::sync::{Mutex, PoisonError};
 
 use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 use rayon::prelude::*;
@@ -37,6 +43,26 @@ const PARALLEL_WORK: usize = 40_000;
 
 /// Beliefs whose entries differ by less than this are one node.
 const SAME_BELIEF: f64 = 1e-9;
+
+/// Belief entries times actions below which an expansion stays on one
+/// thread.
+const PARALLEL_EXPANSION: usize = 256;
+
+/// A posterior with what entering it into the tree needs, computed apart
+/// from the tree so that an expansion's actions can be computed in
+/// parallel.
+struct Prepared {
+    belief: Belief,
+    key: u64,
+    block: u32,
+    positions: Vec<u32>,
+    corner_value: f64,
+}
+
+/// One action's part of an expansion: `b . R(., a)` and, per observation
+/// of positive probability, the observation, its probability and the
+/// posterior.
+type ActionOutcomes = (f64, Vec<(u32, f64, Prepared)>);
 
 /// A node's new upper bound and the count of points it has seen.
 struct UpperUpdate {
@@ -120,7 +146,10 @@ struct Node {
 pub(super) struct SearchTree<'m> {
     model: &'m Pomdp,
     support: ObservationSupport,
-    updater: BeliefUpdater<'m>,
+    /// One belief updater per rayon thread (the scratch of an update), the
+    /// first also for the calling thread; an updater holds no state between
+    /// updates, so which one serves an update does not change its result.
+    updaters: Vec<Mutex<BeliefUpdater<'m>>>,
     discount: f64,
     corners: Vec<f64>,
     alphas: AlphaStore,
@@ -153,7 +182,9 @@ impl<'m> SearchTree<'m> {
         let mut tree = Self {
             model,
             support: ObservationSupport::new(model),
-            updater: BeliefUpdater::new(model),
+            updaters: (0..rayon::current_num_threads().max(1))
+                .map(|_| Mutex::new(BeliefUpdater::new(model)))
+                .collect(),
             discount: model.discount(),
             corners,
             points: PointStore::new(&layout),
@@ -208,9 +239,33 @@ impl<'m> SearchTree<'m> {
         nnz * 16 + std::mem::size_of::<Local>() + 48
     }
 
+    /// A posterior with its key, place and corner value.
+    fn prepare(layout: &Layout, corners: &[f64], belief: Belief) -> Prepared {
+        let (block, positions) = layout.place(&belief);
+        Prepared {
+            key: Self::key(&belief),
+            corner_value: belief.dot(corners),
+            block,
+            positions,
+            belief,
+        }
+    }
+
     /// The node of `belief`, created if new, with where it was reached.
     fn intern(&mut self, belief: Belief, origin: Option<Origin>) -> NodeId {
-        let key = Self::key(&belief);
+        let prepared = Self::prepare(self.alphas.layout(), &self.corners, belief);
+        self.intern_prepared(prepared, origin)
+    }
+
+    /// [`Self::intern`] of a prepared posterior.
+    fn intern_prepared(&mut self, prepared: Prepared, origin: Option<Origin>) -> NodeId {
+        let Prepared {
+            belief,
+            key,
+            block,
+            positions,
+            corner_value,
+        } = prepared;
         // Oldest first, so that the first node made wins a near tie.
         let mut candidates = Vec::new();
         let mut next = self.index.get(&key).copied();
@@ -234,8 +289,6 @@ impl<'m> SearchTree<'m> {
             }
         }
         let id = self.nodes.len() as NodeId;
-        let (block, positions) = self.alphas.layout().place(&belief);
-        let corner_value = belief.dot(&self.corners);
         let nnz = belief.nnz();
         // The belief, its positions, the node and its index entry (a key
         // and an id, in a table at most 7/8 full).
@@ -354,7 +407,7 @@ impl<'m> SearchTree<'m> {
         let Some(parent) = self.nodes[origin.parent as usize].local.as_ref() else {
             return;
         };
-        let posts = self.updater.update_all(&parent.belief, a);
+        let posts = self.updater().update_all(&parent.belief, a);
         let siblings: Vec<(u32, NodeId)> = self.nodes[origin.parent as usize]
             .branches
             .as_ref()
@@ -385,7 +438,14 @@ impl<'m> SearchTree<'m> {
         }
     }
 
-    /// Computes the node's posteriors, once.
+    /// The belief updater of the calling thread.
+    fn updater(&self) -> std::sync::MutexGuard<'_, BeliefUpdater<'m>> {
+        let i = rayon::current_thread_index().unwrap_or(0) % self.updaters.len();
+        self.updaters[i].lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Computes the node's posteriors, once: the actions in parallel when
+    /// the belief is large enough to pay for it (see the module doc).
     pub fn expand(&mut self, id: NodeId) {
         if self.nodes[id as usize].branches.is_some() {
             return;
@@ -394,23 +454,39 @@ impl<'m> SearchTree<'m> {
         let Some(belief) = self.nodes[id as usize].local.as_ref().map(|l| l.belief.clone()) else {
             return;
         };
-        let na = self.model.num_actions();
+        let (model, layout, corners) = (self.model, self.alphas.layout(), &self.corners);
+        let na = model.num_actions();
+        let tree = &*self;
+        let action_outcomes = |a: usize| -> ActionOutcomes {
+            let posts = tree.updater().update_all(&belief, a);
+            let prepared = posts
+                .into_iter()
+                .enumerate()
+                .filter_map(|(o, post)| {
+                    post.map(|p| (o as u32, p.probability, Self::prepare(layout, corners, p.belief)))
+                })
+                .collect();
+            (belief.dot(model.reward_column(a)), prepared)
+        };
+        let per_action: Vec<ActionOutcomes> =
+            if belief.nnz() * na >= PARALLEL_EXPANSION && self.updaters.len() > 1 && rayon::current_num_threads() > 1 {
+                (0..na).into_par_iter().map(action_outcomes).collect()
+            } else {
+                (0..na).map(action_outcomes).collect()
+            };
         let (mut rewards, mut starts, mut outcomes) = (Vec::with_capacity(na), Vec::with_capacity(na + 1), Vec::new());
         starts.push(0);
-        for a in 0..na {
-            rewards.push(belief.dot(self.model.reward_column(a)));
-            let posts = self.updater.update_all(&belief, a);
-            for (o, post) in posts.into_iter().enumerate() {
-                if let Some(post) = post {
-                    self.node_bytes += 16;
-                    let origin = Origin {
-                        parent: id,
-                        action: a as u32,
-                        observation: o as u32,
-                    };
-                    let child = self.intern(post.belief, Some(origin));
-                    outcomes.push((o as u32, post.probability, child));
-                }
+        for (a, (reward, posts)) in per_action.into_iter().enumerate() {
+            rewards.push(reward);
+            for (o, probability, prepared) in posts {
+                self.node_bytes += 16;
+                let origin = Origin {
+                    parent: id,
+                    action: a as u32,
+                    observation: o,
+                };
+                let child = self.intern_prepared(prepared, Some(origin));
+                outcomes.push((o, probability, child));
             }
             starts.push(outcomes.len() as u32);
         }
