@@ -93,7 +93,7 @@ impl Default for HsviParams {
             precision: 1e-3,
             max_depth: 200,
             detect_structure: true,
-            tree_memory_mib: 160,
+            tree_memory_mib: 128,
         }
     }
 }
