@@ -1,13 +1,34 @@
 //! Runs the built `pomdp` binary on good and bad inputs.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
+/// Held while a test starts a process. A process forked by one test's
+/// thread holds copies of every pipe then open in this binary until it
+/// execs, so a test that closes its child's standard output would
+/// otherwise find, now and then, a reader still there (and its child
+/// exit 0 instead of on SIGPIPE).
+static SPAWNING: Mutex<()> = Mutex::new(());
+
+fn spawning() -> MutexGuard<'static, ()> {
+    SPAWNING.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// `cmd.spawn()` under [`SPAWNING`].
+fn spawn(cmd: &mut Command) -> Child {
+    let _guard = spawning();
+    cmd.spawn().expect("the command starts")
+}
+
+/// `cmd.output()`, started under [`SPAWNING`].
+fn output(cmd: &mut Command) -> Output {
+    let child = spawn(cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()));
+    child.wait_with_output().expect("the command ends")
+}
 
 fn pomdp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pomdp"))
-        .args(args)
-        .output()
-        .expect("the pomdp binary runs")
+    output(Command::new(env!("CARGO_BIN_EXE_pomdp")).args(args))
 }
 
 fn stdout(o: &Output) -> String {
@@ -1113,24 +1134,27 @@ fn generate_random_bounds_every_structure_before_building() {
 /// print: every print then meets a closed pipe.
 #[cfg(unix)]
 fn run_with_closed_stdout(dir: &Path, fifo_name: &str, text: &str, args: &[&str]) -> Output {
-    use std::process::Stdio;
     let fifo = dir.join(fifo_name);
     let _ = std::fs::remove_file(&fifo);
-    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo runs");
+    let made = spawn(Command::new("mkfifo").arg(&fifo)).wait().expect("mkfifo runs");
     assert!(made.success());
     let fifo_arg = fifo.display().to_string();
     let args: Vec<&str> = args
         .iter()
         .map(|a| if *a == "FIFO" { fifo_arg.as_str() } else { a })
         .collect();
+    // The reader goes away, before any other test can start a process
+    // that would hold a copy of it; then the command gets its input and
+    // can print.
+    let guard = spawning();
     let mut child = Command::new(env!("CARGO_BIN_EXE_pomdp"))
         .args(&args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("the pomdp binary runs");
-    // The reader goes away, then the command gets its input and can print.
     drop(child.stdout.take());
+    drop(guard);
     std::fs::write(&fifo, text).expect("the command opens its input");
     child.wait_with_output().expect("the command ends")
 }
@@ -1234,13 +1258,13 @@ fn a_write_that_fails_keeps_the_old_file_whole() {
     let (out, out_arg, old) = generated_tiger(&dir, "m.pomdp");
     // A file-size limit of a few kB stands for a full disk: RockSample[4,4]
     // is larger (SIGXFSZ ignored, so that the write fails with EFBIG).
-    let o = Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -f 8; trap '' XFSZ; exec \"$0\" \"$@\"")
-        .arg(env!("CARGO_BIN_EXE_pomdp"))
-        .args(["generate", "rocksample", "--n", "4", "--k", "4", "--out", &out_arg])
-        .output()
-        .unwrap();
+    let o = output(
+        Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -f 8; trap '' XFSZ; exec \"$0\" \"$@\"")
+            .arg(env!("CARGO_BIN_EXE_pomdp"))
+            .args(["generate", "rocksample", "--n", "4", "--k", "4", "--out", &out_arg]),
+    );
     assert_error(&o, &format!("cannot write {out_arg}"));
     assert_eq!(std::fs::read(&out).unwrap(), old, "the old file was truncated");
     let names: Vec<String> = std::fs::read_dir(&dir)
@@ -1308,17 +1332,16 @@ fn outputs_are_checked_before_any_work() {
 #[test]
 fn sigterm_stops_a_solve_and_keeps_its_best_policy() {
     use std::io::{BufRead, BufReader};
-    use std::process::Stdio;
     let dir = scratch("sigterm");
     let out = dir.join("p.policy");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pomdp"))
-        .args(LONG_SOLVE)
-        .args(["--json", "--out"])
-        .arg(&out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(
+        Command::new(env!("CARGO_BIN_EXE_pomdp"))
+            .args(LONG_SOLVE)
+            .args(["--json", "--out"])
+            .arg(&out)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    );
     // The progress table's header comes once the handler is installed.
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
     let started = lines
@@ -1326,9 +1349,8 @@ fn sigterm_stops_a_solve_and_keeps_its_best_policy() {
         .map_while(Result::ok)
         .find(|l| l.trim_start().starts_with("seconds"));
     assert!(started.is_some(), "the solve never started");
-    let killed = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
+    let killed = spawn(Command::new("kill").args(["-TERM", &child.id().to_string()]))
+        .wait()
         .unwrap();
     assert!(killed.success());
     let rest: Vec<String> = lines.map_while(Result::ok).collect();
@@ -1372,7 +1394,7 @@ fn usage_errors_exit_2_and_file_errors_name_the_path_and_the_cause_once() {
             "absent.ron",
         ),
     ] {
-        let o = Command::new(env!("CARGO_BIN_EXE_pomdp")).args(&args).output().unwrap();
+        let o = output(Command::new(env!("CARGO_BIN_EXE_pomdp")).args(&args));
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
         assert_eq!(err.matches(path).count(), 1, "{args:?}: {err}");
