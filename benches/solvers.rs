@@ -19,6 +19,7 @@ use pomdp_classic::tag::TagParams;
 use pomdp_core::corpus::corpus_file;
 use pomdp_core::{Pomdp, load_model};
 use pomdp_solvers::backup::PointBackup;
+use pomdp_solvers::structure::ObservationSupport;
 use pomdp_solvers::{
     AlphaSet, Budget, Check, Fib, Horizon, Hsvi, HsviParams, Perseus, PerseusParams, Qmdp, Solver, StepOutcome, sweep,
 };
@@ -48,7 +49,7 @@ fn backup_sweeps(c: &mut Criterion) {
         }
         let alphas = perseus.policy().alphas;
         let beliefs = perseus.beliefs().to_vec();
-        let backup = PointBackup::new(&model);
+        let backup = PointBackup::new(&model).expect("the support is indexed");
         let label = format!("{name}: {} beliefs, {} vectors", beliefs.len(), alphas.len());
         group.bench_function(label, |b| {
             b.iter(|| sweep(&backup, black_box(&beliefs), &alphas, true, &Budget::unlimited()).unwrap())
@@ -122,6 +123,11 @@ fn hsvi_memory(c: &mut Criterion) {
             b.iter(|| hsvi_held(&rs78, 200, mib).status().lower)
         });
     }
+    // The observation support that FIB and the tree share: 12 545 end
+    // states, one table per distinct observation matrix (9 of 13 actions).
+    group.bench_function("observation support of RockSample[7,8]", |b| {
+        b.iter(|| ObservationSupport::new(black_box(&rs78)).expect("indexed").num_tables())
+    });
     let policy = hsvi_held(&rs78, 200, 4096).policy();
     let restricted = policy.alphas;
     let full = AlphaSet::from_vectors(

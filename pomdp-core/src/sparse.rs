@@ -49,9 +49,9 @@ impl SparseMatrix {
     }
 
     /// [`SparseMatrix::from_rows`] with room for `nnz` entries reserved,
-    /// for a reader that has counted them: the arrays are then allocated
-    /// once, not grown.
-    pub(crate) fn from_rows_reserving<R, I>(ncols: usize, nnz: usize, rows: R) -> Result<Self>
+    /// for a caller that has counted them: the arrays are then allocated
+    /// once, not grown. A wrong count costs only memory or a regrowth.
+    pub fn from_rows_reserving<R, I>(ncols: usize, nnz: usize, rows: R) -> Result<Self>
     where
         R: IntoIterator<Item = I>,
         I: IntoIterator<Item = (u32, f64)>,
@@ -164,6 +164,36 @@ impl SparseMatrix {
         (0..self.nrows()).map(move |i| self.row(i))
     }
 
+    /// The transpose, `ncols x nrows`, its rows sorted as every
+    /// [`SparseMatrix`]'s: row `j` lists the rows `i` with a stored entry in
+    /// column `j`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_core::SparseMatrix;
+    ///
+    /// let m = SparseMatrix::from_rows(3, [vec![(2, 0.5), (0, 0.5)], vec![(2, 1.0)]])?;
+    /// let t = m.transpose()?;
+    /// assert_eq!((t.nrows(), t.ncols(), t.nnz()), (3, 2, 3));
+    /// assert_eq!(t.row(2), (&[0u32, 1][..], &[0.5, 1.0][..]));
+    /// assert_eq!(t.row(1).0.len(), 0);
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
+    pub fn transpose(&self) -> Result<Self> {
+        let inner = self.inner.as_ref().transpose().to_row_major().map_err(|e| {
+            Error::InvalidParameter(InvalidParameter {
+                name: "sparse matrix",
+                message: format!(
+                    "no room for the transpose of a {} x {} matrix: {e:?}",
+                    self.nrows(),
+                    self.ncols()
+                ),
+            })
+        })?;
+        Ok(Self { inner })
+    }
+
     /// The CSR row offsets, `nrows + 1` of them: row `i`'s entries are
     /// those at positions `row_offsets()[i]..row_offsets()[i + 1]` of
     /// [`SparseMatrix::column_indices`] and [`SparseMatrix::values`].
@@ -225,6 +255,28 @@ mod tests {
         let identity = SparseMatrix::identity(3);
         assert_eq!(identity.row_offsets(), &[0, 1, 2, 3]);
         assert_eq!(identity.column_indices(), &[0, 1, 2]);
+    }
+
+    #[test]
+    fn transposing_twice_gives_the_matrix_back() {
+        let m = SparseMatrix::from_rows(
+            4,
+            vec![
+                vec![(3, 0.5), (1, 0.5)],
+                vec![],
+                vec![(0, 1.0)],
+                vec![(3, 0.2), (0, 0.8)],
+            ],
+        )
+        .unwrap();
+        let t = m.transpose().unwrap();
+        for i in 0..4 {
+            for j in 0..4 {
+                assert_eq!(t.get(j, i), m.get(i, j), "({i}, {j})");
+            }
+        }
+        assert_eq!(t.row(3), (&[0u32, 3][..], &[0.5, 0.2][..]));
+        assert_eq!(t.transpose().unwrap(), m);
     }
 
     #[test]

@@ -396,6 +396,57 @@ impl AlphaSet {
         out
     }
 
+    /// The first entry, in vector order then state order, that is NaN or
+    /// infinite, as `(vector, state, value)`. It reads the stored entries
+    /// only: a restricted set's vectors are not spelled out, which over
+    /// millions of states would write every vector whole.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_solvers::AlphaSet;
+    ///
+    /// let mut set = AlphaSet::with_floor(3, f64::NEG_INFINITY);
+    /// let left = set.add_support(&[0, 1])?;
+    /// set.push_restricted(0, left, &[1.0, 2.0])?;
+    /// // Vector 0 is the floor at state 2.
+    /// assert_eq!(set.first_non_finite(), Some((0, 2, f64::NEG_INFINITY)));
+    /// let mut full = AlphaSet::new(2);
+    /// full.push(1, &[0.0, f64::NAN]);
+    /// assert!(full.first_non_finite().is_some_and(|(k, s, x)| (k, s) == (0, 1) && x.is_nan()));
+    /// # Ok::<(), pomdp_solvers::Error>(())
+    /// ```
+    pub fn first_non_finite(&self) -> Option<(usize, usize, f64)> {
+        (0..self.len()).find_map(|k| match &self.restricted {
+            None => {
+                let v = self.dense_vector(k);
+                v.iter().position(|x| !x.is_finite()).map(|s| (k, s, v[s]))
+            }
+            Some(r) => {
+                let (states, values) = self.restricted_vector(r, k);
+                let stored = states.iter().zip(values).find(|(_, x)| !x.is_finite());
+                // The first state outside the (increasing) support, where
+                // the floor stands: the first `i` with `states[i] != i`.
+                let gap = if r.floor.is_finite() {
+                    None
+                } else {
+                    let i = states
+                        .iter()
+                        .enumerate()
+                        .position(|(i, &t)| t as usize != i)
+                        .unwrap_or(states.len());
+                    (i < self.num_states).then_some(i)
+                };
+                match (stored, gap) {
+                    (Some((&s, _)), Some(g)) if g < s as usize => Some((k, g, r.floor)),
+                    (Some((&s, &x)), _) => Some((k, s as usize, x)),
+                    (None, Some(g)) => Some((k, g, r.floor)),
+                    (None, None) => None,
+                }
+            }
+        })
+    }
+
     /// `(action, vector)` pairs, one per vector (also for vectors of no
     /// entries), each over every state as [`AlphaSet::vector`] gives it.
     pub fn iter(&self) -> impl Iterator<Item = (usize, Cow<'_, [f64]>)> + '_ {
@@ -670,6 +721,43 @@ impl AlphaSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The first non-finite entry found by spelling every vector out.
+    fn spelled_out_first_non_finite(set: &AlphaSet) -> Option<(usize, usize, f64)> {
+        set.iter()
+            .enumerate()
+            .find_map(|(k, (_, v))| v.iter().position(|x| !x.is_finite()).map(|s| (k, s, v[s])))
+    }
+
+    #[test]
+    fn first_non_finite_reads_only_the_stored_entries_and_agrees_with_the_spelled_out_vectors() {
+        let same = |a: Option<(usize, usize, f64)>, b: Option<(usize, usize, f64)>| match (a, b) {
+            (Some((k, s, x)), Some((l, t, y))) => (k, s) == (l, t) && (x == y || x.is_nan() && y.is_nan()),
+            (a, b) => a.is_none() && b.is_none(),
+        };
+        for floor in [-5.0, f64::NEG_INFINITY] {
+            for bad in [None, Some(0), Some(3)] {
+                let mut set = AlphaSet::with_floor(5, floor);
+                let middle = set.add_support(&[1, 2, 3]).unwrap();
+                let left = set.add_support(&[0, 1]).unwrap();
+                set.push_restricted(1, middle, &[1.0, 2.0, 3.0]).unwrap();
+                set.push_restricted(0, left, &[4.0, 5.0]).unwrap();
+                // A vector over every state, as HSVI's blind vectors: the
+                // one place a restricted set stores what it was given.
+                let mut whole = vec![0.0; 5];
+                if let Some(s) = bad {
+                    whole[s] = f64::NAN;
+                }
+                set.push(0, &whole);
+                let found = set.first_non_finite();
+                assert!(
+                    same(found, spelled_out_first_non_finite(&set)),
+                    "floor {floor}, {bad:?}: {found:?}"
+                );
+                assert_eq!(found.is_some(), floor.is_infinite() || bad.is_some());
+            }
+        }
+    }
 
     fn set() -> AlphaSet {
         AlphaSet::from_vectors(

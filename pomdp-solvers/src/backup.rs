@@ -10,7 +10,7 @@ use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 
 use crate::alpha::AlphaSet;
 use crate::error::{Error, Result};
-use crate::structure::ObservationSupport;
+use crate::structure::{ObservationColumns, ObservationSupport};
 
 /// A backed-up vector.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,10 +25,11 @@ pub struct Backed {
 }
 
 /// The model data a backup reads: the model and its observation support
-/// (see [`ObservationSupport`]), indexed once for every backup.
+/// by observation (see [`ObservationSupport`]), indexed once for every
+/// backup.
 pub struct PointBackup<'m> {
     model: &'m Pomdp,
-    support: ObservationSupport,
+    support: ObservationColumns,
     discount: f64,
 }
 
@@ -42,13 +43,14 @@ pub struct BackupScratch<'m> {
 }
 
 impl<'m> PointBackup<'m> {
-    /// The backup for `model`, with its observation support indexed.
-    pub fn new(model: &'m Pomdp) -> Self {
-        Self {
+    /// The backup for `model`, with its observation support indexed
+    /// (an error only where [`ObservationSupport::new`] has one).
+    pub fn new(model: &'m Pomdp) -> Result<Self> {
+        Ok(Self {
             model,
-            support: ObservationSupport::new(model),
+            support: ObservationSupport::new(model)?.by_observation()?,
             discount: model.discount(),
-        }
+        })
     }
 
     /// The model the backups read.
@@ -134,7 +136,8 @@ impl<'m> PointBackup<'m> {
         scratch.h.fill(0.0);
         for (o, &k) in scratch.best_chosen.iter().enumerate() {
             let alpha = gamma_set.vector(k);
-            for &(s2, p) in self.support.by_observation(a, o) {
+            let (states, probs) = self.support.states(a, o);
+            for (&s2, &p) in states.iter().zip(probs) {
                 scratch.h[s2 as usize] += p * alpha[s2 as usize];
             }
         }
@@ -172,7 +175,7 @@ mod tests {
     #[test]
     fn a_backup_against_zero_continuations_earns_the_best_immediate_reward() {
         let model = TigerParams::default().build().unwrap();
-        let backup = PointBackup::new(&model);
+        let backup = PointBackup::new(&model).unwrap();
         let mut scratch = backup.scratch();
         let mut zero = AlphaSet::new(2);
         zero.push(0, &[0.0, 0.0]);
@@ -204,7 +207,7 @@ mod tests {
             restricted.iter().map(|(a, v)| (a, v.into_owned())),
         )
         .unwrap();
-        let backup = PointBackup::new(&model);
+        let backup = PointBackup::new(&model).unwrap();
         let mut scratch = backup.scratch();
         let mut updater = BeliefUpdater::new(&model);
         let b0 = model.start_belief();
@@ -224,7 +227,7 @@ mod tests {
     #[test]
     fn sizes_that_are_not_the_models_and_an_empty_set_are_errors_not_panics() {
         let model = TigerParams::default().build().unwrap();
-        let backup = PointBackup::new(&model);
+        let backup = PointBackup::new(&model).unwrap();
         let mut scratch = backup.scratch();
         let mut wide = AlphaSet::new(3);
         wide.push(0, &[0.0, 0.0, 0.0]);

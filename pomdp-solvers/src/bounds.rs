@@ -47,6 +47,7 @@ use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Solver, Status, StepOutcome};
 use crate::structure::ObservationSupport;
 use pomdp_core::InvalidParameter;
+use std::sync::Arc;
 
 /// Checks a convergence precision.
 pub(crate) fn check_precision(precision: f64) -> Result<f64> {
@@ -171,6 +172,10 @@ struct VectorIteration {
     discount: f64,
     done: usize,
     vectors: Vec<Vec<f64>>,
+    /// The vectors before the last sweep, for the next sweep to write
+    /// into: freeing and allocating `|A|` vectors of millions of entries a
+    /// sweep has the allocator hand them back and fault them in again.
+    spare: Vec<Vec<f64>>,
     /// Per action, the reward bound for each step a finite-horizon run has
     /// not planned yet ([`Horizon::unplanned_weight`]).
     per_step: Vec<f64>,
@@ -211,8 +216,18 @@ impl VectorIteration {
             discount: model.discount(),
             done: 0,
             vectors,
+            spare: Vec::new(),
             per_step,
         })
+    }
+
+    /// Buffers for the next sweep's vectors, one per action and as long
+    /// as the current ones; their contents are stale.
+    fn take_spare(&mut self) -> Vec<Vec<f64>> {
+        let mut spare = std::mem::take(&mut self.spare);
+        let ns = self.vectors.first().map_or(0, Vec::len);
+        spare.resize_with(self.vectors.len(), || vec![0.0; ns]);
+        spare
     }
 
     /// The vectors as bounds of the whole horizon: the iterates, plus for
@@ -252,7 +267,7 @@ impl VectorIteration {
             .zip(&next)
             .flat_map(|(x, y)| x.iter().zip(y).map(|(a, b)| (a - b).abs()))
             .fold(0.0, f64::max);
-        self.vectors = next;
+        self.spare = std::mem::replace(&mut self.vectors, next);
         self.conclude(residual)
     }
 
@@ -272,7 +287,12 @@ impl VectorIteration {
     }
 
     fn status(&self) -> Status {
-        let value = Some(max_value(&self.horizon_vectors(), &self.start));
+        let value = if self.horizon.unplanned_weight(self.done, self.discount) == 0.0 {
+            // The iterates are the bounds: no copy of millions of entries.
+            Some(max_value(&self.vectors, &self.start))
+        } else {
+            Some(max_value(&self.horizon_vectors(), &self.start))
+        };
         let (lower, upper) = match self.bound {
             BoundKind::Lower => (value, None),
             BoundKind::Upper => (None, value),
@@ -319,42 +339,54 @@ fn state_values(q: &[Vec<f64>], ns: usize) -> Vec<f64> {
 fn qmdp_sweep(
     model: &(impl Rewards + Transitions),
     q: &[Vec<f64>],
+    mut next: Vec<Vec<f64>>,
     absorbing: Option<&[usize]>,
     tolerance: f64,
 ) -> Vec<Vec<f64>> {
     let (ns, gamma) = (model.num_states(), model.discount());
     let v = state_values(q, ns);
-    let mut next: Vec<Vec<f64>> = (0..model.num_actions())
-        .map(|a| {
-            let mut out = vec![0.0; ns];
-            expect_next(model, a, &v, &mut out);
-            for (x, r) in out.iter_mut().zip(model.reward_column(a)) {
-                *x = r + gamma * *x;
-            }
-            out
-        })
-        .collect();
+    for (a, out) in next.iter_mut().enumerate() {
+        expect_next(model, a, &v, out);
+        for (x, r) in out.iter_mut().zip(model.reward_column(a)) {
+            *x = r + gamma * *x;
+        }
+    }
     for &s in absorbing.unwrap_or_default() {
-        for _ in 0..SETTLE_ROUNDS {
-            let own = next.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max);
-            let mut moved = 0.0f64;
-            for (a, qa) in next.iter_mut().enumerate() {
+        settle(&mut next, s, tolerance, |own, fresh| {
+            let own = own.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            for (a, y) in fresh.iter_mut().enumerate() {
                 let (cols, vals) = model.transition(a).row(s);
                 let future: f64 = cols
                     .iter()
                     .zip(vals)
                     .map(|(&c, &p)| p * if c as usize == s { own } else { v[c as usize] })
                     .sum();
-                let y = model.reward_column(a)[s] + gamma * future;
-                moved = moved.max((qa[s] - y).abs());
-                qa[s] = y;
+                *y = model.reward_column(a)[s] + gamma * future;
             }
-            if moved <= tolerance {
-                break;
-            }
-        }
+        });
     }
     next
+}
+
+/// Updates the absorbing state `s` of the sweep's new values `next[a][s]`
+/// again and again, `update(own, fresh)` writing every action's value in
+/// `fresh` from their current values in `own`, until none moves by more
+/// than `tolerance` (or [`SETTLE_ROUNDS`] times): see [`Fib::sweep`].
+fn settle(next: &mut [Vec<f64>], s: usize, tolerance: f64, mut update: impl FnMut(&[f64], &mut [f64])) {
+    let mut own: Vec<f64> = next.iter().map(|qa| qa[s]).collect();
+    let mut fresh = vec![0.0; next.len()];
+    for _ in 0..SETTLE_ROUNDS {
+        update(&own, &mut fresh);
+        let mut moved = 0.0f64;
+        for ((qa, &y), x) in next.iter_mut().zip(&fresh).zip(own.iter_mut()) {
+            moved = moved.max((qa[s] - y).abs());
+            qa[s] = y;
+            *x = y;
+        }
+        if moved <= tolerance {
+            break;
+        }
+    }
 }
 
 /// The largest change a sweep may make for the values to be within
@@ -452,7 +484,8 @@ impl<M: Rewards + Transitions> Solver for Qmdp<'_, M> {
             Horizon::Finite(_) => None,
         };
         let tolerance = settle_tolerance(self.state.precision, self.state.discount);
-        let next = qmdp_sweep(self.model, &self.state.vectors, absorbing, tolerance);
+        let out = self.state.take_spare();
+        let next = qmdp_sweep(self.model, &self.state.vectors, out, absorbing, tolerance);
         Ok(self.state.advance(next))
     }
 
@@ -470,13 +503,16 @@ impl<M: Rewards + Transitions> Solver for Qmdp<'_, M> {
 /// than per next state.
 pub struct Fib<'m, M> {
     model: &'m M,
-    support: ObservationSupport,
+    support: Arc<ObservationSupport>,
     state: VectorIteration,
     /// The states that every action may leave where they are, found at
     /// the first infinite-horizon sweep.
     absorbing: Option<Vec<usize>>,
     /// Whether the sweeps are still QMDP's.
     warming: bool,
+    /// The last sweep's values state by state ([`to_state_major`]), kept
+    /// for the next sweep to write into.
+    by_state: Vec<f64>,
 }
 
 impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
@@ -513,13 +549,27 @@ impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn new(model: &'m M, start: Belief, horizon: Horizon, precision: f64) -> Result<Self> {
+        let support = Arc::new(ObservationSupport::new(model)?);
+        Self::with_support(model, support, start, horizon, precision)
+    }
+
+    /// [`Fib::new`] reading `support`, the model's observation support
+    /// already indexed (a solver that also keeps it saves a copy).
+    pub fn with_support(
+        model: &'m M,
+        support: Arc<ObservationSupport>,
+        start: Belief,
+        horizon: Horizon,
+        precision: f64,
+    ) -> Result<Self> {
         let state = VectorIteration::optimistic(SolverKind::Fib, model, start, horizon, precision)?;
         Ok(Self {
             model,
-            support: ObservationSupport::new(model),
+            support,
             state,
             absorbing: None,
             warming: horizon == Horizon::Infinite,
+            by_state: Vec::new(),
         })
     }
 
@@ -541,7 +591,7 @@ impl<'m, M: Rewards + Transitions + Observations> Fib<'m, M> {
                         t.row(s)
                             .0
                             .iter()
-                            .map(|&s2| self.support.by_state(a, s2 as usize).len() as u64)
+                            .map(|&s2| self.support.by_state(a, s2 as usize).0.len() as u64)
                             .sum::<u64>()
                     })
                     .sum::<u64>()
@@ -569,9 +619,10 @@ impl<M: Rewards + Transitions + Observations> Fib<'_, M> {
     /// is the `k`-step bound.
     fn sweep(&mut self) -> Vec<Vec<f64>> {
         let m = self.model;
-        let (ns, na, no) = (m.num_states(), m.num_actions(), m.num_observations());
-        let q_by_state = to_state_major(&self.state.vectors);
-        let mut next = vec![vec![0.0; ns]; na];
+        let (na, no) = (m.num_actions(), m.num_observations());
+        to_state_major(&self.state.vectors, &mut self.by_state);
+        let q_by_state = &self.by_state;
+        let mut next = self.state.take_spare();
         let (support, gamma) = (&self.support, self.state.discount);
         const CHUNK: usize = 512;
         for (a, qa) in next.iter_mut().enumerate() {
@@ -592,31 +643,19 @@ impl<M: Rewards + Transitions + Observations> Fib<'_, M> {
             let absorbing = self.absorbing.get_or_insert_with(|| absorbing_states(m));
             let tolerance = settle_tolerance(self.state.precision, gamma);
             let mut scratch = FibScratch::new(no, na);
-            let (mut own, mut fresh) = (vec![0.0; na], vec![0.0; na]);
             for &s in absorbing.iter() {
-                for _ in 0..SETTLE_ROUNDS {
-                    for (x, qa) in own.iter_mut().zip(&next) {
-                        *x = qa[s];
-                    }
+                settle(&mut next, s, tolerance, |own, fresh| {
                     for (a, y) in fresh.iter_mut().enumerate() {
                         let future = scratch.future(m.transition(a), support, a, s, |s2| {
                             if s2 == s {
-                                &own[..]
+                                own
                             } else {
                                 &q_by_state[s2 * na..(s2 + 1) * na]
                             }
                         });
                         *y = m.reward_column(a)[s] + gamma * future;
                     }
-                    let mut moved = 0.0f64;
-                    for (qa, &y) in next.iter_mut().zip(&fresh) {
-                        moved = moved.max((qa[s] - y).abs());
-                        qa[s] = y;
-                    }
-                    if moved <= tolerance {
-                        break;
-                    }
-                }
+                });
             }
         }
         next
@@ -626,16 +665,15 @@ impl<M: Rewards + Transitions + Observations> Fib<'_, M> {
 /// `q[a][s]` laid out state by state, `out[s * na + a]`: FIB's inner loop
 /// reads every action's value at one next state, which then sits in one
 /// cache line instead of in `na` vectors.
-fn to_state_major(q: &[Vec<f64>]) -> Vec<f64> {
+fn to_state_major(q: &[Vec<f64>], out: &mut Vec<f64>) {
     let na = q.len();
     let ns = q.first().map_or(0, Vec::len);
-    let mut out = vec![0.0; ns * na];
+    out.resize(ns * na, 0.0);
     for (a, qa) in q.iter().enumerate() {
         for (s, &x) in qa.iter().enumerate() {
             out[s * na + a] = x;
         }
     }
-    out
 }
 
 /// Scratch of one FIB update, `acc[o * na + a']`, and the observations it
@@ -672,7 +710,8 @@ impl FibScratch {
         let (cols, vals) = t.row(s);
         for (&s2, &p) in cols.iter().zip(vals) {
             let q2 = q_at(s2 as usize);
-            for &(o, po) in support.by_state(a, s2 as usize) {
+            let (obs, probs) = support.by_state(a, s2 as usize);
+            for (&o, &po) in obs.iter().zip(probs) {
                 let w = p * po;
                 let o = o as usize;
                 if !self.seen[o] {
@@ -707,7 +746,8 @@ impl<M: Rewards + Transitions + Observations> Solver for Fib<'_, M> {
         if self.warming {
             let absorbing = self.absorbing.get_or_insert_with(|| absorbing_states(self.model));
             let tolerance = settle_tolerance(self.state.precision, self.state.discount);
-            let next = qmdp_sweep(self.model, &self.state.vectors, Some(absorbing), tolerance);
+            let out = self.state.take_spare();
+            let next = qmdp_sweep(self.model, &self.state.vectors, out, Some(absorbing), tolerance);
             if self.state.advance(next) == StepOutcome::Converged {
                 self.warming = false;
             }
@@ -805,28 +845,24 @@ impl<M: Rewards + Transitions> Solver for Blind<'_, M> {
         let actions: Vec<_> = (0..m.num_actions())
             .map(|a| (m.transition(a), m.reward_column(a)))
             .collect();
-        let next = self
-            .state
-            .vectors
-            .par_iter()
+        let mut next = self.state.take_spare();
+        next.par_iter_mut()
+            .zip(self.state.vectors.par_iter())
             .zip(&actions)
-            .map(|(x, &(t, rewards))| {
-                (0..x.len())
-                    .map(|s| {
-                        let (cols, vals) = t.row(s);
-                        let (mut future, mut stay) = (0.0, 0.0);
-                        for (&c, &p) in cols.iter().zip(vals) {
-                            if exact_loops && c as usize == s {
-                                stay += p;
-                            } else {
-                                future += p * x[c as usize];
-                            }
+            .for_each(|((out, x), &(t, rewards))| {
+                for (s, y) in out.iter_mut().enumerate() {
+                    let (cols, vals) = t.row(s);
+                    let (mut future, mut stay) = (0.0, 0.0);
+                    for (&c, &p) in cols.iter().zip(vals) {
+                        if exact_loops && c as usize == s {
+                            stay += p;
+                        } else {
+                            future += p * x[c as usize];
                         }
-                        (rewards[s] + gamma * future) / (1.0 - gamma * stay)
-                    })
-                    .collect()
-            })
-            .collect();
+                    }
+                    *y = (rewards[s] + gamma * future) / (1.0 - gamma * stay);
+                }
+            });
         Ok(self.state.advance(next))
     }
 

@@ -206,7 +206,7 @@ impl<'m> Pbvi<'m> {
         let alphas = pessimistic_start(model, horizon);
         let values = vec![alphas.value(&start)];
         Ok(Self {
-            backup: PointBackup::new(model),
+            backup: PointBackup::new(model)?,
             config,
             horizon,
             beliefs: vec![start.clone()],

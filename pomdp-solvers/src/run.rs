@@ -18,7 +18,6 @@ use std::time::{Duration, Instant};
 use pomdp_core::{Check, checked};
 use serde::Serialize;
 
-use crate::alpha::AlphaSet;
 use crate::error::{Error, Result};
 use crate::policy::AlphaVectorPolicy;
 use pomdp_core::InvalidParameter;
@@ -410,7 +409,7 @@ pub fn solve(
     history.extend(unrecorded);
     let status = solver.status();
     let policy = solver.policy();
-    if let Some((k, s, value)) = first_non_finite(&policy.alphas) {
+    if let Some((k, s, value)) = policy.alphas.first_non_finite() {
         return Err(Error::NonFinite {
             what: format!("entry {s} of alpha vector {k} of the policy"),
             iteration,
@@ -452,20 +451,10 @@ fn check_finite(status: &Status, iteration: usize) -> Result<()> {
     Ok(())
 }
 
-/// The first entry of `alphas` that is NaN or infinite, as (vector, state,
-/// value).
-fn first_non_finite(alphas: &AlphaSet) -> Option<(usize, usize, f64)> {
-    alphas.iter().enumerate().find_map(|(k, (_, v))| {
-        v.iter()
-            .enumerate()
-            .find(|(_, x)| !x.is_finite())
-            .map(|(s, &x)| (k, s, x))
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::alpha::AlphaSet;
     use crate::policy::BoundKind;
 
     /// A solver whose bounds close by halves: lower `-gap`, upper `+gap`

@@ -1,97 +1,117 @@
 //! Sparsity structure of a model that several solvers share.
 
+use pomdp_core::SparseMatrix;
 use pomdp_core::capabilities::Observations;
 
-/// The nonzero observation probabilities of every action, indexed both by
-/// end state and by observation.
+use crate::error::Result;
+
+/// The nonzero observation probabilities `Pr(o | s', a)` of every action,
+/// by end state: what the backups of an upper bound (FIB's, and the
+/// sawtooth's in HSVI) read for each end state.
 ///
-/// Each index is one compressed table per action (offsets into one entry
-/// list) rather than a list per state: on RockSample[11,11] that is two
-/// allocations per action instead of 247 809, and 24 bytes less per state
-/// and action.
+/// Actions whose observation matrices are one matrix (the same reference,
+/// as a [`pomdp_core::Pomdp`] shares equal matrices) share one table: in
+/// RockSample every move and the sample action observe alike, so
+/// RockSample[11,11] keeps 12 tables for its 16 actions. Each table is a
+/// [`SparseMatrix`], 12 bytes an entry and 4 an end state.
+///
+/// # Examples
+///
+/// ```
+/// use pomdp_classic::tiger::TigerParams;
+/// use pomdp_solvers::structure::ObservationSupport;
+///
+/// let model = TigerParams::default().build()?;
+/// let support = ObservationSupport::new(&model)?;
+/// // Listening hears the tiger right with probability 0.85; opening a door
+/// // hears either side with probability 0.5. The two doors share a table.
+/// let listen = model.action_index("listen")?;
+/// let (observations, probabilities) = support.by_state(listen, 0);
+/// assert_eq!((observations, probabilities[0]), (&[0u32, 1][..], 0.85));
+/// assert_eq!(support.num_tables(), 2);
+/// // Indexed by observation instead: the end states where `o` is possible.
+/// let columns = support.by_observation()?;
+/// assert_eq!(columns.states(listen, 1).0, &[0u32, 1]);
+/// assert_eq!(columns.states(listen, 1).1[1], 0.85);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct ObservationSupport {
-    /// `[a]`: per end state `s'`, `(o, Pr(o | s', a))` with positive probability.
-    by_state: Vec<Compressed>,
-    /// `[a]`: per observation `o`, `(s', Pr(o | s', a))` with positive probability.
-    by_observation: Vec<Compressed>,
-}
-
-/// Rows of `(index, probability)` entries, row `i` at
-/// `entries[offsets[i]..offsets[i + 1]]`.
-#[derive(Debug, Clone)]
-struct Compressed {
-    offsets: Vec<usize>,
-    entries: Vec<(u32, f64)>,
-}
-
-impl Compressed {
-    #[inline]
-    fn row(&self, i: usize) -> &[(u32, f64)] {
-        &self.entries[self.offsets[i]..self.offsets[i + 1]]
-    }
+    /// `[a]`: the table of action `a`.
+    table_of: Vec<u32>,
+    /// `states x observations`, one per distinct observation matrix.
+    tables: Vec<SparseMatrix>,
 }
 
 impl ObservationSupport {
     /// Indexes the positive entries `Pr(o | s', a)` of every action's
-    /// observation matrix.
-    pub fn new(model: &impl Observations) -> Self {
-        let (ns, no) = (model.num_states(), model.num_observations());
-        let mut by_state = Vec::with_capacity(model.num_actions());
-        let mut by_observation = Vec::with_capacity(model.num_actions());
+    /// observation matrix. An error only for a matrix of more than 2^32
+    /// positive entries.
+    pub fn new(model: &impl Observations) -> Result<Self> {
+        let no = model.num_observations();
+        let mut table_of = Vec::with_capacity(model.num_actions());
+        let mut tables = Vec::new();
+        let mut firsts: Vec<usize> = Vec::new();
         for a in 0..model.num_actions() {
             let b = model.observation(a);
-            let mut columns = Compressed {
-                offsets: Vec::with_capacity(no + 1),
-                entries: Vec::new(),
-            };
-            columns.offsets.push(0);
-            let mut per_state = vec![0usize; ns + 1];
-            for o in 0..no {
-                for (s, &p) in b.column(o).iter().enumerate() {
-                    if p > 0.0 {
-                        columns.entries.push((s as u32, p));
-                        per_state[s + 1] += 1;
-                    }
-                }
-                columns.offsets.push(columns.entries.len());
+            if let Some(t) = firsts.iter().position(|&f| std::ptr::eq(model.observation(f), b)) {
+                table_of.push(t as u32);
+                continue;
             }
-            for s in 0..ns {
-                per_state[s + 1] += per_state[s];
-            }
-            // Filled observation by observation, so each state's row lists
-            // its observations in increasing order.
-            let mut rows = Compressed {
-                entries: vec![(0, 0.0); columns.entries.len()],
-                offsets: per_state,
-            };
-            let mut next = rows.offsets.clone();
-            for o in 0..no {
-                for &(s, p) in columns.row(o) {
-                    let at = &mut next[s as usize];
-                    rows.entries[*at] = (o as u32, p);
-                    *at += 1;
-                }
-            }
-            by_state.push(rows);
-            by_observation.push(columns);
+            let rows = (0..b.states()).map(|s| {
+                (0..no).filter_map(move |o| {
+                    let p = b.get(s, o);
+                    (p > 0.0).then_some((o as u32, p))
+                })
+            });
+            table_of.push(tables.len() as u32);
+            tables.push(SparseMatrix::from_rows_reserving(no, b.nnz(), rows)?);
+            firsts.push(a);
         }
-        Self {
-            by_state,
-            by_observation,
-        }
+        Ok(Self { table_of, tables })
     }
 
-    /// Observations possible in end state `s` after action `a`.
+    /// Observations possible in end state `s` after action `a`, increasing,
+    /// and their probabilities.
     #[inline]
-    pub fn by_state(&self, a: usize, s: usize) -> &[(u32, f64)] {
-        self.by_state[a].row(s)
+    pub fn by_state(&self, a: usize, s: usize) -> (&[u32], &[f64]) {
+        self.tables[self.table_of[a] as usize].row(s)
     }
 
-    /// End states in which observation `o` is possible after action `a`.
+    /// Number of distinct tables (observation matrices) indexed.
+    pub fn num_tables(&self) -> usize {
+        self.tables.len()
+    }
+
+    /// The same support indexed by observation, for backups that read one
+    /// observation's end states at a time.
+    pub fn by_observation(&self) -> Result<ObservationColumns> {
+        Ok(ObservationColumns {
+            table_of: self.table_of.clone(),
+            tables: self
+                .tables
+                .iter()
+                .map(SparseMatrix::transpose)
+                .collect::<pomdp_core::Result<_>>()?,
+        })
+    }
+}
+
+/// [`ObservationSupport`] indexed by observation: per action and
+/// observation `o`, the end states `s'` with `Pr(o | s', a) > 0`.
+#[derive(Debug, Clone)]
+pub struct ObservationColumns {
+    table_of: Vec<u32>,
+    /// `observations x states`.
+    tables: Vec<SparseMatrix>,
+}
+
+impl ObservationColumns {
+    /// End states in which observation `o` is possible after action `a`,
+    /// increasing, and its probability in each.
     #[inline]
-    pub fn by_observation(&self, a: usize, o: usize) -> &[(u32, f64)] {
-        self.by_observation[a].row(o)
+    pub fn states(&self, a: usize, o: usize) -> (&[u32], &[f64]) {
+        self.tables[self.table_of[a] as usize].row(o)
     }
 }
 
@@ -360,5 +380,49 @@ impl StateClasses {
         let first = self.class_of[*it.next()? as usize];
         it.all(|&s| self.class_of[s as usize] == first)
             .then_some(first as usize)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pomdp_classic::rocksample::RockSampleParams;
+
+    #[test]
+    fn the_support_holds_every_positive_entry_both_ways_and_one_table_per_distinct_matrix() {
+        let model = RockSampleParams::new(3, 2).build().unwrap();
+        let support = ObservationSupport::new(&model).unwrap();
+        let columns = support.by_observation().unwrap();
+        let (ns, no) = (model.num_states(), model.num_observations());
+        for a in 0..model.num_actions() {
+            let b = model.observation(a);
+            for s in 0..ns {
+                let (obs, probs) = support.by_state(a, s);
+                let expected: Vec<(u32, f64)> = (0..no as u32)
+                    .map(|o| (o, b.get(s, o as usize)))
+                    .filter(|e| e.1 > 0.0)
+                    .collect();
+                assert_eq!(
+                    obs.iter().copied().zip(probs.iter().copied()).collect::<Vec<_>>(),
+                    expected,
+                    "{a} {s}"
+                );
+            }
+            for o in 0..no {
+                let (states, probs) = columns.states(a, o);
+                let expected: Vec<(u32, f64)> = (0..ns as u32)
+                    .map(|s| (s, b.get(s as usize, o)))
+                    .filter(|e| e.1 > 0.0)
+                    .collect();
+                assert_eq!(
+                    states.iter().copied().zip(probs.iter().copied()).collect::<Vec<_>>(),
+                    expected,
+                    "{a} {o}"
+                );
+            }
+        }
+        // Four moves and the sample action see nothing; each check sees
+        // its own rock.
+        assert_eq!(support.num_tables(), 1 + 2);
     }
 }

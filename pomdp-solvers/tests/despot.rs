@@ -76,7 +76,7 @@ fn tiger_dynamic_programme_agrees_with_the_solvers() {
                 Belief::from_dense(&[left, 1.0 - left]).unwrap()
             })
             .collect();
-        let backup = PointBackup::new(&model);
+        let backup = PointBackup::new(&model).unwrap();
         let mut alphas = AlphaSet::new(2);
         alphas.push(0, &[0.0, 0.0]);
         for _ in 0..h {

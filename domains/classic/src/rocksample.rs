@@ -125,6 +125,11 @@ pub fn standard_sensor(n: usize, k: usize) -> Option<Sensor> {
     }
 }
 
+/// The most states a RockSample model may have, the terminal state
+/// included: RockSample[16,16] exactly (`16^2 2^16 + 1`). The state index
+/// is 32-bit throughout, and the model takes about 1 KB a state.
+pub const MAX_STATES: usize = (1 << 24) + 1;
+
 /// Parameters of RockSample.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
@@ -132,8 +137,10 @@ pub struct RockSampleParams {
     /// Side of the square grid, in cells: 1 to 64.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().n))]
     pub n: usize,
-    /// Number of rocks: at most 16 and at most `n^2`. `n^2 2^k` may be at
-    /// most 1 000 000 (the dense observation matrices grow with it).
+    /// Number of rocks: at most 16 and at most `n^2`. `n^2 2^k + 1` states
+    /// may be at most [`MAX_STATES`], RockSample[16,16]'s. The model
+    /// takes about 1 KB a state (RockSample[15,15], 7.4 million states,
+    /// about 8 GB), HSVI about as much again.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RockSampleParams::default().k))]
     pub k: usize,
     /// Seed of the rock layout for sizes without a standard one; ignored for
@@ -231,11 +238,16 @@ impl RockSampleParams {
         if self.k > self.n * self.n {
             return bad("k", format!("{} rocks do not fit on {} cells", self.k, self.n * self.n));
         }
-        // The observation matrices are dense (states x 2 per action): a
-        // million states with 16 rocks is about 340 MB.
-        let states = (self.n * self.n) << self.k;
-        if states > 1_000_000 {
-            return bad("n", format!("{states} states is too many (at most 1 000 000)"));
+        let states = ((self.n * self.n) << self.k) + 1;
+        if states > MAX_STATES {
+            return bad(
+                "n",
+                format!(
+                    "{} cells and {} rocks make {states} states, more than the {MAX_STATES} allowed",
+                    self.n * self.n,
+                    self.k
+                ),
+            );
         }
         Ok(())
     }

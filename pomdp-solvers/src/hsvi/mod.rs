@@ -47,10 +47,11 @@ use crate::bounds::{Fib, check_at_least_one, check_precision, run_within};
 use crate::catalog::SolverKind;
 use crate::error::{Error, Result};
 use crate::horizon::{Horizon, check_model_value_scale};
-use crate::point_based::{initial_lower_bound, optimistic_value};
+use crate::point_based::{initial_lower_bound, optimistic_value, pessimistic_start};
 use crate::policy::{AlphaVectorPolicy, BoundKind};
 use crate::run::{Budget, Metrics, Solver, Status, StepOutcome};
-use crate::structure::{ClassOrigin, StateClasses};
+use crate::structure::{ClassOrigin, ObservationSupport, StateClasses};
+use std::sync::Arc;
 
 #[cfg(test)]
 mod brute;
@@ -127,6 +128,8 @@ pub struct Hsvi<'m> {
     model: &'m Pomdp,
     config: HsviParams,
     discount: f64,
+    /// Indexed once, read by FIB's sweeps and by the tree's backups.
+    support: Arc<ObservationSupport>,
     tree: SearchTree<'m>,
     trials: usize,
     /// Where the state classes came from, once [`Solver::init`] has run
@@ -177,19 +180,24 @@ impl<'m> Hsvi<'m> {
             }));
         }
         check_model_value_scale(model, horizon)?;
+        // The bounds before `init` are the cheapest valid ones, a constant
+        // each: `init` replaces this tree, and a model of millions of
+        // states should not hold a second one's vectors meanwhile.
         let corners = vec![optimistic_value(model, horizon); model.num_states()];
-        let lower = initial_lower_bound(model, horizon, config.precision, &Budget::exhausted_now())?;
+        let support = Arc::new(ObservationSupport::new(model)?);
         let tree = SearchTree::new(
             model,
+            Arc::clone(&support),
             StateClasses::single(model.num_states()),
             corners,
-            &lower,
+            &pessimistic_start(model, horizon),
             model.start_belief(),
         );
         Ok(Self {
             model,
             config,
             discount: model.discount(),
+            support,
             tree,
             trials: 0,
             class_origin: None,
@@ -298,12 +306,19 @@ impl Solver for Hsvi<'_> {
     fn init(&mut self, budget: &Budget) -> Result<()> {
         let model = self.model;
         let horizon = Horizon::Infinite;
-        let mut fib = Fib::new(model, model.start_belief(), horizon, self.config.precision)?;
+        let mut fib = Fib::with_support(
+            model,
+            Arc::clone(&self.support),
+            model.start_belief(),
+            horizon,
+            self.config.precision,
+        )?;
         run_within(&mut fib, &budget.share(CORNER_SHARE))?;
         let q = fib.q_vectors();
         let corners = (0..model.num_states())
             .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
             .collect();
+        drop(fib);
         let lower = initial_lower_bound(model, horizon, self.config.precision, &budget.share(CORNER_SHARE))?;
         let classes = if self.config.detect_structure {
             let (classes, origin) = StateClasses::declared_or_detected(model);
@@ -312,7 +327,14 @@ impl Solver for Hsvi<'_> {
         } else {
             StateClasses::single(model.num_states())
         };
-        self.tree = SearchTree::new(model, classes, corners, &lower, model.start_belief());
+        self.tree = SearchTree::new(
+            model,
+            Arc::clone(&self.support),
+            classes,
+            corners,
+            &lower,
+            model.start_belief(),
+        );
         Ok(())
     }
 

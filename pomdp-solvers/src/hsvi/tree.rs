@@ -26,7 +26,7 @@
 
 use std::collections::HashMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
-use std::sync::{Mutex, PoisonError};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 use rayon::prelude::*;
@@ -145,7 +145,7 @@ struct Node {
 /// The belief tree with both bounds.
 pub(super) struct SearchTree<'m> {
     model: &'m Pomdp,
-    support: ObservationSupport,
+    support: Arc<ObservationSupport>,
     /// One belief updater per rayon thread (the scratch of an update), the
     /// first also for the calling thread; an updater holds no state between
     /// updates, so which one serves an update does not change its result.
@@ -176,12 +176,19 @@ pub(super) struct SearchTree<'m> {
 impl<'m> SearchTree<'m> {
     /// A tree holding only `root`, with the FIB values as corners and the
     /// blind vectors as the first lower bound.
-    pub fn new(model: &'m Pomdp, classes: StateClasses, corners: Vec<f64>, blind: &AlphaSet, root: Belief) -> Self {
+    pub fn new(
+        model: &'m Pomdp,
+        support: Arc<ObservationSupport>,
+        classes: StateClasses,
+        corners: Vec<f64>,
+        blind: &AlphaSet,
+        root: Belief,
+    ) -> Self {
         let blocks = classes.num_classes() + 1;
         let layout = Layout::new(classes);
         let mut tree = Self {
             model,
-            support: ObservationSupport::new(model),
+            support,
             updaters: (0..rayon::current_num_threads().max(1))
                 .map(|_| Mutex::new(BeliefUpdater::new(model)))
                 .collect(),
@@ -824,7 +831,8 @@ impl<'m> SearchTree<'m> {
             let mut future = 0.0;
             for (&s2, &p) in cols.iter().zip(vals) {
                 let mut h = 0.0;
-                for &(o, q) in self.support.by_state(a, s2 as usize) {
+                let (obs, probs) = self.support.by_state(a, s2 as usize);
+                for (&o, &q) in obs.iter().zip(probs) {
                     h += q * self.alphas.value(chosen[o as usize], s2 as usize);
                 }
                 future += p * h;
