@@ -72,16 +72,6 @@ pub(crate) fn check_at_least_one(name: &'static str, value: usize) -> Result<()>
     Ok(())
 }
 
-/// `y = x T(a)^T`, i.e. `y(s) = sum_s' T(s, a, s') x(s')`.
-#[inline]
-pub(crate) fn expect_next(model: &impl Transitions, a: usize, x: &[f64], y: &mut [f64]) {
-    let t = model.transition(a);
-    for (s, ys) in y.iter_mut().enumerate() {
-        let (cols, vals) = t.row(s);
-        *ys = cols.iter().zip(vals).map(|(&c, &p)| p * x[c as usize]).sum();
-    }
-}
-
 /// One vector per action, vector `a` for action `a`.
 fn vectors_to_set(vectors: &[Vec<f64>]) -> AlphaSet {
     let n = vectors.first().map_or(0, Vec::len);
@@ -324,11 +314,16 @@ fn absorbing_states(model: &impl Transitions) -> Vec<usize> {
         .collect()
 }
 
-/// `max_a q[a][s]` for every state.
+/// `max_a q[a][s]` for every state, read one vector at a time (a state at
+/// a time would read `|A|` vectors at once, a cache miss each).
 fn state_values(q: &[Vec<f64>], ns: usize) -> Vec<f64> {
-    (0..ns)
-        .map(|s| q.iter().map(|qa| qa[s]).fold(f64::NEG_INFINITY, f64::max))
-        .collect()
+    let mut v = vec![f64::NEG_INFINITY; ns];
+    for qa in q {
+        for (x, &y) in v.iter_mut().zip(qa) {
+            *x = x.max(y);
+        }
+    }
+    v
 }
 
 /// One QMDP sweep, `R(., a) + gamma T(a) max_a' q[a']`, every value from
@@ -345,12 +340,18 @@ fn qmdp_sweep(
 ) -> Vec<Vec<f64>> {
     let (ns, gamma) = (model.num_states(), model.discount());
     let v = state_values(q, ns);
-    for (a, out) in next.iter_mut().enumerate() {
-        expect_next(model, a, &v, out);
-        for (x, r) in out.iter_mut().zip(model.reward_column(a)) {
-            *x = r + gamma * *x;
+    // Each action's vector alone on a thread: the same values on any
+    // number of threads.
+    let actions: Vec<_> = (0..model.num_actions())
+        .map(|a| (model.transition(a), model.reward_column(a)))
+        .collect();
+    next.par_iter_mut().zip(&actions).for_each(|(out, &(t, rewards))| {
+        for (s, y) in out.iter_mut().enumerate() {
+            let (cols, vals) = t.row(s);
+            let future: f64 = cols.iter().zip(vals).map(|(&c, &p)| p * v[c as usize]).sum();
+            *y = rewards[s] + gamma * future;
         }
-    }
+    });
     for &s in absorbing.unwrap_or_default() {
         settle(&mut next, s, tolerance, |own, fresh| {
             let own = own.iter().copied().fold(f64::NEG_INFINITY, f64::max);
