@@ -251,12 +251,14 @@ impl VectorIteration {
     /// once the distance to the fixed point, at most `gamma / (1 - gamma)`
     /// times the largest change, is below the precision.
     fn advance(&mut self, next: Vec<Vec<f64>>) -> StepOutcome {
+        // A largest value, the same in any order: the same on any number
+        // of threads.
         let residual = self
             .vectors
-            .iter()
+            .par_iter()
             .zip(&next)
-            .flat_map(|(x, y)| x.iter().zip(y).map(|(a, b)| (a - b).abs()))
-            .fold(0.0, f64::max);
+            .map(|(x, y)| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max))
+            .reduce(|| 0.0, f64::max);
         self.spare = std::mem::replace(&mut self.vectors, next);
         self.conclude(residual)
     }
@@ -670,11 +672,18 @@ fn to_state_major(q: &[Vec<f64>], out: &mut Vec<f64>) {
     let na = q.len();
     let ns = q.first().map_or(0, Vec::len);
     out.resize(ns * na, 0.0);
-    for (a, qa) in q.iter().enumerate() {
-        for (s, &x) in qa.iter().enumerate() {
-            out[s * na + a] = x;
-        }
+    if na == 0 {
+        return;
     }
+    const CHUNK: usize = 4096;
+    out.par_chunks_mut(CHUNK * na).enumerate().for_each(|(chunk, rows)| {
+        let first = chunk * CHUNK;
+        for (a, qa) in q.iter().enumerate() {
+            for (i, &x) in qa[first..first + rows.len() / na].iter().enumerate() {
+                rows[i * na + a] = x;
+            }
+        }
+    });
 }
 
 /// Scratch of one FIB update, `acc[o * na + a']`, and the observations it
