@@ -17,10 +17,10 @@ struct Cli {
     /// 1024; by default one per core. Seeded results do not depend on it.
     #[arg(long, global = true, value_name = "N", value_parser = cli::count(cli::limits::THREADS))]
     threads: Option<usize>,
-    /// The most memory reading one model file may take, by the reader's
-    /// estimate, such as 512M or 8G (1M to 1P); a larger model is refused
-    /// before it is allocated. By default half of the memory this process
-    /// may use.
+    /// The most memory reading one model file (or generating a large
+    /// `gen:` model) may take, by the reader's estimate, such as 512M or 8G
+    /// (1M to 1P); a larger model is refused before it is allocated. By
+    /// default half of the memory this process may use.
     #[arg(long, global = true, value_name = "SIZE", value_parser = cli::memory_budget)]
     memory_budget: Option<u64>,
     #[command(subcommand)]

@@ -93,6 +93,7 @@ fn numbers(name: &str, prefix: &str, count: usize) -> Option<Vec<usize>> {
 
 fn generate(name: &str) -> Result<Pomdp> {
     use pomdp_classic::rocksample::RockSampleParams;
+    use pomdp_core::Check;
     let (base, stay) = match name.strip_suffix("-stay") {
         Some(base) => (base, true),
         None => (name, false),
@@ -107,13 +108,25 @@ fn generate(name: &str) -> Result<Pomdp> {
         illegal_actions_stay: stay,
         ..RockSampleParams::new(v[0], v[1])
     };
+    let within_budget = |params: RockSampleParams| -> Result<Pomdp> {
+        let checked = params.check()?;
+        let (needed, budget) = (checked.estimated_bytes(), crate::cli::read_options().memory_budget);
+        if needed > budget {
+            bail!(
+                "gen:{name} would need about {} to build, more than the memory budget of {} (--memory-budget)",
+                gib(needed),
+                gib(budget)
+            );
+        }
+        Ok(checked.build()?)
+    };
     if let Some(v) = numbers(base, "rocksample", 2) {
-        return Ok(rocksample(&v, None).build()?);
+        return within_budget(rocksample(&v, None));
     }
     if let Some(v) = numbers(base, "rocksample", 3)
         && !exponential
     {
-        return Ok(rocksample(&v, Some(v[2])).build()?);
+        return within_budget(rocksample(&v, Some(v[2])));
     }
     if let Some(v) = numbers(name, "random", 3) {
         let p = pomdp_classic::random::RandomParams {
@@ -171,6 +184,15 @@ pub fn check_model_output(input: Option<&str>, output: &Path) -> Result<()> {
         files = files.input(path);
     }
     files.check()
+}
+
+/// Bytes for a message: GiB with one decimal, or whole MiB below 1 GiB.
+fn gib(bytes: u64) -> String {
+    if bytes >= 1 << 30 {
+        format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
+    } else {
+        format!("{:.0} MiB", bytes as f64 / (1u64 << 20) as f64)
+    }
 }
 
 #[cfg(test)]

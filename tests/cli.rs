@@ -1467,3 +1467,18 @@ fn memory_budget_flag_refuses_a_model_beyond_it_before_reading() {
     let o = pomdp(&["--memory-budget", "1K", "info", path]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+#[test]
+fn a_generated_rocksample_larger_than_the_memory_budget_is_refused_before_it_is_built() {
+    // RockSample[11,11] takes about 1 KB a state, 247 809 states: over
+    // 100 MiB, within the default budget.
+    let o = pomdp(&["--memory-budget", "100M", "info", "gen:rocksample-11-11"]);
+    assert_error(&o, "gen:rocksample-11-11 would need about ");
+    assert!(
+        stderr(&o).contains("MiB to build, more than the memory budget of 100 MiB (--memory-budget)"),
+        "{}",
+        stderr(&o)
+    );
+    let o = pomdp(&["info", "gen:rocksample-11-11"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

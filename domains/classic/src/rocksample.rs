@@ -336,6 +336,32 @@ impl RockSample {
         0.5 * (1.0 + self.sensor().efficiency(d))
     }
 
+    /// An estimate of the memory [`RockSample::build`] takes at its peak, in
+    /// bytes, for a caller that refuses a model too large before it is
+    /// built: per state, the transitions (`|A|` entries of 12 bytes and an
+    /// offset of 4), the `k + 1` distinct dense observation matrices (16
+    /// bytes), the rewards and their two working copies (24 bytes an
+    /// action), and the state's name with its index entry (about 150
+    /// bytes). Measured peaks: 259 MB for RockSample[11,11] (the estimate
+    /// 243 MB), 9.24 GB for RockSample[15,15] (8.89 GB).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use pomdp_classic::rocksample::RockSampleParams;
+    /// use pomdp_core::Check;
+    ///
+    /// let rs1515 = RockSampleParams::new(15, 15).check()?;
+    /// let gb = rs1515.estimated_bytes() as f64 / 1e9;
+    /// assert!((8.0..10.0).contains(&gb), "{gb}");
+    /// # Ok::<(), pomdp_classic::Error>(())
+    /// ```
+    pub fn estimated_bytes(&self) -> u64 {
+        let states = (((self.n * self.n) << self.k) + 1) as u64;
+        let (actions, tables) = ((self.k + 5) as u64, (self.k + 1) as u64);
+        states * (actions * 16 + tables * 16 + actions * 24 + 150)
+    }
+
     /// The same problem as a simulator ([`RockSampleSim`]), with the
     /// state indices, actions and observations of [`RockSample::build`]'s
     /// model but no tables over the states: what online planners step
