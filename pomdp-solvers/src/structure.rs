@@ -388,6 +388,15 @@ mod tests {
     use super::*;
     use pomdp_classic::rocksample::RockSampleParams;
 
+    /// The positive entries `(j, value(j))` for `j` below `n`, in order.
+    fn positive(n: usize, value: impl Fn(usize) -> f64) -> Vec<(u32, f64)> {
+        (0..n).map(|j| (j as u32, value(j))).filter(|e| e.1 > 0.0).collect()
+    }
+
+    fn pairs((indices, values): (&[u32], &[f64])) -> Vec<(u32, f64)> {
+        indices.iter().copied().zip(values.iter().copied()).collect()
+    }
+
     #[test]
     fn the_support_holds_every_positive_entry_both_ways_and_one_table_per_distinct_matrix() {
         let model = RockSampleParams::new(3, 2).build().unwrap();
@@ -397,28 +406,10 @@ mod tests {
         for a in 0..model.num_actions() {
             let b = model.observation(a);
             for s in 0..ns {
-                let (obs, probs) = support.by_state(a, s);
-                let expected: Vec<(u32, f64)> = (0..no as u32)
-                    .map(|o| (o, b.get(s, o as usize)))
-                    .filter(|e| e.1 > 0.0)
-                    .collect();
-                assert_eq!(
-                    obs.iter().copied().zip(probs.iter().copied()).collect::<Vec<_>>(),
-                    expected,
-                    "{a} {s}"
-                );
+                assert_eq!(pairs(support.by_state(a, s)), positive(no, |o| b.get(s, o)), "{a} {s}");
             }
             for o in 0..no {
-                let (states, probs) = columns.states(a, o);
-                let expected: Vec<(u32, f64)> = (0..ns as u32)
-                    .map(|s| (s, b.get(s as usize, o)))
-                    .filter(|e| e.1 > 0.0)
-                    .collect();
-                assert_eq!(
-                    states.iter().copied().zip(probs.iter().copied()).collect::<Vec<_>>(),
-                    expected,
-                    "{a} {o}"
-                );
+                assert_eq!(pairs(columns.states(a, o)), positive(ns, |s| b.get(s, o)), "{a} {o}");
             }
         }
         // Four moves and the sample action see nothing; each check sees
