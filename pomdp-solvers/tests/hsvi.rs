@@ -189,6 +189,42 @@ fn results_do_not_depend_on_the_thread_count() {
 }
 
 #[test]
+fn a_tree_that_drops_beliefs_gives_the_same_results_on_any_thread_count() {
+    // Beliefs dropped for memory are freed on the pool, computed again
+    // when read, and refreshed beside expansions: none of it may depend on
+    // the thread count.
+    use pomdp_solvers::{Horizon, Hsvi, HsviParams, Solver};
+    let m = pomdp_classic::tag::TagParams::default().build().unwrap();
+    let run_on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let params = HsviParams {
+                tree_memory_mib: 2,
+                ..HsviParams::default()
+            };
+            let mut solver = Hsvi::new(&m, params.check().unwrap(), Horizon::Infinite).unwrap();
+            let s = solve(&mut solver as &mut dyn Solver, &capped(300, None), &mut []).unwrap();
+            let metric = |name: &str| solver.metrics().iter().find(|(n, _)| *n == name).map(|&(_, v)| v);
+            let evictions = metric("tree_evictions").unwrap();
+            let last = s.report.history.last().unwrap().status;
+            (
+                last.lower.unwrap().to_bits(),
+                last.upper.unwrap().to_bits(),
+                last.alpha_vectors,
+                last.upper_points,
+                evictions.to_bits(),
+            )
+        })
+    };
+    let one = run_on(1);
+    assert!(
+        f64::from_bits(one.4) > 0.0,
+        "no belief was dropped: the test shows nothing"
+    );
+    assert_eq!(one, run_on(2));
+}
+
+#[test]
 fn a_full_tree_stops_growing_and_the_bounds_stay_valid() {
     use pomdp_solvers::{Horizon, Hsvi, HsviParams, Solver};
     let m = pomdp_classic::tag::TagParams::default().build().unwrap();

@@ -24,3 +24,20 @@ pub fn textbook_sawtooth(corners: &[f64], points: &[(Vec<f64>, f64)], b: &[f64])
         v.min(cb + (vi - dot(corners, bi)) * ratio)
     })
 }
+
+/// A random belief over `n` states, each in its support with probability
+/// `density` (entries from `low` to 1 before normalising); `None` if the
+/// draw left the support empty.
+pub fn random_sparse_belief(rng: &mut impl rand::Rng, n: usize, density: f64, low: f64) -> Option<Vec<f64>> {
+    let raw: Vec<f64> = (0..n)
+        .map(|_| {
+            if rng.random_bool(density) {
+                rng.random_range(low..1.0)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let total: f64 = raw.iter().sum();
+    (total > 0.0).then(|| raw.iter().map(|x| x / total).collect())
+}

@@ -195,7 +195,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
-    use crate::hsvi::brute::{close, textbook_sawtooth};
+    use crate::hsvi::brute::{close, random_sparse_belief, textbook_sawtooth};
 
     #[test]
     fn dot_products_match_the_plain_sums() {
@@ -307,20 +307,9 @@ mod tests {
                 inverse: &inverse,
                 gains: &gains,
             };
-            let raw: Vec<f64> = (0..4)
-                .map(|_| {
-                    if rng.random_bool(0.8) {
-                        rng.random_range(0.0..1.0)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let total: f64 = raw.iter().sum();
-            if total == 0.0 {
+            let Some(b) = random_sparse_belief(&mut rng, 4, 0.8, 0.0) else {
                 continue;
-            }
-            let b: Vec<f64> = raw.iter().map(|x| x / total).collect();
+            };
             let support = b.iter().filter(|&&x| x > 0.0).count();
             let cb: f64 = corners.iter().zip(&b).map(|(c, x)| c * x).sum();
             let expected = textbook_sawtooth(&corners, &dense_points, &b);

@@ -248,6 +248,9 @@ impl<'m> Hsvi<'m> {
     /// on the way back.
     fn trial(&mut self, epsilon: f64, budget: &Budget) {
         let mut path = Vec::new();
+        // Lower-bound refreshes the backups will need, done early beside
+        // serial work (see the tree's module doc).
+        let mut pending = Vec::new();
         let mut id = ROOT;
         let mut threshold = epsilon;
         loop {
@@ -258,10 +261,10 @@ impl<'m> Hsvi<'m> {
             if !self.tree.is_expanded(id) && !self.tree_has_room() {
                 break;
             }
-            self.tree.expand(id);
+            self.tree.expand(id, &mut pending);
             // The action needs every child's upper bound; the observation
             // needs the gaps under that action only.
-            self.tree.refresh_children_upper(id);
+            self.tree.refresh_children_upper(id, &mut pending);
             let q = self.tree.upper_q_values(id);
             let a = q
                 .iter()
@@ -272,6 +275,7 @@ impl<'m> Hsvi<'m> {
                 )
                 .0;
             self.tree.refresh_branch(id, a);
+            self.tree.defer_other_children(id, a, &mut pending);
             path.push(id);
             threshold /= self.discount;
             let Some(outcomes) = self.tree.outcomes(id, a) else {
@@ -289,8 +293,9 @@ impl<'m> Hsvi<'m> {
                 _ => break,
             }
         }
-        for &id in path.iter().rev() {
-            self.tree.backup(id);
+        for (k, &id) in path.iter().enumerate().rev() {
+            let next = k.checked_sub(1).map(|j| path[j]);
+            self.tree.backup(id, next, &mut pending);
         }
     }
 }

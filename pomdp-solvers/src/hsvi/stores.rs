@@ -26,6 +26,8 @@
 
 use pomdp_core::{Belief, Pomdp};
 
+use rayon::prelude::*;
+
 use super::kernels::{PointSlices, best_vector, sawtooth, with_scattered};
 use super::tree::NodeId;
 use crate::alpha::AlphaSet;
@@ -321,6 +323,10 @@ impl PointBlock {
     }
 }
 
+/// Points of a block, live or dead, from which the search for the points a
+/// new one implies is spread over rayon's threads.
+const PARALLEL_IMPLIED: usize = 256;
+
 /// The upper bound's points per block; the corners (the FIB values) are
 /// the caller's, passed as each belief's corner value `c . b`.
 #[derive(Debug, Clone)]
@@ -399,33 +405,49 @@ impl PointStore {
         }
         let points = b.slices();
         let new_len = positions.len();
-        with_scattered(b.width, positions, probs.iter().map(|q| 1.0 / q), |dense| {
-            let mut implied = Vec::new();
-            for j in 0..points.len() {
-                let gain_j = points.gains[j];
-                let (support, inverse) = points.point(j);
-                if gain_j >= 0.0 || support.len() < new_len {
-                    continue;
-                }
-                let (mut found, mut ratio) = (0, f64::INFINITY);
-                for (&p, &inv) in support.iter().zip(inverse) {
-                    let d = dense[p as usize];
-                    if d > 0.0 {
-                        found += 1;
-                        ratio = ratio.min(d / inv);
-                        // The ratio only falls, so once the new point
-                        // implies less than `v_j` it never will.
-                        if new_gain * ratio > gain_j {
-                            break;
-                        }
+        let is_implied = |dense: &[f64], j: usize| {
+            let gain_j = points.gains[j];
+            let (support, inverse) = points.point(j);
+            if gain_j >= 0.0 || support.len() < new_len {
+                return false;
+            }
+            let (mut found, mut ratio) = (0, f64::INFINITY);
+            for (&p, &inv) in support.iter().zip(inverse) {
+                let d = dense[p as usize];
+                if d > 0.0 {
+                    found += 1;
+                    ratio = ratio.min(d / inv);
+                    // The ratio only falls, so once the new point implies
+                    // less than `v_j` it never will.
+                    if new_gain * ratio > gain_j {
+                        return false;
                     }
                 }
-                if found == new_len && new_gain * ratio <= gain_j {
-                    implied.push(j as u32);
-                }
             }
-            implied
-        })
+            found == new_len && new_gain * ratio <= gain_j
+        };
+        let inverse = probs.iter().map(|q| 1.0 / q);
+        if points.len() >= PARALLEL_IMPLIED && rayon::current_num_threads() > 1 {
+            // Its own scratch: the thread-local one must not be held while
+            // this thread runs other tasks of the pool.
+            let mut dense = vec![0.0; b.width];
+            for (&p, v) in positions.iter().zip(inverse) {
+                dense[p as usize] = v;
+            }
+            (0..points.len())
+                .into_par_iter()
+                .with_min_len(PARALLEL_IMPLIED / 4)
+                .filter(|&j| is_implied(&dense, j))
+                .map(|j| j as u32)
+                .collect()
+        } else {
+            with_scattered(b.width, positions, inverse, |dense| {
+                (0..points.len())
+                    .filter(|&j| is_implied(dense, j))
+                    .map(|j| j as u32)
+                    .collect()
+            })
+        }
     }
 
     /// Marks point `j` of a block dead; its owner, if it was live.

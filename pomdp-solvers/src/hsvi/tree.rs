@@ -18,6 +18,16 @@
 //!   node's new bound depends only on the stores and its own cache, and
 //!   results are applied in order, so the outcome does not depend on the
 //!   thread count.
+//! - **Deferred refreshes fill the serial parts.** A trial's step needs
+//!   the lower bounds under its action only; those under the other
+//!   actions, which the backup on the way back reads, are deferred and
+//!   computed beside the serial work of later steps: a small expansion,
+//!   a refresh batch too small to split, a backup's point and vector. The
+//!   share taken each time is sized by counted work, never by timing, and
+//!   a refresh made early reads the stores' first entries and leaves the
+//!   rest to the next (both stores only grow between renumberings, which
+//!   happen in the backups, after every share is applied), so the outcome
+//!   is the same on any number of threads.
 //! - **Expansions are parallel over actions.** Each action's posteriors,
 //!   with their keys, places and corner values, are computed on rayon's
 //!   threads, each with its own belief updater; they are then entered into
@@ -48,6 +58,11 @@ const SAME_BELIEF: f64 = 1e-9;
 /// thread.
 const PARALLEL_EXPANSION: usize = 256;
 
+/// About the multiply-adds of a refresh that an expansion takes per entry
+/// of its belief and action, to size the deferred refreshes computed
+/// beside it.
+const EXPANSION_WORK: usize = 400;
+
 /// A posterior with what entering it into the tree needs, computed apart
 /// from the tree so that an expansion's actions can be computed in
 /// parallel.
@@ -63,6 +78,9 @@ struct Prepared {
 /// of positive probability, the observation, its probability and the
 /// posterior.
 type ActionOutcomes = (f64, Vec<(u32, f64, Prepared)>);
+
+/// A node's new bounds, either `None` where it has seen every entry.
+type Update = (Option<UpperUpdate>, Option<LowerUpdate>);
 
 /// A node's new upper bound and the count of points it has seen.
 struct UpperUpdate {
@@ -369,10 +387,19 @@ impl<'m> SearchTree<'m> {
     /// [`Self::restore`] computes a belief again when it is needed.
     pub fn evict(&mut self, expanded_too: bool) {
         let mut freed = 0;
+        let mut dropped = Vec::new();
         for node in &mut self.nodes {
-            if (expanded_too || node.branches.is_none()) && node.origin.is_some() && node.local.take().is_some() {
-                freed += Self::local_bytes(node.nnz as usize);
+            if (expanded_too || node.branches.is_none()) && node.origin.is_some() {
+                if let Some(local) = node.local.take() {
+                    freed += Self::local_bytes(node.nnz as usize);
+                    dropped.push(local);
+                }
             }
+        }
+        // Freeing hundreds of thousands of beliefs is most of the pass: it
+        // is left to a worker of the pool, off the trial's path.
+        if !dropped.is_empty() {
+            rayon::spawn(move || drop(dropped));
         }
         self.node_bytes -= freed;
         self.stored_bytes -= freed;
@@ -451,21 +478,34 @@ impl<'m> SearchTree<'m> {
         self.updaters[i].lock().unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// Computes the node's posteriors, once: the actions in parallel when
-    /// the belief is large enough to pay for it (see the module doc).
-    pub fn expand(&mut self, id: NodeId) {
+    /// Computes the node's posteriors, once, and meanwhile brings a share
+    /// of `pending` up to date as [`Self::refresh_many`] would (about the
+    /// expansion's work, taken from its front), on another thread when
+    /// there is one: a small belief's expansion is serial, and the
+    /// refreshes a trial defers (see [`Self::defer_other_children`]) fill
+    /// the other thread. The posteriors' actions are computed in parallel
+    /// when the belief is large enough to pay for it (see the module doc).
+    pub fn expand(&mut self, id: NodeId, pending: &mut Vec<(NodeId, bool)>) {
         if self.nodes[id as usize].branches.is_some() {
             return;
         }
         self.restore(id);
-        let Some(belief) = self.nodes[id as usize].local.as_ref().map(|l| l.belief.clone()) else {
-            return;
-        };
+        let nnz = self.nodes[id as usize].nnz as usize;
+        let share = self.share_of(pending, nnz * self.model.num_actions() * EXPANSION_WORK);
+        let (per_action, updates) = rayon::join(|| self.posteriors(id), || self.updates(&share));
+        self.apply(&share, updates);
+        if let Some(per_action) = per_action {
+            self.enter_posteriors(id, per_action);
+        }
+    }
+
+    /// Every action's outcomes at a node whose belief is stored.
+    fn posteriors(&self, id: NodeId) -> Option<Vec<ActionOutcomes>> {
+        let belief = &self.nodes[id as usize].local.as_ref()?.belief;
         let (model, layout, corners) = (self.model, self.alphas.layout(), &self.corners);
         let na = model.num_actions();
-        let tree = &*self;
         let action_outcomes = |a: usize| -> ActionOutcomes {
-            let posts = tree.updater().update_all(&belief, a);
+            let posts = self.updater().update_all(belief, a);
             let prepared = posts
                 .into_iter()
                 .enumerate()
@@ -475,12 +515,19 @@ impl<'m> SearchTree<'m> {
                 .collect();
             (belief.dot(model.reward_column(a)), prepared)
         };
-        let per_action: Vec<ActionOutcomes> =
+        Some(
             if belief.nnz() * na >= PARALLEL_EXPANSION && self.updaters.len() > 1 && rayon::current_num_threads() > 1 {
                 (0..na).into_par_iter().map(action_outcomes).collect()
             } else {
                 (0..na).map(action_outcomes).collect()
-            };
+            },
+        )
+    }
+
+    /// Enters a node's posteriors into the tree, in action and observation
+    /// order.
+    fn enter_posteriors(&mut self, id: NodeId, per_action: Vec<ActionOutcomes>) {
+        let na = per_action.len();
         let (mut rewards, mut starts, mut outcomes) = (Vec::with_capacity(na), Vec::with_capacity(na + 1), Vec::new());
         starts.push(0);
         for (a, (reward, posts)) in per_action.into_iter().enumerate() {
@@ -611,6 +658,14 @@ impl<'m> SearchTree<'m> {
     /// only on the stores and its own cache, and the results are applied
     /// in order, so the outcome is the same on any number of threads.
     fn refresh_many(&mut self, ids: &mut Vec<(NodeId, bool)>) {
+        self.gather(ids);
+        let updates = self.updates(ids);
+        self.apply(ids, updates);
+    }
+
+    /// Sorts a batch, merges its repeats and restores the dropped beliefs
+    /// in it, so that [`Self::updates`] can read it without writing.
+    fn gather(&mut self, ids: &mut Vec<(NodeId, bool)>) {
         ids.sort_unstable();
         ids.dedup_by(|b, a| {
             if a.0 == b.0 {
@@ -623,32 +678,75 @@ impl<'m> SearchTree<'m> {
         for &(id, _) in ids.iter() {
             self.restore(id);
         }
-        let work: usize = ids
-            .iter()
-            .map(|&(id, lower)| {
-                let node = &self.nodes[id as usize];
-                let points = self.points.len(node.block) - node.points_seen as usize;
-                let alphas = if lower {
-                    self.alphas.len(node.block) - node.own_seen as usize
-                } else {
-                    0
-                };
-                (points + alphas) * node.nnz as usize
-            })
-            .sum();
+    }
+
+    /// The multiply-adds a refresh of the node would take.
+    fn node_work(&self, id: NodeId, lower: bool) -> usize {
+        let node = &self.nodes[id as usize];
+        let points = self.points.len(node.block) - node.points_seen as usize;
+        let alphas = if lower {
+            self.alphas.len(node.block) - node.own_seen as usize
+        } else {
+            0
+        };
+        (points + alphas) * node.nnz as usize
+    }
+
+    /// The multiply-adds a refresh of the batch would take.
+    fn work(&self, ids: &[(NodeId, bool)]) -> usize {
+        ids.iter().map(|&(id, lower)| self.node_work(id, lower)).sum()
+    }
+
+    /// Takes from the front of the deferred refreshes about `budget`
+    /// multiply-adds of them, to be computed beside a serial task of that
+    /// size; the split depends on the data only, never on timing.
+    fn share_of(&mut self, pending: &mut Vec<(NodeId, bool)>, budget: usize) -> Vec<(NodeId, bool)> {
+        let (mut total, mut k) = (0, 0);
+        while k < pending.len() && total < budget {
+            total += self.node_work(pending[k].0, pending[k].1);
+            k += 1;
+        }
+        let mut share: Vec<_> = pending.drain(..k).collect();
+        self.gather(&mut share);
+        share
+    }
+
+    /// The new bounds of a gathered batch, in its order, computed in
+    /// parallel when there is enough work.
+    fn updates(&self, ids: &[(NodeId, bool)]) -> Vec<Update> {
+        let work = self.work(ids);
         let compute =
             |&(id, lower): &(NodeId, bool)| (self.upper_update(id), if lower { self.lower_update(id) } else { None });
-        let updates: Vec<_> = if work >= PARALLEL_WORK && rayon::current_num_threads() > 1 {
+        if work >= PARALLEL_WORK && rayon::current_num_threads() > 1 {
             ids.par_iter().with_min_len(4).map(compute).collect()
         } else {
             ids.iter().map(compute).collect()
-        };
+        }
+    }
+
+    /// Applies [`Self::updates`] of a batch. Between the two the stores
+    /// may have grown, not been renumbered: an update then stands for a
+    /// refresh made before they grew, and the next refresh reads the rest.
+    fn apply(&mut self, ids: &[(NodeId, bool)], updates: Vec<Update>) {
         for (&(id, _), (upper, lower)) in ids.iter().zip(updates) {
             if let Some(u) = upper {
                 self.apply_upper(id, u);
             }
             if let Some(l) = lower {
                 self.apply_lower(id, l);
+            }
+        }
+    }
+
+    /// The lower bounds of a node's children under every action but `a`,
+    /// appended to `pending`: a trial's step reads the lower bounds under
+    /// its action only, and the backup on its way back reads the rest.
+    pub fn defer_other_children(&self, id: NodeId, a: usize, pending: &mut Vec<(NodeId, bool)>) {
+        if let Some(branches) = &self.nodes[id as usize].branches {
+            for (b, (_, outcomes)) in branches.iter().enumerate() {
+                if b != a {
+                    pending.extend(outcomes.iter().map(|&(_, _, c)| (c, true)));
+                }
             }
         }
     }
@@ -660,10 +758,16 @@ impl<'m> SearchTree<'m> {
     }
 
     /// Refreshes the upper bounds of every child (a trial's step needs the
-    /// lower bounds under one action only, see [`Self::refresh_branch`]).
-    pub fn refresh_children_upper(&mut self, id: NodeId) {
+    /// lower bounds under one action only, see [`Self::refresh_branch`]),
+    /// and beside them a share of `pending` of about the same work: two
+    /// batches too small to split each still fill a thread.
+    pub fn refresh_children_upper(&mut self, id: NodeId, pending: &mut Vec<(NodeId, bool)>) {
         let mut ids = self.children(id, None, false);
-        self.refresh_many(&mut ids);
+        self.gather(&mut ids);
+        let share = self.share_of(pending, self.work(&ids));
+        let (updates, deferred) = rayon::join(|| self.updates(&ids), || self.updates(&share));
+        self.apply(&share, deferred);
+        self.apply(&ids, updates);
     }
 
     /// Refreshes the children under one action.
@@ -726,8 +830,13 @@ impl<'m> SearchTree<'m> {
 
     /// Backs up both bounds at an expanded node: a sawtooth point with the
     /// upper Bellman value where it lowers the bound, and a vector for the
-    /// best lower action where it raises it.
-    pub fn backup(&mut self, id: NodeId) {
+    /// best lower action where it raises it. The point's implications, the
+    /// vector, and a refresh of `next`'s children (the node backed up next,
+    /// whose backup reads them) with a share of `pending` are computed side
+    /// by side, on other threads when there are some, before any of them
+    /// is applied: the refresh is applied first, then the point and the
+    /// vector, so the outcome is that of one after the other.
+    pub fn backup(&mut self, id: NodeId, next: Option<NodeId>, pending: &mut Vec<(NodeId, bool)>) {
         self.refresh(id);
         self.refresh_children(id);
         let q = self.q_values(id);
@@ -736,31 +845,60 @@ impl<'m> SearchTree<'m> {
         }
         let upper = q.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
         let node = &self.nodes[id as usize];
-        if upper < node.upper - 1e-12 * (1.0 + upper.abs()) {
-            self.add_point(id, upper);
-        }
+        let wants_point = upper < node.upper - 1e-12 * (1.0 + upper.abs());
         let (a, lower) = q.iter().enumerate().fold(
             (0, f64::NEG_INFINITY),
             |best, (a, x)| if x.1 > best.1 { (a, x.1) } else { best },
         );
-        if lower > self.nodes[id as usize].lower + 1e-12 * (1.0 + lower.abs()) {
-            self.add_vector(id, a);
+        let wants_vector = lower > node.lower + 1e-12 * (1.0 + lower.abs());
+        let mut ahead = next.map_or_else(Vec::new, |next| self.children(next, None, true));
+        // The point's search reads every point of the block; the vector
+        // a few entries per state of it.
+        let block = node.block;
+        let serial = usize::from(wants_point) * self.points.len(block) * node.nnz as usize
+            + usize::from(wants_vector) * 4 * self.alphas.layout().width(block);
+        ahead.append(&mut self.share_of(pending, serial));
+        self.gather(&mut ahead);
+        let ((implied, vector), updates) = rayon::join(
+            || {
+                rayon::join(
+                    || wants_point.then(|| self.implied_by_point(id, upper)).flatten(),
+                    || wants_vector.then(|| self.backed_up_vector(id, a)).flatten(),
+                )
+            },
+            || self.updates(&ahead),
+        );
+        self.apply(&ahead, updates);
+        if let Some(implied) = implied {
+            self.add_point(id, upper, implied);
+        }
+        if let Some(vector) = vector {
+            if self.alphas.push(block, a, &vector) {
+                self.prune_block(block);
+            }
         }
         self.refresh(id);
     }
 
+    /// The points of its block that a new point of value `value` at a node
+    /// implies; `None` if the node's belief is not stored.
+    fn implied_by_point(&self, id: NodeId, value: f64) -> Option<Vec<u32>> {
+        let node = &self.nodes[id as usize];
+        let local = node.local.as_ref()?;
+        let new_gain = (value - node.corner_value).min(0.0);
+        Some(
+            self.points
+                .implied(node.block, &local.positions, local.belief.probs(), new_gain),
+        )
+    }
+
     /// Adds a sawtooth point of value `value` at a node, after removing the
-    /// points it implies, and compacts the block when enough are dead.
-    fn add_point(&mut self, id: NodeId, value: f64) {
+    /// points it implies ([`Self::implied_by_point`]), and compacts the
+    /// block when enough are dead.
+    fn add_point(&mut self, id: NodeId, value: f64, implied: Vec<u32>) {
         let node = &self.nodes[id as usize];
         let block = node.block;
         let new_gain = (value - node.corner_value).min(0.0);
-        let Some(local) = node.local.as_ref() else {
-            return;
-        };
-        let implied = self
-            .points
-            .implied(block, &local.positions, local.belief.probs(), new_gain);
         // The node's earlier point is implied by the new one too.
         let old = self.nodes[id as usize].point.take();
         for j in old.into_iter().chain(implied) {
@@ -795,17 +933,16 @@ impl<'m> SearchTree<'m> {
         }
     }
 
-    /// Adds the backup for action `a` at a node: over the states of the
+    /// The backup for action `a` at a node: over the states of the
     /// node's block, `R(s, a) + gamma sum_s' T(s, a, s') sum_o O(a, s', o)
-    /// alpha_o(s')`, with `alpha_o` the best vector of the child under `o`.
-    fn add_vector(&mut self, id: NodeId, a: usize) {
+    /// alpha_o(s')`, with `alpha_o` the best vector of the child under `o`;
+    /// `None` if the node's belief is not stored.
+    fn backed_up_vector(&self, id: NodeId, a: usize) -> Option<Vec<f64>> {
         let model = self.model;
         let mixed = self.alphas.layout().mixed();
         let node = &self.nodes[id as usize];
         let block = node.block;
-        let Some(local) = node.local.as_ref() else {
-            return;
-        };
+        let local = node.local.as_ref()?;
         // An observation that cannot follow this belief may still follow
         // other states of the class; the best mixed vector here is valid
         // for it.
@@ -839,9 +976,7 @@ impl<'m> SearchTree<'m> {
             }
             vector.push(rewards[s as usize] + self.discount * future);
         }
-        if self.alphas.push(block, a, &vector) {
-            self.prune_block(block);
-        }
+        Some(vector)
     }
 
     /// Drops the vectors of a block that are the best one at none of the

@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::*;
-use crate::hsvi::brute::{close, dot, textbook_sawtooth as textbook};
+use crate::hsvi::brute::{close, dot, random_sparse_belief, textbook_sawtooth as textbook};
 
 fn det3(c: [[f64; 3]; 3]) -> f64 {
     c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) - c[1][0] * (c[0][1] * c[2][2] - c[0][2] * c[2][1])
@@ -188,6 +188,56 @@ fn implied_points_go_without_changing_the_bound_anywhere() {
             assert!(close(inv, 1.0 / b[p as usize]));
         }
     }
+}
+
+#[test]
+fn the_implied_points_are_their_definition_on_one_thread_and_on_two() {
+    // Enough points in one block for the search to go parallel: point `j`
+    // is implied when the new belief's support lies in `b_j`'s and
+    // `gain * min_s b_j(s) / b(s) <= gain_j`, by brute force over every
+    // point, in index order.
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let n = 6;
+    let mut store = PointStore::new(&Layout::new(StateClasses::single(n)));
+    let random = |rng: &mut ChaCha8Rng| -> Vec<f64> {
+        random_sparse_belief(rng, n, 0.6, 0.05).unwrap_or_else(|| (0..n).map(|s| f64::from(u8::from(s == 0))).collect())
+    };
+    let mut points = Vec::new();
+    for owner in 0..4 * PARALLEL_IMPLIED {
+        let b = random(&mut rng);
+        let gain = -rng.random_range(0.5..3.0);
+        let (positions, probs) = sparse(&b);
+        store.push(0, owner as NodeId, &positions, &probs, gain);
+        points.push((b, gain));
+    }
+    let pools: Vec<rayon::ThreadPool> = [1, 2]
+        .iter()
+        .map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap())
+        .collect();
+    let mut found = 0;
+    for _ in 0..40 {
+        let b = random(&mut rng);
+        let gain = -rng.random_range(0.5..4.0);
+        let (positions, probs) = sparse(&b);
+        let want: Vec<u32> = (0..points.len() as u32)
+            .filter(|&j| {
+                let (bj, gj) = &points[j as usize];
+                let inside = positions.iter().all(|&s| bj[s as usize] > 0.0);
+                let ratio = positions
+                    .iter()
+                    .zip(&probs)
+                    .map(|(&s, &q)| bj[s as usize] / q)
+                    .fold(f64::INFINITY, f64::min);
+                inside && gain * ratio <= *gj
+            })
+            .collect();
+        for pool in &pools {
+            let got = pool.install(|| store.implied(0, &positions, &probs, gain));
+            assert_eq!(got, want, "{} threads", pool.current_num_threads());
+        }
+        found += want.len();
+    }
+    assert!(found > 0, "no point was implied: the test shows nothing");
 }
 
 #[test]

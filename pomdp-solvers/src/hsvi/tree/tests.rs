@@ -222,7 +222,7 @@ fn a_backup_is_the_bellman_update_of_the_children_bounds() {
                 q_upper = q_upper.max(reward + model.discount() * upper);
             }
             let (old_lower, old_upper) = (tree.lower(id), tree.upper(id));
-            tree.backup(id);
+            tree.backup(id, None, &mut Vec::new());
             let (lower, upper) = (tree.lower(id), tree.upper(id));
             let (want_lower, want_upper) = (old_lower.max(q_lower), old_upper.min(q_upper));
             assert!(
