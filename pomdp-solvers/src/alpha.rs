@@ -43,11 +43,18 @@ use crate::error::{Error, Result};
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 ///
-/// Serialised (as in a `.ron` policy file) it is its three fields:
-/// `num_states`, the vectors' `actions`, and their `values` one vector
-/// after the other. Reading checks them as [`AlphaSet::from_vectors`] does:
-/// at least one state, exactly `num_states` values per action, every value
-/// finite, and no other field.
+/// Serialised (as in a `.ron` policy file) a set of full vectors is its
+/// three fields: `num_states`, the vectors' `actions`, and their `values`
+/// one vector after the other. Reading checks them as
+/// [`AlphaSet::from_vectors`] does: at least one state, exactly
+/// `num_states` values per action, every value finite, and no other field.
+/// A set of restricted vectors ([`AlphaSet::with_floor`]) adds its `floor`,
+/// its `supports` (increasing state lists) and each vector's `support_of`,
+/// and `values` holds each vector's entries over its support only: a
+/// structured model's policy takes the room of its vectors, not of
+/// vectors times states. Reading checks that each support is increasing
+/// and within `num_states`, that every vector names a support, and that
+/// the values fill exactly the supports named.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(try_from = "AlphaSetData")]
 pub struct AlphaSet {
@@ -86,11 +93,21 @@ impl PartialEq for AlphaSet {
 }
 
 impl Serialize for AlphaSet {
-    /// The three fields of the file form, every vector spelled out over all
-    /// states (restricted vectors with the floor outside their support),
-    /// written as they are made.
+    /// The fields of the file form: a set of full vectors spelled out,
+    /// written as they are made; a set of restricted ones over their
+    /// supports, with the floor and the supports.
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
         use serde::ser::{SerializeSeq, SerializeStruct};
+        if let Some(r) = &self.restricted {
+            let mut st = serializer.serialize_struct("AlphaSet", 6)?;
+            st.serialize_field("num_states", &self.num_states)?;
+            st.serialize_field("actions", &self.actions)?;
+            st.serialize_field("floor", &r.floor)?;
+            st.serialize_field("supports", &r.supports)?;
+            st.serialize_field("support_of", &r.support_of)?;
+            st.serialize_field("values", &self.values)?;
+            return st.end();
+        }
         struct Values<'a>(&'a AlphaSet);
         impl Serialize for Values<'_> {
             fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
@@ -119,7 +136,19 @@ impl Serialize for AlphaSet {
 struct AlphaSetData {
     num_states: usize,
     actions: Vec<usize>,
+    /// The restricted form's fields; a set of full vectors has none.
+    #[serde(default, deserialize_with = "present")]
+    floor: Option<f64>,
+    #[serde(default)]
+    supports: Vec<Vec<u32>>,
+    #[serde(default)]
+    support_of: Vec<u32>,
     values: Vec<f64>,
+}
+
+/// A field that, when the file has it, is a plain number (not `Some(..)`).
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Option<f64>, D::Error> {
+    f64::deserialize(d).map(Some)
 }
 
 /// `n` and the noun for it: `1 vector`, `3 vectors`.
@@ -136,10 +165,19 @@ impl TryFrom<AlphaSetData> for AlphaSet {
         let AlphaSetData {
             num_states,
             actions,
+            floor,
+            supports,
+            support_of,
             values,
         } = data;
         if num_states == 0 {
             return Err("num_states is 0: a vector needs at least one entry".into());
+        }
+        if let Some(floor) = floor {
+            return Self::restricted_from(num_states, actions, floor, &supports, &support_of, &values);
+        }
+        if !supports.is_empty() || !support_of.is_empty() {
+            return Err("supports and support_of need the floor of a set of restricted vectors".into());
         }
         let expected = actions.len().checked_mul(num_states).ok_or_else(|| {
             format!(
@@ -171,6 +209,66 @@ impl TryFrom<AlphaSetData> for AlphaSet {
 }
 
 impl AlphaSet {
+    /// The restricted form of the file, checked: see the type's doc.
+    fn restricted_from(
+        num_states: usize,
+        actions: Vec<usize>,
+        floor: f64,
+        supports: &[Vec<u32>],
+        support_of: &[u32],
+        values: &[f64],
+    ) -> std::result::Result<Self, String> {
+        if !floor.is_finite() {
+            return Err(format!("floor is {floor}, not a finite number"));
+        }
+        // A vector spelled out takes `num_states` entries, which the file
+        // no longer holds: the same limit as SARSOP's sparse vectors keeps
+        // a small file from claiming gigabytes.
+        let limit = crate::policy_file::SPARSE_ENTRY_LIMIT;
+        if num_states > limit {
+            return Err(format!(
+                "num_states is {num_states}, more than the {limit} a vector of a restricted set may spell out to"
+            ));
+        }
+        if support_of.len() != actions.len() {
+            return Err(format!(
+                "support_of names {} but actions has {}",
+                count(support_of.len(), "support", "supports"),
+                count(actions.len(), "vector", "vectors")
+            ));
+        }
+        let mut set = Self::with_floor(num_states, floor);
+        for (i, states) in supports.iter().enumerate() {
+            set.add_support(states).map_err(|e| format!("supports[{i}]: {e}"))?;
+        }
+        let mut start = 0usize;
+        for (k, (&action, &support)) in actions.iter().zip(support_of).enumerate() {
+            let Some(states) = supports.get(support as usize) else {
+                return Err(format!(
+                    "support_of[{k}] is {support}, but there are {}",
+                    count(supports.len(), "support", "supports")
+                ));
+            };
+            let end = start.saturating_add(states.len());
+            let Some(entries) = values.get(start..end) else {
+                return Err(format!(
+                    "values has {} entries, too few for the supports that support_of names (vector {k} needs entries {start} to {end})",
+                    values.len()
+                ));
+            };
+            set.push_restricted(action, support as usize, entries)
+                .map_err(|e| format!("vector {k}: {e}"))?;
+            start = end;
+        }
+        if start != values.len() {
+            return Err(format!(
+                "values has {} entries, but the supports that support_of names hold {start}",
+                values.len()
+            ));
+        }
+        Ok(set)
+    }
+
     /// An empty set.
     pub fn new(num_states: usize) -> Self {
         Self {
@@ -920,7 +1018,7 @@ mod tests {
     }
 
     #[test]
-    fn restricted_sets_keep_prune_and_serialise_as_full_ones() {
+    fn restricted_sets_keep_prune_and_serialise_over_their_supports() {
         let mut set = restricted();
         let mut full = spelled_out(&set);
         set.retain_indices(|k| k != 0 && k != 2);
@@ -928,13 +1026,74 @@ mod tests {
         assert_eq!(set.len(), 3);
         assert_eq!(set, full);
         assert_eq!(set.action(1), 3);
-        // The file form is the full one, and reads back as it.
+        // The file form lists each vector's entries over its support (3, 2
+        // and 2 of them, not 3 x 5) with the floor, and reads back as the
+        // same vectors, still restricted.
         let text = ron::to_string(&set).unwrap();
-        assert_eq!(text, ron::to_string(&full).unwrap());
-        assert_eq!(ron::from_str::<AlphaSet>(&text).unwrap(), set);
+        assert!(
+            text.contains("floor:-50.0") && text.contains("support_of:[1,0,1]"),
+            "{text}"
+        );
+        assert!(text.contains("values:[3.0,3.5,0.0,2.5,2.0,6.0,-9.0]"), "{text}");
+        let back = ron::from_str::<AlphaSet>(&text).unwrap();
+        assert!(back.is_restricted());
+        assert_eq!(back, set);
+        assert_eq!(ron::from_str::<AlphaSet>(&ron::to_string(&full).unwrap()).unwrap(), set);
         let mut extended = AlphaSet::new(5);
         extended.extend(&set);
         assert_eq!(extended, full);
+    }
+
+    #[test]
+    fn a_restricted_file_form_is_checked() {
+        let read = |fields: &str| ron::from_str::<AlphaSet>(&format!("(num_states:4,actions:[0,1],{fields})"));
+        let good = "floor:-1.0,supports:[[0,3],[1]],support_of:[0,1],values:[1.0,2.0,3.0]";
+        let set = read(good).unwrap();
+        assert_eq!(&*set.vector(0), &[1.0, -1.0, -1.0, 2.0]);
+        assert_eq!(&*set.vector(1), &[-1.0, 3.0, -1.0, -1.0]);
+        for (fields, says) in [
+            (
+                "floor:-1.0,supports:[[0,3],[1]],support_of:[0,1],values:[1.0,2.0]",
+                "too few",
+            ),
+            (
+                "floor:-1.0,supports:[[0,3],[1]],support_of:[0,1],values:[1.0,2.0,3.0,4.0]",
+                "hold 3",
+            ),
+            (
+                "floor:-1.0,supports:[[0,3],[1]],support_of:[0,2],values:[1.0,2.0,3.0]",
+                "support_of[1] is 2",
+            ),
+            (
+                "floor:-1.0,supports:[[3,0],[1]],support_of:[0,1],values:[1.0,2.0,3.0]",
+                "supports[0]",
+            ),
+            (
+                "floor:-1.0,supports:[[0,4],[1]],support_of:[0,1],values:[1.0,2.0,3.0]",
+                "supports[0]",
+            ),
+            (
+                "floor:-1.0,supports:[[0,3]],support_of:[0],values:[1.0,2.0]",
+                "support_of names 1 support",
+            ),
+            (
+                "floor:-1.0,supports:[[0,3],[1]],support_of:[0,1],values:[1.0,inf,3.0]",
+                "vector 0",
+            ),
+            (
+                "supports:[[0,3],[1]],support_of:[0,1],values:[1.0,2.0,3.0]",
+                "need the floor",
+            ),
+        ] {
+            let e = read(fields).unwrap_err().to_string();
+            assert!(e.contains(says), "{fields}: {e}");
+        }
+        let huge = format!(
+            "(num_states:{},actions:[0],floor:0.0,supports:[[0]],support_of:[0],values:[1.0])",
+            crate::policy_file::SPARSE_ENTRY_LIMIT + 1
+        );
+        let e = ron::from_str::<AlphaSet>(&huge).unwrap_err().to_string();
+        assert!(e.contains("more than the"), "{e}");
     }
 
     #[test]
