@@ -491,7 +491,10 @@ impl<'m> SearchTree<'m> {
         }
         self.restore(id);
         let nnz = self.nodes[id as usize].nnz as usize;
-        let share = self.share_of(pending, nnz * self.model.num_actions() * EXPANSION_WORK);
+        let budget = nnz
+            .saturating_mul(self.model.num_actions())
+            .saturating_mul(EXPANSION_WORK);
+        let share = self.share_of(pending, budget);
         let (per_action, updates) = rayon::join(|| self.posteriors(id), || self.updates(&share));
         self.apply(&share, updates);
         if let Some(per_action) = per_action {
@@ -703,7 +706,7 @@ impl<'m> SearchTree<'m> {
     fn share_of(&mut self, pending: &mut Vec<(NodeId, bool)>, budget: usize) -> Vec<(NodeId, bool)> {
         let (mut total, mut k) = (0, 0);
         while k < pending.len() && total < budget {
-            total += self.node_work(pending[k].0, pending[k].1);
+            total = total.saturating_add(self.node_work(pending[k].0, pending[k].1));
             k += 1;
         }
         let mut share: Vec<_> = pending.drain(..k).collect();
@@ -855,7 +858,7 @@ impl<'m> SearchTree<'m> {
         // The point's search reads every point of the block; the vector
         // a few entries per state of it.
         let block = node.block;
-        let serial = usize::from(wants_point) * self.points.len(block) * node.nnz as usize
+        let serial = (usize::from(wants_point) * self.points.len(block)).saturating_mul(node.nnz as usize)
             + usize::from(wants_vector) * 4 * self.alphas.layout().width(block);
         ahead.append(&mut self.share_of(pending, serial));
         self.gather(&mut ahead);
