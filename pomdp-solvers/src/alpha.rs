@@ -88,7 +88,17 @@ impl PartialEq for AlphaSet {
     fn eq(&self, other: &Self) -> bool {
         self.num_states == other.num_states
             && self.actions == other.actions
-            && (0..self.len()).all(|k| self.vector(k) == other.vector(k))
+            && (0..self.len()).all(|k| match (&self.restricted, &other.restricted) {
+                // Two restricted vectors over the same states and floor (as a
+                // set and the one its file reads back to) compare without
+                // being spelled out over every state.
+                (Some(r), Some(q))
+                    if r.floor == q.floor && self.restricted_vector(r, k).0 == other.restricted_vector(q, k).0 =>
+                {
+                    self.restricted_vector(r, k).1 == other.restricted_vector(q, k).1
+                }
+                _ => self.vector(k) == other.vector(k),
+            })
     }
 }
 
@@ -1038,6 +1048,16 @@ mod tests {
         let back = ron::from_str::<AlphaSet>(&text).unwrap();
         assert!(back.is_restricted());
         assert_eq!(back, set);
+        // Equal as vectors, whatever the supports that hold them.
+        let over = |support: &[u32], values: &[f64]| {
+            let mut s = AlphaSet::with_floor(3, -5.0);
+            let i = s.add_support(support).unwrap();
+            s.push_restricted(0, i, values).unwrap();
+            s
+        };
+        assert_eq!(over(&[0, 1, 2], &[1.0, 2.0, -5.0]), over(&[0, 1], &[1.0, 2.0]));
+        assert_ne!(over(&[0, 1, 2], &[1.0, 2.0, -4.0]), over(&[0, 1], &[1.0, 2.0]));
+        assert_ne!(over(&[0, 1], &[1.0, 2.5]), over(&[0, 1], &[1.0, 2.0]));
         assert_eq!(ron::from_str::<AlphaSet>(&ron::to_string(&full).unwrap()).unwrap(), set);
         let mut extended = AlphaSet::new(5);
         extended.extend(&set);
