@@ -34,12 +34,12 @@
 //!   the tree in action and observation order, so node ids do not depend on
 //!   the thread count either.
 
-use std::collections::HashMap;
-use std::hash::{DefaultHasher, Hash, Hasher};
+use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 use rayon::prelude::*;
+use rustc_hash::{FxHashMap, FxHasher};
 
 use super::stores::{AlphaRef, AlphaStore, Layout, PointStore};
 use crate::alpha::AlphaSet;
@@ -176,7 +176,7 @@ pub(super) struct SearchTree<'m> {
     nodes_of_block: Vec<Vec<NodeId>>,
     /// The newest node of each belief key; older nodes of the same key
     /// follow through [`Node::same_key`].
-    index: HashMap<u64, NodeId>,
+    index: FxHashMap<u64, NodeId>,
     /// An estimate of the nodes' memory, in bytes.
     node_bytes: usize,
     /// Number of nodes with their posteriors.
@@ -216,7 +216,7 @@ impl<'m> SearchTree<'m> {
             alphas: AlphaStore::new(model, layout, blind),
             nodes: Vec::new(),
             nodes_of_block: vec![Vec::new(); blocks],
-            index: HashMap::new(),
+            index: FxHashMap::default(),
             node_bytes: 0,
             expanded: 0,
             evictions: 0,
@@ -250,7 +250,7 @@ impl<'m> SearchTree<'m> {
     }
 
     fn key(belief: &Belief) -> u64 {
-        let mut h = DefaultHasher::new();
+        let mut h = FxHasher::default();
         belief.indices().hash(&mut h);
         for p in belief.probs() {
             ((p * 1e9).round() as i64).hash(&mut h);
