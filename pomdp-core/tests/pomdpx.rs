@@ -418,6 +418,12 @@ fn bad_files_are_refused_at_the_element_at_fault() {
             "<CondProb> of `tiger_1` gives no probabilities for act=open-right tiger_0=tiger-right",
         ),
         (
+            "a character XML allows nowhere, here in a name (it could not be written back)",
+            TIGER.replace("<ObsVar vname=\"hear\">", "<ObsVar vname=\"he\u{1}ar\">"),
+            (12, 18),
+            "character U+0001 ('\\u{1}') is not allowed in XML",
+        ),
+        (
             "an unknown element",
             TIGER.replace("<RewardVar vname=\"reward\"/>", "<RewardVariable vname=\"reward\"/>"),
             (15, 1),

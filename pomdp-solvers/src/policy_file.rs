@@ -364,6 +364,9 @@ fn xml_attribute(text: &str) -> String {
 pub fn parse_sarsop_policy(text: &str, file: &str) -> Result<AlphaVectorPolicy> {
     let mut reader = quick_xml::Reader::from_str(text);
     let mut state = SarsopReader::new(text, file);
+    if let Some(bad) = pomdp_core::format::non_xml_char(text) {
+        return Err(state.error_at(bad.offset, bad.to_string()));
+    }
     loop {
         let offset = usize::try_from(reader.buffer_position()).unwrap_or(usize::MAX);
         let event = reader.read_event().map_err(|e| {
@@ -1292,5 +1295,20 @@ mod tests {
         assert!(parse_sarsop_policy("<Policy></Vector>", "p.policy").is_err());
         // Offsets inside a multi-byte character do not panic.
         assert!(parse_sarsop_policy("<Policy>é<Vector action=\"é\">", "p.policy").is_err());
+        // A character that XML allows nowhere is refused where it is: kept
+        // in the solver's name, it could not be written back (found by the
+        // fuzz target `policy_readers`).
+        let vectors =
+            "<AlphaVector vectorLength=\"2\" numVectors=\"1\"><Vector action=\"0\">1 2</Vector></AlphaVector></Policy>";
+        for (solver, column) in [("bl\u{0}ind", 19), ("b\u{FFFE}", 18)] {
+            let e = parse_sarsop_policy(&format!("<Policy solver=\"{solver}\">{vectors}"), "p.policy").unwrap_err();
+            assert!(
+                matches!(&e, Error::PolicyFile { pos, message }
+                    if (pos.line, pos.column) == (1, column) && message.ends_with("is not allowed in XML")),
+                "{e}"
+            );
+        }
+        let clean = parse_sarsop_policy(&format!("<Policy solver=\"blind\">{vectors}"), "p.policy").unwrap();
+        assert_eq!(clean.solver, "blind");
     }
 }

@@ -266,6 +266,57 @@ pub fn save_model(model: &Pomdp, path: impl AsRef<Path>) -> Result<()> {
     })
 }
 
+/// A character that XML 1.0 allows nowhere in a document, and its byte
+/// offset in the text: see [`non_xml_char`]. Displayed as the reader's
+/// error message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NonXmlChar {
+    /// Byte offset of the character in the text.
+    pub offset: usize,
+    /// The character.
+    pub character: char,
+}
+
+impl std::fmt::Display for NonXmlChar {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "character U+{:04X} ('{}') is not allowed in XML",
+            u32::from(self.character),
+            self.character.escape_debug()
+        )
+    }
+}
+
+/// The first character of `text` that XML 1.0 allows nowhere in a document:
+/// a control character other than tab, line feed and carriage return, or
+/// U+FFFE or U+FFFF (the `Char` production of the XML specification). The
+/// toolkit's XML readers (POMDPX here, SARSOP's `.policy` files in
+/// pomdp-solvers) refuse such a file with its position: a character like
+/// that, kept in a name, could not be written back.
+///
+/// ```
+/// use pomdp_core::format::{NonXmlChar, non_xml_char};
+///
+/// assert_eq!(non_xml_char("<a b=\"x\ty\"/>\r\n"), None);
+/// let bad = non_xml_char("<a b=\"x\u{0}\"/>").unwrap();
+/// assert_eq!(bad, NonXmlChar { offset: 7, character: '\u{0}' });
+/// assert_eq!(bad.to_string(), "character U+0000 ('\\0') is not allowed in XML");
+/// assert_eq!(non_xml_char("é\u{FFFF}").map(|b| b.offset), Some(2));
+/// ```
+pub fn non_xml_char(text: &str) -> Option<NonXmlChar> {
+    // Bytes rather than characters: every such character starts with a
+    // byte below 0x20, or is EF BF BE / EF BF BF, and a byte scan keeps up
+    // with the reading of a gigabyte policy file.
+    let bytes = text.as_bytes();
+    let offset = bytes.iter().enumerate().position(|(i, &b)| {
+        (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r'))
+            || (b == 0xEF && bytes.get(i + 1) == Some(&0xBF) && matches!(bytes.get(i + 2), Some(0xBE | 0xBF)))
+    })?;
+    let character = text[offset..].chars().next()?;
+    Some(NonXmlChar { offset, character })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -85,6 +85,9 @@ impl Located<'_> {
 
 /// The document's root element and the number of elements read.
 pub(super) fn parse(at: &Located<'_>) -> Result<(Node, u64)> {
+    if let Some(bad) = crate::format::non_xml_char(at.text) {
+        return Err(at.error_at(bad.offset, bad.to_string()));
+    }
     let mut reader = quick_xml::Reader::from_str(at.text);
     let mut open: Vec<Node> = Vec::new();
     let mut root: Option<Node> = None;
