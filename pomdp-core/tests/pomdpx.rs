@@ -420,7 +420,7 @@ fn bad_files_are_refused_at_the_element_at_fault() {
         (
             "a character XML allows nowhere, here in a name (it could not be written back)",
             TIGER.replace("<ObsVar vname=\"hear\">", "<ObsVar vname=\"he\u{1}ar\">"),
-            (12, 18),
+            (9, 18),
             "character U+0001 ('\\u{1}') is not allowed in XML",
         ),
         (
