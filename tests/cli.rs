@@ -378,6 +378,34 @@ fn solve_reports_missing_horizon_and_unknown_solver() {
     let o = pomdp(&["solve", "gen:tiger", "--out", &dir.join("p.txt").display().to_string()]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("unsupported policy extension"), "{}", stderr(&o));
+    // A setting of another solver than the run's says which to choose; one
+    // that solver lacks is its unknown key; the run's own may be named.
+    let o = pomdp(&["solve", "gen:tiger", "--solver", "qmdp", "--set", "hsvi.max_depth=3"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o)
+            .contains("`max_depth` is a setting of hsvi, but this run's solver is qmdp; choose it with --solver hsvi"),
+        "{}",
+        stderr(&o)
+    );
+    let o = pomdp(&["solve", "gen:tiger", "--solver", "qmdp", "--set", "hsvi.depth=3"]);
+    assert!(
+        stderr(&o).contains("unknown key `depth`") && stderr(&o).contains("max_depth"),
+        "{}",
+        stderr(&o)
+    );
+    let args = [
+        "solve",
+        "gen:tiger",
+        "--solver",
+        "hsvi",
+        "--max-iterations",
+        "3",
+        "--json",
+    ];
+    let v = json(&pomdp(&[&args[..], &["--set", "hsvi.max_depth=1"]].concat()));
+    // Depth 1: trials stop below b0, the one belief expanded.
+    assert_eq!(v["metrics"]["expanded_nodes"], 1.0, "{v}");
 }
 
 #[test]

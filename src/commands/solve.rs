@@ -162,12 +162,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     let mut settings = SolverSettings::new(kind);
     settings.set_precision(args.precision);
     settings.set_seed(args.seed);
-    settings.apply(
-        args.set
-            .set
-            .iter()
-            .map(|a| a.strip_prefix(&format!("{kind}.")).unwrap_or(a)),
-    )?;
+    settings.apply(own_settings(kind, &args.set.set)?)?;
     let config = settings.check()?;
     let termination = Termination {
         time_limit: args.time_limit,
@@ -227,4 +222,29 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The `--set` assignments for the one solver of a run, its name taken off
+/// where they give it. An assignment that names another solver is an error
+/// that says which solver to choose, rather than an unknown key of this one
+/// (or, as `bench` does with a solver it does not run, nothing).
+fn own_settings(kind: SolverKind, assignments: &[String]) -> Result<Vec<&str>> {
+    assignments
+        .iter()
+        .map(|a| {
+            let (key, value) = a.split_once('=').unwrap_or((a, ""));
+            match key.trim().split_once('.') {
+                Some((solver, key)) if solver != kind.name() => {
+                    let other: SolverKind = solver.parse()?;
+                    // The key must be the other solver's, as `bench` checks.
+                    SolverSettings::new(other).set(key, value)?;
+                    anyhow::bail!(
+                        "--set {a}: `{key}` is a setting of {other}, but this run's solver is {kind}; choose it with --solver {other}"
+                    )
+                }
+                Some(_) => Ok(a.trim_start().split_once('.').map_or(a.as_str(), |(_, rest)| rest)),
+                None => Ok(a.as_str()),
+            }
+        })
+        .collect()
 }
