@@ -232,7 +232,10 @@ fn own_settings(kind: SolverKind, assignments: &[String]) -> Result<Vec<&str>> {
     assignments
         .iter()
         .map(|a| {
-            let (key, value) = a.split_once('=').unwrap_or((a, ""));
+            // Without `=`, the settings' own error says what form it needs.
+            let Some((key, value)) = a.split_once('=') else {
+                return Ok(a.as_str());
+            };
             match key.trim().split_once('.') {
                 Some((solver, key)) if solver != kind.name() => {
                     let other: SolverKind = solver.parse()?;
