@@ -98,6 +98,8 @@ pub mod limits {
     pub const SCENARIOS: RangeInclusive<u64> = 1..=100_000;
     /// `--rollout-depth`, POMCP's longest rollout.
     pub const ROLLOUT_DEPTH: RangeInclusive<u64> = 0..=1_000_000;
+    /// `--prior-visits`: POMCP's counts are `u32`.
+    pub const PRIOR_VISITS: RangeInclusive<u64> = 0..=1_000_000;
     /// `--threads`.
     pub const THREADS: RangeInclusive<u64> = 1..=1024;
     /// `--scenes` of the grasp estimate: the estimate keeps each scene's

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use pomdp_classic::rocksample::RockSampleKnowledge;
 use pomdp_core::{Pomdp, Warning, load_model_with};
 
 /// A model named on the command line: a `.pomdp`/`.POMDP`/`.ron` path, or
@@ -68,20 +69,31 @@ pub struct Loaded {
     pub model: Pomdp,
     pub warnings: Vec<Warning>,
     pub label: String,
+    /// The domain's knowledge for online search, where the generator has
+    /// some (RockSample).
+    pub knowledge: Option<RockSampleKnowledge>,
 }
 
 pub fn load(spec: &str) -> Result<Loaded> {
     let source = ModelSource::parse(spec);
     let label = source.label();
-    let (model, warnings) = match &source {
+    let (model, warnings, knowledge) = match &source {
         ModelSource::File(path) => {
             // The reader's errors name the file.
             let parsed = load_model_with(path, &crate::cli::read_options()).context("cannot load model")?;
-            (parsed.model, parsed.warnings)
+            (parsed.model, parsed.warnings, None)
         }
-        ModelSource::Generated(name) => (generate(name)?, Vec::new()),
+        ModelSource::Generated(name) => {
+            let (model, knowledge) = generate(name)?;
+            (model, Vec::new(), knowledge)
+        }
     };
-    Ok(Loaded { model, warnings, label })
+    Ok(Loaded {
+        model,
+        warnings,
+        label,
+        knowledge,
+    })
 }
 
 /// The numbers after `prefix-` in `name`, separated by `-`.
@@ -91,7 +103,9 @@ fn numbers(name: &str, prefix: &str, count: usize) -> Option<Vec<usize>> {
     (parts.len() == count).then_some(parts)
 }
 
-fn generate(name: &str) -> Result<Pomdp> {
+/// The model `gen:NAME` names, with its domain's search knowledge where it
+/// has some.
+fn generate(name: &str) -> Result<(Pomdp, Option<RockSampleKnowledge>)> {
     use pomdp_classic::rocksample::RockSampleParams;
     use pomdp_core::Check;
     let (base, stay) = match name.strip_suffix("-stay") {
@@ -108,7 +122,7 @@ fn generate(name: &str) -> Result<Pomdp> {
         illegal_actions_stay: stay,
         ..RockSampleParams::new(v[0], v[1])
     };
-    let within_budget = |params: RockSampleParams| -> Result<Pomdp> {
+    let within_budget = |params: RockSampleParams| -> Result<(Pomdp, Option<RockSampleKnowledge>)> {
         let checked = params.check()?;
         let (needed, budget) = (checked.estimated_bytes(), crate::cli::read_options().memory_budget);
         if needed > budget {
@@ -118,7 +132,7 @@ fn generate(name: &str) -> Result<Pomdp> {
                 gib(budget)
             );
         }
-        Ok(checked.build()?)
+        Ok((checked.build()?, Some(checked.knowledge())))
     };
     if let Some(v) = numbers(base, "rocksample", 2) {
         return within_budget(rocksample(&v, None));
@@ -137,16 +151,16 @@ fn generate(name: &str) -> Result<Pomdp> {
             observations_per_state: v[2].min(3),
             ..Default::default()
         };
-        return Ok(p.build()?);
+        return Ok((p.build()?, None));
     }
-    match name {
-        "tiger" => Ok(pomdp_classic::tiger::TigerParams::default().build()?),
-        "tag" => Ok(pomdp_classic::tag::TagParams::default().build()?),
-        "tag-ends" => Ok(pomdp_classic::tag::TagParams {
+    let model = match name {
+        "tiger" => pomdp_classic::tiger::TigerParams::default().build()?,
+        "tag" => pomdp_classic::tag::TagParams::default().build()?,
+        "tag-ends" => pomdp_classic::tag::TagParams {
             tagging_ends: true,
             ..Default::default()
         }
-        .build()?),
+        .build()?,
         _ => {
             let known: Vec<String> = GENERATED.iter().map(|(n, d)| format!("  gen:{n}  {d}")).collect();
             bail!(
@@ -155,7 +169,8 @@ fn generate(name: &str) -> Result<Pomdp> {
                 known.join("\n")
             )
         }
-    }
+    };
+    Ok((model, None))
 }
 
 /// Prints the reader's warnings to standard error.
@@ -237,13 +252,16 @@ mod tests {
             ),
         ];
         for (name, params) in cases {
-            assert_eq!(generate(name).unwrap(), build(params), "{name}");
+            let (model, knowledge) = generate(name).unwrap();
+            assert_eq!(model, build(params), "{name}");
+            assert!(knowledge.is_some(), "{name}");
         }
         // The standard [5,5] is not the e^-d one.
         assert_ne!(
-            generate("rocksample-5-5").unwrap(),
-            generate("rocksample-5-5-exp").unwrap()
+            generate("rocksample-5-5").unwrap().0,
+            generate("rocksample-5-5-exp").unwrap().0
         );
+        assert!(generate("tiger").unwrap().1.is_none());
         for bad in ["rocksample-5-5-9-exp", "rocksample-5-5-stay-exp", "rocksample-5"] {
             assert!(generate(bad).is_err(), "{bad}");
         }

@@ -1019,6 +1019,61 @@ fn evaluate_online_plans_tiger_and_reports_its_planning_cost() {
     assert!(stderr(&out).contains("per-step"), "{}", stderr(&out));
 }
 
+#[test]
+fn evaluate_online_with_knowledge_needs_a_domain_that_has_some() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "evaluate",
+            "--simulations",
+            "50",
+            "--episodes",
+            "2",
+            "--horizon",
+            "3",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        pomdp(&args)
+    };
+    assert_error(
+        &run(&["gen:tiger", "--online", "pomcp", "--knowledge"]),
+        "this model has no domain knowledge; gen:rocksample-* has",
+    );
+    assert_error(
+        &run(&["gen:rocksample-4-4", "--online", "despot", "--knowledge"]),
+        "--knowledge is POMCP's",
+    );
+    assert_error(
+        &run(&[
+            "gen:rocksample-4-4",
+            "--online",
+            "pomcp",
+            "--knowledge",
+            "--prior-value",
+            "nan",
+        ]),
+        "`prior_value`: NaN is not finite",
+    );
+    // The prior's settings mean nothing without knowledge: a usage error.
+    let out = run(&["gen:rocksample-4-4", "--online", "pomcp", "--prior-visits", "3"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--knowledge"), "{}", stderr(&out));
+    // With knowledge and a prior, a run plans its budget at every step.
+    let out = run(&[
+        "gen:rocksample-4-4",
+        "--online",
+        "pomcp",
+        "--knowledge",
+        "--prior-visits",
+        "2",
+        "--prior-value",
+        "-1",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["simulations_per_decision"].as_f64(), Some(50.0), "{v}");
+}
+
 /// An error of the work: status 1 and `expected` in the message.
 fn assert_error(o: &Output, expected: &str) {
     let err = stderr(o);

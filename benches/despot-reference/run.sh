@@ -34,6 +34,9 @@ command_for() { # side planner problem seconds seed episodes
       tag) model=gen:tag-ends ;;
     esac
     [ "$planner" = despot ] && [ "$problem" != tag ] && bounds="--bounds mdp-blind"
+    # POMCP with RockSample's preferred actions, as the reference's
+    # default RockSample prior gives its POMCP.
+    [ "$planner" = pomcp-knowledge ] && planner=pomcp && bounds="--knowledge"
     echo "$POMDP_BIN --threads 1 evaluate $model --online $planner $bounds --per-step $t --clock cpu --episodes $n --seed $seed --horizon 90 --json"
   fi
 }

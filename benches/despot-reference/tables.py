@@ -31,30 +31,36 @@ def pooled(chunks):
 problems = [("rs78", "RockSample[7,8]"), ("rs1111", "RockSample[11,11]"), ("tag", "Tag")]
 for seconds in (0.1, 1.0):
     print(f"### {seconds:g} s per step\n")
-    print("| problem | reference DESPOT | our DESPOT | reference POMCP | our POMCP |")
-    print("|---|---|---|---|---|")
+    print("| problem | reference DESPOT | our DESPOT | reference POMCP | our POMCP | our POMCP, `--knowledge` |")
+    print("|---|---|---|---|---|---|")
     verdicts = []
     for key, label in problems:
         cells = []
         for planner in ("despot", "pomcp"):
-            stats = {}
-            for side in ("ref", "ours"):
-                chunks = groups.get((side, planner, key, seconds))
-                stats[side] = pooled(chunks) if chunks else None
-            for side in ("ref", "ours"):
-                s = stats[side]
+            stats = {side: pooled(groups[(side, planner, key, seconds)])
+                     if (side, planner, key, seconds) in groups else None for side in ("ref", "ours")}
+            columns = [stats["ref"], stats["ours"]]
+            mine = stats["ours"]
+            if planner == "pomcp":
+                # Our POMCP with the domain's preferred actions (RockSample),
+                # as the reference's POMCP has its RockSample prior: where
+                # it has been run, the row's verdict is on it.
+                chunks = groups.get(("ours", "pomcp-knowledge", key, seconds))
+                knowing = pooled(chunks) if chunks else None
+                columns.append(knowing)
+                mine = knowing or mine
+            for i, s in enumerate(columns):
                 if s is None:
-                    cells.append("not yet run")
+                    cells.append("(no knowledge)" if key == "tag" and i == 2 else "not yet run")
                     continue
                 n, mean, se, _ = s
                 text = f"{mean:.3f} ± {se:.3f}"
                 if n < 100:
                     text += f" ({n} episodes)"
-                other = stats["ref"]
-                if side == "ours" and other is not None and mean >= other[1]:
+                if i > 0 and stats["ref"] is not None and mean >= stats["ref"][1]:
                     text = f"**{text}**"
                 cells.append(text)
-            r, o = stats["ref"], stats["ours"]
+            r, o = stats["ref"], mine
             if r and o:
                 # At least the reference's within the 95 % intervals: our
                 # upper end is not below the reference's lower end.

@@ -63,6 +63,7 @@ pub mod error;
 pub mod factors;
 pub mod format;
 pub mod generative;
+pub mod knowledge;
 pub mod model;
 pub mod particle;
 pub mod seeded;
@@ -83,6 +84,7 @@ pub use format::{
     write_atomically_with, write_pomdp, write_pomdpx, write_ron,
 };
 pub use generative::{GenerativePomdp, Step};
+pub use knowledge::{ActionKnowledge, ActionSets, NoKnowledge};
 pub use model::{ModelParts, ModelSummary, Names, ObservationMatrix, PROBABILITY_TOLERANCE, Pomdp};
 pub use particle::{BeliefFilter, NoReinvigoration, ParticleBelief, ParticleFilter, Reinvigoration, SampleBelief};
 pub use simulate::{

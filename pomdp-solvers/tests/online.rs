@@ -135,3 +135,112 @@ fn a_cpu_time_budget_plans_until_the_thread_has_spent_it() {
         .unwrap();
     assert!(plan.simulations >= 1, "{plan:?}");
 }
+
+/// Tiger knowledge that allows only listening (action 0) and prefers it.
+struct OnlyListen;
+
+impl pomdp_core::ActionKnowledge<pomdp_core::Pomdp> for OnlyListen {
+    type Summary = u32;
+
+    fn root(&self, _model: &pomdp_core::Pomdp, _draw: &mut dyn FnMut() -> usize) -> u32 {
+        0
+    }
+
+    fn advance(&self, _model: &pomdp_core::Pomdp, depth: &mut u32, _action: usize, _observation: usize) {
+        *depth += 1;
+    }
+
+    fn actions(&self, _model: &pomdp_core::Pomdp, depth: &u32, _state: &usize, sets: &mut pomdp_core::ActionSets) {
+        // At the root only listening; below it, every action, and an
+        // index past the model's actions, which planners ignore.
+        if *depth == 0 {
+            sets.legal.push(0);
+        }
+        sets.preferred.push(0);
+        sets.preferred.push(99);
+    }
+}
+
+#[test]
+fn knowledge_confines_the_root_to_its_legal_actions_and_counts_prior_visits() {
+    use pomdp_solvers::online::Planner;
+    let model = TigerParams::default().build().unwrap();
+    let listen = model.action_index("listen").unwrap();
+    // Opening a door at the uniform belief is worth -45 at once, and yet
+    // from a point belief on the left it is the best action: knowledge
+    // that allows only listening must still listen.
+    let sure_left = pomdp_core::Belief::point(2, 0).unwrap();
+    let config = PomcpParams {
+        budget: StepBudget::simulations(500).unwrap(),
+        prior_visits: 7,
+        prior_value: 3.0,
+        ..PomcpParams::default()
+    }
+    .check()
+    .unwrap();
+    let mut rng = pomdp_core::seeded::stream(4, 0, 0);
+    let mut free = Pomcp::new(&model, config.clone());
+    assert_ne!(free.plan(&sure_left, &mut rng).unwrap().action, listen);
+    let mut pomcp = Pomcp::new(&model, config).with_knowledge(OnlyListen);
+    let plan = pomcp.plan(&sure_left, &mut rng).unwrap();
+    assert_eq!(plan.action, listen);
+    let root = pomcp.root_values();
+    // Every simulation listens at the root, on top of the 7 prior visits;
+    // the doors show as never tried.
+    assert_eq!(root[listen].0, 500 + 7);
+    for (a, &(visits, value)) in root.iter().enumerate() {
+        if a != listen {
+            assert_eq!((visits, value), (0, f64::NEG_INFINITY), "action {a}");
+        }
+    }
+}
+
+#[test]
+fn rocksample_knowledge_lifts_pomcp_at_a_fixed_simulation_count() {
+    use pomdp_classic::rocksample::RockSampleParams;
+    // RockSample[5,5] with the DESPOT authors' rules (an illegal move
+    // costs -100 and stays): random rollouts stray off the grid and back
+    // and make every plan look poor; the preferred actions head for the
+    // rocks and then east.
+    let rs = RockSampleParams {
+        illegal_actions_stay: true,
+        ..RockSampleParams::new(5, 5)
+    }
+    .check()
+    .unwrap();
+    let model = rs.build().unwrap();
+    let knowledge = rs.knowledge();
+    let params = EvaluationParams {
+        episodes: 40,
+        horizon: 60,
+        seed: 5,
+    }
+    .check()
+    .unwrap();
+    let config = PomcpParams {
+        budget: StepBudget::simulations(400).unwrap(),
+        ..PomcpParams::default()
+    }
+    .check()
+    .unwrap();
+    let plain = evaluate_agent(&model, &params, || {
+        PlanningAgent::new(&model, BeliefUpdater::new(&model), Pomcp::new(&model, config.clone()))
+    })
+    .unwrap();
+    let guided = evaluate_agent(&model, &params, || {
+        PlanningAgent::new(
+            &model,
+            BeliefUpdater::new(&model),
+            Pomcp::new(&model, config.clone()).with_knowledge(&knowledge),
+        )
+    })
+    .unwrap();
+    assert!(
+        guided.ci95.0 > plain.ci95.1,
+        "with knowledge {guided:?}, without {plain:?}"
+    );
+    // No policy earns more than sampling all five rocks good and leaving:
+    // an upper end no run can pass.
+    let best: f64 = (0..6).map(|i| 10.0 * 0.95f64.powi(i)).sum();
+    assert!(guided.mean < best, "{guided:?}");
+}

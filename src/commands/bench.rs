@@ -19,6 +19,7 @@ use crate::cli::{
 use crate::model_source::{ModelSource, load};
 use crate::output::{Files, create_folder, write_file};
 use crate::plots::{BoundSeries, bounds_against_time};
+use pomdp_classic::rocksample::RockSampleKnowledge;
 
 /// The default problems: the classic benchmarks, the grasp POMDP last.
 const DEFAULT_PROBLEMS: &str = "tiger,rocksample-4-4,rocksample-5-5,rocksample-7-8,tag,grasp";
@@ -112,11 +113,14 @@ fn problem_source(name: &str) -> String {
     }
 }
 
-fn load_problem(name: &str, seed: u64) -> Result<Pomdp> {
+/// The problem `name` names, with its domain's search knowledge where it
+/// has some.
+fn load_problem(name: &str, seed: u64) -> Result<(Pomdp, Option<RockSampleKnowledge>)> {
     if name == "grasp" {
-        return grasp_model(seed);
+        return Ok((grasp_model(seed)?, None));
     }
-    Ok(load(&problem_source(name))?.model)
+    let loaded = load(&problem_source(name))?;
+    Ok((loaded.model, loaded.knowledge))
 }
 
 /// The files `bench` writes in its `--out` folder.
@@ -177,7 +181,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     let mut series = Vec::new();
     for name in names {
-        let model = load_problem(name, args.seed).with_context(|| format!("problem `{}`", shown(name)))?;
+        let (model, knowledge) = load_problem(name, args.seed).with_context(|| format!("problem `{}`", shown(name)))?;
         let horizon = EvaluationParams::horizon_for(&model, 1e-2).with_context(|| {
             format!(
                 "{} is undiscounted; the benchmark needs discounted problems",
@@ -247,7 +251,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 args.planner.budget_label()
             );
             reset_peak_memory();
-            let outcome = evaluate_online(&model, planner, &args.planner, &online)?;
+            let outcome = evaluate_online(&model, knowledge.as_ref(), planner, &args.planner, &online)?;
             let report = &outcome.report;
             rows.push(BenchRow {
                 problem: name.to_string(),

@@ -9,7 +9,7 @@ use pomdp_solvers::{BoundKind, LookaheadPolicy, read_policy};
 
 use super::online::{OnlinePlanner, evaluate_online};
 use crate::cli::shown;
-use crate::model_source::{load, print_warnings};
+use crate::model_source::{Loaded, load, print_warnings};
 
 #[derive(Args)]
 pub struct EvaluateArgs {
@@ -44,7 +44,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     print_warnings(&loaded.warnings);
     let model = &loaded.model;
     let policy_path = match (&args.policy, args.online) {
-        (_, Some(planner)) => return run_online(args, &loaded.label, model, planner),
+        (_, Some(planner)) => return run_online(args, &loaded, planner),
         (Some(p), None) => p,
         (None, None) => anyhow::bail!("give a policy file, or --online PLANNER"),
     };
@@ -118,9 +118,10 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
 
 /// `--online`: plans at every step and reports the returns with the
 /// planning cost.
-fn run_online(args: &EvaluateArgs, label: &str, model: &pomdp_core::Pomdp, planner: OnlinePlanner) -> Result<()> {
+fn run_online(args: &EvaluateArgs, loaded: &Loaded, planner: OnlinePlanner) -> Result<()> {
+    let (label, model) = (loaded.label.as_str(), &loaded.model);
     let params = args.run.params(model)?;
-    let outcome = evaluate_online(model, planner, &args.planner, &params)?;
+    let outcome = evaluate_online(model, loaded.knowledge.as_ref(), planner, &args.planner, &params)?;
     let report = &outcome.report;
     let totals = outcome.totals;
     let per_decision = |x: f64| {

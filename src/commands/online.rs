@@ -4,9 +4,10 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::ProgressBar;
+use pomdp_classic::rocksample::RockSampleKnowledge;
 use pomdp_core::{Agent, BeliefUpdater, Check, EvaluationConfig, EvaluationReport, ParticleFilter, Pomdp, RngCore};
 use pomdp_solvers::online::despot::{
     BlindLowerBound, MdpUpperBound, PolicyLowerBound, ScenarioLowerBound, ScenarioUpperBound, TrivialUpperBound,
@@ -109,6 +110,19 @@ pub struct OnlineArgs {
     /// (0 values new nodes at 0); unlimited by default.
     #[arg(long, value_parser = count(limits::ROLLOUT_DEPTH))]
     pub rollout_depth: Option<usize>,
+    /// POMCP with the domain's knowledge (Silver & Veness 2010, section
+    /// 5): only legal actions, preferred ones first, rollouts among them.
+    /// For gen:rocksample-*.
+    #[arg(long)]
+    pub knowledge: bool,
+    /// With --knowledge, the visits a preferred action starts with
+    /// (n_init), 0 to 1 000 000 [default: 0].
+    #[arg(long, value_parser = count(limits::PRIOR_VISITS), requires = "knowledge")]
+    pub prior_visits: Option<usize>,
+    /// With --knowledge, the value a preferred action starts with (V_init)
+    /// [default: 0].
+    #[arg(long, requires = "knowledge", allow_negative_numbers = true)]
+    pub prior_value: Option<f64>,
 }
 
 /// What an online evaluation found: the returns and the planning cost.
@@ -245,14 +259,22 @@ fn run_agents<A: TotalsOf>(
     })
 }
 
-/// Evaluates the planner the flags name on `model`.
+/// Evaluates the planner the flags name on `model`, whose domain's search
+/// knowledge is `knowledge` where it has some.
 pub fn evaluate_online(
     model: &Pomdp,
+    knowledge: Option<&RockSampleKnowledge>,
     planner: OnlinePlanner,
     args: &OnlineArgs,
     params: &EvaluationConfig,
 ) -> Result<OnlineOutcome> {
     let budget = args.budget()?;
+    let knowledge = match (args.knowledge, knowledge) {
+        (false, _) => None,
+        (true, _) if planner != OnlinePlanner::Pomcp => bail!("--knowledge is POMCP's (--online pomcp)"),
+        (true, Some(k)) => Some(k),
+        (true, None) => bail!("--knowledge: this model has no domain knowledge; gen:rocksample-* has"),
+    };
     let mdp = match args.rollout {
         RolloutKind::Mdp => Some(MdpValues::new(model, 1e-6).context("the MDP rollout policy")?),
         RolloutKind::Random => None,
@@ -267,12 +289,19 @@ pub fn evaluate_online(
                 budget,
                 exploration: args.exploration,
                 rollout_depth: args.rollout_depth,
+                prior_visits: args
+                    .prior_visits
+                    .map_or(Ok(0), u32::try_from)
+                    .context("--prior-visits")?,
+                prior_value: args.prior_value.unwrap_or(0.0),
                 ..PomcpParams::default()
             }
             .check()?;
-            with_filter(model, args, params, || {
-                Pomcp::with_rollout(model, config.clone(), rollouts())
-            })
+            let pomcp = || Pomcp::with_rollout(model, config.clone(), rollouts());
+            match knowledge {
+                Some(k) => with_filter(model, args, params, || pomcp().with_knowledge(k)),
+                None => with_filter(model, args, params, pomcp),
+            }
         }
         OnlinePlanner::Despot => {
             let config = DespotParams {

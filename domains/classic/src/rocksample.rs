@@ -49,6 +49,9 @@ use pomdp_core::{Check, checked};
 use crate::{Error, check_discount};
 use pomdp_core::InvalidParameter;
 
+pub mod knowledge;
+pub use knowledge::{RockSampleKnowledge, RockSampleSummary};
+
 /// A grid cell `(x, y)`.
 type Cell = (usize, usize);
 

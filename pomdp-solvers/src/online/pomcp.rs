@@ -31,6 +31,16 @@
 //! - the search depth stops where `gamma^d` falls below
 //!   [`PomcpParams::discount_epsilon`], capped at [`PomcpParams::max_depth`].
 //!
+//! Domain knowledge ([`Pomcp::with_knowledge`], an
+//! [`ActionKnowledge`]) is the paper's section 5: at a new node only the
+//! legal actions are tried, the preferred ones start with
+//! [`PomcpParams::prior_visits`] visits of value
+//! [`PomcpParams::prior_value`], and rollouts take a preferred action at
+//! random (a legal one where none is preferred, the rollout policy's where
+//! the knowledge gives neither). The knowledge's summary of the history
+//! starts from states drawn from the root belief and follows each
+//! simulation's actions and observations, in the tree and in rollouts.
+//!
 //! # Examples
 //!
 //! ```
@@ -61,7 +71,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use pomdp_core::{Check, GenerativePomdp, RngCore, SampleBelief, checked};
+use pomdp_core::{ActionKnowledge, ActionSets, Check, GenerativePomdp, NoKnowledge, RngCore, SampleBelief, checked};
+use rand::Rng;
 
 use super::{Plan, Planner, RandomRollout, Rollout, StepBudget, bad, horizon_depth};
 use crate::error::{Error, Result};
@@ -89,6 +100,16 @@ pub struct PomcpParams {
     /// costly) makes delaying the rollout look good; shorter rollouts
     /// weaken that bias.
     pub rollout_depth: Option<usize>,
+    /// With domain knowledge, the visits a preferred action starts with
+    /// (the paper's `n_init`), at most 1 000 000. Default 0: preferred
+    /// actions guide rollouts only. A prior value below what the action
+    /// earns starves it: on RockSample[7,8] 10 visits of value 1 (the
+    /// DESPOT authors' defaults) kept the rover checking rocks for 90
+    /// steps (return 0) where 0 visits, or 10 of value 20, returned 25.
+    pub prior_visits: u32,
+    /// With domain knowledge, the value a preferred action starts with
+    /// (the paper's `V_init`): finite. Default 0.
+    pub prior_value: f64,
 }
 
 impl Default for PomcpParams {
@@ -99,6 +120,8 @@ impl Default for PomcpParams {
             max_depth: 90,
             discount_epsilon: 0.01,
             rollout_depth: None,
+            prior_visits: 0,
+            prior_value: 0.0,
         }
     }
 }
@@ -126,6 +149,15 @@ impl Check for PomcpParams {
         if !(e > 0.0 && e < 1.0) {
             return Err(bad("discount_epsilon", format!("{e} is not in (0, 1)")));
         }
+        if self.prior_visits > 1_000_000 {
+            return Err(bad(
+                "prior_visits",
+                format!("{} is not in [0, 1000000]", self.prior_visits),
+            ));
+        }
+        if !self.prior_value.is_finite() {
+            return Err(bad("prior_value", format!("{} is not finite", self.prior_value)));
+        }
         match self.budget {
             StepBudget::Simulations(0) => return Err(bad("budget", "needs at least one simulation".into())),
             StepBudget::Time(t) | StepBudget::CpuTime(t) if t.is_zero() => {
@@ -139,6 +171,9 @@ impl Check for PomcpParams {
 
 /// Marks "no node" in the arenas' links.
 const NONE: u32 = u32::MAX;
+
+/// The visit count that marks an action the knowledge rules out at a node.
+const ILLEGAL: u32 = u32::MAX;
 
 /// A history node: its visit count and its actions, `actions` consecutive
 /// entries from `first_action` (unset until expanded).
@@ -166,16 +201,22 @@ struct ChildLink {
 }
 
 /// The POMCP planner (see the module docs), for model `M` with rollout
-/// policy `R`.
-pub struct Pomcp<'m, M: GenerativePomdp + ?Sized, R = RandomRollout> {
+/// policy `R` and domain knowledge `K`.
+pub struct Pomcp<'m, M: GenerativePomdp + ?Sized, R = RandomRollout, K: ActionKnowledge<M> = NoKnowledge> {
     model: &'m M,
     config: PomcpConfig,
     rollout: R,
+    knowledge: K,
     exploration: f64,
     depth: usize,
     nodes: Vec<HistoryNode>,
     actions: Vec<ActionEntry>,
     children: Vec<ChildLink>,
+    /// The knowledge's summary of the history at each depth of the
+    /// current simulation, the root's first.
+    path: Vec<K::Summary>,
+    /// Scratch for the knowledge's action sets.
+    sets: ActionSets,
 }
 
 impl<'m, M: GenerativePomdp + ?Sized> Pomcp<'m, M> {
@@ -203,27 +244,56 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
             model,
             config,
             rollout,
+            knowledge: NoKnowledge,
             exploration,
             depth,
             nodes: Vec::new(),
             actions: Vec::new(),
             children: Vec::new(),
+            path: Vec::new(),
+            sets: ActionSets::default(),
         }
     }
 
+    /// The planner with domain `knowledge` (see the module docs): legal
+    /// actions only, preferred actions first, and rollouts among the
+    /// preferred actions.
+    pub fn with_knowledge<K: ActionKnowledge<M>>(self, knowledge: K) -> Pomcp<'m, M, R, K> {
+        Pomcp {
+            model: self.model,
+            config: self.config,
+            rollout: self.rollout,
+            knowledge,
+            exploration: self.exploration,
+            depth: self.depth,
+            nodes: self.nodes,
+            actions: self.actions,
+            children: self.children,
+            path: Vec::new(),
+            sets: self.sets,
+        }
+    }
+}
+
+impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>, K: ActionKnowledge<M>> Pomcp<'m, M, R, K> {
     /// The exploration constant in use.
     pub fn exploration(&self) -> f64 {
         self.exploration
     }
 
     /// The root's actions after the last decision: each action's visit
-    /// count and mean return.
+    /// count and mean return (prior visits and value included); an action
+    /// the knowledge ruled out shows 0 visits and the value minus
+    /// infinity.
     pub fn root_values(&self) -> Vec<(u32, f64)> {
         match self.nodes.first() {
             Some(root) if root.first_action != NONE => {
                 let first = root.first_action as usize;
                 (0..self.model.num_actions())
-                    .map(|a| (self.actions[first + a].visits, self.actions[first + a].value))
+                    .map(|a| match self.actions[first + a] {
+                        e if e.visits == ILLEGAL => (0, f64::NEG_INFINITY),
+                        e => (e.visits, e.value),
+                    })
                     .collect()
             }
             _ => Vec::new(),
@@ -243,19 +313,48 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
         (self.nodes.len() - 1) as u32
     }
 
-    fn expand(&mut self, node: u32) {
-        let first = self.actions.len() as u32;
+    /// Gives `node`, reached in `state` at `depth`, its actions, set up by
+    /// the knowledge.
+    fn expand(&mut self, node: u32, state: &M::State, depth: usize) {
+        let first = self.actions.len();
+        let num_actions = self.model.num_actions();
         let entry = ActionEntry {
             visits: 0,
             value: 0.0,
             first_child: NONE,
         };
-        self.actions
-            .extend(std::iter::repeat_n(entry, self.model.num_actions()));
-        self.nodes[node as usize].first_action = first;
+        self.actions.extend(std::iter::repeat_n(entry, num_actions));
+        self.nodes[node as usize].first_action = first as u32;
+        self.sets.clear();
+        self.knowledge
+            .actions(self.model, &self.path[depth], state, &mut self.sets);
+        let entries = &mut self.actions[first..];
+        if self.sets.legal.iter().any(|&a| a < num_actions) {
+            for e in entries.iter_mut() {
+                e.visits = ILLEGAL;
+            }
+            for &a in self.sets.legal.iter().filter(|&&a| a < num_actions) {
+                entries[a].visits = 0;
+            }
+        }
+        for &a in self.sets.preferred.iter().filter(|&&a| a < num_actions) {
+            if entries[a].visits != ILLEGAL {
+                entries[a].visits = self.config.prior_visits;
+                entries[a].value = self.config.prior_value;
+            }
+        }
     }
 
-    /// UCB1 over the node's actions; untried actions first, in order.
+    /// Writes the summary of depth `depth + 1`: depth `depth`'s, advanced
+    /// past `action` and `observation`.
+    fn advance_path(&mut self, depth: usize, action: usize, observation: usize) {
+        let (done, next) = self.path.split_at_mut(depth + 1);
+        next[0].clone_from(&done[depth]);
+        self.knowledge.advance(self.model, &mut next[0], action, observation);
+    }
+
+    /// UCB1 over the node's legal actions; untried actions first, in
+    /// order.
     fn select(&self, node: u32) -> usize {
         let h = self.nodes[node as usize];
         let first = h.first_action as usize;
@@ -264,6 +363,9 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
         let mut best_score = f64::NEG_INFINITY;
         for a in 0..self.model.num_actions() {
             let e = self.actions[first + a];
+            if e.visits == ILLEGAL {
+                continue;
+            }
             if e.visits == 0 {
                 return a;
             }
@@ -298,7 +400,7 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
 
     /// The discounted return of the default policy from `state`, `depth`
     /// steps below the root.
-    fn rollout(&self, state: &M::State, depth: usize, rng: &mut dyn RngCore) -> f64 {
+    fn rollout(&mut self, state: &M::State, depth: usize, rng: &mut dyn RngCore) -> f64 {
         let gamma = self.model.discount();
         let mut s = state.clone();
         let mut total = 0.0;
@@ -311,13 +413,34 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
             if self.model.is_terminal(&s) {
                 break;
             }
-            let a = self.rollout.action(self.model, &s, d, rng) % self.model.num_actions();
+            let a = self.rollout_action(&s, d, rng);
             let step = self.model.step(&s, a, rng);
             total += weight * step.reward;
             weight *= gamma;
+            if d + 1 < end {
+                self.advance_path(d, a, step.observation);
+            }
             s = step.next_state;
         }
         total
+    }
+
+    /// A rollout's action in `state` at `depth`: a preferred action at
+    /// random, else a legal one, else the rollout policy's.
+    fn rollout_action(&mut self, state: &M::State, depth: usize, rng: &mut dyn RngCore) -> usize {
+        let num_actions = self.model.num_actions();
+        self.sets.clear();
+        self.knowledge
+            .actions(self.model, &self.path[depth], state, &mut self.sets);
+        self.sets.preferred.retain(|&a| a < num_actions);
+        if !self.sets.preferred.is_empty() {
+            return self.sets.preferred[rng.random_range(0..self.sets.preferred.len())];
+        }
+        self.sets.legal.retain(|&a| a < num_actions);
+        if !self.sets.legal.is_empty() {
+            return self.sets.legal[rng.random_range(0..self.sets.legal.len())];
+        }
+        self.rollout.action(self.model, state, depth, rng) % num_actions
     }
 
     /// One simulation from `state` at `node`, `depth` steps below the root:
@@ -327,13 +450,14 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
             return 0.0;
         }
         if self.nodes[node as usize].first_action == NONE {
-            self.expand(node);
+            self.expand(node, state, depth);
             self.nodes[node as usize].visits += 1;
             return self.rollout(state, depth, rng);
         }
         let a = self.select(node);
         let entry = self.nodes[node as usize].first_action as usize + a;
         let step = self.model.step(state, a, rng);
+        self.advance_path(depth, a, step.observation);
         let child = self.child(entry, step.observation);
         let future = self.simulate(&step.next_state, child, depth + 1, rng);
         let ret = step.reward + self.model.discount() * future;
@@ -345,10 +469,11 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
     }
 }
 
-impl<M, R, B> Planner<B> for Pomcp<'_, M, R>
+impl<M, R, K, B> Planner<B> for Pomcp<'_, M, R, K>
 where
     M: GenerativePomdp + ?Sized,
     R: Rollout<M>,
+    K: ActionKnowledge<M>,
     B: SampleBelief<M::State>,
 {
     fn name(&self) -> String {
@@ -361,20 +486,27 @@ where
         self.actions.clear();
         self.children.clear();
         let root = self.new_node();
-        self.expand(root);
-        let mut done = 0;
         let draw = belief.sampler();
+        let summary = self.knowledge.root(self.model, &mut || draw(rng));
+        self.path.clear();
+        self.path.resize(self.depth + 1, summary);
+        let mut done = 0;
         while !deadline.exhausted(done) && self.nodes.len() < (NONE - 1) as usize {
             let s = draw(rng);
+            if done == 0 {
+                // The root's actions are set before its first simulation,
+                // so that it steps rather than rolls out.
+                self.expand(root, &s, 0);
+            }
             self.simulate(&s, root, 0, rng);
             done += 1;
         }
         let first = self.nodes[root as usize].first_action as usize;
         let mut action = 0;
         let mut value = f64::NEG_INFINITY;
-        for a in 0..self.model.num_actions() {
+        for a in (0..self.model.num_actions()).filter(|_| first != NONE as usize) {
             let e = self.actions[first + a];
-            if e.visits > 0 && e.value > value {
+            if e.visits > 0 && e.visits != ILLEGAL && e.value > value {
                 value = e.value;
                 action = a;
             }
