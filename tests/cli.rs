@@ -948,6 +948,37 @@ fn bench_adds_online_rows_with_their_budget_and_return_interval() {
     }
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
     assert!(md.contains("| tiger | despot | 100 simulations |"), "{md}");
+    // With --knowledge, POMCP uses it where the problem has some and says
+    // where it runs without.
+    let o = pomdp(&[
+        "bench",
+        "--problems",
+        "tiger,rocksample-4-4",
+        "--solvers",
+        "qmdp",
+        "--time-limit",
+        "1",
+        "--episodes",
+        "20",
+        "--online",
+        "pomcp",
+        "--knowledge",
+        "--simulations",
+        "50",
+        "--online-episodes",
+        "2",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("tiger: Pomcp runs without domain knowledge"),
+        "{}",
+        stderr(&o)
+    );
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let solvers: Vec<&str> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_eq!(solvers, ["qmdp", "pomcp", "qmdp", "pomcp+rocksample"], "{csv}");
 }
 
 #[test]

@@ -87,6 +87,12 @@ pub trait ActionKnowledge<M: GenerativePomdp + ?Sized>: Sync {
     /// position, or `()`.
     type Summary: Clone + Send;
 
+    /// A short name for reports, such as `rocksample`; `None` for no
+    /// knowledge. By default `knowledge`.
+    fn name(&self) -> Option<String> {
+        Some("knowledge".into())
+    }
+
     /// The summary at the planner's root, from the states `draw` returns,
     /// each drawn from the current belief; it may draw none.
     fn root(&self, model: &M, draw: &mut dyn FnMut() -> M::State) -> Self::Summary;
@@ -108,6 +114,10 @@ pub struct NoKnowledge;
 impl<M: GenerativePomdp + ?Sized> ActionKnowledge<M> for NoKnowledge {
     type Summary = ();
 
+    fn name(&self) -> Option<String> {
+        None
+    }
+
     fn root(&self, _model: &M, _draw: &mut dyn FnMut() -> M::State) {}
 
     fn advance(&self, _model: &M, _summary: &mut (), _action: usize, _observation: usize) {}
@@ -119,6 +129,10 @@ impl<M: GenerativePomdp + ?Sized> ActionKnowledge<M> for NoKnowledge {
 /// planners.
 impl<M: GenerativePomdp + ?Sized, K: ActionKnowledge<M>> ActionKnowledge<M> for &K {
     type Summary = K::Summary;
+
+    fn name(&self) -> Option<String> {
+        (**self).name()
+    }
 
     fn root(&self, model: &M, draw: &mut dyn FnMut() -> M::State) -> K::Summary {
         (**self).root(model, draw)

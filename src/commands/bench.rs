@@ -251,7 +251,14 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 args.planner.budget_label()
             );
             reset_peak_memory();
-            let outcome = evaluate_online(&model, knowledge.as_ref(), planner, &args.planner, &online)?;
+            // A bench over several problems uses the knowledge of those
+            // that have some and says which run without.
+            let mut settings = args.planner.clone();
+            if settings.knowledge && (knowledge.is_none() || planner != OnlinePlanner::Pomcp) {
+                eprintln!("{name}: {planner:?} runs without domain knowledge (it has none for it)");
+                settings.knowledge = false;
+            }
+            let outcome = evaluate_online(&model, knowledge.as_ref(), planner, &settings, &online)?;
             let report = &outcome.report;
             rows.push(BenchRow {
                 problem: name.to_string(),

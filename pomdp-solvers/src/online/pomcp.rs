@@ -103,9 +103,10 @@ pub struct PomcpParams {
     /// With domain knowledge, the visits a preferred action starts with
     /// (the paper's `n_init`), at most 1 000 000. Default 0: preferred
     /// actions guide rollouts only. A prior value below what the action
-    /// earns starves it: on RockSample[7,8] 10 visits of value 1 (the
-    /// DESPOT authors' defaults) kept the rover checking rocks for 90
-    /// steps (return 0) where 0 visits, or 10 of value 20, returned 25.
+    /// earns starves it: on RockSample[7,8] with the exploration constant
+    /// 10, 10 visits of value 1 (the DESPOT authors' defaults) kept the
+    /// rover checking rocks for 90 steps in each of 10 episodes (return
+    /// 0), where no prior visits returned 22.3 (docs/benchmarks.md).
     pub prior_visits: u32,
     /// With domain knowledge, the value a preferred action starts with
     /// (the paper's `V_init`): finite. Default 0.
@@ -256,8 +257,8 @@ impl<'m, M: GenerativePomdp + ?Sized, R: Rollout<M>> Pomcp<'m, M, R> {
     }
 
     /// The planner with domain `knowledge` (see the module docs): legal
-    /// actions only, preferred actions first, and rollouts among the
-    /// preferred actions.
+    /// actions only, prior visits for the preferred ones, and rollouts
+    /// among them.
     pub fn with_knowledge<K: ActionKnowledge<M>>(self, knowledge: K) -> Pomcp<'m, M, R, K> {
         Pomcp {
             model: self.model,
@@ -476,8 +477,12 @@ where
     K: ActionKnowledge<M>,
     B: SampleBelief<M::State>,
 {
+    /// `pomcp`, or `pomcp+NAME` with knowledge that names itself.
     fn name(&self) -> String {
-        "pomcp".into()
+        match self.knowledge.name() {
+            Some(k) => format!("pomcp+{k}"),
+            None => "pomcp".into(),
+        }
     }
 
     fn plan(&mut self, belief: &B, rng: &mut dyn RngCore) -> pomdp_core::Result<Plan> {

@@ -121,6 +121,10 @@ impl RockSampleKnowledge {
 impl<M: GenerativePomdp<State = usize> + ?Sized> ActionKnowledge<M> for RockSampleKnowledge {
     type Summary = RockSampleSummary;
 
+    fn name(&self) -> Option<String> {
+        Some("rocksample".into())
+    }
+
     fn root(&self, _model: &M, draw: &mut dyn FnMut() -> usize) -> RockSampleSummary {
         let k = self.sim.k;
         let mut good = vec![0usize; k];
