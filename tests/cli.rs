@@ -912,27 +912,37 @@ fn bench_quick_completes_and_every_bound_pair_is_ordered() {
 fn bench_adds_online_rows_with_their_budget_and_return_interval() {
     let dir = scratch("bench-online");
     let out = dir.join("online");
-    let o = pomdp(&[
-        "bench",
-        "--problems",
+    let out_arg = out.display().to_string();
+    // A QMDP row and the online rows of `extra` on `problems`.
+    let bench = |problems: &str, extra: &[&str]| {
+        let mut args = vec![
+            "bench",
+            "--problems",
+            problems,
+            "--solvers",
+            "qmdp",
+            "--time-limit",
+            "1",
+            "--episodes",
+            "20",
+        ];
+        args.extend_from_slice(extra);
+        args.extend(["--out", out_arg.as_str()]);
+        pomdp(&args)
+    };
+    let o = bench(
         "tiger",
-        "--solvers",
-        "qmdp",
-        "--time-limit",
-        "1",
-        "--episodes",
-        "20",
-        "--online",
-        "pomcp,despot",
-        "--simulations",
-        "100",
-        "--scenarios",
-        "50",
-        "--online-episodes",
-        "5",
-        "--out",
-        &out.display().to_string(),
-    ]);
+        &[
+            "--online",
+            "pomcp,despot",
+            "--simulations",
+            "100",
+            "--scenarios",
+            "50",
+            "--online-episodes",
+            "5",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
@@ -950,26 +960,18 @@ fn bench_adds_online_rows_with_their_budget_and_return_interval() {
     assert!(md.contains("| tiger | despot | 100 simulations |"), "{md}");
     // With --knowledge, POMCP uses it where the problem has some and says
     // where it runs without.
-    let o = pomdp(&[
-        "bench",
-        "--problems",
+    let o = bench(
         "tiger,rocksample-4-4",
-        "--solvers",
-        "qmdp",
-        "--time-limit",
-        "1",
-        "--episodes",
-        "20",
-        "--online",
-        "pomcp",
-        "--knowledge",
-        "--simulations",
-        "50",
-        "--online-episodes",
-        "2",
-        "--out",
-        &out.display().to_string(),
-    ]);
+        &[
+            "--online",
+            "pomcp",
+            "--knowledge",
+            "--simulations",
+            "50",
+            "--online-episodes",
+            "2",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("tiger: Pomcp runs without domain knowledge"),

@@ -235,13 +235,19 @@ mod tests {
         actions.iter().map(|&a| model.actions().name(a).to_string()).collect()
     }
 
-    #[test]
-    fn readings_move_the_odds_by_bayes_rule_and_sampling_spends_a_rock() {
-        // RockSample[4,4], sensor e^-d; rock 0 at (3, 1), the rover at (0, 2).
+    /// RockSample[4,4] (sensor e^-d), its rules, and the start state with
+    /// every rock bad, `x0y2-BBBB`.
+    fn rocksample_4_4() -> (Pomdp, RockSampleKnowledge, usize) {
         let rs = RockSampleParams::new(4, 4).check().unwrap();
         let model = rs.build().unwrap();
-        let rules = rs.knowledge();
         let start = model.state_index("x0y2-BBBB").unwrap();
+        (model, rs.knowledge(), start)
+    }
+
+    #[test]
+    fn readings_move_the_odds_by_bayes_rule_and_sampling_spends_a_rock() {
+        // Rock 0 at (3, 1), the rover at (0, 2).
+        let (model, rules, start) = rocksample_4_4();
         let mut mask = 0;
         let mut summary = rules.root(&model, &mut || {
             mask = (mask + 1) % 16;
@@ -266,7 +272,8 @@ mod tests {
         rules.actions(&model, &summary, &on_rock, &mut sets);
         assert_eq!(names(&model, &sets.preferred), ["sample"]);
         // Sampled, the rock is spent: no check, no sample; the rover
-        // moves on towards the others (west and north), or checks them.
+        // moves on towards the others (north, south and west of it), or
+        // checks them.
         ActionKnowledge::<Pomdp>::advance(&rules, &model, &mut summary, a("sample"), 0);
         sets.clear();
         rules.actions(&model, &summary, &on_rock, &mut sets);
@@ -282,10 +289,7 @@ mod tests {
 
     #[test]
     fn with_every_rock_bad_the_rover_heads_east() {
-        let rs = RockSampleParams::new(4, 4).check().unwrap();
-        let model = rs.build().unwrap();
-        let rules = rs.knowledge();
-        let start = model.state_index("x0y2-BBBB").unwrap();
+        let (model, rules, start) = rocksample_4_4();
         let summary = rules.root(&model, &mut || start);
         let mut sets = ActionSets::default();
         rules.actions(&model, &summary, &start, &mut sets);
