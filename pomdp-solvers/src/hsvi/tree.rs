@@ -13,11 +13,19 @@
 //! - **Posteriors are computed once.** A node keeps, per action, its
 //!   expected reward and its children with their probabilities; beliefs
 //!   equal within 1e-9, reached by different paths, share a node.
-//! - **Refreshes are batched.** New nodes wait, stale, until a batch brings
+//! - **Refreshes are batched.** Nodes wait, stale, until a batch brings
 //!   many up to date at once, in parallel when there is enough work. Each
 //!   node's new bound depends only on the stores and its own cache, and
 //!   results are applied in order, so the outcome does not depend on the
 //!   thread count.
+//! - **A new node is refreshed before it enters the tree.** An expansion
+//!   computes the bounds of the posteriors the tree does not hold yet,
+//!   from every point and vector of their blocks, one task each: the bulk
+//!   of an expansion's work, in one parallel step with few waits, instead
+//!   of the step's later batches. The stores do not change before those
+//!   batches, so the upper bounds are the ones they gave, bit for bit; a
+//!   lower bound is read before the deferred refresh would have read it,
+//!   and the next refresh reads the rest.
 //! - **Deferred refreshes fill the serial parts.** A trial's step needs
 //!   the lower bounds under its action only; those under the other
 //!   actions, which the backup on the way back reads, are deferred and
@@ -72,6 +80,9 @@ struct Prepared {
     block: u32,
     positions: Vec<u32>,
     corner_value: f64,
+    /// The node's first refresh, made before it enters the tree when its
+    /// belief is new to it (see [`SearchTree::first_refreshes`]).
+    first_refresh: Option<Update>,
 }
 
 /// One action's part of an expansion: `b . R(., a)` and, per observation
@@ -273,6 +284,7 @@ impl<'m> SearchTree<'m> {
             block,
             positions,
             belief,
+            first_refresh: None,
         }
     }
 
@@ -290,6 +302,7 @@ impl<'m> SearchTree<'m> {
             block,
             positions,
             corner_value,
+            first_refresh,
         } = prepared;
         // Oldest first, so that the first node made wins a near tie.
         let mut candidates = Vec::new();
@@ -303,13 +316,7 @@ impl<'m> SearchTree<'m> {
             let Some(other) = self.nodes[id as usize].local.as_ref().map(|l| &l.belief) else {
                 continue;
             };
-            if other.indices() == belief.indices()
-                && other
-                    .probs()
-                    .iter()
-                    .zip(belief.probs())
-                    .all(|(p, q)| (p - q).abs() <= SAME_BELIEF)
-            {
+            if Self::same_belief(other, &belief) {
                 return id;
             }
         }
@@ -340,9 +347,68 @@ impl<'m> SearchTree<'m> {
         });
         self.nodes_of_block[block as usize].push(id);
         self.index.insert(key, id);
-        // Left stale (upper at the corners, no lower bound) until a
-        // refresh, which batches many nodes.
+        // Otherwise left stale (upper at the corners, no lower bound) until
+        // a refresh, which batches many nodes.
+        if let Some((upper, lower)) = first_refresh {
+            if let Some(u) = upper {
+                self.apply_upper(id, u);
+            }
+            if let Some(l) = lower {
+                self.apply_lower(id, l);
+            }
+        }
         id
+    }
+
+    /// Whether two beliefs are one node: the same support, and entries
+    /// within [`SAME_BELIEF`].
+    fn same_belief(a: &Belief, b: &Belief) -> bool {
+        a.indices() == b.indices()
+            && a.probs()
+                .iter()
+                .zip(b.probs())
+                .all(|(p, q)| (p - q).abs() <= SAME_BELIEF)
+    }
+
+    /// Whether the tree may hold a node of the prepared belief: one of the
+    /// same key whose belief is equal within [`SAME_BELIEF`] or dropped.
+    fn may_hold(&self, prepared: &Prepared) -> bool {
+        let mut next = self.index.get(&prepared.key).copied();
+        while let Some(id) = next {
+            let node = &self.nodes[id as usize];
+            let Some(local) = node.local.as_ref() else {
+                return true;
+            };
+            if Self::same_belief(&local.belief, &prepared.belief) {
+                return true;
+            }
+            next = node.same_key;
+        }
+        false
+    }
+
+    /// The first refresh of a new node of the prepared belief: what
+    /// [`Self::refresh`] computes for a node that has seen nothing.
+    fn first_refresh(&self, prepared: &Prepared) -> Update {
+        let (positions, probs) = (&prepared.positions, prepared.belief.probs());
+        (
+            self.upper_from(
+                prepared.block,
+                0,
+                positions,
+                probs,
+                prepared.corner_value,
+                prepared.corner_value,
+            ),
+            self.lower_from(
+                prepared.block,
+                (0, 0),
+                (AlphaRef { block: 0, index: 0 }, f64::NEG_INFINITY),
+                positions,
+                prepared.belief.indices(),
+                probs,
+            ),
+        )
     }
 
     /// Whether a node has its posteriors already.
@@ -497,7 +563,8 @@ impl<'m> SearchTree<'m> {
         let share = self.share_of(pending, budget);
         let (per_action, updates) = rayon::join(|| self.posteriors(id), || self.updates(&share));
         self.apply(&share, updates);
-        if let Some(per_action) = per_action {
+        if let Some(mut per_action) = per_action {
+            self.first_refreshes(&mut per_action, pending);
             self.enter_posteriors(id, per_action);
         }
     }
@@ -525,6 +592,46 @@ impl<'m> SearchTree<'m> {
                 (0..na).map(action_outcomes).collect()
             },
         )
+    }
+
+    /// The first refreshes of the posteriors new to the tree, before they
+    /// enter it: they read every point and vector of their blocks, and are
+    /// most of an expansion's work. One task each when there is enough
+    /// work, else on the calling thread with a share of `pending` of the
+    /// same work beside them.
+    fn first_refreshes(&mut self, per_action: &mut [ActionOutcomes], pending: &mut Vec<(NodeId, bool)>) {
+        let new: Vec<bool> = per_action
+            .iter()
+            .flat_map(|(_, posts)| posts.iter().map(|(_, _, prepared)| !self.may_hold(prepared)))
+            .collect();
+        let work: usize = per_action
+            .iter()
+            .flat_map(|(_, posts)| posts.iter().map(|(_, _, p)| p))
+            .zip(&new)
+            .filter(|(_, new)| **new)
+            .map(|(p, _)| (self.points.len(p.block) + self.alphas.len(p.block)).saturating_mul(p.belief.nnz()))
+            .sum();
+        let parallel = work >= PARALLEL_WORK && rayon::current_num_threads() > 1;
+        let share = self.share_of(pending, if parallel { 0 } else { work });
+        let mut new: Vec<&mut Prepared> = per_action
+            .iter_mut()
+            .flat_map(|(_, posts)| posts.iter_mut().map(|(_, _, prepared)| prepared))
+            .zip(new)
+            .filter_map(|(prepared, new)| new.then_some(prepared))
+            .collect();
+        let tree = &*self;
+        let first = |prepared: &mut &mut Prepared| prepared.first_refresh = Some(tree.first_refresh(prepared));
+        let ((), updates) = rayon::join(
+            || {
+                if parallel {
+                    new.par_iter_mut().with_max_len(1).for_each(first);
+                } else {
+                    new.iter_mut().for_each(first);
+                }
+            },
+            || tree.updates(&share),
+        );
+        self.apply(&share, updates);
     }
 
     /// Enters a node's posteriors into the tree, in action and observation
@@ -579,20 +686,34 @@ impl<'m> SearchTree<'m> {
     /// to date in parallel.
     fn upper_update(&self, id: NodeId) -> Option<UpperUpdate> {
         let node = &self.nodes[id as usize];
-        let (seen, len) = (node.points_seen as usize, self.points.len(node.block));
         // A dropped belief keeps its cached bound, which stays valid.
         let local = node.local.as_ref()?;
-        if seen == len {
-            return None;
-        }
-        let upper = self.points.sawtooth(
+        self.upper_from(
             node.block,
-            seen,
+            node.points_seen as usize,
             &local.positions,
             local.belief.probs(),
             node.corner_value,
             node.upper,
-        );
+        )
+    }
+
+    /// [`Self::upper_update`] of a belief in `block` that has seen `seen`
+    /// points and has the bound `upper`.
+    fn upper_from(
+        &self,
+        block: u32,
+        seen: usize,
+        positions: &[u32],
+        probs: &[f64],
+        corner_value: f64,
+        upper: f64,
+    ) -> Option<UpperUpdate> {
+        let len = self.points.len(block);
+        if seen == len {
+            return None;
+        }
+        let upper = self.points.sawtooth(block, seen, positions, probs, corner_value, upper);
         Some(UpperUpdate {
             upper,
             seen: len as u32,
@@ -608,33 +729,44 @@ impl<'m> SearchTree<'m> {
     /// The node's best vector over those it has not seen, or `None` if it
     /// has seen them all. The mixed block's vectors count at every belief.
     fn lower_update(&self, id: NodeId) -> Option<LowerUpdate> {
-        let mixed = self.alphas.layout().mixed();
         let node = &self.nodes[id as usize];
-        let own_seen = self.alphas.len(node.block) as u32;
+        let local = node.local.as_ref()?;
+        self.lower_from(
+            node.block,
+            (node.own_seen, node.mixed_seen),
+            (node.best, node.lower),
+            &local.positions,
+            local.belief.indices(),
+            local.belief.probs(),
+        )
+    }
+
+    /// [`Self::lower_update`] of a belief in `block` that has seen `seen`
+    /// vectors of its block and of the mixed one, and has the best vector
+    /// `best` with its value.
+    fn lower_from(
+        &self,
+        block: u32,
+        seen: (u32, u32),
+        best: (AlphaRef, f64),
+        positions: &[u32],
+        indices: &[u32],
+        probs: &[f64],
+    ) -> Option<LowerUpdate> {
+        let mixed = self.alphas.layout().mixed();
+        let own_seen = self.alphas.len(block) as u32;
         let mixed_seen = self.alphas.len(mixed) as u32;
-        if node.own_seen == own_seen && (node.block == mixed || node.mixed_seen == mixed_seen) {
+        if seen.0 == own_seen && (block == mixed || seen.1 == mixed_seen) {
             return None;
         }
-        let local = node.local.as_ref()?;
-        let mut best = (node.best, node.lower);
-        let probs = local.belief.probs();
-        if let Some((k, v)) = self
-            .alphas
-            .best(node.block, node.own_seen as usize, &local.positions, probs)
+        let mut best = best;
+        if let Some((k, v)) = self.alphas.best(block, seen.0 as usize, positions, probs)
             && v > best.1
         {
-            best = (
-                AlphaRef {
-                    block: node.block,
-                    index: k,
-                },
-                v,
-            );
+            best = (AlphaRef { block, index: k }, v);
         }
-        if node.block != mixed
-            && let Some((k, v)) = self
-                .alphas
-                .best(mixed, node.mixed_seen as usize, local.belief.indices(), probs)
+        if block != mixed
+            && let Some((k, v)) = self.alphas.best(mixed, seen.1 as usize, indices, probs)
             && v > best.1
         {
             best = (AlphaRef { block: mixed, index: k }, v);

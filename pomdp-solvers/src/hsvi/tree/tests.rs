@@ -299,3 +299,54 @@ fn dropped_beliefs_come_back_bit_for_bit() {
         assert_eq!(held.tree.alpha_set(), kept.tree.alpha_set());
     }
 }
+
+/// An expansion refreshes the children it creates as it computes their
+/// beliefs: each new child has seen every point and vector of its blocks,
+/// and holds the bounds that a refresh from an empty cache gives, bit for
+/// bit.
+#[test]
+fn an_expansion_gives_its_new_children_their_first_refresh() {
+    let mut checked = 0;
+    for (name, model) in models() {
+        let mut solver = solver(&model);
+        for _ in 0..30 {
+            solver.step(&Budget::unlimited()).unwrap();
+        }
+        let tree = &mut solver.tree;
+        let leaves: Vec<NodeId> = (0..tree.nodes.len() as NodeId)
+            .filter(|&id| !tree.is_expanded(id) && tree.nodes[id as usize].local.is_some())
+            .take(20)
+            .collect();
+        for id in leaves {
+            let before = tree.nodes.len() as NodeId;
+            tree.expand(id, &mut Vec::new());
+            for child in before..tree.nodes.len() as NodeId {
+                let node = &tree.nodes[child as usize];
+                let (lower, upper) = (node.lower, node.upper);
+                assert_eq!(
+                    node.points_seen as usize,
+                    tree.points.len(node.block),
+                    "{name}, node {child}: points seen"
+                );
+                assert_eq!(
+                    node.own_seen as usize,
+                    tree.alphas.len(node.block),
+                    "{name}, node {child}: vectors seen"
+                );
+                let (scratch_lower, scratch_upper) = from_scratch(tree, child);
+                assert_eq!(
+                    upper.to_bits(),
+                    scratch_upper.to_bits(),
+                    "{name}, node {child}: upper {upper} against {scratch_upper}"
+                );
+                assert_eq!(
+                    lower.to_bits(),
+                    scratch_lower.to_bits(),
+                    "{name}, node {child}: lower {lower} against {scratch_lower}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "{checked} new children checked");
+}
