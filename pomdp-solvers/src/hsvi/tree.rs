@@ -349,13 +349,8 @@ impl<'m> SearchTree<'m> {
         self.index.insert(key, id);
         // Otherwise left stale (upper at the corners, no lower bound) until
         // a refresh, which batches many nodes.
-        if let Some((upper, lower)) = first_refresh {
-            if let Some(u) = upper {
-                self.apply_upper(id, u);
-            }
-            if let Some(l) = lower {
-                self.apply_lower(id, l);
-            }
+        if let Some(update) = first_refresh {
+            self.apply_update(id, update);
         }
         id
     }
@@ -863,13 +858,18 @@ impl<'m> SearchTree<'m> {
     /// may have grown, not been renumbered: an update then stands for a
     /// refresh made before they grew, and the next refresh reads the rest.
     fn apply(&mut self, ids: &[(NodeId, bool)], updates: Vec<Update>) {
-        for (&(id, _), (upper, lower)) in ids.iter().zip(updates) {
-            if let Some(u) = upper {
-                self.apply_upper(id, u);
-            }
-            if let Some(l) = lower {
-                self.apply_lower(id, l);
-            }
+        for (&(id, _), update) in ids.iter().zip(updates) {
+            self.apply_update(id, update);
+        }
+    }
+
+    /// Applies one node's new bounds.
+    fn apply_update(&mut self, id: NodeId, (upper, lower): Update) {
+        if let Some(u) = upper {
+            self.apply_upper(id, u);
+        }
+        if let Some(l) = lower {
+            self.apply_lower(id, l);
         }
     }
 
