@@ -40,6 +40,10 @@
 //!   MOMDP idea.
 //! - Vector pruning looks at the tree's expanded beliefs only; a leaf whose
 //!   best vector is pruned starts its lower bound over when next needed.
+//! - The points a new point implies are found and removed during the next
+//!   backup of the trial (the last one's at the trial's end), beside its
+//!   other work, not before the new point is added; until then they stay
+//!   in the sawtooth's minimum, which they do not lower.
 
 use pomdp_core::{Check, InvalidParameter, Pomdp, checked};
 
@@ -297,6 +301,7 @@ impl<'m> Hsvi<'m> {
             let next = k.checked_sub(1).map(|j| path[j]);
             self.tree.backup(id, next, &mut pending);
         }
+        self.tree.finish_backups();
     }
 }
 

@@ -398,7 +398,17 @@ impl PointStore {
     /// `c . b_j + new_gain min_s b_j(s) / b(s) <= v_j`. Then the new point's
     /// sawtooth term is at most `j`'s at every belief, so removing `j`
     /// changes the bound nowhere.
-    pub fn implied(&self, block: u32, positions: &[u32], probs: &[f64], new_gain: f64) -> Vec<u32> {
+    ///
+    /// `except` is a point not to test: the new point itself, when it is
+    /// in the block already.
+    pub fn implied(
+        &self,
+        block: u32,
+        except: Option<u32>,
+        positions: &[u32],
+        probs: &[f64],
+        new_gain: f64,
+    ) -> Vec<u32> {
         let b = &self.blocks[block as usize];
         if new_gain >= 0.0 || b.gains.is_empty() {
             return Vec::new();
@@ -406,6 +416,9 @@ impl PointStore {
         let points = b.slices();
         let new_len = positions.len();
         let is_implied = |dense: &[f64], j: usize| {
+            if except == Some(j as u32) {
+                return false;
+            }
             let gain_j = points.gains[j];
             let (support, inverse) = points.point(j);
             if gain_j >= 0.0 || support.len() < new_len {
@@ -514,6 +527,12 @@ impl PointStore {
     /// The owner of each point of a block, in order.
     pub fn owners(&self, block: u32) -> &[NodeId] {
         &self.blocks[block as usize].owners
+    }
+
+    /// Point `j`'s gain below the corners, zero once it is dead.
+    #[cfg(test)]
+    pub fn gain(&self, block: u32, j: u32) -> f64 {
+        self.blocks[block as usize].gains[j as usize]
     }
 }
 

@@ -36,6 +36,14 @@
 //!   rest to the next (both stores only grow between renumberings, which
 //!   happen in the backups, after every share is applied), so the outcome
 //!   is the same on any number of threads.
+//! - **A backup's point search runs beside the next backup.** The points
+//!   a new point implies are only removed to keep the store small: they
+//!   lower no bound (the new point's term is at most theirs at every
+//!   belief). So the search, which reads every point of the block, runs
+//!   beside the next backup's reads, which do not change the point store,
+//!   and its removals are applied before that backup adds its own point.
+//!   They happen at the same place in the sequence on any number of
+//!   threads.
 //! - **Expansions are parallel over actions.** Each action's posteriors,
 //!   with their keys, places and corner values, are computed on rayon's
 //!   threads, each with its own belief updater; they are then entered into
@@ -83,6 +91,28 @@ struct Prepared {
     /// The node's first refresh, made before it enters the tree when its
     /// belief is new to it (see [`SearchTree::first_refreshes`]).
     first_refresh: Option<Update>,
+}
+
+/// A new sawtooth point whose implied points are still to be found and
+/// removed: its block and index, and its belief and gain (see
+/// [`PointStore::implied`]).
+struct PointSearch {
+    block: u32,
+    index: u32,
+    positions: Vec<u32>,
+    probs: Vec<f64>,
+    gain: f64,
+}
+
+/// What a backup reads before it changes the stores (see
+/// [`SearchTree::backup_reads`]).
+struct BackupReads {
+    /// The node's upper Bellman value.
+    upper: f64,
+    /// Whether that value lowers the node's bound enough for a point.
+    wants_point: bool,
+    /// The new vector and its action, where it raises the lower bound.
+    vector: Option<(usize, Vec<f64>)>,
 }
 
 /// One action's part of an expansion: `b . R(., a)` and, per observation
@@ -182,7 +212,14 @@ pub(super) struct SearchTree<'m> {
     discount: f64,
     corners: Vec<f64>,
     alphas: AlphaStore,
-    points: PointStore,
+    /// Shared with the search for the points a new point implies, which
+    /// runs beside the next backup (see [`Self::backup`]); changed only
+    /// between those searches, through [`Arc::make_mut`], which then
+    /// holds the only reference and copies nothing.
+    points: Arc<PointStore>,
+    /// The search for the points that the last backup's new point
+    /// implies, made beside the next backup.
+    due_search: Option<PointSearch>,
     nodes: Vec<Node>,
     nodes_of_block: Vec<Vec<NodeId>>,
     /// The newest node of each belief key; older nodes of the same key
@@ -223,7 +260,8 @@ impl<'m> SearchTree<'m> {
                 .collect(),
             discount: model.discount(),
             corners,
-            points: PointStore::new(&layout),
+            points: Arc::new(PointStore::new(&layout)),
+            due_search: None,
             alphas: AlphaStore::new(model, layout, blind),
             nodes: Vec::new(),
             nodes_of_block: vec![Vec::new(); blocks],
@@ -965,18 +1003,85 @@ impl<'m> SearchTree<'m> {
 
     /// Backs up both bounds at an expanded node: a sawtooth point with the
     /// upper Bellman value where it lowers the bound, and a vector for the
-    /// best lower action where it raises it. The point's implications, the
-    /// vector, and a refresh of `next`'s children (the node backed up next,
-    /// whose backup reads them) with a share of `pending` are computed side
-    /// by side, on other threads when there are some, before any of them
-    /// is applied: the refresh is applied first, then the point and the
-    /// vector, so the outcome is that of one after the other.
+    /// best lower action where it raises it. The vector and a refresh of
+    /// `next`'s children (the node backed up next, whose backup reads them)
+    /// with a share of `pending` are computed side by side, on other
+    /// threads when there are some, and beside all of the backup's reads,
+    /// the search for the points that the last backup's new point implies.
+    /// The search's removals are applied first, then the point and the
+    /// vector, so the outcome is that of one after the other, and the
+    /// search, the longest serial part of a backup, waits for no one.
+    ///
+    /// A trial's backups end with [`Self::finish_backups`].
     pub fn backup(&mut self, id: NodeId, next: Option<NodeId>, pending: &mut Vec<(NodeId, bool)>) {
+        // The last backup's point search reads only the point store, which
+        // nothing changes before this backup's new point (see the module
+        // doc).
+        let search = self.due_search.take();
+        let points = Arc::clone(&self.points);
+        let (reads, implied) = rayon::join(
+            || self.backup_reads(id, next, pending),
+            move || {
+                search.map(|s| {
+                    (
+                        s.block,
+                        points.implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain),
+                    )
+                })
+            },
+        );
+        if let Some((block, implied)) = implied {
+            self.kill_points(block, implied);
+        }
+        let Some(BackupReads {
+            upper,
+            wants_point,
+            vector,
+        }) = reads
+        else {
+            return;
+        };
+        let block = self.nodes[id as usize].block;
+        if wants_point {
+            self.add_point(id, upper);
+        }
+        if let Some((a, vector)) = vector {
+            if self.alphas.push(block, a, &vector) {
+                self.prune_block(block);
+            }
+        }
+        self.refresh(id);
+    }
+
+    /// Finds and removes the points the last backup's new point implies;
+    /// a trial's backups end with it, so that the stores are complete
+    /// between trials.
+    pub fn finish_backups(&mut self) {
+        if let Some(s) = self.due_search.take() {
+            let implied = self
+                .points
+                .implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain);
+            self.kill_points(s.block, implied);
+        }
+    }
+
+    /// What a backup reads before it changes the stores: the node's new
+    /// upper value, whether it makes a point, and its new vector with
+    /// its action; `None` if the node has no posteriors. The refreshes the
+    /// next backup reads (the children of `next`, whose backup reads them)
+    /// with a share of `pending` are computed beside the vector, on another
+    /// thread when there is one, and applied.
+    fn backup_reads(
+        &mut self,
+        id: NodeId,
+        next: Option<NodeId>,
+        pending: &mut Vec<(NodeId, bool)>,
+    ) -> Option<BackupReads> {
         self.refresh(id);
         self.refresh_children(id);
         let q = self.q_values(id);
         if q.is_empty() {
-            return;
+            return None;
         }
         let upper = q.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
         let node = &self.nodes[id as usize];
@@ -987,74 +1092,57 @@ impl<'m> SearchTree<'m> {
         );
         let wants_vector = lower > node.lower + 1e-12 * (1.0 + lower.abs());
         let mut ahead = next.map_or_else(Vec::new, |next| self.children(next, None, true));
-        // The point's search reads every point of the block; the vector
-        // a few entries per state of it.
-        let block = node.block;
-        let serial = (usize::from(wants_point) * self.points.len(block)).saturating_mul(node.nnz as usize)
-            + usize::from(wants_vector) * 4 * self.alphas.layout().width(block);
+        // The vector takes a few entries per state of the block.
+        let serial = usize::from(wants_vector) * 4 * self.alphas.layout().width(node.block);
         ahead.append(&mut self.share_of(pending, serial));
         self.gather(&mut ahead);
-        let ((implied, vector), updates) = rayon::join(
-            || {
-                rayon::join(
-                    || wants_point.then(|| self.implied_by_point(id, upper)).flatten(),
-                    || wants_vector.then(|| self.backed_up_vector(id, a)).flatten(),
-                )
-            },
+        let (vector, updates) = rayon::join(
+            || wants_vector.then(|| self.backed_up_vector(id, a)).flatten(),
             || self.updates(&ahead),
         );
         self.apply(&ahead, updates);
-        if let Some(implied) = implied {
-            self.add_point(id, upper, implied);
-        }
-        if let Some(vector) = vector {
-            if self.alphas.push(block, a, &vector) {
-                self.prune_block(block);
-            }
-        }
-        self.refresh(id);
+        Some(BackupReads {
+            upper,
+            wants_point,
+            vector: vector.map(|v| (a, v)),
+        })
     }
 
-    /// The points of its block that a new point of value `value` at a node
-    /// implies; `None` if the node's belief is not stored.
-    fn implied_by_point(&self, id: NodeId, value: f64) -> Option<Vec<u32>> {
-        let node = &self.nodes[id as usize];
-        let local = node.local.as_ref()?;
-        let new_gain = (value - node.corner_value).min(0.0);
-        Some(
-            self.points
-                .implied(node.block, &local.positions, local.belief.probs(), new_gain),
-        )
-    }
-
-    /// Adds a sawtooth point of value `value` at a node, after removing the
-    /// points it implies ([`Self::implied_by_point`]), and compacts the
-    /// block when enough are dead.
-    fn add_point(&mut self, id: NodeId, value: f64, implied: Vec<u32>) {
-        let node = &self.nodes[id as usize];
-        let block = node.block;
-        let new_gain = (value - node.corner_value).min(0.0);
-        // The node's earlier point is implied by the new one too.
-        let old = self.nodes[id as usize].point.take();
-        for j in old.into_iter().chain(implied) {
-            if let Some(owner) = self.points.kill(block, j) {
+    /// Removes points of a block found implied by a newer one.
+    fn kill_points(&mut self, block: u32, implied: Vec<u32>) {
+        let points = Arc::make_mut(&mut self.points);
+        for j in implied {
+            if let Some(owner) = points.kill(block, j) {
                 let owner = &mut self.nodes[owner as usize];
                 if owner.point == Some(j) {
                     owner.point = None;
                 }
             }
         }
+    }
+
+    /// Adds a sawtooth point of value `value` at a node, in place of its
+    /// earlier point, compacts the block when enough are dead, and leaves
+    /// the search for the points the new one implies to the next backup.
+    fn add_point(&mut self, id: NodeId, value: f64) {
+        let node = &self.nodes[id as usize];
+        if node.local.is_none() {
+            return;
+        }
+        let block = node.block;
+        let new_gain = (value - node.corner_value).min(0.0);
+        // The node's earlier point is implied by the new one.
+        let old = self.nodes[id as usize].point.take();
+        self.kill_points(block, old.into_iter().collect());
         let node = &mut self.nodes[id as usize];
         let Some(local) = node.local.as_ref() else {
             return;
         };
-        node.point = Some(
-            self.points
-                .push(block, id, &local.positions, local.belief.probs(), new_gain),
-        );
+        let points = Arc::make_mut(&mut self.points);
+        node.point = Some(points.push(block, id, &local.positions, local.belief.probs(), new_gain));
         node.upper = node.upper.min(value);
-        if let Some(renumbering) = self.points.compact_if_due(block) {
-            let owners = self.points.owners(block);
+        if let Some(renumbering) = points.compact_if_due(block) {
+            let owners = points.owners(block);
             for (i, &owner) in owners.iter().enumerate() {
                 self.nodes[owner as usize].point = Some(i as u32);
             }
@@ -1065,6 +1153,16 @@ impl<'m> SearchTree<'m> {
                 }
                 node.points_seen = renumbering.seen(node.points_seen);
             }
+        }
+        let node = &self.nodes[id as usize];
+        if let (Some(index), Some(local)) = (node.point, node.local.as_ref()) {
+            self.due_search = Some(PointSearch {
+                block,
+                index,
+                positions: local.positions.clone(),
+                probs: local.belief.probs().to_vec(),
+                gain: new_gain,
+            });
         }
     }
 

@@ -161,7 +161,7 @@ fn implied_points_go_without_changing_the_bound_anywhere() {
             values[owner] -= rng.random_range(0.0..0.2);
             let gain = values[owner] - dot(&corners, b);
             let (positions, probs) = sparse(b);
-            for j in store.implied(0, &positions, &probs, gain) {
+            for j in store.implied(0, None, &positions, &probs, gain) {
                 killed += usize::from(store.kill(0, j).is_some());
             }
             store.push(0, owner as NodeId, &positions, &probs, gain);
@@ -232,7 +232,7 @@ fn the_implied_points_are_their_definition_on_one_thread_and_on_two() {
             })
             .collect();
         for pool in &pools {
-            let got = pool.install(|| store.implied(0, &positions, &probs, gain));
+            let got = pool.install(|| store.implied(0, None, &positions, &probs, gain));
             assert_eq!(got, want, "{} threads", pool.current_num_threads());
         }
         found += want.len();

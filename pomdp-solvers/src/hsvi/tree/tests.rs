@@ -350,3 +350,39 @@ fn an_expansion_gives_its_new_children_their_first_refresh() {
     }
     assert!(checked >= 20, "{checked} new children checked");
 }
+
+/// The points a new point implies are removed a backup later (see the
+/// module doc), and by the end of the trial: then no live point of a block
+/// is implied by a newer live one.
+#[test]
+fn no_point_outlives_a_newer_point_that_implies_it() {
+    let mut checked = 0;
+    for (name, model) in models() {
+        let mut solver = solver(&model);
+        for _ in 0..30 {
+            solver.step(&Budget::unlimited()).unwrap();
+        }
+        let tree = &solver.tree;
+        for block in 0..=tree.alphas.layout().mixed() {
+            for (p, &owner) in tree.points.owners(block).iter().enumerate() {
+                let p = p as u32;
+                let gain = tree.points.gain(block, p);
+                let Some(local) = tree.nodes[owner as usize].local.as_ref() else {
+                    continue;
+                };
+                if gain >= 0.0 {
+                    continue;
+                }
+                let implied = tree
+                    .points
+                    .implied(block, Some(p), &local.positions, local.belief.probs(), gain);
+                assert!(
+                    implied.iter().all(|&j| j > p),
+                    "{name}, block {block}: live point {p} implies older live points {implied:?}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 50, "{checked} points checked");
+}
