@@ -91,6 +91,7 @@ pub(super) fn with_scattered<R>(
 /// the lowest index wins ties. A belief that fills more than a third of
 /// the set's width is scattered once and read with dense dot products,
 /// which beats gathering at that density; a sparser one is gathered.
+#[inline]
 pub(super) fn best_vector(set: &AlphaSet, from: usize, positions: &[u32], probs: &[f64]) -> Option<(u32, f64)> {
     let width = set.num_states();
     let count = set.len().saturating_sub(from);
@@ -153,6 +154,7 @@ impl<'a> PointSlices<'a> {
 /// its ratio can no longer lower the running bound, and a point whose
 /// support is larger than the belief's is skipped at once, since its
 /// support cannot lie inside the belief's.
+#[inline]
 pub(super) fn sawtooth(
     points: &PointSlices<'_>,
     from: usize,

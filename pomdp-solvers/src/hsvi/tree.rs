@@ -25,7 +25,11 @@
 //!   of the step's later batches. The stores do not change before those
 //!   batches, so the upper bounds are the ones they gave, bit for bit; a
 //!   lower bound is read before the deferred refresh would have read it,
-//!   and the next refresh reads the rest.
+//!   and the next refresh reads the rest. Those refreshes read only the
+//!   stores, shared through `Arc`s, and the posteriors, while the entry
+//!   of the nodes (the index, the node list) reads neither store: the two
+//!   run side by side, and the new nodes' beliefs and bounds are moved in
+//!   after both, in order.
 //! - **Deferred refreshes fill the serial parts.** A trial's step needs
 //!   the lower bounds under its action only; those under the other
 //!   actions, which the backup on the way back reads, are deferred and
@@ -88,9 +92,6 @@ struct Prepared {
     block: u32,
     positions: Vec<u32>,
     corner_value: f64,
-    /// The node's first refresh, made before it enters the tree when its
-    /// belief is new to it (see [`SearchTree::first_refreshes`]).
-    first_refresh: Option<Update>,
 }
 
 /// A new sawtooth point whose implied points are still to be found and
@@ -211,11 +212,16 @@ pub(super) struct SearchTree<'m> {
     updaters: Vec<Mutex<BeliefUpdater<'m>>>,
     discount: f64,
     corners: Vec<f64>,
-    alphas: AlphaStore,
+    /// Shared, as the point store is, with the first refreshes that run
+    /// beside the entry of an expansion's nodes (see
+    /// [`Self::enter_posteriors`]).
+    alphas: Arc<AlphaStore>,
     /// Shared with the search for the points a new point implies, which
-    /// runs beside the next backup (see [`Self::backup`]); changed only
-    /// between those searches, through [`Arc::make_mut`], which then
-    /// holds the only reference and copies nothing.
+    /// runs beside the next backup (see [`Self::backup`]), and with the
+    /// first refreshes that run beside the entry of new nodes (see
+    /// [`Self::enter_posteriors`]); changed only when neither runs,
+    /// through [`Arc::make_mut`], which then holds the only reference and
+    /// copies nothing.
     points: Arc<PointStore>,
     /// The search for the points that the last backup's new point
     /// implies, made beside the next backup.
@@ -262,7 +268,7 @@ impl<'m> SearchTree<'m> {
             corners,
             points: Arc::new(PointStore::new(&layout)),
             due_search: None,
-            alphas: AlphaStore::new(model, layout, blind),
+            alphas: Arc::new(AlphaStore::new(model, layout, blind)),
             nodes: Vec::new(),
             nodes_of_block: vec![Vec::new(); blocks],
             index: FxHashMap::default(),
@@ -322,7 +328,6 @@ impl<'m> SearchTree<'m> {
             block,
             positions,
             belief,
-            first_refresh: None,
         }
     }
 
@@ -334,32 +339,52 @@ impl<'m> SearchTree<'m> {
 
     /// [`Self::intern`] of a prepared posterior.
     fn intern_prepared(&mut self, prepared: Prepared, origin: Option<Origin>) -> NodeId {
-        let Prepared {
-            belief,
-            key,
-            block,
-            positions,
-            corner_value,
-            first_refresh,
-        } = prepared;
+        let made_from = self.nodes.len() as NodeId;
+        if let Some(id) = self.find(&prepared, made_from, &[]) {
+            return id;
+        }
+        let id = self.make_node(&prepared, origin);
+        let Prepared { belief, positions, .. } = prepared;
+        self.nodes[id as usize].local = Some(Box::new(Local { belief, positions }));
+        id
+    }
+
+    /// The node of the prepared belief, if the tree has one: the oldest
+    /// of its key whose belief is equal within [`SAME_BELIEF`], restoring
+    /// dropped beliefs to compare them. Nodes from `made_from` on are being
+    /// entered and hold no belief yet: theirs is `made[id - made_from]`.
+    fn find(&mut self, prepared: &Prepared, made_from: NodeId, made: &[&Prepared]) -> Option<NodeId> {
         // Oldest first, so that the first node made wins a near tie.
         let mut candidates = Vec::new();
-        let mut next = self.index.get(&key).copied();
+        let mut next = self.index.get(&prepared.key).copied();
         while let Some(id) = next {
             candidates.push(id);
             next = self.nodes[id as usize].same_key;
         }
         for &id in candidates.iter().rev() {
-            self.restore(id);
-            let Some(other) = self.nodes[id as usize].local.as_ref().map(|l| &l.belief) else {
-                continue;
+            let other = if id >= made_from {
+                &made[(id - made_from) as usize].belief
+            } else {
+                self.restore(id);
+                let Some(local) = self.nodes[id as usize].local.as_ref() else {
+                    continue;
+                };
+                &local.belief
             };
-            if Self::same_belief(other, &belief) {
-                return id;
+            if Self::same_belief(other, &prepared.belief) {
+                return Some(id);
             }
         }
+        None
+    }
+
+    /// A new node of the prepared belief, in the index, without its belief
+    /// yet (the caller moves it in): the memory it will take is counted.
+    /// Its bounds stay stale (upper at the corners, no lower bound) until a
+    /// refresh.
+    fn make_node(&mut self, prepared: &Prepared, origin: Option<Origin>) -> NodeId {
         let id = self.nodes.len() as NodeId;
-        let nnz = belief.nnz();
+        let nnz = prepared.belief.nnz();
         // The belief, its positions, the node and its index entry (a key
         // and an id, in a table at most 7/8 full).
         self.node_bytes += Self::local_bytes(nnz) + std::mem::size_of::<Node>() + 24;
@@ -368,13 +393,13 @@ impl<'m> SearchTree<'m> {
             self.stored_bytes += Self::local_bytes(nnz);
         }
         self.nodes.push(Node {
-            local: Some(Box::new(Local { belief, positions })),
+            local: None,
             origin,
             nnz: nnz as u32,
-            same_key: self.index.get(&key).copied(),
-            block,
-            corner_value,
-            upper: corner_value,
+            same_key: self.index.get(&prepared.key).copied(),
+            block: prepared.block,
+            corner_value: prepared.corner_value,
+            upper: prepared.corner_value,
             points_seen: 0,
             point: None,
             lower: f64::NEG_INFINITY,
@@ -383,13 +408,8 @@ impl<'m> SearchTree<'m> {
             mixed_seen: 0,
             branches: None,
         });
-        self.nodes_of_block[block as usize].push(id);
-        self.index.insert(key, id);
-        // Otherwise left stale (upper at the corners, no lower bound) until
-        // a refresh, which batches many nodes.
-        if let Some(update) = first_refresh {
-            self.apply_update(id, update);
-        }
+        self.nodes_of_block[prepared.block as usize].push(id);
+        self.index.insert(prepared.key, id);
         id
     }
 
@@ -422,10 +442,11 @@ impl<'m> SearchTree<'m> {
 
     /// The first refresh of a new node of the prepared belief: what
     /// [`Self::refresh`] computes for a node that has seen nothing.
-    fn first_refresh(&self, prepared: &Prepared) -> Update {
+    fn first_refresh(points: &PointStore, alphas: &AlphaStore, prepared: &Prepared) -> Update {
         let (positions, probs) = (&prepared.positions, prepared.belief.probs());
         (
-            self.upper_from(
+            Self::upper_from(
+                points,
                 prepared.block,
                 0,
                 positions,
@@ -433,7 +454,8 @@ impl<'m> SearchTree<'m> {
                 prepared.corner_value,
                 prepared.corner_value,
             ),
-            self.lower_from(
+            Self::lower_from(
+                alphas,
                 prepared.block,
                 (0, 0),
                 (AlphaRef { block: 0, index: 0 }, f64::NEG_INFINITY),
@@ -596,8 +618,7 @@ impl<'m> SearchTree<'m> {
         let share = self.share_of(pending, budget);
         let (per_action, updates) = rayon::join(|| self.posteriors(id), || self.updates(&share));
         self.apply(&share, updates);
-        if let Some(mut per_action) = per_action {
-            self.first_refreshes(&mut per_action, pending);
+        if let Some(per_action) = per_action {
             self.enter_posteriors(id, per_action);
         }
     }
@@ -627,62 +648,65 @@ impl<'m> SearchTree<'m> {
         )
     }
 
-    /// The first refreshes of the posteriors new to the tree, before they
-    /// enter it: they read every point and vector of their blocks, and are
-    /// most of an expansion's work. One task each when there is enough
-    /// work, else on the calling thread with a share of `pending` of the
-    /// same work beside them.
-    fn first_refreshes(&mut self, per_action: &mut [ActionOutcomes], pending: &mut Vec<(NodeId, bool)>) {
+    /// The first refreshes of the posteriors new to the tree, or `None`
+    /// for the others, from the stores alone: they read every point and
+    /// vector of their blocks, and are most of an expansion's work. One
+    /// task each when there is enough work.
+    fn first_refreshes(
+        points: &PointStore,
+        alphas: &AlphaStore,
+        per_action: &[ActionOutcomes],
+        new: &[bool],
+    ) -> Vec<Option<Update>> {
+        let posts = || per_action.iter().flat_map(|(_, posts)| posts.iter().map(|(_, _, p)| p));
+        let work: usize = posts()
+            .zip(new)
+            .filter(|(_, new)| **new)
+            .map(|(p, _)| (points.len(p.block) + alphas.len(p.block)).saturating_mul(p.belief.nnz()))
+            .sum();
+        let first = |(prepared, new): (&Prepared, &bool)| new.then(|| Self::first_refresh(points, alphas, prepared));
+        if work >= PARALLEL_WORK && rayon::current_num_threads() > 1 {
+            let posts: Vec<&Prepared> = posts().collect();
+            posts.par_iter().copied().zip(new).with_max_len(1).map(first).collect()
+        } else {
+            posts().zip(new).map(first).collect()
+        }
+    }
+
+    /// Enters a node's posteriors into the tree, in action and observation
+    /// order. The first refreshes of those new to it (see
+    /// [`Self::first_refreshes`]) read only the stores and the posteriors,
+    /// and entering reads and changes only the nodes and the index; so
+    /// they run side by side, on another thread when there is one, and the
+    /// entry, serial, waits for no one. The new nodes' beliefs and bounds
+    /// are moved in after both.
+    fn enter_posteriors(&mut self, id: NodeId, per_action: Vec<ActionOutcomes>) {
         let new: Vec<bool> = per_action
             .iter()
             .flat_map(|(_, posts)| posts.iter().map(|(_, _, prepared)| !self.may_hold(prepared)))
             .collect();
-        let work: usize = per_action
-            .iter()
-            .flat_map(|(_, posts)| posts.iter().map(|(_, _, p)| p))
-            .zip(&new)
-            .filter(|(_, new)| **new)
-            .map(|(p, _)| (self.points.len(p.block) + self.alphas.len(p.block)).saturating_mul(p.belief.nnz()))
-            .sum();
-        let parallel = work >= PARALLEL_WORK && rayon::current_num_threads() > 1;
-        let share = self.share_of(pending, if parallel { 0 } else { work });
-        let mut new: Vec<&mut Prepared> = per_action
-            .iter_mut()
-            .flat_map(|(_, posts)| posts.iter_mut().map(|(_, _, prepared)| prepared))
-            .zip(new)
-            .filter_map(|(prepared, new)| new.then_some(prepared))
-            .collect();
-        let tree = &*self;
-        let first = |prepared: &mut &mut Prepared| prepared.first_refresh = Some(tree.first_refresh(prepared));
-        let ((), updates) = rayon::join(
-            || {
-                if parallel {
-                    new.par_iter_mut().with_max_len(1).for_each(first);
-                } else {
-                    new.iter_mut().for_each(first);
-                }
-            },
-            || tree.updates(&share),
+        let (points, alphas) = (Arc::clone(&self.points), Arc::clone(&self.alphas));
+        let (children, firsts) = rayon::join(
+            || self.place_posteriors(id, &per_action),
+            || Self::first_refreshes(&points, &alphas, &per_action, &new),
         );
-        self.apply(&share, updates);
-    }
-
-    /// Enters a node's posteriors into the tree, in action and observation
-    /// order.
-    fn enter_posteriors(&mut self, id: NodeId, per_action: Vec<ActionOutcomes>) {
+        drop((points, alphas));
         let na = per_action.len();
-        let (mut rewards, mut starts, mut outcomes) = (Vec::with_capacity(na), Vec::with_capacity(na + 1), Vec::new());
+        let (mut rewards, mut starts) = (Vec::with_capacity(na), Vec::with_capacity(na + 1));
+        let mut outcomes = Vec::with_capacity(children.len());
         starts.push(0);
-        for (a, (reward, posts)) in per_action.into_iter().enumerate() {
+        let mut placed = children.into_iter().zip(firsts);
+        for (reward, posts) in per_action {
             rewards.push(reward);
-            for (o, probability, prepared) in posts {
+            for ((o, probability, prepared), ((child, made), first)) in posts.into_iter().zip(&mut placed) {
                 self.node_bytes += 16;
-                let origin = Origin {
-                    parent: id,
-                    action: a as u32,
-                    observation: o,
-                };
-                let child = self.intern_prepared(prepared, Some(origin));
+                if made {
+                    let Prepared { belief, positions, .. } = prepared;
+                    self.nodes[child as usize].local = Some(Box::new(Local { belief, positions }));
+                    if let Some(update) = first {
+                        self.apply_update(child, update);
+                    }
+                }
                 outcomes.push((o, probability, child));
             }
             starts.push(outcomes.len() as u32);
@@ -703,6 +727,31 @@ impl<'m> SearchTree<'m> {
         }
     }
 
+    /// The node of each of a node's posteriors, in action and observation
+    /// order, and whether it was made here: found as
+    /// [`Self::intern_prepared`] finds it, else made without its belief.
+    fn place_posteriors(&mut self, id: NodeId, per_action: &[ActionOutcomes]) -> Vec<(NodeId, bool)> {
+        let made_from = self.nodes.len() as NodeId;
+        let mut made: Vec<&Prepared> = Vec::new();
+        let mut placed = Vec::new();
+        for (a, (_, posts)) in per_action.iter().enumerate() {
+            for (o, _, prepared) in posts {
+                if let Some(child) = self.find(prepared, made_from, &made) {
+                    placed.push((child, false));
+                    continue;
+                }
+                let origin = Origin {
+                    parent: id,
+                    action: a as u32,
+                    observation: *o,
+                };
+                placed.push((self.make_node(prepared, Some(origin)), true));
+                made.push(prepared);
+            }
+        }
+        placed
+    }
+
     /// Brings both cached bounds of a node up to date.
     pub fn refresh(&mut self, id: NodeId) {
         self.restore(id);
@@ -721,7 +770,8 @@ impl<'m> SearchTree<'m> {
         let node = &self.nodes[id as usize];
         // A dropped belief keeps its cached bound, which stays valid.
         let local = node.local.as_ref()?;
-        self.upper_from(
+        Self::upper_from(
+            &self.points,
             node.block,
             node.points_seen as usize,
             &local.positions,
@@ -734,7 +784,7 @@ impl<'m> SearchTree<'m> {
     /// [`Self::upper_update`] of a belief in `block` that has seen `seen`
     /// points and has the bound `upper`.
     fn upper_from(
-        &self,
+        points: &PointStore,
         block: u32,
         seen: usize,
         positions: &[u32],
@@ -742,11 +792,11 @@ impl<'m> SearchTree<'m> {
         corner_value: f64,
         upper: f64,
     ) -> Option<UpperUpdate> {
-        let len = self.points.len(block);
+        let len = points.len(block);
         if seen == len {
             return None;
         }
-        let upper = self.points.sawtooth(block, seen, positions, probs, corner_value, upper);
+        let upper = points.sawtooth(block, seen, positions, probs, corner_value, upper);
         Some(UpperUpdate {
             upper,
             seen: len as u32,
@@ -764,7 +814,8 @@ impl<'m> SearchTree<'m> {
     fn lower_update(&self, id: NodeId) -> Option<LowerUpdate> {
         let node = &self.nodes[id as usize];
         let local = node.local.as_ref()?;
-        self.lower_from(
+        Self::lower_from(
+            &self.alphas,
             node.block,
             (node.own_seen, node.mixed_seen),
             (node.best, node.lower),
@@ -778,7 +829,7 @@ impl<'m> SearchTree<'m> {
     /// vectors of its block and of the mixed one, and has the best vector
     /// `best` with its value.
     fn lower_from(
-        &self,
+        alphas: &AlphaStore,
         block: u32,
         seen: (u32, u32),
         best: (AlphaRef, f64),
@@ -786,20 +837,20 @@ impl<'m> SearchTree<'m> {
         indices: &[u32],
         probs: &[f64],
     ) -> Option<LowerUpdate> {
-        let mixed = self.alphas.layout().mixed();
-        let own_seen = self.alphas.len(block) as u32;
-        let mixed_seen = self.alphas.len(mixed) as u32;
+        let mixed = alphas.layout().mixed();
+        let own_seen = alphas.len(block) as u32;
+        let mixed_seen = alphas.len(mixed) as u32;
         if seen.0 == own_seen && (block == mixed || seen.1 == mixed_seen) {
             return None;
         }
         let mut best = best;
-        if let Some((k, v)) = self.alphas.best(block, seen.0 as usize, positions, probs)
+        if let Some((k, v)) = alphas.best(block, seen.0 as usize, positions, probs)
             && v > best.1
         {
             best = (AlphaRef { block, index: k }, v);
         }
         if block != mixed
-            && let Some((k, v)) = self.alphas.best(mixed, seen.1 as usize, indices, probs)
+            && let Some((k, v)) = alphas.best(mixed, seen.1 as usize, indices, probs)
             && v > best.1
         {
             best = (AlphaRef { block: mixed, index: k }, v);
@@ -1046,7 +1097,7 @@ impl<'m> SearchTree<'m> {
             self.add_point(id, upper);
         }
         if let Some((a, vector)) = vector {
-            if self.alphas.push(block, a, &vector) {
+            if Arc::make_mut(&mut self.alphas).push(block, a, &vector) {
                 self.prune_block(block);
             }
         }
@@ -1238,7 +1289,7 @@ impl<'m> SearchTree<'m> {
                 keep[best.index as usize] = true;
             }
         }
-        let Some(renumbering) = self.alphas.retain(block, &keep) else {
+        let Some(renumbering) = Arc::make_mut(&mut self.alphas).retain(block, &keep) else {
             return;
         };
         for id in candidates {

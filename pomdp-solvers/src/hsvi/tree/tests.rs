@@ -386,3 +386,56 @@ fn no_point_outlives_a_newer_point_that_implies_it() {
     }
     assert!(checked >= 50, "{checked} points checked");
 }
+
+/// Beliefs equal within `SAME_BELIEF` share a node, also when one
+/// expansion reaches the same new belief twice (its nodes are entered
+/// before their beliefs are moved in): a copy of an action makes every new
+/// posterior of the original come twice.
+#[test]
+fn no_two_nodes_hold_the_same_belief() {
+    let mut with_copy = models();
+    for (name, model) in models() {
+        let mut parts = model.to_parts();
+        parts.actions.push("copy-of-the-first-action".into());
+        parts.transitions.push(parts.transitions[0].clone());
+        parts.observation_probs.push(parts.observation_probs[0].clone());
+        parts.rewards.push(parts.rewards[0].clone());
+        with_copy.push((format!("{name} with an action copied"), Pomdp::new(parts).unwrap()));
+    }
+    let mut shared = 0;
+    for (name, model) in with_copy {
+        let copied = model.num_actions() - 1;
+        let mut solver = solver(&model);
+        for _ in 0..30 {
+            solver.step(&Budget::unlimited()).unwrap();
+        }
+        let tree = &solver.tree;
+        let mut by_key: std::collections::HashMap<u64, Vec<NodeId>> = std::collections::HashMap::new();
+        for (id, node) in tree.nodes.iter().enumerate() {
+            if let Some(local) = node.local.as_ref() {
+                by_key
+                    .entry(SearchTree::key(&local.belief))
+                    .or_default()
+                    .push(id as NodeId);
+            }
+            if name.ends_with("copied") && tree.is_expanded(id as NodeId) {
+                let first = tree.outcomes(id as NodeId, 0).unwrap();
+                let copy = tree.outcomes(id as NodeId, copied).unwrap();
+                assert_eq!(first, copy, "{name}, node {id}: the copy's children");
+                shared += first.len();
+            }
+        }
+        for ids in by_key.values() {
+            for (i, &x) in ids.iter().enumerate() {
+                for &y in &ids[i + 1..] {
+                    let (bx, by) = (belief_of(&tree.nodes[x as usize]), belief_of(&tree.nodes[y as usize]));
+                    assert!(
+                        !SearchTree::same_belief(bx, by),
+                        "{name}: nodes {x} and {y} hold one belief"
+                    );
+                }
+            }
+        }
+    }
+    assert!(shared >= 20, "{shared} children shared by an action and its copy");
+}
