@@ -34,7 +34,7 @@
 //!   the lower bounds under its action only; those under the other
 //!   actions, which the backup on the way back reads, are deferred and
 //!   computed beside the serial work of later steps: a small expansion,
-//!   a refresh batch too small to split, a backup's point and vector. The
+//!   a refresh batch too small to split, a backup's vector. The
 //!   share taken each time is sized by counted work, never by timing, and
 //!   a refresh made early reads the stores' first entries and leaves the
 //!   rest to the next (both stores only grow between renumberings, which

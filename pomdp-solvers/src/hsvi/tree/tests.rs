@@ -48,6 +48,15 @@ fn solver(model: &Pomdp) -> Hsvi<'_> {
     s
 }
 
+/// [`solver`] after `trials` steps.
+fn solved(model: &Pomdp, trials: usize) -> Hsvi<'_> {
+    let mut s = solver(model);
+    for _ in 0..trials {
+        s.step(&Budget::unlimited()).unwrap();
+    }
+    s
+}
+
 /// `max_k b . alpha_k` over the policy's full vectors, which is the lower
 /// bound read without the per-class layout.
 /// A node's belief, which a refreshed or expanded node has.
@@ -192,10 +201,7 @@ fn pruning_keeps_the_best_vector_of_every_expanded_belief() {
 #[test]
 fn a_backup_is_the_bellman_update_of_the_children_bounds() {
     for (name, model) in models() {
-        let mut solver = solver(&model);
-        for _ in 0..20 {
-            solver.step(&Budget::unlimited()).unwrap();
-        }
+        let mut solver = solved(&model, 20);
         let tree = &mut solver.tree;
         let expanded: Vec<NodeId> = (0..tree.nodes.len() as NodeId)
             .filter(|&id| tree.is_expanded(id))
@@ -308,10 +314,7 @@ fn dropped_beliefs_come_back_bit_for_bit() {
 fn an_expansion_gives_its_new_children_their_first_refresh() {
     let mut checked = 0;
     for (name, model) in models() {
-        let mut solver = solver(&model);
-        for _ in 0..30 {
-            solver.step(&Budget::unlimited()).unwrap();
-        }
+        let mut solver = solved(&model, 30);
         let tree = &mut solver.tree;
         let leaves: Vec<NodeId> = (0..tree.nodes.len() as NodeId)
             .filter(|&id| !tree.is_expanded(id) && tree.nodes[id as usize].local.is_some())
@@ -358,10 +361,7 @@ fn an_expansion_gives_its_new_children_their_first_refresh() {
 fn no_point_outlives_a_newer_point_that_implies_it() {
     let mut checked = 0;
     for (name, model) in models() {
-        let mut solver = solver(&model);
-        for _ in 0..30 {
-            solver.step(&Budget::unlimited()).unwrap();
-        }
+        let solver = solved(&model, 30);
         let tree = &solver.tree;
         for block in 0..=tree.alphas.layout().mixed() {
             for (p, &owner) in tree.points.owners(block).iter().enumerate() {
@@ -405,10 +405,7 @@ fn no_two_nodes_hold_the_same_belief() {
     let mut shared = 0;
     for (name, model) in with_copy {
         let copied = model.num_actions() - 1;
-        let mut solver = solver(&model);
-        for _ in 0..30 {
-            solver.step(&Budget::unlimited()).unwrap();
-        }
+        let solver = solved(&model, 30);
         let tree = &solver.tree;
         let mut by_key: std::collections::HashMap<u64, Vec<NodeId>> = std::collections::HashMap::new();
         for (id, node) in tree.nodes.iter().enumerate() {
