@@ -8,7 +8,8 @@
 //! This module holds the solver: its parameters and the trials. Beneath it,
 //! `tree` holds the belief tree, its cached bounds and the backup; `stores`
 //! the alpha vectors and sawtooth points per state class, with their
-//! pruning; `kernels` the dot products and the sawtooth reading.
+//! pruning; `kernels` the dot products and the sawtooth reading; `schedule`
+//! a parallel map that hands out its largest tasks first.
 //!
 //! - **Lower bound**: alpha vectors, started from the blind-policy bound and
 //!   improved by a point-based backup at each belief of a trial, deepest
@@ -60,6 +61,7 @@ use std::sync::Arc;
 #[cfg(test)]
 mod brute;
 mod kernels;
+mod schedule;
 mod stores;
 mod tree;
 

@@ -26,6 +26,8 @@
 
 use pomdp_core::{Belief, Pomdp};
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use rayon::prelude::*;
 
 use super::kernels::{PointSlices, best_vector, sawtooth, with_scattered};
@@ -327,6 +329,91 @@ impl PointBlock {
 /// new one implies is spread over rayon's threads.
 const PARALLEL_IMPLIED: usize = 256;
 
+/// Points of a block a thread tests at a time in an [`ImpliedSearch`].
+const IMPLIED_CHUNK: usize = 32;
+
+/// A search for the points of a block that a new point implies (see
+/// [`PointStore::implied`]), split into chunks of [`IMPLIED_CHUNK`] points
+/// that the threads taking part take in turn from one counter.
+pub(super) struct ImpliedSearch<'a> {
+    points: PointSlices<'a>,
+    /// `1 / b(s)` of the new point's belief at its positions, zero elsewhere.
+    inverse: Vec<f64>,
+    new_len: usize,
+    except: Option<u32>,
+    new_gain: f64,
+    chunks: usize,
+    next: AtomicUsize,
+}
+
+impl ImpliedSearch<'_> {
+    /// The implied points, in increasing order; spread over rayon's
+    /// threads from [`PARALLEL_IMPLIED`] points.
+    pub fn run(&self) -> Vec<u32> {
+        let threads = rayon::current_num_threads();
+        if self.points.len() >= PARALLEL_IMPLIED && threads > 1 {
+            let found = (0..threads)
+                .into_par_iter()
+                .with_max_len(1)
+                .map(|_| self.take_part())
+                .collect();
+            Self::merge(found)
+        } else {
+            self.take_part()
+        }
+    }
+
+    /// Tests the chunks no thread has taken yet, one at a time, and returns
+    /// the implied points among them, in increasing order.
+    pub fn take_part(&self) -> Vec<u32> {
+        let mut found = Vec::new();
+        loop {
+            let chunk = self.next.fetch_add(1, Ordering::Relaxed);
+            if chunk >= self.chunks {
+                return found;
+            }
+            let end = ((chunk + 1) * IMPLIED_CHUNK).min(self.points.len());
+            found.extend(
+                (chunk * IMPLIED_CHUNK..end)
+                    .filter(|&j| self.is_implied(j))
+                    .map(|j| j as u32),
+            );
+        }
+    }
+
+    /// The points the parts found, in increasing order.
+    pub fn merge(parts: Vec<Vec<u32>>) -> Vec<u32> {
+        let mut all: Vec<u32> = parts.into_iter().flatten().collect();
+        all.sort_unstable();
+        all
+    }
+
+    fn is_implied(&self, j: usize) -> bool {
+        if self.except == Some(j as u32) {
+            return false;
+        }
+        let gain_j = self.points.gains[j];
+        let (support, inverse) = self.points.point(j);
+        if gain_j >= 0.0 || support.len() < self.new_len {
+            return false;
+        }
+        let (mut found, mut ratio) = (0, f64::INFINITY);
+        for (&p, &inv) in support.iter().zip(inverse) {
+            let d = self.inverse[p as usize];
+            if d > 0.0 {
+                found += 1;
+                ratio = ratio.min(d / inv);
+                // The ratio only falls, so once the new point implies
+                // less than `v_j` it never will.
+                if self.new_gain * ratio > gain_j {
+                    return false;
+                }
+            }
+        }
+        found == self.new_len && self.new_gain * ratio <= gain_j
+    }
+}
+
 /// The upper bound's points per block; the corners (the FIB values) are
 /// the caller's, passed as each belief's corner value `c . b`.
 #[derive(Debug, Clone)]
@@ -393,11 +480,15 @@ impl PointStore {
         })
     }
 
-    /// The live points of a block that a new point at the belief (`positions`,
-    /// `probs`), `new_gain` below the corners, implies: point `j` goes when
-    /// `c . b_j + new_gain min_s b_j(s) / b(s) <= v_j`. Then the new point's
-    /// sawtooth term is at most `j`'s at every belief, so removing `j`
-    /// changes the bound nowhere.
+    /// The search for the live points of a block that a new point at the
+    /// belief (`positions`, `probs`), `new_gain` below the corners, implies:
+    /// point `j` goes when `c . b_j + new_gain min_s b_j(s) / b(s) <= v_j`.
+    /// Then the new point's sawtooth term is at most `j`'s at every
+    /// belief, so removing `j` changes the bound nowhere. Run it whole with
+    /// [`ImpliedSearch::run`], or share it between threads that each call
+    /// [`ImpliedSearch::take_part`]: a thread that is free joins a search
+    /// another has started, and the points found are the same whoever
+    /// tests which.
     ///
     /// `except` is a point not to test: the new point itself, when it is
     /// in the block already.
@@ -408,58 +499,24 @@ impl PointStore {
         positions: &[u32],
         probs: &[f64],
         new_gain: f64,
-    ) -> Vec<u32> {
+    ) -> ImpliedSearch<'_> {
         let b = &self.blocks[block as usize];
-        if new_gain >= 0.0 || b.gains.is_empty() {
-            return Vec::new();
+        // A point with a gain of zero or more implies nothing.
+        let len = if new_gain < 0.0 { b.gains.len() } else { 0 };
+        let mut inverse = vec![0.0; if len > 0 { b.width } else { 0 }];
+        if len > 0 {
+            for (&p, &q) in positions.iter().zip(probs) {
+                inverse[p as usize] = 1.0 / q;
+            }
         }
-        let points = b.slices();
-        let new_len = positions.len();
-        let is_implied = |dense: &[f64], j: usize| {
-            if except == Some(j as u32) {
-                return false;
-            }
-            let gain_j = points.gains[j];
-            let (support, inverse) = points.point(j);
-            if gain_j >= 0.0 || support.len() < new_len {
-                return false;
-            }
-            let (mut found, mut ratio) = (0, f64::INFINITY);
-            for (&p, &inv) in support.iter().zip(inverse) {
-                let d = dense[p as usize];
-                if d > 0.0 {
-                    found += 1;
-                    ratio = ratio.min(d / inv);
-                    // The ratio only falls, so once the new point implies
-                    // less than `v_j` it never will.
-                    if new_gain * ratio > gain_j {
-                        return false;
-                    }
-                }
-            }
-            found == new_len && new_gain * ratio <= gain_j
-        };
-        let inverse = probs.iter().map(|q| 1.0 / q);
-        if points.len() >= PARALLEL_IMPLIED && rayon::current_num_threads() > 1 {
-            // Its own scratch: the thread-local one must not be held while
-            // this thread runs other tasks of the pool.
-            let mut dense = vec![0.0; b.width];
-            for (&p, v) in positions.iter().zip(inverse) {
-                dense[p as usize] = v;
-            }
-            (0..points.len())
-                .into_par_iter()
-                .with_min_len(PARALLEL_IMPLIED / 4)
-                .filter(|&j| is_implied(&dense, j))
-                .map(|j| j as u32)
-                .collect()
-        } else {
-            with_scattered(b.width, positions, inverse, |dense| {
-                (0..points.len())
-                    .filter(|&j| is_implied(dense, j))
-                    .map(|j| j as u32)
-                    .collect()
-            })
+        ImpliedSearch {
+            points: b.slices(),
+            inverse,
+            new_len: positions.len(),
+            except,
+            new_gain,
+            chunks: len.div_ceil(IMPLIED_CHUNK),
+            next: AtomicUsize::new(0),
         }
     }
 

@@ -20,9 +20,10 @@
 //!   thread count.
 //! - **A new node is refreshed before it enters the tree.** An expansion
 //!   computes the bounds of the posteriors the tree does not hold yet,
-//!   from every point and vector of their blocks, one task each: the bulk
-//!   of an expansion's work, in one parallel step with few waits, instead
-//!   of the step's later batches. The stores do not change before those
+//!   from every point and vector of their blocks, one task each, the
+//!   largest first from one queue (see [`super::schedule`]): the bulk of
+//!   an expansion's work, in one parallel step with few waits, instead of
+//!   the step's later batches. The stores do not change before those
 //!   batches, so the upper bounds are the ones they gave, bit for bit; a
 //!   lower bound is read before the deferred refresh would have read it,
 //!   and the next refresh reads the rest. Those refreshes read only the
@@ -46,7 +47,9 @@
 //!   belief). So the search, which reads every point of the block, runs
 //!   beside the next backup's reads, which do not change the point store,
 //!   and its removals are applied before that backup adds its own point.
-//!   They happen at the same place in the sequence on any number of
+//!   The search is cut into chunks of points that the threads take in
+//!   turn, and the reads' thread takes part once its reads are done. The
+//!   removals happen at the same place in the sequence on any number of
 //!   threads.
 //! - **Expansions are parallel over actions.** Each action's posteriors,
 //!   with their keys, places and corner values, are computed on rayon's
@@ -61,7 +64,8 @@ use pomdp_core::{Belief, BeliefUpdater, Pomdp};
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHasher};
 
-use super::stores::{AlphaRef, AlphaStore, Layout, PointStore};
+use super::schedule;
+use super::stores::{AlphaRef, AlphaStore, ImpliedSearch, Layout, PointStore};
 use crate::alpha::AlphaSet;
 use crate::structure::{ObservationSupport, StateClasses};
 
@@ -651,26 +655,29 @@ impl<'m> SearchTree<'m> {
     /// The first refreshes of the posteriors new to the tree, or `None`
     /// for the others, from the stores alone: they read every point and
     /// vector of their blocks, and are most of an expansion's work. One
-    /// task each when there is enough work.
+    /// task each when there is enough work, the largest first: the tasks
+    /// left when a thread runs out are the small ones.
     fn first_refreshes(
         points: &PointStore,
         alphas: &AlphaStore,
         per_action: &[ActionOutcomes],
         new: &[bool],
     ) -> Vec<Option<Update>> {
-        let posts = || per_action.iter().flat_map(|(_, posts)| posts.iter().map(|(_, _, p)| p));
-        let work: usize = posts()
-            .zip(new)
-            .filter(|(_, new)| **new)
-            .map(|(p, _)| (points.len(p.block) + alphas.len(p.block)).saturating_mul(p.belief.nnz()))
-            .sum();
-        let first = |(prepared, new): (&Prepared, &bool)| new.then(|| Self::first_refresh(points, alphas, prepared));
-        if work >= PARALLEL_WORK && rayon::current_num_threads() > 1 {
-            let posts: Vec<&Prepared> = posts().collect();
-            posts.par_iter().copied().zip(new).with_max_len(1).map(first).collect()
+        let posts = per_action.iter().flat_map(|(_, posts)| posts.iter().map(|(_, _, p)| p));
+        let fresh: Vec<&Prepared> = posts.zip(new).filter(|(_, new)| **new).map(|(p, _)| p).collect();
+        let work: Vec<usize> = fresh
+            .iter()
+            .map(|p| (points.len(p.block) + alphas.len(p.block)).saturating_mul(p.belief.nnz()))
+            .collect();
+        let first = |k: usize| Self::first_refresh(points, alphas, fresh[k]);
+        let total = work.iter().fold(0, |sum: usize, &w| sum.saturating_add(w));
+        let mut updates = if total >= PARALLEL_WORK && rayon::current_num_threads() > 1 {
+            schedule::map_largest_first(&work, first)
         } else {
-            posts().zip(new).map(first).collect()
+            (0..fresh.len()).map(first).collect()
         }
+        .into_iter();
+        new.iter().map(|&new| if new { updates.next() } else { None }).collect()
     }
 
     /// Enters a node's posteriors into the tree, in action and observation
@@ -1060,29 +1067,27 @@ impl<'m> SearchTree<'m> {
     /// threads when there are some, and beside all of the backup's reads,
     /// the search for the points that the last backup's new point implies.
     /// The search's removals are applied first, then the point and the
-    /// vector, so the outcome is that of one after the other, and the
-    /// search, the longest serial part of a backup, waits for no one.
+    /// vector, so the outcome is that of one after the other. The search,
+    /// the longest part of a backup, is shared: the thread of the reads
+    /// takes the chunks of points left when its reads are done.
     ///
     /// A trial's backups end with [`Self::finish_backups`].
     pub fn backup(&mut self, id: NodeId, next: Option<NodeId>, pending: &mut Vec<(NodeId, bool)>) {
         // The last backup's point search reads only the point store, which
         // nothing changes before this backup's new point (see the module
         // doc).
-        let search = self.due_search.take();
+        let due = self.due_search.take();
         let points = Arc::clone(&self.points);
-        let (reads, implied) = rayon::join(
-            || self.backup_reads(id, next, pending),
-            move || {
-                search.map(|s| {
-                    (
-                        s.block,
-                        points.implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain),
-                    )
-                })
-            },
-        );
-        if let Some((block, implied)) = implied {
-            self.kill_points(block, implied);
+        let search = due
+            .as_ref()
+            .map(|s| points.implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain));
+        let take_part = || search.as_ref().map(ImpliedSearch::take_part);
+        // The thread of the reads takes part in the search once they are done.
+        let ((reads, mine), theirs) = rayon::join(|| (self.backup_reads(id, next, pending), take_part()), take_part);
+        drop(search);
+        drop(points);
+        if let (Some(s), Some(mine), Some(theirs)) = (due, mine, theirs) {
+            self.kill_points(s.block, ImpliedSearch::merge(vec![mine, theirs]));
         }
         let Some(BackupReads {
             upper,
@@ -1111,7 +1116,8 @@ impl<'m> SearchTree<'m> {
         if let Some(s) = self.due_search.take() {
             let implied = self
                 .points
-                .implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain);
+                .implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain)
+                .run();
             self.kill_points(s.block, implied);
         }
     }

@@ -161,7 +161,7 @@ fn implied_points_go_without_changing_the_bound_anywhere() {
             values[owner] -= rng.random_range(0.0..0.2);
             let gain = values[owner] - dot(&corners, b);
             let (positions, probs) = sparse(b);
-            for j in store.implied(0, None, &positions, &probs, gain) {
+            for j in store.implied(0, None, &positions, &probs, gain).run() {
                 killed += usize::from(store.kill(0, j).is_some());
             }
             store.push(0, owner as NodeId, &positions, &probs, gain);
@@ -203,7 +203,8 @@ fn the_implied_points_are_their_definition_on_one_thread_and_on_two() {
         random_sparse_belief(rng, n, 0.6, 0.05).unwrap_or_else(|| (0..n).map(|s| f64::from(u8::from(s == 0))).collect())
     };
     let mut points = Vec::new();
-    for owner in 0..4 * PARALLEL_IMPLIED {
+    // A last chunk of the search that is not full.
+    for owner in 0..4 * PARALLEL_IMPLIED + IMPLIED_CHUNK / 2 + 3 {
         let b = random(&mut rng);
         let gain = -rng.random_range(0.5..3.0);
         let (positions, probs) = sparse(&b);
@@ -232,7 +233,7 @@ fn the_implied_points_are_their_definition_on_one_thread_and_on_two() {
             })
             .collect();
         for pool in &pools {
-            let got = pool.install(|| store.implied(0, None, &positions, &probs, gain));
+            let got = pool.install(|| store.implied(0, None, &positions, &probs, gain).run());
             assert_eq!(got, want, "{} threads", pool.current_num_threads());
         }
         found += want.len();
