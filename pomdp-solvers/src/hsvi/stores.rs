@@ -329,6 +329,31 @@ impl PointBlock {
 /// new one implies is spread over rayon's threads.
 const PARALLEL_IMPLIED: usize = 256;
 
+/// A sawtooth point at a belief, ready to be added to a block: its support
+/// in the block's positions, most likely state first, and `1 / b(s)` there.
+/// It is made apart from the store, so that it can be made beside other
+/// work.
+#[derive(Debug, Clone)]
+pub(super) struct NewPoint {
+    positions: Vec<u32>,
+    inverse: Vec<f64>,
+}
+
+impl NewPoint {
+    /// The point at the belief given by its positions and probabilities.
+    pub fn new(positions: &[u32], probs: &[f64]) -> Self {
+        // The order only speeds the scans up (see the block's positions):
+        // every scan takes the minimum over the whole support or stops at
+        // a bound, which does not depend on the order.
+        let mut entries: Vec<(u32, f64)> = positions.iter().copied().zip(probs.iter().copied()).collect();
+        entries.sort_by(|x, y| y.1.total_cmp(&x.1));
+        Self {
+            positions: entries.iter().map(|e| e.0).collect(),
+            inverse: entries.iter().map(|e| 1.0 / e.1).collect(),
+        }
+    }
+}
+
 /// Points of a block a thread tests at a time in an [`ImpliedSearch`].
 const IMPLIED_CHUNK: usize = 32;
 
@@ -480,8 +505,8 @@ impl PointStore {
         })
     }
 
-    /// The search for the live points of a block that a new point at the
-    /// belief (`positions`, `probs`), `new_gain` below the corners, implies:
+    /// The search for the live points of a block that a new point,
+    /// `new_gain` below the corners, implies:
     /// point `j` goes when `c . b_j + new_gain min_s b_j(s) / b(s) <= v_j`.
     /// Then the new point's sawtooth term is at most `j`'s at every
     /// belief, so removing `j` changes the bound nowhere. Run it whole with
@@ -492,27 +517,20 @@ impl PointStore {
     ///
     /// `except` is a point not to test: the new point itself, when it is
     /// in the block already.
-    pub fn implied(
-        &self,
-        block: u32,
-        except: Option<u32>,
-        positions: &[u32],
-        probs: &[f64],
-        new_gain: f64,
-    ) -> ImpliedSearch<'_> {
+    pub fn implied(&self, block: u32, except: Option<u32>, point: &NewPoint, new_gain: f64) -> ImpliedSearch<'_> {
         let b = &self.blocks[block as usize];
         // A point with a gain of zero or more implies nothing.
         let len = if new_gain < 0.0 { b.gains.len() } else { 0 };
         let mut inverse = vec![0.0; if len > 0 { b.width } else { 0 }];
         if len > 0 {
-            for (&p, &q) in positions.iter().zip(probs) {
-                inverse[p as usize] = 1.0 / q;
+            for (&p, &inv) in point.positions.iter().zip(&point.inverse) {
+                inverse[p as usize] = inv;
             }
         }
         ImpliedSearch {
             points: b.slices(),
             inverse,
-            new_len: positions.len(),
+            new_len: point.positions.len(),
             except,
             new_gain,
             chunks: len.div_ceil(IMPLIED_CHUNK),
@@ -532,17 +550,14 @@ impl PointStore {
         }
     }
 
-    /// Appends a point at the belief (`positions`, `probs`) of node
-    /// `owner`, `gain` below the corners; its index.
-    pub fn push(&mut self, block: u32, owner: NodeId, positions: &[u32], probs: &[f64], gain: f64) -> u32 {
+    /// Appends a point of node `owner`, `gain` below the corners; its index.
+    pub fn push(&mut self, block: u32, owner: NodeId, point: &NewPoint, gain: f64) -> u32 {
         let b = &mut self.blocks[block as usize];
         let index = b.gains.len() as u32;
-        let mut entries: Vec<(u32, f64)> = positions.iter().copied().zip(probs.iter().copied()).collect();
-        entries.sort_by(|x, y| y.1.total_cmp(&x.1));
-        reserve_a_quarter(&mut b.positions, entries.len());
-        reserve_a_quarter(&mut b.inverse, entries.len());
-        b.positions.extend(entries.iter().map(|e| e.0));
-        b.inverse.extend(entries.iter().map(|e| 1.0 / e.1));
+        reserve_a_quarter(&mut b.positions, point.positions.len());
+        reserve_a_quarter(&mut b.inverse, point.inverse.len());
+        b.positions.extend_from_slice(&point.positions);
+        b.inverse.extend_from_slice(&point.inverse);
         b.offsets.push(b.positions.len() as u32);
         b.gains.push(gain);
         b.owners.push(owner);

@@ -65,7 +65,7 @@ use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHasher};
 
 use super::schedule;
-use super::stores::{AlphaRef, AlphaStore, ImpliedSearch, Layout, PointStore};
+use super::stores::{AlphaRef, AlphaStore, ImpliedSearch, Layout, NewPoint, PointStore};
 use crate::alpha::AlphaSet;
 use crate::structure::{ObservationSupport, StateClasses};
 
@@ -99,13 +99,11 @@ struct Prepared {
 }
 
 /// A new sawtooth point whose implied points are still to be found and
-/// removed: its block and index, and its belief and gain (see
-/// [`PointStore::implied`]).
+/// removed: its block, index and gain (see [`PointStore::implied`]).
 struct PointSearch {
     block: u32,
     index: u32,
-    positions: Vec<u32>,
-    probs: Vec<f64>,
+    point: NewPoint,
     gain: f64,
 }
 
@@ -114,8 +112,8 @@ struct PointSearch {
 struct BackupReads {
     /// The node's upper Bellman value.
     upper: f64,
-    /// Whether that value lowers the node's bound enough for a point.
-    wants_point: bool,
+    /// The node's new point, where that value lowers its bound enough.
+    point: Option<NewPoint>,
     /// The new vector and its action, where it raises the lower bound.
     vector: Option<(usize, Vec<f64>)>,
 }
@@ -1080,7 +1078,7 @@ impl<'m> SearchTree<'m> {
         let points = Arc::clone(&self.points);
         let search = due
             .as_ref()
-            .map(|s| points.implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain));
+            .map(|s| points.implied(s.block, Some(s.index), &s.point, s.gain));
         let take_part = || search.as_ref().map(ImpliedSearch::take_part);
         // The thread of the reads takes part in the search once they are done.
         let ((reads, mine), theirs) = rayon::join(|| (self.backup_reads(id, next, pending), take_part()), take_part);
@@ -1089,17 +1087,12 @@ impl<'m> SearchTree<'m> {
         if let (Some(s), Some(mine), Some(theirs)) = (due, mine, theirs) {
             self.kill_points(s.block, ImpliedSearch::merge(vec![mine, theirs]));
         }
-        let Some(BackupReads {
-            upper,
-            wants_point,
-            vector,
-        }) = reads
-        else {
+        let Some(BackupReads { upper, point, vector }) = reads else {
             return;
         };
         let block = self.nodes[id as usize].block;
-        if wants_point {
-            self.add_point(id, upper);
+        if let Some(point) = point {
+            self.add_point(id, upper, point);
         }
         if let Some((a, vector)) = vector {
             if Arc::make_mut(&mut self.alphas).push(block, a, &vector) {
@@ -1114,20 +1107,19 @@ impl<'m> SearchTree<'m> {
     /// between trials.
     pub fn finish_backups(&mut self) {
         if let Some(s) = self.due_search.take() {
-            let implied = self
-                .points
-                .implied(s.block, Some(s.index), &s.positions, &s.probs, s.gain)
-                .run();
+            let implied = self.points.implied(s.block, Some(s.index), &s.point, s.gain).run();
             self.kill_points(s.block, implied);
         }
     }
 
     /// What a backup reads before it changes the stores: the node's new
-    /// upper value, whether it makes a point, and its new vector with
-    /// its action; `None` if the node has no posteriors. The refreshes the
-    /// next backup reads (the children of `next`, whose backup reads them)
-    /// with a share of `pending` are computed beside the vector, on another
-    /// thread when there is one, and applied.
+    /// upper value, its new point where that value lowers its bound (the
+    /// belief sorted for the store, so that adding it later only copies),
+    /// and its new vector with its action; `None` if the node has no
+    /// posteriors. The refreshes the next backup reads (the children of
+    /// `next`, whose backup reads them) with a share of `pending` are
+    /// computed beside the vector and the point, on another thread when
+    /// there is one, and applied.
     fn backup_reads(
         &mut self,
         id: NodeId,
@@ -1149,18 +1141,29 @@ impl<'m> SearchTree<'m> {
         );
         let wants_vector = lower > node.lower + 1e-12 * (1.0 + lower.abs());
         let mut ahead = next.map_or_else(Vec::new, |next| self.children(next, None, true));
-        // The vector takes a few entries per state of the block.
-        let serial = usize::from(wants_vector) * 4 * self.alphas.layout().width(node.block);
+        // The vector takes a few entries per state of the block, the point
+        // a sort of the belief.
+        let serial = usize::from(wants_vector) * 4 * self.alphas.layout().width(node.block)
+            + usize::from(wants_point) * 8 * node.nnz as usize;
         ahead.append(&mut self.share_of(pending, serial));
         self.gather(&mut ahead);
-        let (vector, updates) = rayon::join(
-            || wants_vector.then(|| self.backed_up_vector(id, a)).flatten(),
+        let new_point = || {
+            let local = self.nodes[id as usize].local.as_ref()?;
+            Some(NewPoint::new(&local.positions, local.belief.probs()))
+        };
+        let ((vector, point), updates) = rayon::join(
+            || {
+                (
+                    wants_vector.then(|| self.backed_up_vector(id, a)).flatten(),
+                    wants_point.then(new_point).flatten(),
+                )
+            },
             || self.updates(&ahead),
         );
         self.apply(&ahead, updates);
         Some(BackupReads {
             upper,
-            wants_point,
+            point,
             vector: vector.map(|v| (a, v)),
         })
     }
@@ -1178,25 +1181,20 @@ impl<'m> SearchTree<'m> {
         }
     }
 
-    /// Adds a sawtooth point of value `value` at a node, in place of its
-    /// earlier point, compacts the block when enough are dead, and leaves
-    /// the search for the points the new one implies to the next backup.
-    fn add_point(&mut self, id: NodeId, value: f64) {
+    /// Adds the sawtooth point of value `value` at a node's belief, in
+    /// place of its earlier point, compacts the block when enough are
+    /// dead, and leaves the search for the points the new one implies to
+    /// the next backup.
+    fn add_point(&mut self, id: NodeId, value: f64, point: NewPoint) {
         let node = &self.nodes[id as usize];
-        if node.local.is_none() {
-            return;
-        }
         let block = node.block;
         let new_gain = (value - node.corner_value).min(0.0);
         // The node's earlier point is implied by the new one.
         let old = self.nodes[id as usize].point.take();
         self.kill_points(block, old.into_iter().collect());
         let node = &mut self.nodes[id as usize];
-        let Some(local) = node.local.as_ref() else {
-            return;
-        };
         let points = Arc::make_mut(&mut self.points);
-        node.point = Some(points.push(block, id, &local.positions, local.belief.probs(), new_gain));
+        node.point = Some(points.push(block, id, &point, new_gain));
         node.upper = node.upper.min(value);
         if let Some(renumbering) = points.compact_if_due(block) {
             let owners = points.owners(block);
@@ -1211,13 +1209,11 @@ impl<'m> SearchTree<'m> {
                 node.points_seen = renumbering.seen(node.points_seen);
             }
         }
-        let node = &self.nodes[id as usize];
-        if let (Some(index), Some(local)) = (node.point, node.local.as_ref()) {
+        if let Some(index) = self.nodes[id as usize].point {
             self.due_search = Some(PointSearch {
                 block,
                 index,
-                positions: local.positions.clone(),
-                probs: local.belief.probs().to_vec(),
+                point,
                 gain: new_gain,
             });
         }

@@ -103,7 +103,7 @@ fn the_sawtooth_is_its_formula_and_an_upper_bound_of_the_lp_on_three_states() {
             let b = random_belief(&mut rng);
             let gain = -rng.random_range(0.01..3.0);
             let (positions, probs) = sparse(&b);
-            store.push(0, i, &positions, &probs, gain);
+            store.push(0, i, &NewPoint::new(&positions, &probs), gain);
             points.push((b.clone(), dot(&corners, &b) + gain));
         }
         for _ in 0..50 {
@@ -135,8 +135,8 @@ fn the_sawtooth_misses_a_mix_of_two_points_by_hand() {
     // each sawtooth term is 1 + (0 - 1) min(1/2, 1) = 1/2.
     let corners = [1.0; 3];
     let mut store = three_states();
-    store.push(0, 0, &[0, 1], &[0.5, 0.5], -1.0);
-    store.push(0, 1, &[1, 2], &[0.5, 0.5], -1.0);
+    store.push(0, 0, &NewPoint::new(&[0, 1], &[0.5, 0.5]), -1.0);
+    store.push(0, 1, &NewPoint::new(&[1, 2], &[0.5, 0.5]), -1.0);
     let b = [0.25, 0.5, 0.25];
     assert_eq!(read(&store, &corners, &b), 0.5);
     let points = [(vec![0.5, 0.5, 0.0], 0.0), (vec![0.0, 0.5, 0.5], 0.0)];
@@ -161,10 +161,10 @@ fn implied_points_go_without_changing_the_bound_anywhere() {
             values[owner] -= rng.random_range(0.0..0.2);
             let gain = values[owner] - dot(&corners, b);
             let (positions, probs) = sparse(b);
-            for j in store.implied(0, None, &positions, &probs, gain).run() {
+            for j in store.implied(0, None, &NewPoint::new(&positions, &probs), gain).run() {
                 killed += usize::from(store.kill(0, j).is_some());
             }
-            store.push(0, owner as NodeId, &positions, &probs, gain);
+            store.push(0, owner as NodeId, &NewPoint::new(&positions, &probs), gain);
             all.push((b.clone(), values[owner]));
             compactions += usize::from(store.compact_if_due(0).is_some());
             for b in beliefs.iter().cloned().chain((0..20).map(|_| random_belief(&mut rng))) {
@@ -208,7 +208,7 @@ fn the_implied_points_are_their_definition_on_one_thread_and_on_two() {
         let b = random(&mut rng);
         let gain = -rng.random_range(0.5..3.0);
         let (positions, probs) = sparse(&b);
-        store.push(0, owner as NodeId, &positions, &probs, gain);
+        store.push(0, owner as NodeId, &NewPoint::new(&positions, &probs), gain);
         points.push((b, gain));
     }
     let pools: Vec<rayon::ThreadPool> = [1, 2]
@@ -233,7 +233,7 @@ fn the_implied_points_are_their_definition_on_one_thread_and_on_two() {
             })
             .collect();
         for pool in &pools {
-            let got = pool.install(|| store.implied(0, None, &positions, &probs, gain).run());
+            let got = pool.install(|| store.implied(0, None, &NewPoint::new(&positions, &probs), gain).run());
             assert_eq!(got, want, "{} threads", pool.current_num_threads());
         }
         found += want.len();

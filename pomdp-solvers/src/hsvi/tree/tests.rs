@@ -375,7 +375,12 @@ fn no_point_outlives_a_newer_point_that_implies_it() {
                 }
                 let implied = tree
                     .points
-                    .implied(block, Some(p), &local.positions, local.belief.probs(), gain)
+                    .implied(
+                        block,
+                        Some(p),
+                        &NewPoint::new(&local.positions, local.belief.probs()),
+                        gain,
+                    )
                     .run();
                 assert!(
                     implied.iter().all(|&j| j > p),
