@@ -1,5 +1,8 @@
-//! A parallel map whose tasks are taken from one shared queue, largest
-//! first: Graham's list scheduling in decreasing order ("Bounds on
+//! How HSVI's parallel steps share rayon's threads: a parallel map whose
+//! tasks are taken from one shared queue, largest first, and a join that
+//! stays on one thread when one side has nothing to do.
+//!
+//! The map is Graham's list scheduling in decreasing order ("Bounds on
 //! multiprocessing timing anomalies", SIAM J. Appl. Math. 17(2), 1969).
 //!
 //! Rayon's own split of an indexed iterator halves the range and lets an
@@ -34,6 +37,17 @@ pub(super) fn map_largest_first<R: Send>(work: &[usize], task: impl Fn(usize) ->
     all.into_iter().map(|(_, r)| r).collect()
 }
 
+/// `(a(), b())`, side by side on rayon's threads when `b` has work to do,
+/// else one after the other: a join wakes a sleeping thread of the pool,
+/// which costs the caller a system call even when `b` returns at once.
+pub(super) fn join_if_work<RA: Send, RB: Send>(
+    b_has_work: bool,
+    a: impl FnOnce() -> RA + Send,
+    b: impl FnOnce() -> RB + Send,
+) -> (RA, RB) {
+    if b_has_work { rayon::join(a, b) } else { (a(), b()) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -48,6 +62,13 @@ mod tests {
             assert_eq!(got, expected, "{threads} threads");
         }
         assert!(map_largest_first(&[], |i| i).is_empty());
+    }
+
+    #[test]
+    fn a_join_without_work_on_one_side_gives_the_same_pair() {
+        for b_has_work in [true, false] {
+            assert_eq!(join_if_work(b_has_work, || 1, || "b"), (1, "b"));
+        }
     }
 
     #[test]

@@ -618,7 +618,8 @@ impl<'m> SearchTree<'m> {
             .saturating_mul(self.model.num_actions())
             .saturating_mul(EXPANSION_WORK);
         let share = self.share_of(pending, budget);
-        let (per_action, updates) = rayon::join(|| self.posteriors(id), || self.updates(&share));
+        let (per_action, updates) =
+            schedule::join_if_work(!share.is_empty(), || self.posteriors(id), || self.updates(&share));
         self.apply(&share, updates);
         if let Some(per_action) = per_action {
             self.enter_posteriors(id, per_action);
@@ -691,7 +692,8 @@ impl<'m> SearchTree<'m> {
             .flat_map(|(_, posts)| posts.iter().map(|(_, _, prepared)| !self.may_hold(prepared)))
             .collect();
         let (points, alphas) = (Arc::clone(&self.points), Arc::clone(&self.alphas));
-        let (children, firsts) = rayon::join(
+        let (children, firsts) = schedule::join_if_work(
+            new.contains(&true),
             || self.place_posteriors(id, &per_action),
             || Self::first_refreshes(&points, &alphas, &per_action, &new),
         );
@@ -994,7 +996,8 @@ impl<'m> SearchTree<'m> {
         let mut ids = self.children(id, None, false);
         self.gather(&mut ids);
         let share = self.share_of(pending, self.work(&ids));
-        let (updates, deferred) = rayon::join(|| self.updates(&ids), || self.updates(&share));
+        let (updates, deferred) =
+            schedule::join_if_work(!share.is_empty(), || self.updates(&ids), || self.updates(&share));
         self.apply(&share, deferred);
         self.apply(&ids, updates);
     }
@@ -1081,7 +1084,11 @@ impl<'m> SearchTree<'m> {
             .map(|s| points.implied(s.block, Some(s.index), &s.point, s.gain));
         let take_part = || search.as_ref().map(ImpliedSearch::take_part);
         // The thread of the reads takes part in the search once they are done.
-        let ((reads, mine), theirs) = rayon::join(|| (self.backup_reads(id, next, pending), take_part()), take_part);
+        let ((reads, mine), theirs) = schedule::join_if_work(
+            search.is_some(),
+            || (self.backup_reads(id, next, pending), take_part()),
+            take_part,
+        );
         drop(search);
         drop(points);
         if let (Some(s), Some(mine), Some(theirs)) = (due, mine, theirs) {
@@ -1151,7 +1158,8 @@ impl<'m> SearchTree<'m> {
             let local = self.nodes[id as usize].local.as_ref()?;
             Some(NewPoint::new(&local.positions, local.belief.probs()))
         };
-        let ((vector, point), updates) = rayon::join(
+        let ((vector, point), updates) = schedule::join_if_work(
+            !ahead.is_empty(),
             || {
                 (
                     wants_vector.then(|| self.backed_up_vector(id, a)).flatten(),
