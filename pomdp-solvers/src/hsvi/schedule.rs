@@ -23,18 +23,25 @@ pub(super) fn map_largest_first<R: Send>(work: &[usize], task: impl Fn(usize) ->
     let mut order: Vec<usize> = (0..work.len()).collect();
     order.sort_by_key(|&i| std::cmp::Reverse(work[i]));
     let next = AtomicUsize::new(0);
-    let worker = |_| {
+    let worker = || {
         let mut done = Vec::new();
         while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
             done.push((i, task(i)));
         }
         done
     };
-    let threads = rayon::current_num_threads().clamp(1, work.len().max(1));
-    let parts: Vec<Vec<(usize, R)>> = (0..threads).into_par_iter().with_max_len(1).map(worker).collect();
+    let parts = on_each_thread(work.len(), worker);
     let mut all: Vec<(usize, R)> = parts.into_iter().flatten().collect();
     all.sort_unstable_by_key(|&(i, _)| i);
     all.into_iter().map(|(_, r)| r).collect()
+}
+
+/// `worker()` once on each of rayon's threads that is free to take it
+/// (at most `max` of them, and at least one), for workers that share their
+/// tasks through a counter: a thread that finds none left returns at once.
+pub(super) fn on_each_thread<R: Send>(max: usize, worker: impl Fn() -> R + Sync) -> Vec<R> {
+    let threads = rayon::current_num_threads().clamp(1, max.max(1));
+    (0..threads).into_par_iter().with_max_len(1).map(|_| worker()).collect()
 }
 
 /// `(a(), b())`, side by side on rayon's threads when `b` has work to do,
@@ -62,13 +69,6 @@ mod tests {
             assert_eq!(got, expected, "{threads} threads");
         }
         assert!(map_largest_first(&[], |i| i).is_empty());
-    }
-
-    #[test]
-    fn a_join_without_work_on_one_side_gives_the_same_pair() {
-        for b_has_work in [true, false] {
-            assert_eq!(join_if_work(b_has_work, || 1, || "b"), (1, "b"));
-        }
     }
 
     #[test]

@@ -28,9 +28,8 @@ use pomdp_core::{Belief, Pomdp};
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use rayon::prelude::*;
-
 use super::kernels::{PointSlices, best_vector, sawtooth, with_scattered};
+use super::schedule;
 use super::tree::NodeId;
 use crate::alpha::AlphaSet;
 use crate::structure::StateClasses;
@@ -375,14 +374,8 @@ impl ImpliedSearch<'_> {
     /// The implied points, in increasing order; spread over rayon's
     /// threads from [`PARALLEL_IMPLIED`] points.
     pub fn run(&self) -> Vec<u32> {
-        let threads = rayon::current_num_threads();
-        if self.points.len() >= PARALLEL_IMPLIED && threads > 1 {
-            let found = (0..threads)
-                .into_par_iter()
-                .with_max_len(1)
-                .map(|_| self.take_part())
-                .collect();
-            Self::merge(found)
+        if self.points.len() >= PARALLEL_IMPLIED && rayon::current_num_threads() > 1 {
+            Self::merge(schedule::on_each_thread(self.chunks, || self.take_part()))
         } else {
             self.take_part()
         }
